@@ -1,0 +1,111 @@
+"""Array plumbing shared by every format: batch shapes, finiteness, units.
+
+Conventions: a single rotation is a batch of one. Public functions accept
+either the bare shape (for example ``(4,)``) or a batch ``(N, 4)``; internally
+everything is ``(N, ...)`` and the single flag restores the caller's shape.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._errors import ConventionError, NonFiniteError, ShapeError
+
+#: Default tolerance on unit norms (``| |q| - 1 |``) and on orthogonality
+#: (Frobenius norm of ``M^T M - I``). Inputs within it are projected exactly.
+DEFAULT_TOLERANCE = 1e-6
+
+UNITS = ("rad", "deg")
+
+
+def _shape_text(shape: tuple[int, ...]) -> str:
+    return "(" + ", ".join(str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
+
+
+def as_batch(value, trailing: tuple[int, ...], name: str) -> tuple[np.ndarray, bool]:
+    """Return ``(array of shape (N, *trailing), single)`` as float64.
+
+    Refuses other shapes, empty batches and non-finite values.
+    """
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ShapeError(
+            f"Expected `{name}` to be numbers of shape {_shape_text(trailing)} or (N, {', '.join(map(str, trailing))}), got {type(value).__name__}",
+            field=name,
+        ) from exc
+    if arr.shape == trailing:
+        arr = arr.reshape((1, *trailing))
+        single = True
+    elif arr.ndim == len(trailing) + 1 and arr.shape[1:] == trailing:
+        single = False
+        if arr.shape[0] == 0:
+            raise ShapeError(f"Expected `{name}` to hold at least one rotation, got an empty batch", field=name)
+    else:
+        batch = "(N" + "".join(f", {t}" for t in trailing) + ")"
+        raise ShapeError(
+            f"Expected `{name}` to have shape {_shape_text(trailing)} or {batch}, got {_shape_text(arr.shape)}",
+            field=name,
+        )
+    require_finite(arr, name)
+    return arr, single
+
+
+def require_finite(arr: np.ndarray, name: str) -> None:
+    """Raise NonFiniteError naming the first batch index that holds NaN or an infinity."""
+    finite = np.isfinite(arr)
+    if not finite.all():
+        bad = ~finite.reshape(arr.shape[0], -1).all(axis=1) if arr.ndim else ~finite
+        index = int(np.argmax(bad)) if arr.ndim else None
+        value = arr.reshape(arr.shape[0], -1)[index][~finite.reshape(arr.shape[0], -1)[index]][0] if arr.ndim else arr
+        raise NonFiniteError(f"Expected finite numbers in `{name}`, got {value}", field=name, index=index)
+
+
+def first_index(mask: np.ndarray) -> int:
+    """Index of the first True entry of a boolean mask (which must have one)."""
+    return int(np.argmax(mask))
+
+
+def restore(arr: np.ndarray, single: bool) -> np.ndarray:
+    """Undo :func:`as_batch`: drop the batch axis of a single rotation."""
+    return arr[0] if single else arr
+
+
+def check_unit(unit: str) -> str:
+    if unit not in UNITS:
+        raise ConventionError(f"Expected `unit` to be one of 'rad', 'deg', got {unit!r}", field="unit")
+    return unit
+
+
+def to_radians(angles: np.ndarray, unit: str) -> np.ndarray:
+    """Angles in ``unit`` ('rad' or 'deg') to radians."""
+    return np.deg2rad(angles) if check_unit(unit) == "deg" else angles
+
+
+def from_radians(angles: np.ndarray, unit: str) -> np.ndarray:
+    """Angles in radians to ``unit`` ('rad' or 'deg')."""
+    return np.rad2deg(angles) if check_unit(unit) == "deg" else angles
+
+
+def wrap_angle(angles: np.ndarray) -> np.ndarray:
+    """Wrap radians into the half-open interval (-pi, pi].
+
+    ``atan2`` can return exactly -pi (for a -0.0 imaginary part); that value
+    is the same rotation as +pi and is mapped there, so output never repeats.
+    """
+    inside = (angles > -np.pi) & (angles <= np.pi)
+    if inside.all():  # the common case (atan2 output): no arithmetic, no rounding
+        return angles
+    wrapped = np.remainder(angles + np.pi, 2 * np.pi) - np.pi
+    wrapped = np.where(wrapped <= -np.pi, np.pi, wrapped)
+    return np.where(inside, angles, wrapped)
+
+
+def same_length(name_a: str, a: np.ndarray, name_b: str, b: np.ndarray) -> None:
+    """Refuse two batches whose lengths differ and are not one (which broadcasts)."""
+    if a.shape[0] != b.shape[0] and a.shape[0] != 1 and b.shape[0] != 1:
+        raise ShapeError(
+            f"Expected `{name_a}` and `{name_b}` to hold the same number of items or one of them a single item, "
+            f"got {a.shape[0]} and {b.shape[0]}",
+            field=name_b,
+        )

@@ -1,0 +1,1 @@
+"""The Rotation Service: a FastAPI app over the pure numpy core in ``core``."""
