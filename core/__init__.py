@@ -1,0 +1,37 @@
+"""Pure, batched numpy rotation math for 2D and 3D. Knows nothing of HTTP.
+
+Hubs: every 3D format converts to and from unit quaternions ``(w, x, y, z)``
+(rows of shape (N, 4)); every 2D format to and from unit complex numbers
+``(cos t, sin t)`` (rows of shape (N, 2)). :func:`decode` and :func:`encode`
+move any format to and from its hub; the operations work on hubs.
+
+Conventions (each module's docstring has the details):
+
+* active rotations, right-handed, angles counter-clockwise;
+* matrices act on column vectors (``v' = M v``) unless ``convention='row_vectors'``;
+* quaternions are Hamilton, ``q p q*``, ``p q`` applies ``q`` first; output
+  is canonical (``w > 0``, or ``w = 0`` and the first non-zero of x, y, z positive);
+* Euler ``angles[i]`` is about ``sequence[i]``; ``frame`` says intrinsic or extrinsic;
+* every error is a :class:`RotationError` whose message reads "Expected ..., got ...".
+"""
+
+from ._arrays import DEFAULT_TOLERANCE, UNITS, as_batch, from_radians, restore, to_radians, wrap_angle
+from ._axis_angle import (axis_angle_from_quaternion, mrp_from_quaternion, quaternion_from_axis_angle,
+                          quaternion_from_mrp, quaternion_from_rotation_vector, rotation_vector_from_quaternion)
+from ._codec import FORMATS, Convention, Decoded, Encoded, Format, convert, decode, encode, get_format, to_dimension
+from ._errors import (ConventionError, DimensionError, InterpolationError, InvalidRotationError, NonFiniteError,
+                      RotationError, ShapeError)
+from ._euler import (FRAMES, GIMBAL_LOCK_TOLERANCE, PROPER_EULER, SEQUENCES, TAIT_BRYAN, euler_from_quaternion,
+                     quaternion_from_euler)
+from ._matrix import MATRIX_CONVENTIONS, orthogonality_defect, project_to_rotation, quaternion_from_matrix
+from ._operations import (DIMENSIONS, apply, check_vectors, compose, distance, equal, from_two_vectors, hub_width,
+                          inverse, mean, random)
+from ._planar import (angle_from_complex, complex_conjugate, complex_from_angle, complex_from_components,
+                      complex_from_matrix_2d, complex_from_quaternion, complex_from_spinor, complex_multiply,
+                      matrix_2d_from_complex, quaternion_from_complex, spinor_from_complex, tilt_of_quaternion)
+from ._quaternion import (QUATERNION_ORDERS, canonical, components_from_quaternion, matrix_from_quaternion,
+                          quaternion_angle, quaternion_conjugate, quaternion_distance, quaternion_from_components,
+                          quaternion_mean, quaternion_multiply, quaternions_equal, random_quaternions,
+                          rotate_vectors)
+
+__all__ = [name for name in dir() if not name.startswith("_")]

@@ -1,0 +1,164 @@
+"""Operations on rotations of either dimension, on the hub representation.
+
+The hub is a unit quaternion ``(w, x, y, z)`` per row (N, 4) in 3D and a unit
+complex number ``(re, im)`` per row (N, 2) in 2D. Every function takes
+batches; a batch of length 1 broadcasts against a batch of length N.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._arrays import as_batch, first_index, same_length
+from ._errors import DimensionError, InvalidRotationError, ShapeError
+from ._planar import (complex_conjugate, complex_distance, complex_from_two_vectors, complex_mean, complex_multiply,
+                      random_complex, rotate_points)
+from ._quaternion import (quaternion_conjugate, quaternion_distance, quaternion_mean, quaternion_multiply,
+                          quaternions_equal, random_quaternions, rotate_vectors)
+
+DIMENSIONS = (2, 3)
+
+
+def hub_width(dimension: int) -> int:
+    """Columns of the hub array: 4 for a 3D quaternion, 2 for a 2D complex number."""
+    return 4 if dimension == 3 else 2
+
+
+def _check_dimension(dimension: int) -> int:
+    if dimension not in DIMENSIONS:
+        raise DimensionError(f"Expected a dimension of 2 or 3, got {dimension!r}", field="dimension")
+    return dimension
+
+
+def compose(rotations: list[np.ndarray], dimension: int) -> np.ndarray:
+    """Compose hub rotations applied in list order: ``rotations[0]`` first.
+
+    In 3D the result is ``q_n ... q_2 q_1``. Each member has length 1 or a
+    common N; length-1 members broadcast.
+    """
+    _check_dimension(dimension)
+    if not rotations:
+        raise ShapeError("Expected at least one rotation to compose, got none", field="rotations")
+    lengths = {r.shape[0] for r in rotations} - {1}
+    if len(lengths) > 1:
+        raise ShapeError(
+            f"Expected every member to hold one rotation or the same number N, got lengths "
+            f"{[r.shape[0] for r in rotations]}",
+            field="rotations",
+        )
+    product = rotations[0]
+    multiply = quaternion_multiply if dimension == 3 else complex_multiply
+    for r in rotations[1:]:  # a loop over the members of the list, each a whole batch
+        product = multiply(r, product)
+    return product
+
+
+def inverse(rotation: np.ndarray, dimension: int) -> np.ndarray:
+    """Inverse rotations: the conjugate, in either dimension."""
+    return quaternion_conjugate(rotation) if _check_dimension(dimension) == 3 else complex_conjugate(rotation)
+
+
+def check_vectors(vectors, dimension: int, name: str = "vectors") -> tuple[np.ndarray, bool]:
+    """Validate vectors of the rotation's dimension: shape (d,) or (N, d), finite."""
+    return as_batch(vectors, (_check_dimension(dimension),), name)
+
+
+def apply(rotation: np.ndarray, vectors: np.ndarray, dimension: int) -> np.ndarray:
+    """Rotate vectors (N, d): one rotation with N vectors, N with N, or N with one."""
+    same_length("rotation", rotation, "vectors", vectors)
+    if _check_dimension(dimension) == 3:
+        return rotate_vectors(rotation, vectors)
+    return rotate_points(rotation, vectors)
+
+
+def distance(a: np.ndarray, b: np.ndarray, dimension: int) -> np.ndarray:
+    """Geodesic angle in [0, pi] between rotations ``a`` and ``b``, in radians."""
+    same_length("a", a, "b", b)
+    return quaternion_distance(a, b) if _check_dimension(dimension) == 3 else complex_distance(a, b)
+
+
+def mean(rotation: np.ndarray, dimension: int, weights=None) -> np.ndarray:
+    """Chordal L2 mean of a batch, optionally weighted (non-negative, not all zero). Shape (1, width)."""
+    w = None
+    if weights is not None:
+        w, _ = as_batch(weights, (), "weights")
+        if w.shape[0] != rotation.shape[0]:
+            raise ShapeError(
+                f"Expected one weight per rotation ({rotation.shape[0]}), got {w.shape[0]} weights", field="weights"
+            )
+        negative = w < 0
+        if negative.any():
+            i = first_index(negative)
+            raise InvalidRotationError(f"Expected non-negative weights, got {w[i]:g}", field="weights", index=i)
+        if not (w > 0).any():
+            raise InvalidRotationError("Expected at least one positive weight, got all zero", field="weights")
+    if _check_dimension(dimension) == 3:
+        return quaternion_mean(rotation, w)
+    return complex_mean(rotation, w)
+
+
+def random(count: int, dimension: int, seed: int | None = None) -> np.ndarray:
+    """``count`` uniformly distributed rotations from a seeded generator."""
+    if count < 1:
+        raise ShapeError(f"Expected a count of at least 1, got {count}", field="count")
+    return random_quaternions(count, seed) if _check_dimension(dimension) == 3 else random_complex(count, seed)
+
+
+def equal(a: np.ndarray, b: np.ndarray, dimension: int, *, atol: float = 1e-9) -> np.ndarray:
+    """True where ``a`` and ``b`` are the same rotation; in 3D up to the double cover (q ~ -q)."""
+    same_length("a", a, "b", b)
+    if _check_dimension(dimension) == 3:
+        return quaternions_equal(a, b, atol=atol)
+    return np.all(np.abs(a - b) <= atol, axis=1)
+
+
+def _unit_vectors(vectors: np.ndarray, name: str) -> np.ndarray:
+    norm = np.sqrt(np.einsum("ij,ij->i", vectors, vectors))
+    zero = norm == 0
+    if zero.any():
+        i = first_index(zero)
+        raise InvalidRotationError(f"Expected a non-zero `{name}` vector, got |{name}| = 0", field=name, index=i)
+    return vectors / norm[:, None]
+
+
+def _perpendicular(u: np.ndarray) -> np.ndarray:
+    """A unit vector perpendicular to each unit ``u`` (N, 3): ``u x e_k`` normalised,
+    with ``e_k`` the coordinate axis of the smallest ``|u_k|`` (the first, on ties)."""
+    basis = np.eye(3)[np.argmin(np.abs(u), axis=1)]
+    p = np.cross(u, basis)
+    return p / np.sqrt(np.einsum("ij,ij->i", p, p))[:, None]
+
+
+def from_two_vectors(source: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """The smallest rotation taking the direction of ``source`` onto that of ``target``.
+
+    Vectors (N, d) with d = 2 or 3, non-zero; either batch may have length 1.
+    3D: Melax's half-way construction (Game Programming Gems 1): with unit
+    ``u, v`` and ``h = u + v``, ``q`` is ``(u . h, u x h)`` normalised. ``h``
+    is formed before any product, so near-parallel and near-antiparallel pairs
+    keep full precision. Exactly antiparallel vectors give a turn of pi about
+    the axis ``u x e_k`` normalised, ``e_k`` being the coordinate axis along
+    which ``u`` is smallest. Returns hub rows (N, 4) or (N, 2).
+    """
+    same_length("source", source, "target", target)
+    if source.shape[1] != target.shape[1]:
+        raise DimensionError(
+            f"Expected `source` and `target` of one dimension, got {source.shape[1]} and {target.shape[1]}",
+            field="target",
+        )
+    u = _unit_vectors(source, "source")
+    v = _unit_vectors(target, "target")
+    if u.shape[1] == 2:
+        return complex_from_two_vectors(u, v)
+    u, v = np.broadcast_arrays(u, v)
+    h = u + v
+    q = np.empty((u.shape[0], 4))
+    q[:, 0] = np.einsum("ij,ij->i", u, h)
+    q[:, 1:] = np.cross(u, h)
+    norm = np.sqrt(np.einsum("ij,ij->i", q, q))
+    opposite = norm == 0
+    if opposite.any():
+        q[opposite, 0] = 0.0
+        q[opposite, 1:] = _perpendicular(u[opposite])
+        norm[opposite] = 1.0
+    return q / norm[:, None]

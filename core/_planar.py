@@ -1,0 +1,187 @@
+"""2D rotations, with the unit complex number as hub.
+
+Conventions
+-----------
+* A 2D rotation by ``theta`` (counter-clockwise, radians) is the unit complex
+  number ``(re, im) = (cos theta, sin theta)``, stored as rows of shape (N, 2).
+  It rotates the point ``p = x + iy`` as ``z p``; composition is the product.
+* ``angle_2d``: ``theta``; output wrapped to (-pi, pi].
+* ``spinor_2d``: the half-angle number ``(cos theta/2, sin theta/2)``, which
+  rotates as ``s p s*`` (the 2D shadow of ``q p q*``). ``s`` and ``-s`` are
+  the same rotation; output is canonical: ``re > 0``, or ``re == 0`` and
+  ``im > 0``.
+* ``matrix_2d``: ``[[c, -s], [s, c]]`` for column vectors (``v' = M v``), or
+  its transpose for row vectors (``v' = v M``).
+* In 3D a 2D rotation is the rotation by ``theta`` about +z.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._arrays import DEFAULT_TOLERANCE, as_batch, first_index, wrap_angle
+from ._errors import DimensionError, InvalidRotationError
+from ._matrix import check_convention, check_rotation_matrices
+from ._quaternion import normalize_rows
+
+
+def complex_from_angle(theta: np.ndarray) -> np.ndarray:
+    """Unit complex numbers (N, 2) of angles (N,) in radians."""
+    return np.stack([np.cos(theta), np.sin(theta)], axis=1)
+
+
+def angle_from_complex(z: np.ndarray) -> np.ndarray:
+    """Angles in (-pi, pi] of unit complex numbers (N, 2)."""
+    return wrap_angle(np.arctan2(z[:, 1], z[:, 0]))
+
+
+def complex_from_components(components, *, tolerance: float = DEFAULT_TOLERANCE, normalize: bool = False,
+                            name: str = "complex"):
+    """Validate ``(re, im)`` rows; return ``(unit complex (N, 2), defect (N,), single)``."""
+    z, single = as_batch(components, (2,), name)
+    unit, defect = normalize_rows(z, name=name, what="complex number", tolerance=tolerance, normalize=normalize)
+    return unit, defect, single
+
+
+def complex_from_spinor(s: np.ndarray) -> np.ndarray:
+    """Full-angle complex numbers of unit spinors (N, 2): ``z = s^2``."""
+    a, b = s[:, 0], s[:, 1]
+    return np.stack([a * a - b * b, 2 * a * b], axis=1)
+
+
+def spinor_from_complex(z: np.ndarray) -> np.ndarray:
+    """Canonical half-angle spinors of unit complex numbers (N, 2).
+
+    Uses the half-angle identities on whichever of ``1 + c`` and ``1 - c`` is
+    not small, so that a turn of exactly pi gives exactly ``(0, 1)``.
+    """
+    c, s = z[:, 0], z[:, 1]
+    near_zero = c >= 0
+    re = np.empty_like(c)
+    im = np.empty_like(c)
+    re_a = np.sqrt((1 + c[near_zero]) / 2)
+    re[near_zero] = re_a
+    im[near_zero] = s[near_zero] / (2 * re_a)
+    far = ~near_zero
+    im_b = np.sqrt((1 - c[far]) / 2)
+    s_far = s[far]
+    # theta/2 lies in (-pi/2, pi/2], so re >= 0 and the sign of im is that of s (+ at s == 0)
+    im[far] = np.where(s_far < 0, -im_b, im_b)
+    re[far] = np.abs(s_far) / (2 * im_b)
+    return np.stack([re, im], axis=1)
+
+
+def complex_from_matrix_2d(matrix, *, convention: str = "column_vectors", tolerance: float = DEFAULT_TOLERANCE,
+                           normalize: bool = False, name: str = "matrix"):
+    """Unit complex numbers of 2x2 rotation matrices.
+
+    ``(m00 + m11, m10 - m01) / 2`` normalised is exactly the polar projection
+    of a 2x2 matrix with positive determinant, so within tolerance (and with
+    ``normalize``) the nearest rotation is taken.
+
+    Returns ``(complex (N, 2), defect (N,), single)``.
+    """
+    m, single = as_batch(matrix, (2, 2), name)
+    if check_convention(convention) == "row_vectors":
+        m = m.transpose(0, 2, 1)
+    m, defect = check_rotation_matrices(m, name=name, tolerance=tolerance, normalize=normalize)
+    z = np.stack([m[:, 0, 0] + m[:, 1, 1], m[:, 1, 0] - m[:, 0, 1]], axis=1)
+    z /= np.sqrt(np.einsum("ij,ij->i", z, z))[:, None]
+    return z, defect, single
+
+
+def matrix_2d_from_complex(z: np.ndarray, *, convention: str = "column_vectors") -> np.ndarray:
+    """2x2 rotation matrices (N, 2, 2) of unit complex numbers (N, 2)."""
+    c, s = z[:, 0], z[:, 1]
+    m = np.empty((z.shape[0], 2, 2))
+    m[:, 0, 0] = c
+    m[:, 1, 1] = c
+    m[:, 1, 0] = s
+    m[:, 0, 1] = -s
+    return m.transpose(0, 2, 1) if check_convention(convention) == "row_vectors" else m
+
+
+def complex_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Product ``a b`` of complex rows (N, 2) or (1, 2): rotation by both angles."""
+    return np.stack([a[:, 0] * b[:, 0] - a[:, 1] * b[:, 1], a[:, 0] * b[:, 1] + a[:, 1] * b[:, 0]], axis=1)
+
+
+def complex_conjugate(z: np.ndarray) -> np.ndarray:
+    """Conjugate ``(re, -im)``: the inverse rotation."""
+    return z * np.array([1.0, -1.0])
+
+
+def rotate_points(z: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Rotate 2D points (N, 2) by unit complex numbers (N, 2); either may have length 1."""
+    return complex_multiply(z, points)
+
+
+def complex_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Angle in [0, pi] between 2D rotations ``a`` and ``b``."""
+    d = complex_multiply(complex_conjugate(a), b)
+    return np.abs(np.arctan2(d[:, 1], d[:, 0]))
+
+
+def complex_mean(z: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
+    """Chordal L2 mean of 2D rotations: the normalised (weighted) sum of ``z``.
+
+    The Frobenius-nearest rotation to the mean matrix is the normalised mean of
+    the complex numbers. Undefined when the sum is zero (rotations spread
+    evenly round the circle), which is refused. Returns shape (1, 2).
+    """
+    total = (z if weights is None else z * weights[:, None]).sum(axis=0)
+    norm = np.hypot(total[0], total[1])
+    if norm <= 1e-12 * (z.shape[0] if weights is None else np.abs(weights).sum()):
+        raise InvalidRotationError(
+            f"Expected rotations whose mean is defined, got a resultant of length {norm:.3g} (they cancel out)",
+            field="rotation",
+        )
+    return (total / norm)[None, :]
+
+
+def random_complex(count: int, seed: int | None) -> np.ndarray:
+    """``count`` uniformly distributed 2D rotations from a seeded PCG64 generator."""
+    return complex_from_angle(np.random.default_rng(seed).uniform(-np.pi, np.pi, count))
+
+
+def complex_from_two_vectors(source: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """The 2D rotation taking the direction of ``source`` onto that of ``target`` (both (N, 2), non-zero)."""
+    dot = np.einsum("ij,ij->i", source, target)
+    cross = source[:, 0] * target[:, 1] - source[:, 1] * target[:, 0]
+    z = np.stack([dot, cross], axis=1)
+    return z / np.sqrt(np.einsum("ij,ij->i", z, z))[:, None]
+
+
+def quaternion_from_complex(z: np.ndarray) -> np.ndarray:
+    """Embed 2D rotations as 3D rotations about +z: ``(cos t/2, 0, 0, sin t/2)``."""
+    s = spinor_from_complex(z)
+    q = np.zeros((z.shape[0], 4))
+    q[:, 0] = s[:, 0]
+    q[:, 3] = s[:, 1]
+    return q
+
+
+def tilt_of_quaternion(q: np.ndarray) -> np.ndarray:
+    """Angle in [0, pi] between ``R z`` and ``z``: how far a rotation is from one about z."""
+    return 2 * np.arctan2(np.hypot(q[:, 1], q[:, 2]), np.hypot(q[:, 0], q[:, 3]))
+
+
+def complex_from_quaternion(q: np.ndarray, *, tolerance: float = DEFAULT_TOLERANCE) -> np.ndarray:
+    """2D rotations of 3D rotations about z; refuses a tilt above ``tolerance`` rad.
+
+    The in-plane angle is that of ``(w, z)``; a tilt within tolerance is dropped.
+    """
+    tilt = tilt_of_quaternion(q)
+    bad = tilt > tolerance
+    if bad.any():
+        i = first_index(bad)
+        raise DimensionError(
+            f"Expected a rotation about the z axis to convert to 2D (tilt <= {tolerance:g} rad), "
+            f"got tilt = {tilt[i]:.6g} rad",
+            field="rotation",
+            index=i,
+        )
+    w, z = q[:, 0], q[:, 3]
+    n2 = w * w + z * z
+    out = np.stack([(w * w - z * z) / n2, 2 * w * z / n2], axis=1)
+    return out / np.sqrt(np.einsum("ij,ij->i", out, out))[:, None]
