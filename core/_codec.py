@@ -89,6 +89,8 @@ class Format:
     conventions: dict[str, Convention]
     output_ranges: dict[str, str]
     description: str
+    #: Whether values can be off a rotation, and so be refused, or projected with ``normalize``.
+    normalizable: bool
     decode: Callable[..., tuple[np.ndarray, bool, np.ndarray | None, np.ndarray | None]] = field(repr=False)
     encode: Callable[..., tuple[dict[str, np.ndarray], np.ndarray | None]] = field(repr=False)
 
@@ -239,39 +241,39 @@ FORMATS: dict[str, Format] = {
     for f in [
         Format("angle_2d", 2, {"angle": "number, or (N,) numbers"}, {"unit": _UNIT},
                {"angle": "(-180, 180] deg / (-pi, pi] rad"},
-               "A counter-clockwise angle in the plane.", _decode_angle_2d, _encode_angle_2d),
+               "A counter-clockwise angle in the plane.", False, _decode_angle_2d, _encode_angle_2d),
         Format("complex_2d", 2, {"complex": "(2,) or (N, 2): [re, im] = [cos t, sin t]"}, {},
                {"complex": "unit norm"},
-               "A unit complex number; multiplication composes and rotates.", _decode_complex_2d, _encode_complex_2d),
+               "A unit complex number; multiplication composes and rotates.", True, _decode_complex_2d, _encode_complex_2d),
         Format("spinor_2d", 2, {"spinor": "(2,) or (N, 2): [cos t/2, sin t/2]"}, {},
                {"spinor": "unit norm; re > 0, or re = 0 and im > 0"},
                "The half-angle complex number s, rotating p as s p s*; s and -s are the same rotation.",
-               _decode_spinor_2d, _encode_spinor_2d),
+               True, _decode_spinor_2d, _encode_spinor_2d),
         Format("matrix_2d", 2, {"matrix": "(2, 2) or (N, 2, 2)"}, {"convention": _MATRIX_CONVENTION},
                {"matrix": "orthogonal, det = +1"},
-               "A 2x2 rotation matrix [[c, -s], [s, c]] for column vectors.", _decode_matrix_2d, _encode_matrix_2d),
+               "A 2x2 rotation matrix [[c, -s], [s, c]] for column vectors.", True, _decode_matrix_2d, _encode_matrix_2d),
         Format("quaternion", 3, {"quaternion": "(4,) or (N, 4), components in `order`"},
                {"order": Convention(QUATERNION_ORDERS, "wxyz", "Component order: scalar first or scalar last.")},
                {"quaternion": "unit norm; w > 0, or w = 0 and the first non-zero of x, y, z positive"},
                "A unit Hamilton quaternion (cos t/2, sin t/2 r); q and -q are the same rotation.",
-               _decode_quaternion, _encode_quaternion),
+               True, _decode_quaternion, _encode_quaternion),
         Format("matrix", 3, {"matrix": "(3, 3) or (N, 3, 3)"}, {"convention": _MATRIX_CONVENTION},
                {"matrix": "orthogonal, det = +1"},
-               "A 3x3 rotation matrix.", _decode_matrix, _encode_matrix),
+               "A 3x3 rotation matrix.", True, _decode_matrix, _encode_matrix),
         Format("euler", 3, {"angles": "(3,) or (N, 3); angles[i] is about sequence[i]"}, _EULER_CONVENTIONS,
                {"angles[0]": "(-180, 180] deg / (-pi, pi] rad", "angles[2]": "(-180, 180] deg / (-pi, pi] rad",
                 "angles[1]": "[-90, 90] deg for Tait-Bryan sequences, [0, 180] deg for proper Euler ones"},
                "Three turns about coordinate axes, all 12 sequences, intrinsic or extrinsic. At gimbal lock the "
-               "third angle is set to 0.", _decode_euler, _encode_euler),
+               "third angle is set to 0.", False, _decode_euler, _encode_euler),
         Format("axis_angle", 3, {"axis": "(3,) or (N, 3), unit", "angle": "number, or (N,) numbers"},
                {"unit": _UNIT}, {"angle": "[0, 180] deg / [0, pi] rad", "axis": "unit; +x for the identity"},
-               "A unit axis and a right-handed angle about it.", _decode_axis_angle, _encode_axis_angle),
+               "A unit axis and a right-handed angle about it.", True, _decode_axis_angle, _encode_axis_angle),
         Format("rotation_vector", 3, {"rotation_vector": "(3,) or (N, 3): axis times angle"}, {"unit": _UNIT},
                {"rotation_vector": "norm <= 180 deg / pi rad"},
-               "The axis scaled by the angle.", _decode_rotation_vector, _encode_rotation_vector),
+               "The axis scaled by the angle.", False, _decode_rotation_vector, _encode_rotation_vector),
         Format("mrp", 3, {"mrp": "(3,) or (N, 3): axis times tan(angle/4)"}, {},
                {"mrp": "norm <= 1"},
-               "Modified Rodrigues parameters.", _decode_mrp, _encode_mrp),
+               "Modified Rodrigues parameters.", False, _decode_mrp, _encode_mrp),
     ]
 }
 

@@ -1,5 +1,206 @@
-"""The v1 rotation endpoints (placeholder until the routes land)."""
+"""The v1 rotation endpoints. Each is model -> array -> core -> JSON, with no math here.
 
-from fastapi import APIRouter
+Small requests run on the event loop: the thread-pool hop costs more than
+microseconds of numpy. Batches above ``INLINE_LIMIT`` rotations run in the
+thread pool so they do not stall other requests.
+"""
 
-router = APIRouter(prefix="/v1")
+from __future__ import annotations
+
+from typing import Annotated, Any, Callable, TypeVar
+
+from fastapi import APIRouter, Depends
+from starlette.concurrency import run_in_threadpool
+
+import core
+from service import rotations as glue
+from service.fastjson import OrjsonResponse, OrjsonRoute
+from service.models import (ApplyRequest, ApplyResponse, ComposeRequest, ConvertRequest, DistanceRequest,
+                            DistanceResponse, FormatsResponse, FromVectorsRequest, InverseRequest, MeanRequest,
+                            RotationResponse)
+from service.settings import Settings, get_settings
+
+#: Rotations above which a request's core work leaves the event loop.
+INLINE_LIMIT = 2048
+
+_PROBLEMS = {
+    413: {"description": "A batch above MAX_BATCH, or a body above MAX_BODY_BYTES.",
+          "content": {"application/problem+json": {}}},
+    422: {"description": "An invalid rotation or field; `errors` names each offending field.",
+          "content": {"application/problem+json": {}}},
+}
+
+router = APIRouter(prefix="/v1", route_class=OrjsonRoute, responses=_PROBLEMS)
+
+SettingsDep = Annotated[Settings, Depends(get_settings)]
+T = TypeVar("T")
+
+
+async def _run(size: int, work: Callable[[], T]) -> T:
+    return await run_in_threadpool(work) if size > INLINE_LIMIT else work()
+
+
+def _respond(body: dict[str, Any]) -> OrjsonResponse:
+    return OrjsonResponse(body)
+
+
+@router.post("/convert", response_model=RotationResponse, tags=["rotations"], name="convert",
+             summary="Convert rotations to another format or convention")
+async def convert(request: ConvertRequest, settings: SettingsDep) -> OrjsonResponse:
+    """Convert one rotation or a batch to the `to` format and conventions.
+
+    2D rotations embed in 3D as turns about +z; a 3D rotation converts to 2D only when it is about z (its tilt
+    is within the tolerance).
+    """
+    def work() -> dict[str, Any]:
+        decoded = glue.decode(request.rotation, ["body", "rotation"], settings)
+        encoded = glue.encode(decoded.hub, decoded.dimension, glue.spec_of(request.to), single=decoded.single,
+                              loc=["body", "rotation"], settings=settings)
+        return glue.rotation_response(encoded, decoded.single, glue.input_warnings(decoded, request.rotation.format, settings))
+
+    return _respond(await _run(request.rotation.count(), work))
+
+
+@router.post("/compose", response_model=RotationResponse, tags=["rotations"], name="compose",
+             summary="Compose rotations, the first applied first")
+async def compose(request: ComposeRequest, settings: SettingsDep) -> OrjsonResponse:
+    """Compose `rotations` in list order: `rotations[0]` is applied first (in 3D the result is q_n ... q_1).
+
+    Members hold one rotation or a batch of one common N; single members broadcast. All must have one
+    dimension. `to` defaults to the first rotation's format and conventions.
+    """
+    def work() -> dict[str, Any]:
+        decoded = [glue.decode(r, ["body", "rotations", i], settings) for i, r in enumerate(request.rotations)]
+        dimensions = {d.dimension for d in decoded}
+        if len(dimensions) > 1:
+            first_other = next(i for i, d in enumerate(decoded) if d.dimension != decoded[0].dimension)
+            message = (f"Expected every rotation to have dimension {decoded[0].dimension}, got dimension "
+                       f"{decoded[first_other].dimension} at rotations[{first_other}]")
+            raise glue.invalid(["body", "rotations", first_other], message)
+        dimension = decoded[0].dimension
+        with glue.core_errors(["body", "rotations"]):
+            hub = core.compose([d.hub for d in decoded], dimension)
+        single = all(d.single for d in decoded)
+        spec = glue.spec_of(request.to or request.rotations[0])
+        encoded = glue.encode(hub, dimension, spec, single=single, loc=["body", "rotations"], settings=settings)
+        warnings = [w for i, (d, r) in enumerate(zip(decoded, request.rotations)) for w in glue.input_warnings(d, r.format, settings, f"rotations[{i}]")]
+        return glue.rotation_response(encoded, single, warnings)
+
+    return _respond(await _run(sum(r.count() for r in request.rotations), work))
+
+
+@router.post("/inverse", response_model=RotationResponse, tags=["rotations"], name="inverse",
+             summary="Invert rotations")
+async def inverse(request: InverseRequest, settings: SettingsDep) -> OrjsonResponse:
+    """The inverse of each rotation. `to` defaults to the rotation's format and conventions."""
+    def work() -> dict[str, Any]:
+        decoded = glue.decode(request.rotation, ["body", "rotation"], settings)
+        hub = core.inverse(decoded.hub, decoded.dimension)
+        encoded = glue.encode(hub, decoded.dimension, glue.spec_of(request.to or request.rotation),
+                              single=decoded.single, loc=["body", "rotation"], settings=settings)
+        return glue.rotation_response(encoded, decoded.single, glue.input_warnings(decoded, request.rotation.format, settings))
+
+    return _respond(await _run(request.rotation.count(), work))
+
+
+@router.post("/apply", response_model=ApplyResponse, tags=["rotations"], name="apply",
+             summary="Rotate vectors")
+async def apply(request: ApplyRequest, settings: SettingsDep) -> OrjsonResponse:
+    """Rotate `vectors` by `rotation` (active rotation, v' = R v): one rotation with N vectors, N with N, or N
+    with one. Vectors are [x, y] for 2D rotations and [x, y, z] for 3D ones.
+    """
+    def work() -> dict[str, Any]:
+        decoded = glue.decode(request.rotation, ["body", "rotation"], settings)
+        points, single_vector = glue.vectors(request.vectors, decoded.dimension, ["body", "vectors"], settings)
+        with glue.core_errors(["body", "vectors"]):
+            rotated = core.apply(decoded.hub, points, decoded.dimension)
+        return {"vectors": rotated[0] if single_vector and decoded.single else rotated}
+
+    return _respond(await _run(request.rotation.count() + len(request.vectors), work))
+
+
+@router.post("/distance", response_model=DistanceResponse, tags=["rotations"], name="distance",
+             summary="Angle between rotations")
+async def distance(request: DistanceRequest, settings: SettingsDep) -> OrjsonResponse:
+    """The geodesic angle between `a` and `b`, in [0, pi] rad or [0, 180] deg. Batches pair up one to one; a
+    single rotation broadcasts. Both must have one dimension.
+    """
+    def work() -> dict[str, Any]:
+        a = glue.decode(request.a, ["body", "a"], settings)
+        b = glue.decode(request.b, ["body", "b"], settings)
+        if a.dimension != b.dimension:
+            message = f"Expected `b` to have the dimension of `a` ({a.dimension}), got {b.dimension}"
+            raise glue.invalid(["body", "b"], message)
+        with glue.core_errors(["body", "b"]):
+            angle = core.from_radians(core.distance(a.hub, b.hub, a.dimension), request.unit)
+        return {"angle": float(angle[0]) if a.single and b.single else angle, "unit": request.unit}
+
+    return _respond(await _run(request.a.count() + request.b.count(), work))
+
+
+@router.post("/from-vectors", response_model=RotationResponse, tags=["rotations"], name="from_vectors",
+             summary="The smallest rotation taking one direction onto another")
+async def from_vectors(request: FromVectorsRequest, settings: SettingsDep) -> OrjsonResponse:
+    """The smallest rotation taking the direction of `source` onto that of `target` (Melax's method). Exactly
+    opposite vectors give a half turn about `source x e_k` normalised, `e_k` the coordinate axis along which
+    `source` is smallest. 2D vectors give a 2D rotation. `to` defaults to a wxyz quaternion (3D) or a complex
+    number (2D). Batches of N pairs work too; a single vector broadcasts.
+    """
+    def work() -> dict[str, Any]:
+        dimension = len(request.source[0]) if isinstance(request.source[0], list) else len(request.source)
+        source, single_source = glue.vectors(request.source, dimension, ["body", "source"], settings)
+        target_dimension = len(request.target[0]) if isinstance(request.target[0], list) else len(request.target)
+        target, single_target = glue.vectors(request.target, target_dimension, ["body", "target"], settings)
+        with glue.core_errors(["body"]):
+            hub = core.from_two_vectors(source, target)
+        single = single_source and single_target
+        spec = glue.spec_of(request.to) if request.to else ("quaternion" if dimension == 3 else "complex_2d", {})
+        encoded = glue.encode(hub, dimension, spec, single=single, loc=["body", "to"], settings=settings)
+        return glue.rotation_response(encoded, single, [])
+
+    return _respond(await _run(len(request.source) + len(request.target), work))
+
+
+@router.post("/mean", response_model=RotationResponse, tags=["rotations"], name="mean",
+             summary="The mean rotation of a batch")
+async def mean(request: MeanRequest, settings: SettingsDep) -> OrjsonResponse:
+    """The chordal L2 mean of the rotations, optionally weighted: the rotation nearest (in the Frobenius norm of
+    matrices) to the weighted mean of their matrices, as scipy's `Rotation.mean`. Never a mean of Euler angles.
+    `to` defaults to the rotation's format and conventions.
+    """
+    def work() -> dict[str, Any]:
+        decoded = glue.decode(request.rotation, ["body", "rotation"], settings)
+        with glue.core_errors(["body"]):
+            hub = core.mean(decoded.hub, decoded.dimension, request.weights)
+        encoded = glue.encode(hub, decoded.dimension, glue.spec_of(request.to or request.rotation), single=True,
+                              loc=["body", "rotation"], settings=settings)
+        return glue.rotation_response(encoded, True, glue.input_warnings(decoded, request.rotation.format, settings))
+
+    return _respond(await _run(request.rotation.count(), work))
+
+
+@router.get("/formats", response_model=FormatsResponse, tags=["catalogue"], name="formats",
+            summary="The catalogue of formats, conventions and interpolation methods")
+async def formats() -> OrjsonResponse:
+    """Every format with its dimension, value fields, conventions (values and default; null when required),
+    output ranges, and the interpolation methods."""
+    return _respond(_CATALOGUE)
+
+
+def _catalogue() -> dict[str, Any]:
+    try:
+        from core import INTERPOLATION_METHODS as methods
+    except ImportError:
+        methods = ()
+    return {
+        "formats": [{
+            "name": f.name, "dimension": f.dimension, "description": f.description, "fields": f.fields,
+            "conventions": {name: {"values": list(c.values), "default": c.default, "description": c.description}
+                            for name, c in f.conventions.items()},
+            "output_ranges": f.output_ranges, "normalizable": f.normalizable,
+        } for f in core.FORMATS.values()],
+        "interpolation_methods": list(methods),
+    }
+
+
+_CATALOGUE = _catalogue()

@@ -1,0 +1,398 @@
+"""Pydantic models of the v1 API: one rotation object per format, targets, requests and responses.
+
+A rotation object is a discriminated union on ``format``. Each holds one
+rotation or a batch: a value field holds the bare shape (a quaternion is 4
+numbers) or a list of them (``[[w, x, y, z], ...]``). Conventions are fields,
+never letter case or field names, and every response states them all, so a
+rotation in a response is valid in a request. A target (``to``) is the same
+object without its values.
+
+Validation here is of shape, type and finiteness (strict numbers: no strings
+or booleans, no NaN or infinity); the core checks the mathematics.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, ClassVar, Literal, Union
+
+from annotated_types import Len
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, Tag
+
+from core import FORMATS, SEQUENCES
+
+Finite = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+Unit = Annotated[Literal["rad", "deg"], Field(description="Unit of every angle of this object.")]
+MatrixConvention = Annotated[
+    Literal["column_vectors", "row_vectors"],
+    Field(description="column_vectors: v' = M v. row_vectors: v' = v M, the transpose (as in the source talk)."),
+]
+SequenceName = Literal[tuple(s.upper() for s in SEQUENCES)]  # type: ignore[valid-type]
+Frame = Annotated[
+    Literal["intrinsic", "extrinsic"],
+    Field(description="intrinsic: turns about the rotating body's axes. extrinsic: about the fixed world axes."),
+]
+
+
+def _depth(value: Any) -> int:
+    depth = 0
+    while isinstance(value, list) and value:
+        depth += 1
+        value = value[0]
+    return depth + (1 if isinstance(value, list) else 0)
+
+
+def one_or_batch(single: Any, rank: int, description: str) -> Any:
+    """A value of one rotation (nesting ``rank``) or a non-empty batch of them.
+
+    The branch is chosen by nesting depth, so an error names one shape only.
+    """
+    batch = Annotated[list[single], Len(1, None)]
+    return Annotated[
+        Union[Annotated[single, Tag("single")], Annotated[batch, Tag("batch")]],
+        Discriminator(lambda v: "batch" if _depth(v) > rank else "single"),
+        Field(description=description),
+    ]
+
+
+def vector(n: int) -> Any:
+    return Annotated[list[Finite], Len(n, n)]
+
+
+def square(n: int) -> Any:
+    return Annotated[list[vector(n)], Len(n, n)]
+
+
+AngleValue = one_or_batch(Finite, 0, "One angle, or a list of angles (a batch).")
+Complex = one_or_batch(vector(2), 1, "[re, im], or a list of them.")
+Quaternion4 = one_or_batch(vector(4), 1, "Four components in `order`, or a list of them.")
+Vector3 = one_or_batch(vector(3), 1, "[x, y, z], or a list of them.")
+Matrix2 = one_or_batch(square(2), 2, "A 2x2 matrix as a list of rows, or a list of them.")
+Matrix3 = one_or_batch(square(3), 2, "A 3x3 matrix as a list of rows, or a list of them.")
+Vectors = Annotated[
+    Union[
+        Annotated[vector(2), Tag("2d")], Annotated[vector(3), Tag("3d")],
+        Annotated[Annotated[list[vector(2)], Len(1, None)], Tag("2d_batch")],
+        Annotated[Annotated[list[vector(3)], Len(1, None)], Tag("3d_batch")],
+    ],
+    Discriminator(
+        lambda v: ("2d" if len(v) == 2 else "3d") if _depth(v) <= 1 else
+        ("2d_batch" if isinstance(v[0], list) and len(v[0]) == 2 else "3d_batch")
+        if isinstance(v, list) else "3d"
+    ),
+    Field(description="[x, y] or [x, y, z], or a list of them (a batch)."),
+]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+# Targets: a format and its conventions, without values. Each rotation model
+# below extends its target with the value fields.
+
+class _Target(_Model):
+    def conventions(self) -> dict[str, str]:
+        return self.model_dump(exclude={"format", "normalize", *FORMATS[self.format].fields})
+
+
+class Angle2DTarget(_Target):
+    format: Literal["angle_2d"]
+    unit: Unit = "rad"
+
+
+class Complex2DTarget(_Target):
+    format: Literal["complex_2d"]
+
+
+class Spinor2DTarget(_Target):
+    format: Literal["spinor_2d"]
+
+
+class Matrix2DTarget(_Target):
+    format: Literal["matrix_2d"]
+    convention: MatrixConvention = "column_vectors"
+
+
+class QuaternionTarget(_Target):
+    format: Literal["quaternion"]
+    order: Annotated[
+        Literal["wxyz", "xyzw"], Field(description="Component order: wxyz (scalar first) or xyzw (scalar last).")
+    ] = "wxyz"
+
+
+class MatrixTarget(_Target):
+    format: Literal["matrix"]
+    convention: MatrixConvention = "column_vectors"
+
+
+class EulerTarget(_Target):
+    format: Literal["euler"]
+    sequence: Annotated[
+        SequenceName,
+        BeforeValidator(lambda v: v.upper() if isinstance(v, str) else v),
+        Field(description="The three axes in order, any case (case carries no meaning); angles[i] is about "
+                          "sequence[i]. Tait-Bryan: XYZ XZY YXZ YZX ZXY ZYX. Proper Euler: XYX XZX YXY YZY ZXZ ZYZ."),
+    ]
+    frame: Frame
+    unit: Unit = "rad"
+
+
+class AxisAngleTarget(_Target):
+    format: Literal["axis_angle"]
+    unit: Unit = "rad"
+
+
+class RotationVectorTarget(_Target):
+    format: Literal["rotation_vector"]
+    unit: Unit = "rad"
+
+
+class MrpTarget(_Target):
+    format: Literal["mrp"]
+
+
+_NORMALIZE = Field(
+    False,
+    description="Project values beyond the tolerance onto a rotation instead of refusing them (the measured defect "
+                "comes back as a `normalized` warning). No effect for formats whose every value is a rotation.",
+)
+
+
+class _Rotation(_Model):
+    normalize: bool = _NORMALIZE
+
+    #: Nesting depth of one rotation's first value field (0 for a number, 1 for a vector, 2 for a matrix).
+    rank: ClassVar[int] = 1
+
+    def values(self) -> dict[str, Any]:
+        return {name: getattr(self, name) for name in FORMATS[self.format].fields}
+
+    def is_batch(self) -> bool:
+        return _depth(getattr(self, next(iter(FORMATS[self.format].fields)))) > self.rank
+
+    def count(self) -> int:
+        """Number of rotations held."""
+        return len(getattr(self, next(iter(FORMATS[self.format].fields)))) if self.is_batch() else 1
+
+
+class Angle2D(Angle2DTarget, _Rotation):
+    """A 2D rotation by a counter-clockwise angle; output in (-180, 180] deg or (-pi, pi] rad."""
+
+    angle: AngleValue
+    rank: ClassVar[int] = 0
+    model_config = ConfigDict(json_schema_extra={"examples": [{"format": "angle_2d", "angle": 30, "unit": "deg"}]})
+
+
+class Complex2D(Complex2DTarget, _Rotation):
+    """A 2D rotation as the unit complex number [cos t, sin t]."""
+
+    complex: Complex
+    model_config = ConfigDict(json_schema_extra={"examples": [{"format": "complex_2d", "complex": [0.8660254037844387, 0.5]}]})
+
+
+class Spinor2D(Spinor2DTarget, _Rotation):
+    """A 2D rotation as the half-angle complex number [cos t/2, sin t/2], rotating p as s p s*.
+
+    s and -s are the same rotation; output has re > 0, or re = 0 and im > 0.
+    """
+
+    spinor: Complex
+    model_config = ConfigDict(json_schema_extra={"examples": [{"format": "spinor_2d", "spinor": [0.9659258262890683, 0.25881904510252074]}]})
+
+
+class Matrix2D(Matrix2DTarget, _Rotation):
+    """A 2x2 rotation matrix, a list of rows: [[c, -s], [s, c]] for column vectors."""
+
+    matrix: Matrix2
+    rank: ClassVar[int] = 2
+    model_config = ConfigDict(json_schema_extra={"examples": [
+        {"format": "matrix_2d", "matrix": [[0.8660254037844387, -0.5], [0.5, 0.8660254037844387]],
+         "convention": "column_vectors"}]})
+
+
+class Quaternion(QuaternionTarget, _Rotation):
+    """A unit Hamilton quaternion (cos t/2, sin t/2 axis) in `order`.
+
+    q and -q are the same rotation; output has w > 0, or w = 0 and the first non-zero of x, y, z positive.
+    """
+
+    quaternion: Quaternion4
+    model_config = ConfigDict(json_schema_extra={"examples": [
+        {"format": "quaternion", "quaternion": [0.7071067811865476, 0, 0, 0.7071067811865476], "order": "wxyz"}]})
+
+
+class Matrix(MatrixTarget, _Rotation):
+    """A 3x3 rotation matrix as a list of rows (orthogonal, det = +1)."""
+
+    matrix: Matrix3
+    rank: ClassVar[int] = 2
+    model_config = ConfigDict(json_schema_extra={"examples": [
+        {"format": "matrix", "matrix": [[0, -1, 0], [1, 0, 0], [0, 0, 1]], "convention": "column_vectors"}]})
+
+
+class Euler(EulerTarget, _Rotation):
+    """Euler angles: angles[i] is about sequence[i], applied first to last.
+
+    Output: angles[0] and angles[2] in (-180, 180]; angles[1] in [-90, 90] (Tait-Bryan) or [0, 180]
+    (proper Euler). At gimbal lock angles[2] is set to 0 and a `gimbal_lock` warning says so.
+    """
+
+    angles: one_or_batch(vector(3), 1, "[a0, a1, a2], or a list of them: angles[i] is about sequence[i].")
+    model_config = ConfigDict(json_schema_extra={"examples": [
+        {"format": "euler", "angles": [90, 0, 0], "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"}]})
+
+
+class AxisAngle(AxisAngleTarget, _Rotation):
+    """A unit axis and a right-handed angle about it; output angle in [0, pi], axis +x for the identity."""
+
+    axis: Vector3
+    angle: AngleValue
+    model_config = ConfigDict(json_schema_extra={"examples": [
+        {"format": "axis_angle", "axis": [0, 0, 1], "angle": 90, "unit": "deg"}]})
+
+
+class RotationVector(RotationVectorTarget, _Rotation):
+    """The unit axis times the angle; output norm <= pi rad (180 deg)."""
+
+    rotation_vector: Vector3
+    model_config = ConfigDict(json_schema_extra={"examples": [
+        {"format": "rotation_vector", "rotation_vector": [0, 0, 1.5707963267948966], "unit": "rad"}]})
+
+
+class Mrp(MrpTarget, _Rotation):
+    """Modified Rodrigues parameters, axis times tan(angle/4); output norm <= 1."""
+
+    mrp: Vector3
+    model_config = ConfigDict(json_schema_extra={"examples": [{"format": "mrp", "mrp": [0, 0, 0.41421356237309503]}]})
+
+
+Rotation = Annotated[
+    Union[Angle2D, Complex2D, Spinor2D, Matrix2D, Quaternion, Matrix, Euler, AxisAngle, RotationVector, Mrp],
+    Field(discriminator="format"),
+]
+Target = Annotated[
+    Union[Angle2DTarget, Complex2DTarget, Spinor2DTarget, Matrix2DTarget, QuaternionTarget, MatrixTarget,
+          EulerTarget, AxisAngleTarget, RotationVectorTarget, MrpTarget],
+    Field(discriminator="format"),
+]
+
+
+# Requests
+
+_TO = Field(None, description="Target format and conventions; defaults as stated on each endpoint.")
+
+
+class ConvertRequest(_Model):
+    rotation: Rotation
+    to: Target = Field(description="Target format and conventions.")
+    model_config = ConfigDict(json_schema_extra={"examples": [{
+        "rotation": {"format": "quaternion", "quaternion": [0.7071067811865476, 0, 0, 0.7071067811865476]},
+        "to": {"format": "euler", "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"},
+    }]})
+
+
+class ComposeRequest(_Model):
+    rotations: Annotated[list[Rotation], Len(1, None)] = Field(
+        description="Applied in list order: rotations[0] first. Each holds one rotation or a batch of one common N; "
+                    "single ones broadcast. All of one dimension.")
+    to: Target | None = Field(None, description="Defaults to the first rotation's format and conventions.")
+    model_config = ConfigDict(json_schema_extra={"examples": [{
+        "rotations": [{"format": "axis_angle", "axis": [0, 0, 1], "angle": 90, "unit": "deg"},
+                      {"format": "axis_angle", "axis": [1, 0, 0], "angle": 90, "unit": "deg"}],
+        "to": {"format": "quaternion", "order": "wxyz"},
+    }]})
+
+
+class InverseRequest(_Model):
+    rotation: Rotation
+    to: Target | None = Field(None, description="Defaults to the rotation's format and conventions.")
+    model_config = ConfigDict(json_schema_extra={"examples": [{
+        "rotation": {"format": "euler", "angles": [30, 20, 10], "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"},
+    }]})
+
+
+class ApplyRequest(_Model):
+    rotation: Rotation
+    vectors: Vectors
+    model_config = ConfigDict(json_schema_extra={"examples": [{
+        "rotation": {"format": "axis_angle", "axis": [0, 0, 1], "angle": 90, "unit": "deg"},
+        "vectors": [[1, 0, 0], [0, 1, 0]],
+    }]})
+
+
+class DistanceRequest(_Model):
+    a: Rotation
+    b: Rotation
+    unit: Unit = "rad"
+    model_config = ConfigDict(json_schema_extra={"examples": [{
+        "a": {"format": "quaternion", "quaternion": [1, 0, 0, 0]},
+        "b": {"format": "axis_angle", "axis": [0, 1, 0], "angle": 45, "unit": "deg"},
+        "unit": "deg",
+    }]})
+
+
+class FromVectorsRequest(_Model):
+    source: Vectors = Field(description="Direction(s) to rotate from; non-zero.")
+    target: Vectors = Field(description="Direction(s) to rotate onto; non-zero, same dimension as source.")
+    to: Target | None = Field(None, description="Defaults to a wxyz quaternion (a 2D complex number for 2D vectors).")
+    model_config = ConfigDict(json_schema_extra={"examples": [{
+        "source": [1, 0, 0], "target": [0, 1, 0], "to": {"format": "axis_angle", "unit": "deg"},
+    }]})
+
+
+class MeanRequest(_Model):
+    rotation: Rotation = Field(description="The rotations to average, usually a batch.")
+    weights: Annotated[list[Finite], Len(1, None)] | None = Field(
+        None, description="One non-negative weight per rotation; equal weights by default.")
+    to: Target | None = Field(None, description="Defaults to the rotation's format and conventions.")
+    model_config = ConfigDict(json_schema_extra={"examples": [{
+        "rotation": {"format": "euler", "angles": [[10, 0, 0], [20, 0, 0], [30, 5, 0]], "sequence": "ZYX",
+                     "frame": "intrinsic", "unit": "deg"},
+        "weights": [1, 1, 2],
+    }]})
+
+
+# Responses
+
+class Warning(_Model):
+    code: Literal["gimbal_lock", "normalized", "angle_looks_like_degrees", "more_warnings"] = Field(
+        description="gimbal_lock: an Euler output lost a degree of freedom and angles[2] was set to 0. normalized: "
+                    "the input was projected onto a rotation (the defect is in the message). "
+                    "angle_looks_like_degrees: a radian input above 2 pi. more_warnings: the list was cut short.")
+    index: int | None = Field(description="The rotation's position in its batch, or null for a single rotation.")
+    message: str
+
+
+class RotationResponse(_Model):
+    rotation: Rotation
+    warnings: list[Warning]
+
+
+class ApplyResponse(_Model):
+    vectors: Vectors = Field(description="The rotated vectors, in the shape of the request's vectors (or batch).")
+
+
+class DistanceResponse(_Model):
+    angle: AngleValue = Field(description="Geodesic angle in [0, pi] rad or [0, 180] deg; a list for batches.")
+    unit: Unit
+
+
+class ConventionInfo(_Model):
+    values: list[str]
+    default: str | None = Field(description="null when the convention is required.")
+    description: str
+
+
+class FormatInfo(_Model):
+    name: str
+    dimension: Literal[2, 3]
+    description: str
+    fields: dict[str, str] = Field(description="Value fields and their shapes.")
+    conventions: dict[str, ConventionInfo]
+    output_ranges: dict[str, str]
+    normalizable: bool = Field(description="Whether values can be off a rotation (and so be refused or normalized).")
+
+
+class FormatsResponse(_Model):
+    formats: list[FormatInfo]
+    interpolation_methods: list[str]
