@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Installs the Debian packages that the test suite and the container smoke test need.
+#
+# Usage: scripts/install_system_deps.sh [PACKAGE...]
+#
+# With no argument it installs the full set (browser, browser driver, container
+# engine, debootstrap, load generator). It is idempotent: packages already
+# installed are skipped, and `apt-get update` runs once, only when something is
+# missing. It uses sudo only when not run as root.
+set -euo pipefail
+
+DEFAULT_PACKAGES=(chromium chromium-driver docker.io debootstrap wrk)
+
+if (($# > 0)); then
+    packages=("$@")
+else
+    packages=("${DEFAULT_PACKAGES[@]}")
+fi
+
+is_installed() {
+    dpkg-query -W -f='${db:Status-Status}' "$1" 2>/dev/null | grep -qx installed
+}
+
+missing=()
+for package in "${packages[@]}"; do
+    if ! is_installed "$package"; then
+        missing+=("$package")
+    fi
+done
+
+if ((${#missing[@]} == 0)); then
+    echo "system packages: all present (${packages[*]})"
+    exit 0
+fi
+
+if ((EUID == 0)); then
+    as_root=()
+elif command -v sudo >/dev/null 2>&1; then
+    as_root=(sudo)
+else
+    echo "Expected root or sudo to install: ${missing[*]}" >&2
+    exit 1
+fi
+
+echo "system packages: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+"${as_root[@]}" apt-get update
+"${as_root[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y "${missing[@]}"
