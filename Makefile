@@ -1,0 +1,70 @@
+# Rotation Service developer tasks. CI runs `make test` (through .ci/run).
+#
+# Every target does its own set-up on a fresh Debian machine and is cheap to
+# repeat: the virtual environment is made once, and the project is reinstalled
+# only when pyproject.toml changes (stamp files inside the venv).
+
+SHELL := /bin/bash
+.SHELLFLAGS := -euo pipefail -c
+.DEFAULT_GOAL := help
+
+PYTHON ?= python3
+VENV ?= .venv
+VENV_PYTHON := $(VENV)/bin/python
+PIP := $(VENV_PYTHON) -m pip
+INSTALL_STAMP := $(VENV)/.installed
+TEST_STAMP := $(VENV)/.installed-test
+
+.PHONY: help serve test system-deps pytest docker-smoke lint-docker bench clean
+
+help: ## List the targets
+	@awk 'BEGIN { FS = ":.*## " } /^[a-z-]+:.*## / { printf "  %-13s %s\n", $$1, $$2 }' $(MAKEFILE_LIST)
+
+$(VENV_PYTHON):
+	@$(PYTHON) -c 'import ensurepip, venv' 2>/dev/null || bash scripts/install_system_deps.sh python3 python3-venv
+	$(PYTHON) -m venv $(VENV)
+	$(PIP) install --quiet --upgrade pip
+
+$(INSTALL_STAMP): pyproject.toml | $(VENV_PYTHON)
+	$(PIP) install -e .
+	touch $@
+
+$(TEST_STAMP): pyproject.toml | $(VENV_PYTHON)
+	$(PIP) install -e '.[test]'
+	touch $@ $(INSTALL_STAMP)
+
+system-deps: ## Install the Debian packages the tests need (skips what is there)
+	bash scripts/install_system_deps.sh
+
+serve: $(INSTALL_STAMP) ## Serve the API on 127.0.0.1:8000 (ROTATION_SERVICE_* settings apply)
+	ROTATION_SERVICE_HOST=$${ROTATION_SERVICE_HOST:-127.0.0.1} \
+	ROTATION_SERVICE_PORT=$${ROTATION_SERVICE_PORT:-8000} \
+	exec $(VENV_PYTHON) -m service
+
+# -m '' selects every marker (browser, server, docker), whatever addopts say.
+pytest: $(TEST_STAMP) ## Run the pytest suite alone
+	$(VENV_PYTHON) -m pytest tests -m ''
+
+test: system-deps $(TEST_STAMP) ## Set up everything, run the whole suite and the container smoke test
+	@pytest_rc=0; smoke_rc=0; \
+	$(VENV_PYTHON) -m pytest tests -m '' || pytest_rc=$$?; \
+	if [ "$$pytest_rc" -eq 5 ]; then echo "make test: pytest collected no tests; that counts as a failure" >&2; fi; \
+	bash scripts/docker_smoke.sh || smoke_rc=$$?; \
+	echo "make test: pytest exit $$pytest_rc, container smoke test exit $$smoke_rc"; \
+	[ "$$pytest_rc" -eq 0 ] && [ "$$smoke_rc" -eq 0 ]
+
+docker-smoke: system-deps ## Build the image and check the running container
+	bash scripts/docker_smoke.sh
+
+lint-docker: $(TEST_STAMP) ## Lint the Dockerfile (hadolint, warning level)
+	$(VENV)/bin/hadolint --failure-threshold warning Dockerfile
+
+bench: system-deps $(TEST_STAMP) ## Run the benchmarks (benchmarks/run_all.py)
+	@if [ -f benchmarks/run_all.py ]; then \
+		$(VENV_PYTHON) benchmarks/run_all.py; \
+	else \
+		echo "bench: benchmarks/run_all.py does not exist yet; nothing to run"; \
+	fi
+
+clean: ## Remove build leftovers and the install stamps (keeps .venv)
+	rm -rf build *.egg-info .pytest_cache artifacts $(INSTALL_STAMP) $(TEST_STAMP)
