@@ -16,7 +16,7 @@ from __future__ import annotations
 from typing import Annotated, Any, ClassVar, Literal, Union
 
 from annotated_types import Len
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, Tag
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, Tag, model_validator
 
 from core import FORMATS, SEQUENCES
 
@@ -396,3 +396,63 @@ class FormatInfo(_Model):
 class FormatsResponse(_Model):
     formats: list[FormatInfo]
     interpolation_methods: list[str]
+
+
+# Interpolation
+
+InterpolationMethod = Literal["slerp", "nlerp", "nlerp_blow", "lerp", "squad", "spline", "bezier"]
+
+
+class Keyframe(_Model):
+    time: Finite = Field(description="Keyframe time; strictly increasing along the list.")
+    rotation: Rotation = Field(description="One rotation (not a batch).")
+
+
+class InterpolateRequest(_Model):
+    keyframes: Annotated[list[Keyframe], Len(2, None)] | None = Field(
+        None, description="At least two keyframes with strictly increasing times. Or give `start` and `end`.")
+    start: Rotation | None = Field(None, description="With `end`, instead of keyframes: times 0 and 1.")
+    end: Rotation | None = None
+    method: InterpolationMethod = Field(
+        "slerp",
+        description="slerp: piecewise geodesic at constant speed. nlerp: normalized linear, piecewise. "
+                    "nlerp_blow: nlerp with Blow's correction of t, nearly constant speed. lerp: component-wise in "
+                    "the keyframes' own format, then projected (as the source talk shows the pitfalls). squad: "
+                    "Shoemake's spherical quadrangle, C1 even for uneven times. spline: C2 cubic rotation spline "
+                    "(scipy's RotationSpline in 3D). bezier: De Casteljau with slerp, keyframes as control points.")
+    samples: Annotated[int, Field(strict=True, ge=2)] | None = Field(
+        None, description="Number of evenly spaced times over [first, last] time, endpoints included.")
+    times: Annotated[list[Finite], Len(1, None)] | None = Field(
+        None, description="Explicit sample times, each within [first, last] keyframe time.")
+    path: Literal["shortest", "direct"] = Field(
+        "shortest", description="shortest: flip each quaternion (or spinor) into the hemisphere of the one before. "
+                                "direct: use the signs as given.")
+    to: Target | None = Field(None, description="Defaults to the first keyframe's format and conventions.")
+    model_config = ConfigDict(json_schema_extra={"examples": [{
+        "keyframes": [{"time": 0, "rotation": {"format": "euler", "angles": [0, 90, 0], "sequence": "ZYX",
+                                               "frame": "intrinsic", "unit": "deg"}},
+                      {"time": 1, "rotation": {"format": "euler", "angles": [90, 45, 90], "sequence": "ZYX",
+                                               "frame": "intrinsic", "unit": "deg"}}],
+        "method": "slerp", "samples": 5,
+    }]})
+
+    @model_validator(mode="after")
+    def _one_of_each(self) -> InterpolateRequest:
+        has_start, has_end = self.start is not None, self.end is not None
+        if self.keyframes is not None and (has_start or has_end):
+            raise ValueError("Expected either `keyframes` or both `start` and `end`, got both")
+        if self.keyframes is None and not (has_start and has_end):
+            got = "`start` without `end`" if has_start else "`end` without `start`" if has_end else "neither"
+            raise ValueError(f"Expected either `keyframes` or both `start` and `end`, got {got}")
+        if (self.samples is None) == (self.times is None):
+            raise ValueError("Expected exactly one of `samples` and `times`, got "
+                             + ("both" if self.samples is not None else "neither"))
+        return self
+
+
+class InterpolateResponse(_Model):
+    times: list[float] = Field(description="The sample times.")
+    rotations: Rotation = Field(description="One rotation per sample time, as a batch.")
+    method: InterpolationMethod
+    path: Literal["shortest", "direct"]
+    warnings: list[Warning]
