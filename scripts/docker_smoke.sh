@@ -168,9 +168,14 @@ build_rootfs_tar() { # build_rootfs_tar MIRROR OUTPUT_TAR
         cp "$HOST_CA_BUNDLE" "$rootfs/etc/ssl/certs/ca-certificates.crt"
         cp "$HOST_CA_BUNDLE" "$rootfs/usr/local/share/ca-certificates/host-ca-bundle.crt"
     fi
-    "${in_root[@]}" apt-get update -qq
-    "${in_root[@]}" apt-get install -y -qq --no-install-recommends "${BASE_PACKAGES[@]}" >/dev/null
-    "${in_root[@]}" apt-get clean
+    {
+        "${in_root[@]}" apt-get update &&
+            "${in_root[@]}" apt-get install -y --no-install-recommends "${BASE_PACKAGES[@]}" &&
+            "${in_root[@]}" apt-get clean
+    } >>"$SCRATCH/debootstrap.log" 2>&1 || {
+        tail -n 30 "$SCRATCH/debootstrap.log" >&2
+        fail "Expected ${BASE_PACKAGES[*]} to install in the base root file system"
+    }
     rm -rf "$rootfs"/var/lib/apt/lists/* "$rootfs"/var/cache/apt/*.bin "$rootfs"/tmp/* \
         "$rootfs"/usr/share/doc/* "$rootfs"/usr/share/man/* "$rootfs"/usr/share/info/*
     tar -C "$rootfs" --numeric-owner --exclude='./dev/*' --exclude='./proc/*' --exclude='./sys/*' \

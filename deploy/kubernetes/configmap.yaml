@@ -1,5 +1,6 @@
 # Settings of the service, read by every container through envFrom.
-# Keys are the service's ROTATION_SERVICE_* environment variables.
+# Keys are the service's ROTATION_SERVICE_* environment variables
+# (service/settings.py lists them with their defaults).
 apiVersion: v1
 kind: ConfigMap
 metadata:
@@ -13,3 +14,8 @@ data:
   # One worker per pod: scale with replicas (the HorizontalPodAutoscaler), not processes.
   ROTATION_SERVICE_WORKERS: "1"
   ROTATION_SERVICE_LOG_LEVEL: "info"
+  ROTATION_SERVICE_MAX_BODY_BYTES: "33554432"
+  ROTATION_SERVICE_MAX_BATCH: "1000000"
+  ROTATION_SERVICE_TOLERANCE: "1e-6"
+  # Comma-separated origins; empty allows no cross-origin requests.
+  ROTATION_SERVICE_CORS_ORIGINS: ""

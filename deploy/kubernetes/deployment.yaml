@@ -78,10 +78,11 @@ spec:
           resources:
             requests:
               cpu: 250m
-              memory: 128Mi
+              memory: 256Mi
             limits:
               cpu: "1"
-              memory: 256Mi
+              # Headroom for the largest request body (32 MiB of JSON) and its arrays.
+              memory: 512Mi
           securityContext:
             runAsNonRoot: true
             allowPrivilegeEscalation: false
