@@ -1,0 +1,282 @@
+"""RFC 9457 problem details (``application/problem+json``) for every error.
+
+Each error response is one JSON object with ``type``, ``title``, ``status``,
+``detail`` and ``instance`` (the request path), plus ``request_id`` when the
+request has one and ``errors`` (a list of ``{"loc": [...], "message": str}``)
+when particular inputs are at fault. Clients branch on ``type``, which is
+stable; ``title`` is a fixed summary of the type and ``detail`` explains this
+occurrence, reading "Expected <what>, got <actual>".
+
+==========================================================  ======  =========================================
+``type``                                                    status  when
+==========================================================  ======  =========================================
+``urn:rotation-service:problem:malformed-json``             400     body is not JSON (also NaN, Infinity,
+                                                                    numbers beyond a double such as 1e400)
+``urn:rotation-service:problem:not-found``                  404     no route has this path
+``urn:rotation-service:problem:method-not-allowed``         405     path exists, method does not (``Allow``)
+``urn:rotation-service:problem:request-timeout``            408     body did not arrive in time
+``urn:rotation-service:problem:content-too-large``          413     body over ``MAX_BODY_BYTES``
+``urn:rotation-service:problem:unsupported-media-type``     415     body sent with a non-JSON Content-Type
+``urn:rotation-service:problem:validation-error``           422     body, path or query fails the schema
+``urn:rotation-service:problem:invalid-rotation``           422     values are no valid rotation (the core's
+                                                                    ``RotationError`` family)
+``urn:rotation-service:problem:batch-too-large``            413     a batch dimension over ``MAX_BATCH``
+``urn:rotation-service:problem:internal-error``             500     a bug; the traceback is logged, not sent
+``about:blank``                                             other   any other HTTP error; title is the
+                                                                    status phrase
+==========================================================  ======  =========================================
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from http import HTTPStatus
+from typing import Any
+
+import orjson
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.responses import Response
+
+from core import RotationError
+
+PROBLEM_MEDIA_TYPE = "application/problem+json"
+_URN = "urn:rotation-service:problem:"
+
+MALFORMED_JSON = _URN + "malformed-json"
+NOT_FOUND = _URN + "not-found"
+METHOD_NOT_ALLOWED = _URN + "method-not-allowed"
+REQUEST_TIMEOUT = _URN + "request-timeout"
+CONTENT_TOO_LARGE = _URN + "content-too-large"
+UNSUPPORTED_MEDIA_TYPE = _URN + "unsupported-media-type"
+VALIDATION_ERROR = _URN + "validation-error"
+INVALID_ROTATION = _URN + "invalid-rotation"
+BATCH_TOO_LARGE = _URN + "batch-too-large"
+INTERNAL_ERROR = _URN + "internal-error"
+
+# Status -> (type, title) for errors raised without a type of their own.
+_BY_STATUS: dict[int, tuple[str, str]] = {
+    404: (NOT_FOUND, "Not Found"),
+    405: (METHOD_NOT_ALLOWED, "Method Not Allowed"),
+    408: (REQUEST_TIMEOUT, "Request Timeout"),
+    413: (CONTENT_TOO_LARGE, "Content Too Large"),
+    415: (UNSUPPORTED_MEDIA_TYPE, "Unsupported Media Type"),
+    422: (VALIDATION_ERROR, "Invalid request"),
+    500: (INTERNAL_ERROR, "Internal Server Error"),
+}
+
+# Pydantic error types whose ``input`` is not the offending value itself.
+_NO_INPUT_SUFFIX = frozenset({"missing", "extra_forbidden", "json_invalid", "missing_argument"})
+_MAX_INPUT_CHARS = 40
+
+
+def _status_phrase(status: int) -> str:
+    try:
+        return HTTPStatus(status).phrase
+    except ValueError:
+        return "Error"
+
+
+class ProblemError(Exception):
+    """An error that the service reports as one problem+json response.
+
+    Parameters
+    ----------
+    status : int
+        HTTP status code, 4xx or 5xx.
+    title : str
+        Short, fixed summary of the problem type.
+    detail : str
+        This occurrence, "Expected <what>, got <actual>".
+    errors : list of dict, optional
+        Offending inputs, each ``{"loc": [...], "message": str}``.
+    type : str, optional
+        Problem type URI. Defaults to the type this module gives ``status``
+        (see the table above), else ``about:blank``.
+    """
+
+    def __init__(
+        self,
+        status: int,
+        title: str,
+        detail: str,
+        *,
+        errors: list[dict] | None = None,
+        type: str | None = None,  # noqa: A002 - the RFC 9457 member name
+    ) -> None:
+        super().__init__(detail)
+        self.status = status
+        self.title = title
+        self.detail = detail
+        self.errors = errors
+        self.type = type if type is not None else _BY_STATUS.get(status, ("about:blank",))[0]
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(status={self.status!r}, title={self.title!r}, detail={self.detail!r})"
+
+
+class ProblemResponse(Response):
+    """A response whose body is a problem details object."""
+
+    media_type = PROBLEM_MEDIA_TYPE
+
+    def render(self, content: Any) -> bytes:
+        return orjson.dumps(content)
+
+
+def problem_response(
+    scope: Mapping[str, Any],
+    status: int,
+    title: str,
+    detail: str,
+    *,
+    type: str | None = None,  # noqa: A002
+    errors: Sequence[Mapping[str, Any]] | None = None,
+    headers: Mapping[str, str] | None = None,
+) -> ProblemResponse:
+    """Build the problem+json response for the request described by ``scope``."""
+    body: dict[str, Any] = {
+        "type": type if type is not None else _BY_STATUS.get(status, ("about:blank",))[0],
+        "title": title,
+        "status": status,
+        "detail": detail,
+        "instance": scope.get("path", ""),
+    }
+    request_id = scope.get("state", {}).get("request_id")
+    if request_id is not None:
+        body["request_id"] = request_id
+    if errors:
+        body["errors"] = [{"loc": list(e["loc"]), "message": e["message"]} for e in errors]
+    return ProblemResponse(body, status_code=status, headers=headers)
+
+
+def _format_loc(loc: Sequence[Any]) -> str:
+    """Render ``("body", "rotations", 0, "w")`` as ``body.rotations[0].w``."""
+    text = ""
+    for part in loc:
+        text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else str(part))
+    return text
+
+
+def _short_input(value: Any) -> str | None:
+    """The input as a client wrote it, or None when it is too long to quote."""
+    if isinstance(value, str):
+        text = repr(value)
+    else:
+        try:
+            text = orjson.dumps(value).decode()
+        except TypeError:
+            return None
+    return text if len(text) <= _MAX_INPUT_CHARS else None
+
+
+def _error_message(error: Mapping[str, Any]) -> str:
+    """Pydantic's message, naming the offending input when that is short."""
+    message = str(error.get("msg", "Invalid value"))
+    kind = error.get("type", "")
+    if kind == "value_error":
+        message = message.removeprefix("Value error, ")
+    if kind in _NO_INPUT_SUFFIX or "input" not in error or ", got " in message:
+        return message
+    shown = _short_input(error["input"])
+    return f"{message}, got {shown}" if shown is not None else message
+
+
+def _malformed_json_message(error: Mapping[str, Any], body: Any) -> str:
+    reason = (error.get("ctx") or {}).get("error", "a decode error")
+    loc = error.get("loc", ())
+    position = loc[-1] if loc and isinstance(loc[-1], int) else None
+    where = f" at position {position}" if position is not None else ""
+    message = f"Expected valid JSON, got a syntax error{where} ({reason})"
+    if isinstance(body, (str, bytes)) and position is not None:
+        near = body[position : position + 9]
+        near = near.decode("utf-8", "replace") if isinstance(near, bytes) else near
+        if "infinity" in str(reason).lower() or near.lstrip("-").startswith(("NaN", "Infinity")):
+            message += "; JSON has no NaN or Infinity, and numbers must fit a 64-bit float"
+    return message
+
+
+async def _handle_problem_error(request: Request, exc: Exception) -> Response:
+    assert isinstance(exc, ProblemError)
+    return problem_response(request.scope, exc.status, exc.title, exc.detail, type=exc.type, errors=exc.errors)
+
+
+async def _handle_validation_error(request: Request, exc: Exception) -> Response:
+    assert isinstance(exc, RequestValidationError)
+    raw = list(exc.errors())
+    if not raw:
+        raw = [{"type": "value_error", "loc": ["body"], "msg": "Invalid request"}]
+    if raw[0].get("type") == "json_invalid":
+        message = _malformed_json_message(raw[0], exc.body)
+        loc = list(raw[0].get("loc", ("body",)))
+        return problem_response(
+            request.scope,
+            400,
+            "Malformed JSON",
+            message,
+            type=MALFORMED_JSON,
+            errors=[{"loc": loc, "message": message}],
+        )
+    errors = [{"loc": list(e.get("loc", ())), "message": _error_message(e)} for e in raw]
+    first = errors[0]
+    detail = f"Invalid {_format_loc(first['loc']) or 'request'}: {first['message']}"
+    if len(errors) > 1:
+        detail += f" (and {len(errors) - 1} more {'error' if len(errors) == 2 else 'errors'})"
+    return problem_response(request.scope, 422, "Invalid request", detail, type=VALIDATION_ERROR, errors=errors)
+
+
+async def _handle_rotation_error(request: Request, exc: Exception) -> Response:
+    """A core error that no route turned into a located problem: still a 422, never a 500."""
+    assert isinstance(exc, RotationError)
+    loc: list[Any] = ["body"]
+    if exc.field is not None:
+        loc.append(exc.field)
+    if exc.index is not None:
+        loc.append(exc.index)
+    return problem_response(
+        request.scope,
+        422,
+        "Invalid rotation",
+        exc.message,
+        type=INVALID_ROTATION,
+        errors=[{"loc": loc, "message": exc.message}],
+    )
+
+
+async def _handle_http_exception(request: Request, exc: Exception) -> Response:
+    assert isinstance(exc, StarletteHTTPException)
+    status = exc.status_code
+    headers = dict(exc.headers) if exc.headers else None
+    if status in (204, 304) or status < 400:
+        return Response(status_code=status, headers=headers)
+    type_, title = _BY_STATUS.get(status, ("about:blank", _status_phrase(status)))
+    detail = exc.detail if isinstance(exc.detail, str) else str(exc.detail)
+    if detail == _status_phrase(status):
+        # Starlette's default detail only repeats the title; say what was wrong.
+        path = request.scope.get("path", "")
+        if status == 404:
+            detail = f"Expected a path of this API (see /docs), got {path!r}"
+        elif status == 405 and headers and "Allow" in headers:
+            detail = f"Expected one of {headers['Allow']} for {path!r}, got {request.method}"
+    return problem_response(request.scope, status, title, detail, type=type_, headers=headers)
+
+
+async def _handle_unexpected(request: Request, exc: Exception) -> Response:
+    # ServerErrorMiddleware re-raises after sending this, so the server logs the traceback.
+    return problem_response(
+        request.scope,
+        500,
+        "Internal Server Error",
+        "The server failed to handle this request; the error has been logged.",
+        type=INTERNAL_ERROR,
+    )
+
+
+def add_problem_handlers(app: FastAPI) -> None:
+    """Register the handlers that turn every error into problem+json."""
+    app.add_exception_handler(ProblemError, _handle_problem_error)
+    app.add_exception_handler(RequestValidationError, _handle_validation_error)
+    app.add_exception_handler(RotationError, _handle_rotation_error)
+    app.add_exception_handler(StarletteHTTPException, _handle_http_exception)
+    app.add_exception_handler(Exception, _handle_unexpected)
