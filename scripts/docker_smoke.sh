@@ -7,7 +7,7 @@
 #      (the root file system is cached between runs, see BASE_CACHE_DIR);
 #   3. builds the Dockerfile on that base, timed, then rebuilds after a source
 #      change to check that the dependency layer comes from the cache;
-#   4. runs the image read-only, with all capabilities dropped, as non-root;
+#   4. runs the image read-only (no tmpfs), with all capabilities dropped, as non-root;
 #   5. waits for the Docker health check to report healthy;
 #   6. calls /healthz, /readyz and /v1/convert (a valid body and an error);
 #   7. loads /docs and checks that its assets come from the container itself;
@@ -260,8 +260,9 @@ docker image inspect --format '{{range .Config.Env}}{{println .}}{{end}}' "$IMAG
     grep -qx 'ROTATION_SERVICE_HOST=0.0.0.0' ||
     fail "Expected the image to set ROTATION_SERVICE_HOST=0.0.0.0"
 # On the host network, listen on loopback only (the image's own default is 0.0.0.0).
+# No tmpfs at all: the service writes nothing to disk, so a read-only root is enough.
 CONTAINER=$(docker run --detach --name "rotation-smoke-$$" \
-    --read-only --tmpfs /tmp:rw,nosuid,nodev,size=16m \
+    --read-only \
     --cap-drop ALL --security-opt no-new-privileges \
     --network host \
     --env ROTATION_SERVICE_HOST=127.0.0.1 \

@@ -94,7 +94,8 @@ spec:
             - name: tmp
               mountPath: /tmp
       volumes:
-        # The root file system is read-only; Python and uvicorn may still want a /tmp.
+        # The root file system is read-only. The service writes nothing today; a small
+        # in-memory /tmp keeps Python's tempfile working should a library need it.
         - name: tmp
           emptyDir:
             medium: Memory
