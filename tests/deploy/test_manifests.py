@@ -8,6 +8,7 @@ then the properties the service relies on are checked on the parsed YAML.
 from __future__ import annotations
 
 import copy
+import os
 from pathlib import Path
 from typing import Any
 
@@ -148,6 +149,21 @@ def test_settings_come_from_the_config_map(container: dict[str, Any]) -> None:
     for key, value in config_map["data"].items():
         assert key.startswith("ROTATION_SERVICE_"), f"Expected a ROTATION_SERVICE_* key, got {key}"
         assert isinstance(value, str), f"Expected {key} to be a string, got {value!r}"
+
+
+def test_config_map_is_accepted_by_the_service_settings(monkeypatch: pytest.MonkeyPatch) -> None:
+    from service.settings import Settings
+
+    data = the_resource("ConfigMap")["data"]
+    known = {f"ROTATION_SERVICE_{name.upper()}" for name in Settings.model_fields}
+    assert set(data) <= known, f"Expected only known settings, got unknown {sorted(set(data) - known)}"
+    for key in [key for key in os.environ if key.startswith("ROTATION_SERVICE_")]:
+        monkeypatch.delenv(key)
+    for key, value in data.items():
+        monkeypatch.setenv(key, value)
+    settings = Settings()
+    assert settings.host == "0.0.0.0"
+    assert settings.port == 8000
 
 
 def test_termination_grace_period_covers_the_pre_stop_pause(deployment: dict[str, Any]) -> None:
