@@ -456,3 +456,24 @@ class InterpolateResponse(_Model):
     method: InterpolationMethod
     path: Literal["shortest", "direct"]
     warnings: list[Warning]
+
+
+_UNION_TAGS = frozenset({"single", "batch", "2d", "3d", "2d_batch", "3d_batch"})
+
+
+def public_loc(loc: Any) -> list[str | int]:
+    """Drop pydantic's union tags from an error location.
+
+    A rotation union adds its format as a tag (``["rotation", "euler", "sequence"]``)
+    and the value types add ``single``/``batch``; neither is a field a client sent.
+    A format name straight after the same name is the value field (``quaternion``)
+    and stays.
+    """
+    out: list[str | int] = []
+    previous: Any = None
+    for part in loc:
+        tag = part in _UNION_TAGS or (part in FORMATS and previous not in FORMATS)
+        previous = part
+        if not tag:
+            out.append(part)
+    return out

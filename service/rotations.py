@@ -28,14 +28,18 @@ DEFECTS = {"quaternion": "| |q| - 1 |", "complex_2d": "| |z| - 1 |", "spinor_2d"
 
 
 @contextmanager
-def core_errors(loc: Loc, *, single: bool | None = None) -> Iterator[None]:
-    """Turn a core RotationError into a 422 problem located at ``loc`` (plus the field and batch index)."""
+def core_errors(loc: Loc, *, single: bool | None = None, rename: dict[str, str] | None = None) -> Iterator[None]:
+    """Turn a core RotationError into a 422 problem located at ``loc`` (plus the field and batch index).
+
+    ``rename`` maps a core argument name to the request field that carried it.
+    """
     try:
         yield
     except core.RotationError as error:
         where = [*loc]
-        if error.field and error.field != "rotation" and error.field != (where[-1] if where else None):
-            where.append(error.field)
+        field = (rename or {}).get(error.field, error.field)
+        if field and field != "rotation" and field != (where[-1] if where else None):
+            where.append(field)
         if error.index is not None and not single:
             where.append(error.index)
         raise invalid(where, error.message, interpolation=isinstance(error, core.InterpolationError)) from None
