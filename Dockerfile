@@ -17,15 +17,16 @@ RUN python3 -m venv /opt/venv
 WORKDIR /src
 
 # Dependencies get their own layer, keyed on pyproject.toml alone, so that a
-# change to the source does not reinstall them.
+# change to the source does not reinstall them. NumPy's own test suite (17 MB)
+# is not needed at run time.
 COPY pyproject.toml ./
 RUN python3 -c "import tomllib; print('\n'.join(tomllib.load(open('pyproject.toml', 'rb'))['project']['dependencies']))" > /tmp/requirements.txt \
     && /opt/venv/bin/pip install --no-cache-dir -r /tmp/requirements.txt \
-    && rm /tmp/requirements.txt
+    && rm /tmp/requirements.txt \
+    && find /opt/venv -type d -path '*/site-packages/numpy/*' -name tests -prune -exec rm -rf {} +
 
 # The package itself, without dependencies (they are all in the layer above).
-# README.m[d] copies the README when there is one (pyproject.toml names it).
-COPY pyproject.toml README.m[d] ./
+COPY pyproject.toml README.md ./
 COPY core/ ./core/
 COPY service/ ./service/
 RUN /opt/venv/bin/pip install --no-cache-dir --no-deps /src \
