@@ -104,6 +104,7 @@ cleanup() {
         umount "$mount_point" 2>/dev/null || umount --lazy "$mount_point"
     done
     rm -rf "$SCRATCH"
+    [[ -n $BASE_CACHE_DIR ]] && rm -f "$BASE_CACHE_DIR"/*.partial."$$"
     exit "$rc"
 }
 trap cleanup EXIT
@@ -179,8 +180,8 @@ build_rootfs_tar() { # build_rootfs_tar MIRROR OUTPUT_TAR
     rm -rf "$rootfs"/var/lib/apt/lists/* "$rootfs"/var/cache/apt/*.bin "$rootfs"/tmp/* \
         "$rootfs"/usr/share/doc/* "$rootfs"/usr/share/man/* "$rootfs"/usr/share/info/*
     tar -C "$rootfs" --numeric-owner --exclude='./dev/*' --exclude='./proc/*' --exclude='./sys/*' \
-        -cf "$output.partial" .
-    mv "$output.partial" "$output"
+        -cf "$output.partial.$$" .
+    mv "$output.partial.$$" "$output"
     rm -rf "$rootfs"
 }
 
@@ -201,7 +202,7 @@ if [[ -s $rootfs_tar ]]; then
 else
     base_source="debootstrap (cold)"
     if [[ -n $BASE_CACHE_DIR ]]; then # drop root file systems of older recipes
-        find "$BASE_CACHE_DIR" -maxdepth 1 -name "debian-$SUITE-python-*.tar*" -delete
+        find "$BASE_CACHE_DIR" -maxdepth 1 -name "debian-$SUITE-python-*.tar" -delete
     fi
     build_rootfs_tar "$MIRROR" "$rootfs_tar"
 fi
