@@ -18,6 +18,11 @@ from ._errors import ConventionError, InvalidRotationError
 
 MATRIX_CONVENTIONS = ("column_vectors", "row_vectors")
 
+#: Orthogonality defect above which Shepperd's quaternion (off by about half
+#: the defect) is refined onto the exact polar factor; below it the error is
+#: already at rounding level.
+_REFINE_DEFECT = 1e-14
+
 # Shepperd's method: of the four algebraically equal formulas for q, each
 # row uses the one whose pivot (4 q_k^2) is largest, so no division is by a
 # small number. Symbols: 0-3 the pivots for w, x, y, z; 4-6 antisymmetric
@@ -118,15 +123,14 @@ def quaternion_from_matrix(matrix, *, convention: str = "column_vectors", tolera
     if check_convention(convention) == "row_vectors":
         m = m.transpose(0, 2, 1)
     m, defect = check_rotation_matrices(m, name=name, tolerance=tolerance, normalize=normalize)
-    return quaternion_from_rotation_matrix(m), defect, single
+    q = quaternion_from_rotation_matrix(m)
+    rough = defect > _REFINE_DEFECT
+    if rough.any():
+        q[rough] = _refine_to_polar(m[rough], q[rough])
+    return q, defect, single
 
 
-def quaternion_from_rotation_matrix(m: np.ndarray) -> np.ndarray:
-    """Shepperd's conversion of column-vector rotation matrices (N, 3, 3), assumed valid.
-
-    The result is normalised, so a matrix within tolerance of orthogonal gives
-    an exact unit quaternion, within about the defect of its nearest rotation.
-    """
+def _shepperd_symbols(m: np.ndarray) -> np.ndarray:
     flat = m.reshape(-1, 9)
     m00, m01, m02, m10, m11, m12, m20, m21, m22 = flat.T
     symbols = np.empty((flat.shape[0], 10))
@@ -141,6 +145,33 @@ def quaternion_from_rotation_matrix(m: np.ndarray) -> np.ndarray:
     symbols[:, 7] = m01 + m10
     symbols[:, 8] = m02 + m20
     symbols[:, 9] = m12 + m21
+    return symbols
+
+
+def _refine_to_polar(m: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Move Shepperd's quaternions of not-quite-orthogonal matrices onto their polar factor.
+
+    Shepperd's row for pivot k is ``S e_k`` for the symmetric 4x4 matrix
+    ``S = I + D`` whose top eigenvector is the quaternion of the orthogonal
+    polar factor (Bar-Itzhack 2000: the rotation nearest in the Frobenius
+    norm). ``S`` has eigenvalues about 4, 0, 0, 0 away by the defect ``d``, so
+    each power-iteration step multiplies the error by about ``d / 4``; two steps
+    take a 1e-6 defect (error ~1e-6 rad) below 1e-18.
+    """
+    s = _shepperd_symbols(m)[:, _SHEPPERD]
+    for _ in range(2):  # two steps of power iteration, each on the whole batch
+        q = np.einsum("nij,nj->ni", s, q)
+        q /= np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
+    return q
+
+
+def quaternion_from_rotation_matrix(m: np.ndarray) -> np.ndarray:
+    """Shepperd's conversion of column-vector rotation matrices (N, 3, 3), assumed valid.
+
+    The result is normalised, so a matrix within tolerance of orthogonal gives
+    an exact unit quaternion, within about the defect of its nearest rotation.
+    """
+    symbols = _shepperd_symbols(m)
     pivot = np.argmax(symbols[:, :4], axis=1)
     q = np.take_along_axis(symbols, _SHEPPERD[pivot], axis=1)
     q /= np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]

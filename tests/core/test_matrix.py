@@ -1,0 +1,93 @@
+"""3x3 matrices: Shepperd's conversion at the hard cases, orthogonality defect, projection, conventions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from core_helpers import ROUND_TRIP, quaternion_angle_between, random_unit_vectors, to_scipy
+from scipy.spatial.transform import Rotation
+
+import core
+from core import orthogonality_defect, project_to_rotation, quaternion_from_matrix
+
+
+def test_half_turns_about_every_axis_are_exact(rng):
+    """trace = -1: the formulas that divide by w fail here; Shepperd's pivot does not."""
+    axes = np.concatenate([np.eye(3), random_unit_vectors(rng, 2000)])
+    m = 2 * axes[:, :, None] * axes[:, None, :] - np.eye(3)  # R = 2 a a^T - I, a half turn
+    q, defect, _ = quaternion_from_matrix(m)
+    assert defect.max() < 1e-14
+    expected = np.c_[np.zeros(len(axes)), axes]
+    assert quaternion_angle_between(q, expected).max() <= 4e-15
+
+
+@pytest.mark.parametrize("angle", [0.0, 1e-12, 1e-9, 1e-4, 1.0, np.pi - 1e-4, np.pi - 1e-9, np.pi - 1e-12, np.pi])
+def test_every_angle_round_trips(angle, rng):
+    axes = random_unit_vectors(rng, 1000)
+    r = Rotation.from_rotvec(axes * angle)
+    q, _, _ = quaternion_from_matrix(r.as_matrix())
+    assert quaternion_angle_between(q, r.as_quat(scalar_first=True)).max() <= ROUND_TRIP
+    assert np.allclose(np.linalg.norm(q, axis=1), 1, atol=1e-15)
+
+
+def test_agrees_with_scipy_on_random_matrices(random_q):
+    m = to_scipy(random_q).as_matrix()
+    q, _, _ = quaternion_from_matrix(m)
+    np.testing.assert_allclose(core.canonical(q), Rotation.from_matrix(m).as_quat(canonical=True, scalar_first=True),
+                               atol=5e-16)
+
+
+def test_orthogonality_defect_is_the_frobenius_norm(rng):
+    m = rng.standard_normal((50, 3, 3))
+    expected = np.linalg.norm(np.swapaxes(m, 1, 2) @ m - np.eye(3), axis=(1, 2))
+    np.testing.assert_allclose(orthogonality_defect(m), expected, rtol=1e-13)
+    assert orthogonality_defect(to_scipy(np.eye(4)[:1]).as_matrix()).max() == 0
+
+
+def test_projection_is_the_svd_polar_factor(rng):
+    r = Rotation.random(200, rng=rng).as_matrix()
+    m = r + rng.normal(scale=0.05, size=r.shape)
+    u, _, vt = np.linalg.svd(m)
+    polar = u @ np.diag([1, 1, 1.0]) @ vt
+    assert np.all(np.linalg.det(m) > 0)
+    np.testing.assert_allclose(project_to_rotation(m), polar, atol=1e-14)
+    p = project_to_rotation(m)
+    np.testing.assert_allclose(p @ np.swapaxes(p, 1, 2), np.broadcast_to(np.eye(3), p.shape), atol=1e-14)
+    # the polar factor is the nearest rotation: nudging it never brings it closer
+    nudged = p @ Rotation.from_rotvec(rng.normal(scale=1e-3, size=(200, 3))).as_matrix()
+    assert np.all(np.linalg.norm(m - p, axis=(1, 2)) <= np.linalg.norm(m - nudged, axis=(1, 2)))
+
+
+def test_normalize_projects_onto_the_nearest_rotation(rng):
+    r = Rotation.random(100, rng=rng).as_matrix()
+    m = r + rng.normal(scale=0.01, size=r.shape)
+    q, defect, _ = quaternion_from_matrix(m, normalize=True)
+    np.testing.assert_allclose(defect, orthogonality_defect(m), rtol=1e-12)
+    u, _, vt = np.linalg.svd(m)
+    expected = Rotation.from_matrix(u @ vt).as_quat(scalar_first=True)
+    assert quaternion_angle_between(q, expected).max() <= 1e-14
+
+
+@pytest.mark.parametrize("kind", ["scaled", "stretched", "noisy"])
+def test_within_tolerance_is_accepted_and_projected_exactly(kind, rng):
+    """Regression: Shepperd's formulas alone were off by about half the defect (1.5e-7 rad here)."""
+    r = Rotation.random(200, rng=rng).as_matrix()
+    if kind == "scaled":
+        m = r * (1 + 2e-7)
+    elif kind == "stretched":
+        m = r @ np.diag([1 + 2.5e-7, 1 - 2e-7, 1 + 1e-7])
+    else:
+        m = r + rng.normal(scale=1e-7, size=r.shape)
+    q, defect, _ = quaternion_from_matrix(m)
+    assert defect.max() <= 1e-6 and defect.min() > 5e-8
+    np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1, atol=1e-15)
+    u, _, vt = np.linalg.svd(m)
+    polar = Rotation.from_matrix(u @ vt).as_quat(scalar_first=True)
+    assert quaternion_angle_between(q, polar).max() <= 1e-14
+
+
+def test_row_vectors_convention_reads_the_transpose(random_q):
+    m = to_scipy(random_q[:100]).as_matrix()
+    q_row, _, _ = quaternion_from_matrix(m.transpose(0, 2, 1), convention="row_vectors")
+    q_col, _, _ = quaternion_from_matrix(m)
+    np.testing.assert_array_equal(q_row, q_col)
