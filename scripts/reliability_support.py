@@ -1,0 +1,289 @@
+"""Shared pieces of the reliability gates: a real server process, memory sampling, and request bodies.
+
+Used by ``scripts/load_test.py`` and by the tests under ``tests/reliability/``. Nothing here reaches any
+address but 127.0.0.1, every wait is bounded, and a server is stopped by its own PID only.
+
+* ``ServerProcess`` runs ``python -m service`` on 127.0.0.1 and a free port, with ``ROTATION_SERVICE_*``
+  settings, waits for ``/healthz``, and stops it (SIGTERM, then SIGKILL after a grace period) by PID.
+* ``rss_kib`` / ``hwm_kib`` read ``VmRSS`` / ``VmHWM`` from ``/proc/PID/status``; ``RssSampler`` samples
+  one PID in a background thread.
+* ``operations`` lists every operation of the committed OpenAPI document, and ``example_body`` gives the
+  request body Swagger UI would prefill (the schema's first example), so a new route is picked up with no
+  change here. ``batch_body`` turns such an example into a batch of ``n`` rotations where it knows how.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterator
+
+ROOT = Path(__file__).resolve().parents[1]
+#: The committed document; ``RELIABILITY_OPENAPI`` points elsewhere (e.g. a freshly generated copy).
+OPENAPI_PATH = Path(os.environ.get("RELIABILITY_OPENAPI") or ROOT / "openapi" / "openapi.json")
+LOOPBACK = "127.0.0.1"
+
+#: Value fields of each format, as listed by GET /v1/formats (kept here so no server is needed).
+#: A format missing from this table is left single by ``batch_body``.
+VALUE_FIELDS = {
+    "angle_2d": ("angle",), "complex_2d": ("complex",), "spinor_2d": ("spinor",), "matrix_2d": ("matrix",),
+    "quaternion": ("quaternion",), "matrix": ("matrix",), "euler": ("angles",), "axis_angle": ("axis", "angle"),
+    "rotation_vector": ("rotation_vector",), "mrp": ("mrp",),
+}
+#: Nesting depth of one rotation's value, per value field (0: a number, 1: a vector, 2: a matrix).
+VALUE_RANK = {"angle": 0, "matrix": 2}
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that was free a moment ago."""
+    with socket.socket() as sock:
+        sock.bind((LOOPBACK, 0))
+        return sock.getsockname()[1]
+
+
+def _proc_status(pid: int, key: str) -> int | None:
+    try:
+        with open(f"/proc/{pid}/status", encoding="ascii") as status:
+            for line in status:
+                if line.startswith(key + ":"):
+                    return int(line.split()[1])
+    except (FileNotFoundError, ProcessLookupError):
+        return None
+    return None
+
+
+def rss_kib(pid: int) -> int | None:
+    """Resident memory of ``pid`` in KiB (VmRSS), or None when it has gone."""
+    return _proc_status(pid, "VmRSS")
+
+
+def hwm_kib(pid: int) -> int | None:
+    """Peak resident memory of ``pid`` in KiB (VmHWM), or None when it has gone."""
+    return _proc_status(pid, "VmHWM")
+
+
+@dataclass
+class RssSampler:
+    """Sample VmRSS of one PID every ``interval`` seconds in a daemon thread, as (seconds, KiB) pairs."""
+
+    pid: int
+    interval: float = 0.5
+    samples: list[tuple[float, int]] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name=f"rss-{self.pid}", daemon=True)
+
+    def _run(self) -> None:
+        start = time.monotonic()
+        while not self._stop.is_set():
+            value = rss_kib(self.pid)
+            if value is None:
+                return
+            self.samples.append((time.monotonic() - start, value))
+            self._stop.wait(self.interval)
+
+    def __enter__(self) -> "RssSampler":
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join(timeout=5)
+
+    def quarters(self) -> tuple[float, float]:
+        """Mean RSS (KiB) over the first and over the last quarter of the samples."""
+        values = [kib for _, kib in self.samples]
+        if len(values) < 4:
+            raise ValueError(f"Expected at least 4 RSS samples, got {len(values)}")
+        quarter = len(values) // 4
+        first, last = values[:quarter], values[-quarter:]
+        return sum(first) / len(first), sum(last) / len(last)
+
+
+class ServerProcess:
+    """``python -m service`` on 127.0.0.1 and a free port, stopped by its PID.
+
+    Parameters
+    ----------
+    settings : dict of str to str, optional
+        ``ROTATION_SERVICE_*`` values without the prefix, e.g. ``{"MAX_BATCH": "100"}``.
+    log_path : Path, optional
+        Where the server's stdout and stderr go (JSON lines); a temporary file by default.
+    """
+
+    def __init__(self, settings: dict[str, str] | None = None, log_path: Path | None = None) -> None:
+        self.port = free_port()
+        self.base_url = f"http://{LOOPBACK}:{self.port}"
+        self.settings = {"HOST": LOOPBACK, "PORT": str(self.port), "WORKERS": "1", "LOG_LEVEL": "warning",
+                         **(settings or {})}
+        if log_path is None:
+            import tempfile
+
+            handle, name = tempfile.mkstemp(prefix="rotation-service-", suffix=".log")
+            os.close(handle)
+            log_path = Path(name)
+        self.log_path = log_path
+        self.process: subprocess.Popen[bytes] | None = None
+
+    @property
+    def pid(self) -> int:
+        if self.process is None:
+            raise RuntimeError("Expected a started server, got none")
+        return self.process.pid
+
+    def start(self, timeout: float = 30.0) -> "ServerProcess":
+        env = {**os.environ, **{f"ROTATION_SERVICE_{k}": v for k, v in self.settings.items()}}
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        with open(self.log_path, "wb") as log:
+            self.process = subprocess.Popen([sys.executable, "-m", "service"], cwd=ROOT, env=env,
+                                            stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if self.process.poll() is not None:
+                raise RuntimeError(f"Expected the server to start, got exit code {self.process.returncode}:\n"
+                                   + self.log_text()[-2000:])
+            try:
+                with socket.create_connection((LOOPBACK, self.port), timeout=1) as sock:
+                    sock.sendall(b"GET /healthz HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n")
+                    if sock.recv(64).startswith(b"HTTP/1.1 200"):
+                        return self
+            except OSError:
+                pass
+            time.sleep(0.1)
+        self.stop()
+        raise RuntimeError(f"Expected /healthz to answer within {timeout} s, got nothing")
+
+    def stop(self, grace: float = 30.0) -> int | None:
+        """SIGTERM, wait up to ``grace`` seconds, then SIGKILL; returns the exit code."""
+        if self.process is None:
+            return None
+        if self.process.poll() is None:
+            os.kill(self.process.pid, signal.SIGTERM)
+            try:
+                self.process.wait(timeout=grace)
+            except subprocess.TimeoutExpired:
+                os.kill(self.process.pid, signal.SIGKILL)
+                self.process.wait(timeout=10)
+        return self.process.returncode
+
+    def log_text(self) -> str:
+        try:
+            return self.log_path.read_text(encoding="utf-8", errors="replace")
+        except FileNotFoundError:
+            return ""
+
+    def __enter__(self) -> "ServerProcess":
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+
+# The OpenAPI document: every operation, and the examples Swagger UI prefills.
+
+@dataclass(frozen=True)
+class Operation:
+    method: str
+    path: str
+    operation_id: str
+    tags: tuple[str, ...]
+    body_schema: dict[str, Any] | None
+
+    @property
+    def label(self) -> str:
+        return f"{self.method} {self.path}"
+
+
+def load_openapi(path: Path = OPENAPI_PATH) -> dict[str, Any]:
+    return json.loads(path.read_text(encoding="utf-8"))
+
+
+def operations(document: dict[str, Any] | None = None) -> list[Operation]:
+    """Every operation of the document, in document order."""
+    document = document if document is not None else load_openapi()
+    found = []
+    for path, item in document["paths"].items():
+        for method, operation in item.items():
+            if method not in {"get", "post", "put", "patch", "delete"}:
+                continue
+            content = (operation.get("requestBody") or {}).get("content", {})
+            schema = (content.get("application/json") or {}).get("schema")
+            found.append(Operation(method.upper(), path, operation["operationId"], tuple(operation.get("tags", ())),
+                                   schema))
+    return found
+
+
+def _resolve(document: dict[str, Any], schema: dict[str, Any]) -> dict[str, Any]:
+    while "$ref" in schema:
+        name = schema["$ref"].rsplit("/", 1)[-1]
+        schema = document["components"]["schemas"][name]
+    return schema
+
+
+def example_body(document: dict[str, Any], operation: Operation) -> Any:
+    """The request body Swagger UI prefills: the body schema's first example (None for no body)."""
+    if operation.body_schema is None:
+        return None
+    schema = _resolve(document, operation.body_schema)
+    if schema.get("examples"):
+        return copy.deepcopy(schema["examples"][0])
+    if "example" in schema:
+        return copy.deepcopy(schema["example"])
+    raise ValueError(f"Expected an example for the body of {operation.label}, got none")
+
+
+def _depth(value: Any) -> int:
+    depth = 0
+    while isinstance(value, list) and value:
+        depth += 1
+        value = value[0]
+    return depth
+
+
+def _tile(value: Any, rank: int, n: int) -> Any:
+    """``n`` copies of one value (nesting ``rank``), or a batch tiled up to ``n`` items."""
+    if _depth(value) > rank:
+        return [value[i % len(value)] for i in range(n)]
+    return [copy.deepcopy(value) for _ in range(n)]
+
+
+def _rotations(node: Any) -> Iterator[dict[str, Any]]:
+    if isinstance(node, dict):
+        if node.get("format") in VALUE_FIELDS and any(f in node for f in VALUE_FIELDS[node["format"]]):
+            yield node
+        for value in node.values():
+            yield from _rotations(value)
+    elif isinstance(node, list):
+        for value in node:
+            yield from _rotations(value)
+
+
+def batch_body(body: Any, n: int) -> Any | None:
+    """The example as a batch of ``n``: every rotation object, and the top-level ``vectors``, ``source``,
+    ``target`` and ``weights``, tiled to ``n`` items. None when the body holds nothing it knows to batch
+    (such as keyframes, whose count is not a batch dimension).
+    """
+    if not isinstance(body, dict) or "keyframes" in body:
+        return None
+    body = copy.deepcopy(body)
+    changed = False
+    for rotation in _rotations(body):
+        for name in VALUE_FIELDS[rotation["format"]]:
+            if name in rotation:
+                rotation[name] = _tile(rotation[name], VALUE_RANK.get(name, 1), n)
+                changed = True
+    for name, rank in (("vectors", 1), ("source", 1), ("target", 1), ("weights", 0)):
+        if name in body and isinstance(body[name], list):
+            body[name] = _tile(body[name], rank, n)
+            changed = True
+    return body if changed else None
