@@ -1,0 +1,289 @@
+"""Every error is an RFC 9457 problem: routing errors, body guards, JSON and validation errors."""
+
+from __future__ import annotations
+
+from collections.abc import AsyncIterator, Iterator
+from typing import Any, Literal
+
+import anyio
+import pytest
+from fastapi import APIRouter, FastAPI
+from pydantic import BaseModel, ConfigDict
+from starlette.exceptions import HTTPException
+from starlette.types import Message, Receive, Scope, Send
+
+from core import ShapeError
+from infra_support import PortalClient, asgi_client
+from service.app import create_app
+from service.fastjson import OrjsonRoute
+from service.middleware import BodyGuardMiddleware, is_json_media_type
+from service.problems import PROBLEM_MEDIA_TYPE, ProblemError
+from service.settings import Settings
+
+MAX_BODY = 4096
+
+
+class EchoBody(BaseModel):
+    """A stand-in request model with the same strictness as the real ones."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    unit: Literal["rad", "deg"]
+    values: list[float]
+
+
+class BodyCounter:
+    """ASGI wrapper that counts the request-body bytes the app pulled through ``receive``."""
+
+    def __init__(self, app: FastAPI) -> None:
+        self.app = app
+        self.bytes_received = 0
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        async def counting_receive() -> Message:
+            message = await receive()
+            if message["type"] == "http.request":
+                self.bytes_received += len(message.get("body", b""))
+            return message
+
+        await self.app(scope, counting_receive, send)
+
+
+@pytest.fixture
+def app() -> FastAPI:
+    application = create_app(Settings(max_body_bytes=MAX_BODY))
+    router = APIRouter(prefix="/test", route_class=OrjsonRoute)
+
+    @router.post("/echo")
+    async def echo(body: EchoBody) -> EchoBody:
+        return body
+
+    @router.post("/problem")
+    async def problem() -> None:
+        raise ProblemError(
+            409, "Conflict", "Expected no conflict, got one", errors=[{"loc": ["body", "x"], "message": "clash"}]
+        )
+
+    @router.post("/core-error")
+    async def core_error() -> None:
+        raise ShapeError("Expected shape (4,), got (3,)", field="quaternion", index=2)
+
+    @router.get("/boom")
+    async def boom() -> None:
+        raise RuntimeError("secret internal state")
+
+    application.include_router(router)
+    return application
+
+
+@pytest.fixture
+def counter(app: FastAPI) -> BodyCounter:
+    return BodyCounter(app)
+
+
+@pytest.fixture
+def client(counter: BodyCounter) -> Iterator[PortalClient]:
+    with asgi_client(counter) as http:
+        yield http
+
+
+def assert_problem(response: Any, status: int, type_suffix: str) -> dict[str, Any]:
+    assert response.status_code == status, response.text
+    assert response.headers["content-type"] == PROBLEM_MEDIA_TYPE
+    body = response.json()
+    assert body["status"] == status
+    assert body["type"] == f"urn:rotation-service:problem:{type_suffix}"
+    assert isinstance(body["title"], str) and body["title"]
+    assert isinstance(body["detail"], str) and body["detail"]
+    assert body["request_id"] == response.headers["x-request-id"]
+    return body
+
+
+def test_unknown_path_is_404_problem(client: PortalClient) -> None:
+    body = assert_problem(client.get("/no/such/path"), 404, "not-found")
+    assert body["instance"] == "/no/such/path"
+    assert body["detail"] == "Expected a path of this API (see /docs), got '/no/such/path'"
+
+
+def test_wrong_method_is_405_problem_with_allow(client: PortalClient) -> None:
+    response = client.post("/healthz", json={})
+    body = assert_problem(response, 405, "method-not-allowed")
+    assert response.headers["allow"] == "GET"
+    assert body["detail"] == "Expected one of GET for '/healthz', got POST"
+
+
+def test_non_json_content_type_is_415_problem(client: PortalClient, counter: BodyCounter) -> None:
+    response = client.post("/test/echo", content=b"unit=rad", headers={"content-type": "text/plain"})
+    body = assert_problem(response, 415, "unsupported-media-type")
+    assert "Content-Type: application/json" in body["detail"]
+    assert "'text/plain'" in body["detail"]
+    assert counter.bytes_received == 0
+
+
+@pytest.mark.parametrize(
+    ("content_type", "expected"),
+    [
+        (b"application/json", True),
+        (b"Application/JSON; charset=UTF-8", True),
+        (b'application/json; charset="utf-8"', True),
+        (b"application/merge-patch+json", True),
+        (b"application/json; charset=latin-1", False),
+        (b"text/json", False),
+        (b"text/plain", False),
+        (b"application/x-www-form-urlencoded", False),
+        (b"multipart/form-data; boundary=x", False),
+    ],
+)
+def test_json_media_types(content_type: bytes, expected: bool) -> None:
+    assert is_json_media_type(content_type) is expected
+
+
+def test_charset_json_is_accepted(client: PortalClient) -> None:
+    response = client.post(
+        "/test/echo", content=b'{"unit": "rad", "values": [1.5]}', headers={"content-type": "application/json; charset=utf-8"}
+    )
+    assert response.status_code == 200, response.text
+    assert response.json() == {"unit": "rad", "values": [1.5]}
+
+
+def test_missing_content_type_is_read_as_json(client: PortalClient) -> None:
+    response = client.post("/test/echo", content=b'{"unit": "deg", "values": [90]}')
+    assert "content-type" not in response.request.headers
+    assert response.status_code == 200, response.text
+    assert response.json() == {"unit": "deg", "values": [90.0]}
+
+
+def test_content_length_over_limit_is_413_before_reading(client: PortalClient, counter: BodyCounter) -> None:
+    payload = b'{"unit": "rad", "values": [' + b"0," * MAX_BODY + b"0]}"
+    response = client.post("/test/echo", content=payload, headers={"content-type": "application/json"})
+    body = assert_problem(response, 413, "content-too-large")
+    assert body["detail"] == f"Expected a request body of at most {MAX_BODY} bytes, got Content-Length {len(payload)}"
+    assert response.headers["connection"] == "close"
+    assert counter.bytes_received == 0
+
+
+def test_chunked_body_over_limit_is_413_while_streaming(client: PortalClient, counter: BodyCounter) -> None:
+    chunk, total_chunks = b" " * 1024, 64
+    sent = 0
+
+    async def stream() -> AsyncIterator[bytes]:
+        nonlocal sent
+        for _ in range(total_chunks):
+            sent += 1
+            yield chunk
+
+    response = client.post("/test/echo", content=stream(), headers={"content-type": "application/json"})
+    assert "content-length" not in response.request.headers
+    body = assert_problem(response, 413, "content-too-large")
+    assert body["detail"] == f"Expected a request body of at most {MAX_BODY} bytes, got more than {MAX_BODY} bytes"
+    # The guard stopped at the first chunk past the limit; the rest was never pulled.
+    assert counter.bytes_received == MAX_BODY + len(chunk)
+    assert sent == MAX_BODY // len(chunk) + 1 < total_chunks
+
+
+def test_body_at_the_limit_is_accepted(client: PortalClient) -> None:
+    prefix, suffix = b'{"unit": "rad", "values": [', b"]}"
+    payload = prefix + b" " * (MAX_BODY - len(prefix) - len(suffix)) + suffix
+    assert len(payload) == MAX_BODY
+    assert client.post("/test/echo", content=payload).status_code == 200
+
+
+def test_slow_body_is_408() -> None:
+    async def never_finishes(scope: Scope, receive: Receive, send: Send) -> None:
+        await receive()
+        raise AssertionError("receive should have timed out")
+
+    async def silent_client() -> Message:
+        await anyio.sleep(60)
+        return {"type": "http.request", "body": b"", "more_body": False}
+
+    guard = BodyGuardMiddleware(never_finishes, max_body_bytes=MAX_BODY, body_timeout=0.05)
+    scope = {"type": "http", "method": "POST", "headers": [(b"content-length", b"10")]}
+
+    async def run() -> None:
+        await guard(scope, silent_client, lambda message: anyio.sleep(0))
+
+    with pytest.raises(HTTPException) as caught:
+        anyio.run(run)
+    assert caught.value.status_code == 408
+    assert caught.value.headers == {"Connection": "close"}
+    assert "Expected the request body within 0.05 s, got 0 bytes" in caught.value.detail
+
+
+def test_malformed_json_is_400_problem(client: PortalClient) -> None:
+    response = client.post("/test/echo", content=b'{"unit": "rad", "values": [1,', headers={"content-type": "application/json"})
+    body = assert_problem(response, 400, "malformed-json")
+    assert body["detail"].startswith("Expected valid JSON, got a syntax error at position 29")
+    assert body["errors"] == [{"loc": ["body", 29], "message": body["detail"]}]
+
+
+@pytest.mark.parametrize(
+    ("literal", "position"), [(b"NaN", 32), (b"Infinity", 32), (b"-Infinity", 33), (b"1e400", 32), (b"-1e400", 32)]
+)
+def test_non_finite_literals_are_400_problems(client: PortalClient, literal: bytes, position: int) -> None:
+    payload = b'{"unit": "rad", "values": [1.0, ' + literal + b"]}"
+    response = client.post("/test/echo", content=payload, headers={"content-type": "application/json"})
+    body = assert_problem(response, 400, "malformed-json")
+    assert body["detail"].startswith(f"Expected valid JSON, got a syntax error at position {position} (")
+    assert body["detail"].endswith("JSON has no NaN or Infinity, and numbers must fit a 64-bit float")
+
+
+def test_validation_error_names_field_and_input(client: PortalClient) -> None:
+    response = client.post("/test/echo", json={"unit": "grad", "values": [1.0], "extra": 1})
+    body = assert_problem(response, 422, "validation-error")
+    assert body["errors"] == [
+        {"loc": ["body", "unit"], "message": "Input should be 'rad' or 'deg', got 'grad'"},
+        {"loc": ["body", "extra"], "message": "Extra inputs are not permitted"},
+    ]
+    assert body["detail"] == "Invalid body.unit: Input should be 'rad' or 'deg', got 'grad' (and 1 more error)"
+
+
+def test_validation_error_in_a_list_item(client: PortalClient) -> None:
+    response = client.post("/test/echo", json={"unit": "rad", "values": [1.0, "x"]})
+    body = assert_problem(response, 422, "validation-error")
+    assert body["errors"] == [
+        {"loc": ["body", "values", 1], "message": "Input should be a valid number, unable to parse string as a number, got 'x'"}
+    ]
+    assert body["detail"].startswith("Invalid body.values[1]: ")
+
+
+def test_missing_field_does_not_quote_the_whole_body(client: PortalClient) -> None:
+    body = assert_problem(client.post("/test/echo", json={"values": []}), 422, "validation-error")
+    assert body["errors"] == [{"loc": ["body", "unit"], "message": "Field required"}]
+
+
+def test_problem_error_from_a_route(client: PortalClient) -> None:
+    response = client.post("/test/problem")
+    assert response.status_code == 409
+    assert response.headers["content-type"] == PROBLEM_MEDIA_TYPE
+    body = response.json()
+    assert body == {
+        "type": "about:blank",
+        "title": "Conflict",
+        "status": 409,
+        "detail": "Expected no conflict, got one",
+        "instance": "/test/problem",
+        "request_id": response.headers["x-request-id"],
+        "errors": [{"loc": ["body", "x"], "message": "clash"}],
+    }
+
+
+def test_problem_error_defaults_type_from_status() -> None:
+    assert ProblemError(404, "Not Found", "gone").type == "urn:rotation-service:problem:not-found"
+    assert ProblemError(422, "Invalid", "bad", type="urn:x").type == "urn:x"
+    assert "status=404" in repr(ProblemError(404, "Not Found", "gone"))
+
+
+def test_core_error_that_escapes_a_route_is_422(client: PortalClient) -> None:
+    body = assert_problem(client.post("/test/core-error"), 422, "invalid-rotation")
+    assert body["detail"] == "Expected shape (4,), got (3,)"
+    assert body["errors"] == [{"loc": ["body", "quaternion", 2], "message": "Expected shape (4,), got (3,)"}]
+
+
+def test_unexpected_error_is_500_problem_without_traceback(counter: BodyCounter) -> None:
+    with asgi_client(counter, raise_app_exceptions=False) as http:
+        response = http.get("/test/boom")
+    body = assert_problem(response, 500, "internal-error")
+    assert "secret" not in response.text
+    assert "Traceback" not in response.text
+    assert body["detail"] == "The server failed to handle this request; the error has been logged."
