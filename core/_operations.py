@@ -135,8 +135,14 @@ def from_two_vectors(source: np.ndarray, target: np.ndarray) -> np.ndarray:
     Vectors (N, d) with d = 2 or 3, non-zero; either batch may have length 1.
     3D: Melax's half-way construction (Game Programming Gems 1): with unit
     ``u, v`` and ``h = u + v``, ``q`` is ``(u . h, u x h)`` normalised. ``h``
-    is formed before any product, so near-parallel and near-antiparallel pairs
-    keep full precision. Exactly antiparallel vectors give a turn of pi about
+    is formed before any product (exactly, when ``v`` is near ``-u``), and
+    ``u . h`` is taken as ``|h|^2 / 2``, its value for unit vectors: the dot
+    product itself would carry the 1e-16 norm error of ``u`` and ``v``, which
+    near antiparallel is all of ``w``. For the same reason, when ``h`` is the
+    shorter of ``h`` and ``d = u - v`` (past a right angle) only its part
+    perpendicular to ``d`` counts (in exact arithmetic ``h . d = 0``). So
+    pairs within 1e-9 of parallel or antiparallel keep full precision.
+    Exactly antiparallel vectors give a turn of pi about
     the axis ``u x e_k`` normalised, ``e_k`` being the coordinate axis along
     which ``u`` is smallest. Returns hub rows (N, 4) or (N, 2).
     """
@@ -152,8 +158,14 @@ def from_two_vectors(source: np.ndarray, target: np.ndarray) -> np.ndarray:
         return complex_from_two_vectors(u, v)
     u, v = np.broadcast_arrays(u, v)
     h = u + v
+    d = u - v
+    hh = np.einsum("ij,ij->i", h, h)
+    dd = np.einsum("ij,ij->i", d, d)
+    hd = np.einsum("ij,ij->i", h, d)
+    past_right_angle = hh < dd
+    along = np.where(past_right_angle, hd * hd / np.where(past_right_angle, dd, 1.0), 0.0)
     q = np.empty((u.shape[0], 4))
-    q[:, 0] = np.einsum("ij,ij->i", u, h)
+    q[:, 0] = 0.5 * np.maximum(hh - along, 0.0)
     q[:, 1:] = np.cross(u, h)
     norm = np.sqrt(np.einsum("ij,ij->i", q, q))
     opposite = norm == 0

@@ -1,0 +1,321 @@
+"""Operations on hubs: compose, inverse, apply, distance, mean, from_two_vectors, random, equal.
+
+Algebraic properties run under hypothesis; the rest against scipy and closed forms.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from core_helpers import (perpendicular_unit, quaternion_angle_between, random_quaternions, random_unit_vectors,
+                          rodrigues, to_scipy, unit_rows)
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+from scipy.spatial.transform import Rotation
+
+import core
+
+PROPERTY = settings(max_examples=150, deadline=None)
+
+finite = st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False)
+quaternion_batches = (
+    st.integers(1, 8)
+    .flatmap(lambda n: arrays(np.float64, (n, 4), elements=finite))
+    .filter(lambda a: np.all(np.linalg.norm(a, axis=1) > 1e-3))
+    .map(unit_rows)
+)
+vectors = arrays(np.float64, (3,), elements=st.floats(-100, 100, allow_nan=False)).filter(
+    lambda v: np.linalg.norm(v) > 1e-3)
+
+
+def matrix(q):
+    return core.matrix_from_quaternion(q)
+
+
+# --- hypothesis: the algebra --------------------------------------------------------------------
+
+@PROPERTY
+@given(quaternion_batches, quaternion_batches)
+def test_composition_is_the_matrix_product(a, b):
+    n = min(len(a), len(b))
+    a, b = a[:n], b[:n]
+    composed = core.compose([a, b], 3)  # a first, then b
+    np.testing.assert_allclose(matrix(composed), matrix(b) @ matrix(a), atol=1e-14)
+
+
+@PROPERTY
+@given(quaternion_batches, vectors)
+def test_apply_is_rodrigues(q, p):
+    axis, angle = core.axis_angle_from_quaternion(q)
+    points = np.repeat(p[None], len(q), axis=0)
+    expected = rodrigues(axis, angle, points)
+    np.testing.assert_allclose(core.apply(q, p[None], 3), expected, atol=1e-12 * np.linalg.norm(p))
+    np.testing.assert_allclose(core.apply(q, points, 3), expected, atol=1e-12 * np.linalg.norm(p))
+
+
+@PROPERTY
+@given(quaternion_batches)
+def test_inverse_composes_to_the_identity(q):
+    identity = np.array([[1.0, 0, 0, 0]])
+    for pair in ([q, core.inverse(q, 3)], [core.inverse(q, 3), q]):
+        assert quaternion_angle_between(core.compose(pair, 3), identity).max() <= 2e-15
+
+
+@PROPERTY
+@given(quaternion_batches)
+def test_q_and_minus_q_are_equal(q):
+    assert core.equal(q, -q, 3).all()
+    assert np.all(core.distance(q, -q, 3) <= 1e-15)
+    np.testing.assert_array_equal(matrix(q), matrix(-q))
+    for fmt in ("quaternion", "rotation_vector", "mrp", "matrix"):
+        a, b = core.encode(q, 3, fmt).values, core.encode(-q, 3, fmt).values
+        for name in a:
+            np.testing.assert_array_equal(a[name], b[name])
+
+
+@PROPERTY
+@given(quaternion_batches, quaternion_batches)
+def test_distance_is_symmetric_and_in_range(a, b):
+    n = min(len(a), len(b))
+    ab, ba = core.distance(a[:n], b[:n], 3), core.distance(b[:n], a[:n], 3)
+    np.testing.assert_allclose(ab, ba, atol=1e-15)
+    assert np.all((ab >= 0) & (ab <= np.pi))
+    np.testing.assert_allclose(ab, quaternion_angle_between(a[:n], b[:n]), atol=1e-14)
+
+
+@PROPERTY
+@given(vectors, vectors)
+def test_from_two_vectors_maps_source_onto_target(u, v):
+    q = core.from_two_vectors(u[None], v[None])
+    mapped = core.apply(q, unit_rows(u[None]), 3)[0]
+    np.testing.assert_allclose(mapped, unit_rows(v[None])[0], atol=1e-14)
+    # the smallest rotation: its angle is the angle between the vectors
+    angle = np.arctan2(np.linalg.norm(np.cross(u, v)), np.dot(u, v))
+    assert core.quaternion_angle(q)[0] == pytest.approx(angle, abs=1e-14)
+
+
+# --- compose ------------------------------------------------------------------------------------
+
+def test_compose_applies_in_list_order_against_scipy(random_q):
+    a, b, c = random_q[:1000], random_q[1000:2000], random_q[2000:3000]
+    ours = core.compose([a, b, c], 3)
+    theirs = (to_scipy(c) * to_scipy(b) * to_scipy(a)).as_quat(scalar_first=True)
+    assert quaternion_angle_between(ours, theirs).max() <= 1e-14
+    p = np.array([[1.0, 2.0, 3.0]])
+    stepwise = core.apply(c, core.apply(b, core.apply(a, p, 3), 3), 3)
+    np.testing.assert_allclose(core.apply(ours, p, 3), stepwise, atol=1e-13)
+
+
+def test_compose_broadcasts_single_rotations(random_q):
+    one, many = random_q[:1], random_q[1:101]
+    ours = core.compose([one, many, one], 3)
+    theirs = (to_scipy(one) * to_scipy(many) * to_scipy(one)).as_quat(scalar_first=True)
+    assert ours.shape == (100, 4)
+    assert quaternion_angle_between(ours, theirs).max() <= 1e-14
+    assert core.compose([random_q[:7]], 3) is not None and core.compose([random_q[:7]], 3).shape == (7, 4)
+
+
+def test_compose_refuses_mismatched_lengths(random_q):
+    with pytest.raises(core.ShapeError, match=r"^Expected every member to hold one rotation or the same number N, "
+                                              r"got lengths \[3, 1, 4\]"):
+        core.compose([random_q[:3], random_q[:1], random_q[:4]], 3)
+    with pytest.raises(core.ShapeError, match="^Expected at least one rotation"):
+        core.compose([], 3)
+
+
+def test_compose_2d_adds_angles():
+    a = core.complex_from_angle(np.array([0.3, -2.0]))
+    b = core.complex_from_angle(np.array([0.5]))
+    out = core.compose([a, b], 2)
+    np.testing.assert_allclose(core.angle_from_complex(out), [0.8, -1.5], atol=1e-15)
+
+
+# --- inverse, apply -----------------------------------------------------------------------------
+
+def test_inverse_against_scipy(all_q):
+    ours = core.inverse(all_q, 3)
+    assert quaternion_angle_between(ours, to_scipy(all_q).inv().as_quat(scalar_first=True)).max() <= 1e-15
+    z = core.complex_from_angle(np.array([0.4, -3.0]))
+    np.testing.assert_allclose(core.angle_from_complex(core.inverse(z, 2)), [-0.4, 3.0], atol=1e-15)
+
+
+@pytest.mark.parametrize(("n_rot", "n_vec"), [(1, 500), (500, 500), (500, 1), (1, 1)])
+def test_apply_shapes_against_scipy(n_rot, n_vec, random_q, rng):
+    q = random_q[:n_rot]
+    p = rng.standard_normal((n_vec, 3))
+    expected = to_scipy(q).apply(p if n_vec > 1 else p[0])
+    ours = core.apply(q, p, 3)
+    assert ours.shape == (max(n_rot, n_vec), 3)
+    np.testing.assert_allclose(ours, np.atleast_2d(expected), atol=1e-14)
+
+
+def test_apply_refuses_mismatched_lengths(random_q):
+    with pytest.raises(core.ShapeError, match="^Expected `rotation` and `vectors` to hold the same number"):
+        core.apply(random_q[:3], np.zeros((4, 3)), 3)
+
+
+def test_apply_2d_rotates_counter_clockwise():
+    z = core.complex_from_angle(np.array([np.pi / 2]))
+    np.testing.assert_allclose(core.apply(z, np.array([[1.0, 0.0], [0.0, 2.0]]), 2), [[0, 1], [-2, 0]], atol=3e-16)
+
+
+def test_check_vectors_validates_shape_and_finiteness():
+    v, single = core.check_vectors([1.0, 2.0, 3.0], 3)
+    assert single and v.shape == (1, 3)
+    with pytest.raises(core.ShapeError, match=r"^Expected `vectors` to have shape \(2,\) or \(N, 2\), got \(3,\)"):
+        core.check_vectors([1.0, 2.0, 3.0], 2)
+    with pytest.raises(core.NonFiniteError, match="^Expected finite numbers in `vectors`"):
+        core.check_vectors([[1.0, np.inf, 3.0]], 3)
+
+
+# --- distance, equal ----------------------------------------------------------------------------
+
+def test_distance_against_scipy_and_axes_1e_9_apart(random_q, rng):
+    a, b = random_q[:5000], random_q[5000:]
+    theirs = (to_scipy(a).inv() * to_scipy(b)).magnitude()
+    np.testing.assert_allclose(core.distance(a, b, 3), theirs, atol=1e-14)
+    axes = random_unit_vectors(rng, 100)
+    near = unit_rows(axes + 1e-9 * perpendicular_unit(rng, axes))
+    for angle in (0.5, 2.0, np.pi):
+        p = Rotation.from_rotvec(axes * angle).as_quat(scalar_first=True)
+        q = Rotation.from_rotvec(near * angle).as_quat(scalar_first=True)
+        separation = np.arccos(np.clip(np.einsum("ij,ij->i", axes, near), -1, 1))
+        separation = np.arctan2(np.linalg.norm(np.cross(axes, near), axis=1), np.einsum("ij,ij->i", axes, near))
+        expected = 2 * np.arcsin(np.sin(angle / 2) * np.sin(separation))
+        np.testing.assert_allclose(core.distance(p, q, 3), expected, rtol=1e-6, atol=1e-16)
+
+
+def test_distance_2d():
+    a = core.complex_from_angle(np.array([0.1, 3.0]))
+    b = core.complex_from_angle(np.array([-0.2, -3.0]))
+    np.testing.assert_allclose(core.distance(a, b, 2), [0.3, 2 * np.pi - 6.0], atol=1e-15)
+
+
+def test_equal_tolerance(random_q):
+    assert core.equal(random_q, random_q + 5e-10, 3).all()
+    assert not core.equal(random_q, random_q + 5e-9, 3).any()
+    assert core.equal(random_q, random_q + 5e-9, 3, atol=1e-8).all()
+    z = core.complex_from_angle(np.array([0.3]))
+    assert core.equal(z, z, 2).all() and not core.equal(z, -z, 2).any()  # 2D has no double cover
+
+
+# --- mean ---------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("weighted", [False, True])
+def test_mean_against_scipy(weighted, rng):
+    r = Rotation.from_rotvec(rng.normal(scale=0.8, size=(1000, 3))) * to_scipy(random_quaternions(rng, 1))
+    weights = rng.uniform(0, 3, 1000) if weighted else None
+    ours = core.mean(r.as_quat(scalar_first=True), 3, weights)
+    theirs = r.mean(weights=weights).as_quat(scalar_first=True)
+    assert quaternion_angle_between(ours, theirs).max() <= 1e-12
+
+
+def test_mean_is_never_a_mean_of_euler_angles():
+    conv = {"sequence": "ZYX", "frame": "intrinsic", "unit": "deg"}
+    q = core.decode("euler", {"angles": [[0.0, 90.0, 0.0], [90.0, 45.0, 90.0]]}, conv).hub
+    mean = core.encode(core.mean(q, 3), 3, "euler", conv, single=True).values["angles"]
+    np.testing.assert_allclose(mean, [90.0, 67.5, 90.0], atol=1e-9)
+
+
+def test_mean_weights_validation(random_q):
+    q = random_q[:3]
+    with pytest.raises(core.ShapeError, match=r"^Expected one weight per rotation \(3\), got 2 weights"):
+        core.mean(q, 3, [1.0, 2.0])
+    with pytest.raises(core.InvalidRotationError, match="^Expected non-negative weights, got -1"):
+        core.mean(q, 3, [1.0, -1.0, 2.0])
+    with pytest.raises(core.InvalidRotationError, match="^Expected at least one positive weight, got all zero"):
+        core.mean(q, 3, [0.0, 0.0, 0.0])
+    with pytest.raises(core.NonFiniteError):
+        core.mean(q, 3, [1.0, np.nan, 2.0])
+    # a zero weight drops a rotation
+    dropped = core.mean(q, 3, [1.0, 0.0, 1.0])
+    assert quaternion_angle_between(dropped, core.mean(q[[0, 2]], 3)).max() <= 1e-14
+
+
+def test_mean_2d_is_the_normalised_sum():
+    z = core.complex_from_angle(np.array([0.1, 0.3, 0.5]))
+    np.testing.assert_allclose(core.angle_from_complex(core.mean(z, 2)), [0.3], atol=1e-15)
+    w = core.mean(z, 2, [1.0, 0.0, 1.0])
+    np.testing.assert_allclose(core.angle_from_complex(w), [0.3], atol=1e-15)
+    with pytest.raises(core.InvalidRotationError, match="^Expected rotations whose mean is defined"):
+        core.mean(core.complex_from_angle(np.array([0.0, np.pi])), 2)
+
+
+# --- from_two_vectors ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("offset", [1.0, 1e-3, 1e-9, 1e-12, 1e-15, 0.0])
+@pytest.mark.parametrize("antiparallel", [False, True])
+def test_from_two_vectors_near_parallel_and_antiparallel(offset, antiparallel, rng):
+    """Regression: near antiparallel, w = u . h carried the norm error of u and v
+    (5e-7 rad off at 1e-9 from antiparallel, 0.5 rad at 1e-15, any angle at 0)."""
+    u = random_unit_vectors(rng, 2000) * rng.uniform(0.1, 10, (2000, 1))
+    un = unit_rows(u)
+    p = perpendicular_unit(rng, un)
+    base = -un if antiparallel else un
+    v = (np.cos(offset) * base + np.sin(offset) * p) * rng.uniform(0.1, 10, (2000, 1))
+    vn = unit_rows(v)
+    q = core.from_two_vectors(u, v)
+    np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1, atol=1e-15)
+    mapped = core.apply(q, un, 3)
+    assert np.linalg.norm(mapped - vn, axis=1).max() <= 2e-15
+    angle = np.arctan2(np.linalg.norm(np.cross(un, vn), axis=1), np.einsum("ij,ij->i", un, vn))
+    np.testing.assert_allclose(core.quaternion_angle(q), angle, atol=2e-15)
+    # the rotation axis is perpendicular to both (the smallest rotation); sin(angle/2) scales it
+    for w in (un, vn):
+        assert np.abs(np.einsum("ij,ij->i", q[:, 1:], w)).max() <= 1e-15
+
+
+def test_from_two_vectors_exactly_antiparallel_uses_the_documented_axis():
+    u = np.array([[1.0, 2.0, 0.5], [0.0, 0.0, 3.0], [1.0, 0.0, 0.0]])
+    q = core.from_two_vectors(u, -2 * u)
+    assert np.all(q[:, 0] == 0)
+    un = unit_rows(u)
+    smallest = np.eye(3)[np.argmin(np.abs(un), axis=1)]
+    expected = unit_rows(np.cross(un, smallest))
+    np.testing.assert_allclose(q[:, 1:], expected, atol=1e-16)
+    np.testing.assert_allclose(core.apply(q, un, 3), -un, atol=1e-15)
+
+
+def test_from_two_vectors_against_scipy_align_vectors(rng):
+    u, v = random_unit_vectors(rng, 20), random_unit_vectors(rng, 20)
+    for a, b in zip(u, v):
+        theirs, _ = Rotation.align_vectors(b[None], a[None])
+        ours = core.from_two_vectors(a[None], b[None])
+        assert quaternion_angle_between(ours, theirs.as_quat(scalar_first=True)).max() <= 1e-14
+
+
+def test_from_two_vectors_broadcasts_and_2d(rng):
+    u = np.array([[1.0, 0.0, 0.0]])
+    v = random_unit_vectors(rng, 30)
+    q = core.from_two_vectors(u, v)
+    np.testing.assert_allclose(core.apply(q, u, 3), v, atol=1e-15)
+    z = core.from_two_vectors(np.array([[2.0, 0.0]]), np.array([[0.0, 3.0], [-1.0, 0.0], [1.0, 1.0]]))
+    np.testing.assert_allclose(core.angle_from_complex(z), [np.pi / 2, np.pi, np.pi / 4], atol=1e-15)
+
+
+def test_from_two_vectors_refuses_zero_and_mixed_dimensions():
+    with pytest.raises(core.InvalidRotationError, match=r"^Expected a non-zero `target` vector, got \|target\| = 0"):
+        core.from_two_vectors(np.array([[1.0, 0, 0], [0, 1.0, 0]]), np.array([[1.0, 0, 0], [0, 0, 0]]))
+    with pytest.raises(core.DimensionError, match="^Expected `source` and `target` of one dimension, got 3 and 2"):
+        core.from_two_vectors(np.array([[1.0, 0, 0]]), np.array([[1.0, 0]]))
+
+
+# --- random -------------------------------------------------------------------------------------
+
+def test_random_is_seeded_and_unit():
+    a = core.random(1000, 3, seed=5)
+    np.testing.assert_array_equal(a, core.random(1000, 3, seed=5))
+    np.testing.assert_allclose(np.linalg.norm(a, axis=1), 1, atol=1e-15)
+    z = core.random(1000, 2, seed=5)
+    np.testing.assert_array_equal(z, core.random(1000, 2, seed=5))
+    np.testing.assert_allclose(np.linalg.norm(z, axis=1), 1, atol=1e-15)
+    assert abs(core.angle_from_complex(z).mean()) < 0.2
+    with pytest.raises(core.ShapeError, match="^Expected a count of at least 1, got 0"):
+        core.random(0, 3)
+    with pytest.raises(core.DimensionError, match="^Expected a dimension of 2 or 3, got 4"):
+        core.random(3, 4)
+
+
+def test_hub_width():
+    assert core.hub_width(3) == 4 and core.hub_width(2) == 2
