@@ -2,7 +2,8 @@
 
 uvicorn stops gracefully on SIGTERM or SIGINT: it stops accepting
 connections, lets requests in flight finish for up to
-``GRACEFUL_SHUTDOWN_SECONDS``, then exits 0. Connections that never finish a
+``GRACEFUL_SHUTDOWN_SECONDS``, then re-raises the signal, so the process ends
+with that signal's status (-15, or 143 in a shell). Connections that never finish a
 request are closed by the deadlines in ``service.server`` and
 ``service.middleware``.
 """

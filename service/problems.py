@@ -264,12 +264,15 @@ async def _handle_http_exception(request: Request, exc: Exception) -> Response:
 
 async def _handle_unexpected(request: Request, exc: Exception) -> Response:
     # ServerErrorMiddleware re-raises after sending this, so the server logs the traceback.
+    # It sends outside the user middleware, so the request id header is set here.
+    request_id = request.scope.get("state", {}).get("request_id")
     return problem_response(
         request.scope,
         500,
         "Internal Server Error",
         "The server failed to handle this request; the error has been logged.",
         type=INTERNAL_ERROR,
+        headers={"X-Request-ID": request_id} if request_id is not None else None,
     )
 
 
