@@ -9,6 +9,7 @@ from __future__ import annotations
 import tomllib
 from importlib import metadata
 from pathlib import Path
+from typing import Any
 
 from fastapi import FastAPI
 from fastapi.middleware.cors import CORSMiddleware
@@ -16,7 +17,7 @@ from fastapi.routing import APIRoute
 from starlette.middleware import Middleware
 
 from service.middleware import BodyGuardMiddleware, GzipIfAcceptedMiddleware, HttpMetrics, TelemetryMiddleware
-from service.problems import add_problem_handlers
+from service.problems import add_problem_handlers, add_problem_schema
 from service.routes import docs, health, metrics, v1
 from service.settings import Settings, get_settings
 
@@ -80,6 +81,18 @@ def _middleware(settings: Settings, app_metrics: HttpMetrics) -> list[Middleware
     return stack
 
 
+def _document_problems(app: FastAPI) -> None:
+    """Extend ``app.openapi`` (FastAPI's documented pattern) with the problem+json schema."""
+    generate = app.openapi
+
+    def openapi() -> dict[str, Any]:
+        document = generate()  # FastAPI caches it, so the patch below runs on one dict
+        add_problem_schema(document)
+        return document
+
+    app.openapi = openapi  # type: ignore[method-assign]
+
+
 def create_app(settings: Settings | None = None) -> FastAPI:
     """Build the Rotation Service app.
 
@@ -112,6 +125,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.dependency_overrides[get_settings] = lambda: settings
 
     add_problem_handlers(app)
+    _document_problems(app)
     # Probes first: routes are matched in order, and probes are the most frequent requests.
     app.include_router(health.router)
     app.include_router(v1.router)

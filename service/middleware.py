@@ -7,7 +7,7 @@ the work itself) and touches the headers only once.
 ``TelemetryMiddleware`` is the outermost user middleware, so that its log
 line and metrics also cover 413, 415, 404 and unhandled errors.
 ``BodyGuardMiddleware`` is innermost: it checks the headers up front but
-raises its 413 or 415 only when the app first reads the body. By then the
+raises its 413, 415 or 408 only when the app reads the body. By then the
 router has matched, so an unknown path still answers 404, a wrong method 405,
 and the metrics carry the route template.
 """

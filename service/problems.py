@@ -36,6 +36,7 @@ from typing import Any
 import orjson
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
+from pydantic import BaseModel, ConfigDict, Field
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.responses import Response
 
@@ -114,6 +115,64 @@ class ProblemError(Exception):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(status={self.status!r}, title={self.title!r}, detail={self.detail!r})"
+
+
+class ProblemLocation(BaseModel):
+    """One offending input of a problem."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    loc: list[str | int] = Field(description="Path to the input: where it is (`body`, `query`), then keys and indices.")
+    message: str = Field(description="What is wrong with it.")
+
+
+class Problem(BaseModel):
+    """RFC 9457 problem details, the body of every error response (documentation model)."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "type": VALIDATION_ERROR,
+                    "title": "Invalid request",
+                    "status": 422,
+                    "detail": "Invalid body.rotation.unit: Input should be 'rad' or 'deg', got 'grad'",
+                    "instance": "/v1/convert",
+                    "request_id": "4bf92f3577b34da6a3ce929d0e0e4736",
+                    "errors": [
+                        {"loc": ["body", "rotation", "unit"], "message": "Input should be 'rad' or 'deg', got 'grad'"}
+                    ],
+                }
+            ]
+        }
+    )
+
+    type: str = Field(description="Stable URI of the problem type; branch on this.")
+    title: str = Field(description="Fixed summary of the type.")
+    status: int = Field(description="The HTTP status code.")
+    detail: str = Field(description='This occurrence, as "Expected <what>, got <actual>".')
+    instance: str = Field(description="The request path.")
+    request_id: str | None = Field(default=None, description="The request's X-Request-ID.")
+    errors: list[ProblemLocation] | None = Field(default=None, description="Each offending input, when known.")
+
+
+def add_problem_schema(document: dict[str, Any]) -> None:
+    """Give every ``application/problem+json`` response without a schema the ``Problem`` schema.
+
+    Routes declare their error responses as ``{"content": {"application/problem+json": {}}}``;
+    this fills in the shape once, for the docs and for schema-driven tests. Idempotent.
+    """
+    schemas = document.setdefault("components", {}).setdefault("schemas", {})
+    schema = Problem.model_json_schema(ref_template="#/components/schemas/{model}")
+    schemas.update(schema.pop("$defs", {}))
+    schemas["Problem"] = schema
+    for path_item in document.get("paths", {}).values():
+        for operation in path_item.values():
+            for response in operation.get("responses", {}).values():
+                media = response.get("content", {}).get(PROBLEM_MEDIA_TYPE)
+                if media is not None and "schema" not in media:
+                    media["schema"] = {"$ref": "#/components/schemas/Problem"}
 
 
 class ProblemResponse(Response):

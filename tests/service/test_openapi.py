@@ -54,3 +54,18 @@ def test_tags_are_described_and_docs_pages_are_hidden() -> None:
     assert all(tag["description"] for tag in document["tags"])
     assert {"/docs", "/redoc", "/docs/oauth2-redirect", "/openapi.json"}.isdisjoint(document["paths"])
     assert document["paths"]["/healthz"]["get"]["tags"] == ["operations"]
+
+
+def test_problem_responses_carry_the_problem_schema() -> None:
+    document = create_app(Settings()).openapi()
+    assert document["components"]["schemas"]["Problem"]["required"] == ["type", "title", "status", "detail", "instance"]
+    problem_media = [
+        media
+        for item in document["paths"].values()
+        for operation in item.values()
+        for response in operation["responses"].values()
+        for name, media in response.get("content", {}).items()
+        if name == "application/problem+json"
+    ]
+    assert problem_media, "no route documents a problem+json response"
+    assert all(media["schema"] == {"$ref": "#/components/schemas/Problem"} for media in problem_media)

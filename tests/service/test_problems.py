@@ -17,7 +17,7 @@ from infra_support import PortalClient, asgi_client
 from service.app import create_app
 from service.fastjson import OrjsonRoute
 from service.middleware import BodyGuardMiddleware, is_json_media_type
-from service.problems import PROBLEM_MEDIA_TYPE, ProblemError
+from service.problems import PROBLEM_MEDIA_TYPE, Problem, ProblemError
 from service.settings import Settings
 
 MAX_BODY = 4096
@@ -96,6 +96,7 @@ def assert_problem(response: Any, status: int, type_suffix: str) -> dict[str, An
     assert isinstance(body["title"], str) and body["title"]
     assert isinstance(body["detail"], str) and body["detail"]
     assert body["request_id"] == response.headers["x-request-id"]
+    Problem.model_validate(body)  # the documented schema, with no undocumented members
     return body
 
 
