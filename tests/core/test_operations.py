@@ -277,6 +277,17 @@ def test_from_two_vectors_exactly_antiparallel_uses_the_documented_axis():
     np.testing.assert_allclose(core.apply(q, un, 3), -un, atol=1e-15)
 
 
+@pytest.mark.parametrize("scale", [-3.0, -0.1, -7.3, -1.0])
+def test_from_two_vectors_antiparallel_up_to_rounding_is_a_half_turn(scale, rng):
+    """Regression (found by hypothesis): (1, 1, 1) and (-3, -3, -3) normalise to vectors an ulp apart
+    along their own direction, so u x h is exactly zero; that read as the identity."""
+    u = np.concatenate([[[1.0, 1.0, 1.0], [1.0, 2.0, 3.0], [0.3, -0.3, 0.3]], rng.standard_normal((500, 3))])
+    q = core.from_two_vectors(u, scale * u)
+    np.testing.assert_allclose(core.quaternion_angle(q), np.pi, atol=1e-15)
+    un = unit_rows(u)
+    np.testing.assert_allclose(core.apply(q, un, 3), -un, atol=1e-15)
+
+
 def test_from_two_vectors_against_scipy_align_vectors(rng):
     u, v = random_unit_vectors(rng, 20), random_unit_vectors(rng, 20)
     for a, b in zip(u, v):
