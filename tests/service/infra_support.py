@@ -44,9 +44,9 @@ class PortalClient:
 
 
 @contextmanager
-def asgi_client(app: Any, *, raise_app_exceptions: bool = True) -> Iterator[PortalClient]:
+def asgi_client(app: Any, *, raise_app_exceptions: bool = True, root_path: str = "") -> Iterator[PortalClient]:
     """Serve ``app`` in process, without a socket, for the duration of the block."""
-    transport = httpx.ASGITransport(app=app, raise_app_exceptions=raise_app_exceptions)
+    transport = httpx.ASGITransport(app=app, raise_app_exceptions=raise_app_exceptions, root_path=root_path)
     with anyio.from_thread.start_blocking_portal() as portal:
         client = httpx.AsyncClient(transport=transport, base_url="http://testserver")
         try:
