@@ -85,6 +85,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._arrays import wrap_angle
 from ._errors import InterpolationError
 from ._quaternion import quaternion_conjugate, quaternion_multiply
 
@@ -245,12 +246,6 @@ def _wrapped_steps(z: np.ndarray) -> np.ndarray:
     cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
     step = np.arctan2(cross, dot)
     return np.where(step <= -np.pi, np.pi, step)
-
-
-def _wrap(angles: np.ndarray) -> np.ndarray:
-    """Wrap radians into (-pi, pi] (for differences, where exactness at +-pi matters little)."""
-    wrapped = np.remainder(angles + np.pi, 2 * np.pi) - np.pi
-    return np.where(wrapped <= -np.pi, np.pi, wrapped)
 
 
 def _shortest_signs(keys: np.ndarray) -> np.ndarray:
@@ -947,7 +942,7 @@ def lerp_values(format_name: str, values, times, t, *, path: str = "shortest") -
     steps = flat[1:] - flat[:-1]
     angles = _ANGLE_COLUMNS.get(format_name)
     if angles is not None:
-        steps[:, angles] = _wrap(steps[:, angles])
+        steps[:, angles] = wrap_angle(steps[:, angles])
     index, fraction = _locate(key_times, samples)
     rows = fraction[:, None] * _take(steps, index)
     rows += _take(flat[:-1], index)
