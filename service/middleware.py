@@ -53,8 +53,10 @@ def is_json_media_type(content_type: bytes) -> bool:
     return True
 
 
-#: A request body must arrive within this long of the app asking for it (at least 280 kB/s for 32 MiB).
-BODY_TIMEOUT_SECONDS = 120.0
+#: A request body may take this long to start, plus 1 s per ``BODY_MIN_BYTES_PER_SECOND`` it has sent.
+BODY_GRACE_SECONDS = 10.0
+#: Slowest average upload accepted: a 32 MiB body may take up to 522 s, a 1 KiB one 10 s.
+BODY_MIN_BYTES_PER_SECOND = 64 * 1024
 # The client may still be sending: close rather than read the rest of the body.
 _CLOSE = {"Connection": "close"}
 
@@ -67,12 +69,23 @@ class BodyGuardMiddleware:
     as it passes the limit, so the app never holds more than the limit. A body
     without a Content-Type is read as JSON: the header is added, because
     FastAPI's strict content-type check would otherwise leave it unparsed.
+
+    A body that trickles in (the slow "slowloris" upload) fails with 408 once
+    it falls behind ``grace_seconds`` plus one second per
+    ``min_bytes_per_second`` received, counted from the app's first read.
     """
 
-    def __init__(self, app: ASGIApp, max_body_bytes: int, body_timeout: float = BODY_TIMEOUT_SECONDS) -> None:
+    def __init__(
+        self,
+        app: ASGIApp,
+        max_body_bytes: int,
+        grace_seconds: float = BODY_GRACE_SECONDS,
+        min_bytes_per_second: float = BODY_MIN_BYTES_PER_SECOND,
+    ) -> None:
         self.app = app
         self.max_body_bytes = max_body_bytes
-        self.body_timeout = body_timeout
+        self.grace_seconds = grace_seconds
+        self.min_bytes_per_second = min_bytes_per_second
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http" or scope["method"] not in _BODY_METHODS:
@@ -109,22 +122,24 @@ class BodyGuardMiddleware:
 
         received = 0
         body_complete = False
-        deadline: float | None = None
+        started: float | None = None
 
         async def guarded_receive() -> Message:
-            nonlocal received, body_complete, deadline
+            nonlocal received, body_complete, started
             if rejection is not None:
                 raise rejection
             if body_complete:
                 return await receive()
-            if deadline is None:
-                deadline = anyio.current_time() + self.body_timeout
-            with anyio.CancelScope(deadline=deadline) as timer:
+            if started is None:
+                started = anyio.current_time()
+            allowed = self.grace_seconds + received / self.min_bytes_per_second
+            with anyio.CancelScope(deadline=started + allowed) as timer:
                 message = await receive()
             if timer.cancelled_caught:
                 raise HTTPException(
                     408,
-                    f"Expected the request body within {self.body_timeout:g} s, got {received} bytes by then",
+                    f"Expected the request body at {self.min_bytes_per_second:g} bytes/s or faster "
+                    f"after {self.grace_seconds:g} s, got {received} bytes in {allowed:.3g} s",
                     headers=_CLOSE,
                 )
             if message["type"] == "http.request":

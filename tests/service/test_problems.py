@@ -189,26 +189,49 @@ def test_body_at_the_limit_is_accepted(client: PortalClient) -> None:
     assert client.post("/test/echo", content=payload).status_code == 200
 
 
-def test_slow_body_is_408() -> None:
-    async def never_finishes(scope: Scope, receive: Receive, send: Send) -> None:
-        await receive()
-        raise AssertionError("receive should have timed out")
+def _guard_with_client(chunks: list[tuple[float, bytes]], **limits: float) -> tuple[int, list[bytes]]:
+    """Run a body-reading app behind the guard; the client sends each chunk after its delay."""
+    pending = list(chunks)
+    read: list[bytes] = []
 
-    async def silent_client() -> Message:
-        await anyio.sleep(60)
-        return {"type": "http.request", "body": b"", "more_body": False}
+    async def read_everything(scope: Scope, receive: Receive, send: Send) -> None:
+        while True:
+            message = await receive()
+            read.append(message["body"])
+            if not message["more_body"]:
+                return
 
-    guard = BodyGuardMiddleware(never_finishes, max_body_bytes=MAX_BODY, body_timeout=0.05)
-    scope = {"type": "http", "method": "POST", "headers": [(b"content-length", b"10")]}
+    async def slow_client() -> Message:
+        delay, body = pending.pop(0)
+        await anyio.sleep(delay)
+        return {"type": "http.request", "body": body, "more_body": bool(pending)}
+
+    guard = BodyGuardMiddleware(read_everything, max_body_bytes=MAX_BODY, **limits)
+    scope = {"type": "http", "method": "POST", "headers": [(b"transfer-encoding", b"chunked")]}
 
     async def run() -> None:
-        await guard(scope, silent_client, lambda message: anyio.sleep(0))
+        await guard(scope, slow_client, lambda message: anyio.sleep(0))
 
-    with pytest.raises(HTTPException) as caught:
+    try:
         anyio.run(run)
-    assert caught.value.status_code == 408
-    assert caught.value.headers == {"Connection": "close"}
-    assert "Expected the request body within 0.05 s, got 0 bytes" in caught.value.detail
+    except HTTPException as error:
+        assert error.headers == {"Connection": "close"}
+        return error.status_code, read
+    return 200, read
+
+
+def test_body_arriving_fast_enough_is_read() -> None:
+    # 0.05 s grace plus 1 s per 1000 bytes: 100 bytes may take 0.15 s in all.
+    status, read = _guard_with_client([(0.01, b"x" * 100), (0.05, b"y" * 100), (0.0, b"")], grace_seconds=0.05,
+                                      min_bytes_per_second=1000)
+    assert status == 200
+    assert read == [b"x" * 100, b"y" * 100, b""]
+
+
+def test_body_falling_behind_the_minimum_rate_is_408() -> None:
+    status, read = _guard_with_client([(0.01, b"x" * 10), (5.0, b"never")], grace_seconds=0.05, min_bytes_per_second=1000)
+    assert status == 408
+    assert read == [b"x" * 10]
 
 
 def test_malformed_json_is_400_problem(client: PortalClient) -> None:
