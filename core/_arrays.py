@@ -109,3 +109,20 @@ def same_length(name_a: str, a: np.ndarray, name_b: str, b: np.ndarray) -> None:
             f"got {a.shape[0]} and {b.shape[0]}",
             field=name_b,
         )
+
+
+#: Rows per block of the element-wise kernels. A block's inputs, outputs and
+#: temporaries (a few dozen arrays of 4,096 floats) stay in the L2 cache, so a
+#: batch of a million costs one pass over memory instead of one per operation.
+BLOCK_ROWS = 4096
+
+
+def row_blocks(n: int) -> list[slice]:
+    """Slices covering rows ``0 .. n`` in blocks of :data:`BLOCK_ROWS`.
+
+    Kernels loop over these blocks, each a whole vectorised batch; no Python
+    loop ever runs over single rotations, and one rotation is one block.
+    """
+    if n <= BLOCK_ROWS:
+        return [slice(0, n)]
+    return [slice(start, min(start + BLOCK_ROWS, n)) for start in range(0, n, BLOCK_ROWS)]

@@ -27,9 +27,11 @@ computationally efficient method", PLoS ONE 17(11), 2022, as in scipy.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
-from ._arrays import wrap_angle
+from ._arrays import row_blocks, wrap_angle
 from ._errors import ConventionError
 from ._quaternion import quaternion_multiply
 
@@ -65,22 +67,64 @@ def check_frame(frame: str) -> str:
     return frame
 
 
-def _elementary(axis: int, angle: np.ndarray) -> np.ndarray:
-    q = np.zeros((angle.shape[0], 4))
-    half = angle / 2
-    q[:, 0] = np.cos(half)
-    q[:, axis + 1] = np.sin(half)
-    return q
+def _product_table(sequence: str, frame: str) -> np.ndarray:
+    """(8, 4) table ``T`` with ``q = t @ T`` for the Euler product of ``sequence`` in ``frame``.
+
+    With ``c_k, s_k`` the cosine and sine of half of ``angles[k]``, each
+    elementary turn is ``c_k + s_k e_k`` and the product of three is
+    trilinear: ``t`` holds the 8 products ``(c or s)_0 (c or s)_1 (c or s)_2``
+    (index ``4 a + 2 b + c``, 0 for cosine and 1 for sine), and ``T`` holds the
+    product of the matching unit quaternions (``1`` or ``e_k``), in the order
+    of the frame. Each output component is a sum of two of those products.
+    """
+    key = (sequence, frame)
+    table = _TABLES.get(key)
+    if table is None:
+        units = []
+        for ch in sequence:
+            unit = np.zeros((2, 1, 4))
+            unit[0, 0, 0] = 1.0
+            unit[1, 0, 1 + _AXIS[ch]] = 1.0
+            units.append(unit)
+        rows = []
+        for a, b, c in itertools.product(range(2), repeat=3):
+            qa, qb, qc = units[0][a], units[1][b], units[2][c]
+            if frame == "intrinsic":
+                rows.append(quaternion_multiply(quaternion_multiply(qa, qb), qc)[0])
+            else:
+                rows.append(quaternion_multiply(qc, quaternion_multiply(qb, qa))[0])
+        table = _TABLES[key] = np.array(rows)
+    return table
+
+
+_TABLES: dict[tuple[str, str], np.ndarray] = {}
+# columns of [cos h0, cos h1, cos h2, sin h0, sin h1, sin h2] that make up t
+_TRIG_COLUMNS = [np.array([3 * choice[k] + k for choice in itertools.product(range(2), repeat=3)])
+                 for k in range(3)]
 
 
 def quaternion_from_euler(angles: np.ndarray, sequence: str, frame: str) -> np.ndarray:
-    """Unit quaternions (N, 4) of Euler angles (N, 3) in radians (see the module conventions)."""
+    """Unit quaternions (N, 4) of Euler angles (N, 3) in radians (see the module conventions).
+
+    ``q`` is trilinear in the cosines and sines of the half angles, so each
+    block is two trigonometric calls, the 8 triple products and one small
+    matrix product (:func:`_product_table`).
+    """
     seq = check_sequence(sequence)
-    check_frame(frame)
-    a, b, c = (_elementary(_AXIS[seq[k]], angles[:, k]) for k in range(3))
-    if frame == "intrinsic":
-        return quaternion_multiply(quaternion_multiply(a, b), c)
-    return quaternion_multiply(c, quaternion_multiply(b, a))
+    table = _product_table(seq, check_frame(frame))
+    a, b, c = _TRIG_COLUMNS
+    n = angles.shape[0]
+    out = np.empty((n, 4))
+    for rows in row_blocks(n):
+        half = angles[rows] * 0.5
+        trig = np.empty((half.shape[0], 6))
+        np.cos(half, out=trig[:, :3])
+        np.sin(half, out=trig[:, 3:])
+        t = trig[:, a]
+        t *= trig[:, b]
+        t *= trig[:, c]
+        np.matmul(t, table, out=out[rows])
+    return out
 
 
 def euler_from_quaternion(q: np.ndarray, sequence: str, frame: str):
@@ -103,37 +147,50 @@ def euler_from_quaternion(q: np.ndarray, sequence: str, frame: str):
     if proper:
         k = 3 - i - j
     sign = (i - j) * (j - k) * (k - i) // 2  # +1 for an even permutation, -1 for odd
-    w, v = q[:, 0], q[:, 1:]
-    if proper:
-        a, b, c, d = w, v[:, i], v[:, j], v[:, k] * sign
-    else:
-        a, b, c, d = w - v[:, j], v[:, i] + v[:, k] * sign, v[:, j] + w, v[:, k] * sign - v[:, i]
-
-    middle = 2 * np.arctan2(np.hypot(c, d), np.hypot(a, b))
-    half_sum = np.arctan2(b, a)
-    half_diff = np.arctan2(d, c)
-    first = half_sum - half_diff
-    third = half_sum + half_diff
-
-    at_zero = middle <= GIMBAL_LOCK_TOLERANCE
-    at_pi = middle >= np.pi - GIMBAL_LOCK_TOLERANCE
-    locked = at_zero | at_pi
-    if locked.any():
-        # Only first + third (at zero) or third - first (at pi) is defined. The
-        # user's third angle is the algorithm's third when extrinsic and its
-        # first when intrinsic (the sequence was reversed); that one becomes 0.
-        if extrinsic:
-            first = np.where(at_zero, 2 * half_sum, np.where(at_pi, -2 * half_diff, first))
-            third = np.where(locked, 0.0, third)
+    n = q.shape[0]
+    angles = np.empty((n, 3))
+    locked = np.empty(n, dtype=bool)
+    # the user's first and third angles are the algorithm's when extrinsic, swapped when intrinsic
+    first_col, third_col = (0, 2) if extrinsic else (2, 0)
+    for rows in row_blocks(n):
+        w, x = q[rows, 0], q[rows, 1:]
+        if proper:
+            a, b, c, d = w, x[:, i], x[:, j], x[:, k] if sign > 0 else -x[:, k]
         else:
-            third = np.where(at_zero, 2 * half_sum, np.where(at_pi, 2 * half_diff, third))
-            first = np.where(locked, 0.0, first)
-    if not proper:
-        third = third * sign
-        middle = middle - np.pi / 2
-    if not extrinsic:
-        first, third = third, first
-    angles = np.stack([wrap_angle(first), middle, wrap_angle(third)], axis=1)
+            vk = x[:, k] if sign > 0 else -x[:, k]
+            a, b, c, d = w - x[:, j], x[:, i] + vk, x[:, j] + w, vk - x[:, i]
+        # sqrt of the sum of squares, not np.hypot (10x slower, unvectorised): the
+        # values are at most sqrt(2), and squares below 1e-308 are far inside the lock
+        middle = np.arctan2(np.sqrt(c * c + d * d), np.sqrt(a * a + b * b))
+        middle *= 2
+        half_sum = np.arctan2(b, a)
+        half_diff = np.arctan2(d, c)
+        first = half_sum - half_diff
+        third = half_sum + half_diff
+        at_zero = middle <= GIMBAL_LOCK_TOLERANCE
+        at_pi = middle >= np.pi - GIMBAL_LOCK_TOLERANCE
+        lock = np.logical_or(at_zero, at_pi, out=locked[rows])
+        if lock.any():
+            # Only first + third (at zero) or third - first (at pi) is defined. The
+            # user's third angle is the algorithm's third when extrinsic and its
+            # first when intrinsic (the sequence was reversed); that one becomes 0.
+            if extrinsic:
+                first = np.where(at_zero, 2 * half_sum, np.where(at_pi, -2 * half_diff, first))
+                third = np.where(lock, 0.0, third)
+            else:
+                third = np.where(at_zero, 2 * half_sum, np.where(at_pi, 2 * half_diff, third))
+                first = np.where(lock, 0.0, first)
+        out = angles[rows]
+        if proper:
+            out[:, 1] = middle
+        else:
+            if sign < 0:
+                np.negative(third, out=third)
+                if lock.any():
+                    third += 0.0  # a zeroed third angle stays +0.0, not -0.0
+            np.subtract(middle, np.pi / 2, out=out[:, 1])
+        out[:, first_col] = wrap_angle(first)
+        out[:, third_col] = wrap_angle(third)
     return angles, locked
 
 

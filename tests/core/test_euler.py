@@ -55,7 +55,7 @@ def test_gimbal_lock_is_flagged_and_zeroes_the_third_angle(sequence, frame, rng)
     q = quaternion_from_euler(locked_angles, sequence, frame)
     angles, locked = euler_from_quaternion(q, sequence, frame)
     assert locked.all()
-    assert np.all(angles[:, 2] == 0.0)
+    assert np.all(angles[:, 2] == 0.0) and not np.signbit(angles[:, 2]).any()
     np.testing.assert_allclose(np.abs(angles[:, 1]), np.abs(locked_angles[:, 1]), atol=1e-15)
     # compared as rotations, not numbers
     back = quaternion_from_euler(angles, sequence, frame)
