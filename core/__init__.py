@@ -18,11 +18,14 @@ Conventions (each module's docstring has the details):
 from ._arrays import DEFAULT_TOLERANCE, UNITS, as_batch, from_radians, restore, to_radians, wrap_angle
 from ._axis_angle import (axis_angle_from_quaternion, mrp_from_quaternion, quaternion_from_axis_angle,
                           quaternion_from_mrp, quaternion_from_rotation_vector, rotation_vector_from_quaternion)
-from ._codec import FORMATS, Convention, Decoded, Encoded, Format, convert, decode, encode, get_format, to_dimension
+from ._codec import (FORMATS, Convention, Decoded, Encoded, Format, convert, decode, encode, get_format, lerp_keyframes,
+                     to_dimension)
 from ._errors import (ConventionError, DimensionError, InterpolationError, InvalidRotationError, NonFiniteError,
                       RotationError, ShapeError)
 from ._euler import (FRAMES, GIMBAL_LOCK_TOLERANCE, PROPER_EULER, SEQUENCES, TAIT_BRYAN, euler_from_quaternion,
                      quaternion_from_euler)
+from ._interpolate import METHODS as INTERPOLATION_METHODS
+from ._interpolate import PATHS, Interpolator, make_interpolator
 from ._matrix import MATRIX_CONVENTIONS, orthogonality_defect, project_to_rotation, quaternion_from_matrix
 from ._operations import (DIMENSIONS, apply, check_vectors, compose, distance, equal, from_two_vectors, hub_width,
                           inverse, mean, random)

@@ -61,6 +61,37 @@ def require_finite(arr: np.ndarray, name: str) -> None:
         raise NonFiniteError(f"Expected finite numbers in `{name}`, got {value}", field=name, index=index)
 
 
+def row_norms(rows: np.ndarray) -> np.ndarray:
+    """Euclidean norm of each row (N, k), without overflow or underflow for finite input.
+
+    The plain ``sqrt(sum(x^2))`` overflows above about 1e154 and underflows
+    below 1e-154; such rows are rescaled by their largest component first.
+    """
+    norm = np.sqrt(np.einsum("ij,ij->i", rows, rows))
+    extreme = ~(norm < 1e150) | (norm < 1e-150)
+    if extreme.any():
+        sub = rows[extreme]
+        scale = np.abs(sub).max(axis=1)
+        safe = np.where(scale > 0, scale, 1.0)
+        scaled = sub / safe[:, None]
+        norm[extreme] = scale * np.sqrt(np.einsum("ij,ij->i", scaled, scaled))
+    return norm
+
+
+def unit_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each row (N, k) divided by its norm, and the norms; rows of norm 0 stay 0.
+
+    Rows are scaled by their largest component first, so even a norm that
+    exceeds the float range (reported as inf) leaves a finite unit direction.
+    """
+    norm = row_norms(rows)
+    scale = np.abs(rows).max(axis=1)
+    safe = np.where(scale > 0, scale, 1.0)
+    scaled = rows / safe[:, None]
+    scaled_norm = np.sqrt(np.einsum("ij,ij->i", scaled, scaled))
+    return scaled / np.where(scaled_norm > 0, scaled_norm, 1.0)[:, None], norm
+
+
 def first_index(mask: np.ndarray) -> int:
     """Index of the first True entry of a boolean mask (which must have one)."""
     return int(np.argmax(mask))

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._arrays import row_norms
 from ._quaternion import canonical
 
 # Below this angle the ratios theta / sin(theta/2) and sin(theta/2) / theta
@@ -44,7 +45,7 @@ def axis_angle_from_quaternion(q: np.ndarray):
 
 def quaternion_from_rotation_vector(rotvec: np.ndarray) -> np.ndarray:
     """Unit quaternions (N, 4) of rotation vectors (N, 3) in radians."""
-    angle = np.sqrt(np.einsum("ij,ij->i", rotvec, rotvec))
+    angle = row_norms(rotvec)
     small = angle < _SMALL_ANGLE
     a2 = angle * angle
     safe = np.where(small, 1.0, angle)
@@ -72,11 +73,16 @@ def rotation_vector_from_quaternion(q: np.ndarray) -> np.ndarray:
 
 def quaternion_from_mrp(mrp: np.ndarray) -> np.ndarray:
     """Unit quaternions (N, 4) of modified Rodrigues parameters (N, 3), any norm."""
-    s = np.einsum("ij,ij->i", mrp, mrp)
+    norm = row_norms(mrp)
+    # |p| > 1 is the shadow set: in terms of m = 1/|p| the same formulas cannot overflow
+    outside = norm > 1
+    m = np.where(outside, 1 / np.where(outside, norm, 1.0), norm)
+    m2 = m * m
+    inv = 1 / (1 + m2)
     q = np.empty((mrp.shape[0], 4))
-    inv = 1 / (1 + s)
-    q[:, 0] = (1 - s) * inv
-    q[:, 1:] = mrp * (2 * inv)[:, None]
+    q[:, 0] = np.where(outside, m2 - 1, 1 - m2) * inv
+    direction_scale = np.where(outside, 2 * m * m * inv, 2 * inv)  # 2 m / (1 + m^2) / |p| when outside
+    q[:, 1:] = mrp * direction_scale[:, None]
     return q
 
 

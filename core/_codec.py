@@ -14,7 +14,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from ._arrays import DEFAULT_TOLERANCE, UNITS, as_batch, check_unit, from_radians, to_radians
+from ._arrays import DEFAULT_TOLERANCE, UNITS, as_batch, check_unit, from_radians, row_norms, to_radians
 from ._axis_angle import (axis_angle_from_quaternion, mrp_from_quaternion, quaternion_from_axis_angle,
                           quaternion_from_mrp, quaternion_from_rotation_vector, rotation_vector_from_quaternion)
 from ._errors import ConventionError, ShapeError
@@ -170,7 +170,7 @@ def _decode_rotation_vector(values, conv, tolerance, normalize):
     rotvec, single = as_batch(values["rotation_vector"], (3,), "rotation_vector")
     unit = conv["unit"]
     q = quaternion_from_rotation_vector(to_radians(rotvec, unit))
-    hint = _degrees_hint(np.sqrt(np.einsum("ij,ij->i", rotvec, rotvec)), unit)
+    hint = _degrees_hint(row_norms(rotvec), unit)
     return q, single, None, hint
 
 
@@ -369,3 +369,81 @@ def convert(format: str, values: Mapping[str, Any], to: str, *, conventions: Map
     """Convert rotations from one format to another: :func:`decode` then :func:`encode`."""
     decoded = decode(format, values, conventions, tolerance=tolerance, normalize=normalize)
     return encode(decoded.hub, decoded.dimension, to, to_conventions, single=decoded.single, tolerance=tolerance)
+
+
+# lerp in the keyframes' own format: raw values in radians and for column
+# vectors, lerped by _interpolate.lerp_values, then decoded as usual.
+
+def _stack(values: list[Mapping[str, Any]], name: str, trailing: tuple[int, ...]) -> np.ndarray:
+    rows = [as_batch(v[name], trailing, name) for v in values]
+    if any(not single for _, single in rows):
+        raise ShapeError(f"Expected one rotation per keyframe, got a batch in `{name}`", field="keyframes",
+                         index=next(i for i, (_, single) in enumerate(rows) if not single))
+    return np.concatenate([r for r, _ in rows])
+
+
+def _unit_rows(rows: np.ndarray) -> np.ndarray:
+    return rows / row_norms(rows)[:, None]
+
+
+def _raw_for_lerp(format: str, values: list[Mapping[str, Any]], conv: Mapping[str, str]) -> np.ndarray:
+    unit = conv.get("unit", "rad")
+    if format == "angle_2d":
+        return to_radians(_stack(values, "angle", ()), unit)
+    if format in ("matrix", "matrix_2d"):
+        d = 3 if format == "matrix" else 2
+        m = _stack(values, "matrix", (d, d))
+        return m.transpose(0, 2, 1) if conv["convention"] == "row_vectors" else m
+    if format == "euler":
+        return to_radians(_stack(values, "angles", (3,)), unit)
+    if format == "axis_angle":
+        axis = _unit_rows(_stack(values, "axis", (3,)))
+        return np.concatenate([axis, to_radians(_stack(values, "angle", ()), unit)[:, None]], axis=1)
+    if format == "rotation_vector":
+        return to_radians(_stack(values, "rotation_vector", (3,)), unit)
+    field_name = next(iter(FORMATS[format].fields))
+    width = {"quaternion": 4}.get(format, 2 if format in ("complex_2d", "spinor_2d") else 3)
+    rows = _stack(values, field_name, (width,))
+    if format == "quaternion" and conv["order"] == "xyzw":
+        rows = rows[:, [3, 0, 1, 2]]
+    return _unit_rows(rows) if format != "mrp" else rows
+
+
+def lerp_keyframes(format: str, values: list[Mapping[str, Any]], conventions: Mapping[str, Any] | None, times,
+                   t, *, path: str = "shortest") -> np.ndarray:
+    """Lerp keyframes component-wise in their own format, as the source talk does, and return hub rotations.
+
+    Parameters
+    ----------
+    format : str
+        The format all keyframes share.
+    values : list of mappings
+        Each keyframe's value fields (one rotation each), already validated by :func:`decode`.
+    conventions : mapping
+        The conventions all keyframes share; angles are lerped in radians, matrices for column vectors.
+    times, t : array-like
+        Keyframe times (K,) and sample times (M,).
+
+    Returns
+    -------
+    ndarray, shape (M, 4) or (M, 2)
+        The hub rotations of the lerped values (see ``_interpolate.lerp_values`` for each format's rule).
+    """
+    from ._interpolate import lerp_values
+
+    fmt = get_format(format)
+    conv = resolve_conventions(fmt, conventions or {})
+    rows = lerp_values(format, _raw_for_lerp(format, values, conv), times, t, path=path)
+    if format == "angle_2d":
+        sampled = {"angle": rows}
+    elif format == "axis_angle":
+        sampled = {"axis": rows[:, :3], "angle": rows[:, 3]}
+    elif format == "quaternion":
+        return rows  # lerp_values gave nlerp on (w, x, y, z) rows
+    else:
+        sampled = {next(iter(fmt.fields)): rows}
+    radians = {**conv, **({"unit": "rad"} if "unit" in conv else {}),
+               **({"convention": "column_vectors"} if "convention" in conv else {}),
+               **({"order": "wxyz"} if "order" in conv else {})}
+    # lerp_values returns rotations already; normalize only absorbs rounding
+    return decode(format, sampled, radians, normalize=True).hub

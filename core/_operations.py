@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._arrays import as_batch, first_index, same_length
+from ._arrays import as_batch, first_index, row_norms, same_length, unit_rows
 from ._errors import DimensionError, InvalidRotationError, ShapeError
 from ._planar import (complex_conjugate, complex_distance, complex_from_two_vectors, complex_mean, complex_multiply,
                       random_complex, rotate_points)
@@ -66,9 +66,12 @@ def check_vectors(vectors, dimension: int, name: str = "vectors") -> tuple[np.nd
 def apply(rotation: np.ndarray, vectors: np.ndarray, dimension: int) -> np.ndarray:
     """Rotate vectors (N, d): one rotation with N vectors, N with N, or N with one."""
     same_length("rotation", rotation, "vectors", vectors)
-    if _check_dimension(dimension) == 3:
-        return rotate_vectors(rotation, vectors)
-    return rotate_points(rotation, vectors)
+    scale = None
+    if vectors.size and np.abs(vectors).max() > 1e150:  # rotate huge vectors scaled, so no sum overflows
+        scale = row_norms(vectors)
+        vectors = vectors / np.where(scale > 0, scale, 1.0)[:, None]
+    rotated = rotate_vectors(rotation, vectors) if _check_dimension(dimension) == 3 else rotate_points(rotation, vectors)
+    return rotated if scale is None else rotated * scale[:, None]
 
 
 def distance(a: np.ndarray, b: np.ndarray, dimension: int) -> np.ndarray:
@@ -113,12 +116,12 @@ def equal(a: np.ndarray, b: np.ndarray, dimension: int, *, atol: float = 1e-9) -
 
 
 def _unit_vectors(vectors: np.ndarray, name: str) -> np.ndarray:
-    norm = np.sqrt(np.einsum("ij,ij->i", vectors, vectors))
+    unit, norm = unit_rows(vectors)
     zero = norm == 0
     if zero.any():
         i = first_index(zero)
         raise InvalidRotationError(f"Expected a non-zero `{name}` vector, got |{name}| = 0", field=name, index=i)
-    return vectors / norm[:, None]
+    return unit
 
 
 def _perpendicular(u: np.ndarray) -> np.ndarray:

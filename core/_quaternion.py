@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._arrays import DEFAULT_TOLERANCE, as_batch, first_index
+from ._arrays import DEFAULT_TOLERANCE, as_batch, first_index, unit_rows
 from ._errors import ConventionError, InvalidRotationError
 
 QUATERNION_ORDERS = ("wxyz", "xyzw")
@@ -80,7 +80,7 @@ def normalize_rows(values: np.ndarray, *, name: str, what: str, tolerance: float
     A zero norm is always refused. A defect above ``tolerance`` is refused
     unless ``normalize`` is true. Within it the row is projected exactly.
     """
-    norm = np.sqrt(np.einsum("ij,ij->i", values, values))
+    unit, norm = unit_rows(values)
     zero = norm == 0
     if zero.any():
         i = first_index(zero)
@@ -95,7 +95,7 @@ def normalize_rows(values: np.ndarray, *, name: str, what: str, tolerance: float
                 field=name,
                 index=i,
             )
-    return values / norm[:, None], defect
+    return unit, defect
 
 
 def quaternion_from_components(components, *, order: str = "wxyz", tolerance: float = DEFAULT_TOLERANCE,
