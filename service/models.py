@@ -62,6 +62,15 @@ def square(n: int) -> Any:
     return Annotated[list[vector(n)], Len(n, n)]
 
 
+def _vectors_tag(value: Any) -> str:
+    """Pick the vector branch by nesting and length; anything else fails in the 3D branch."""
+    if not isinstance(value, list):
+        return "3d"
+    if _depth(value) <= 1:
+        return "2d" if len(value) == 2 else "3d"
+    return "2d_batch" if len(value[0]) == 2 else "3d_batch"
+
+
 AngleValue = one_or_batch(Finite, 0, "One angle, or a list of angles (a batch).")
 Complex = one_or_batch(vector(2), 1, "[re, im], or a list of them.")
 Quaternion4 = one_or_batch(vector(4), 1, "Four components in `order`, or a list of them.")
@@ -74,11 +83,7 @@ Vectors = Annotated[
         Annotated[Annotated[list[vector(2)], Len(1, None)], Tag("2d_batch")],
         Annotated[Annotated[list[vector(3)], Len(1, None)], Tag("3d_batch")],
     ],
-    Discriminator(
-        lambda v: ("2d" if len(v) == 2 else "3d") if _depth(v) <= 1 else
-        ("2d_batch" if isinstance(v[0], list) and len(v[0]) == 2 else "3d_batch")
-        if isinstance(v, list) else "3d"
-    ),
+    Discriminator(_vectors_tag),
     Field(description="[x, y] or [x, y, z], or a list of them (a batch)."),
 ]
 
@@ -159,7 +164,7 @@ _NORMALIZE = Field(
 
 
 class _Rotation(_Model):
-    normalize: bool = _NORMALIZE
+    normalize: Annotated[bool, Field(strict=True)] = _NORMALIZE
 
     #: Nesting depth of one rotation's first value field (0 for a number, 1 for a vector, 2 for a matrix).
     rank: ClassVar[int] = 1

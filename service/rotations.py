@@ -86,10 +86,18 @@ def encode(hub: np.ndarray, dimension: int, spec: tuple[str, dict[str, str]], *,
         return core.encode(hub, dimension, spec[0], spec[1], single=single, tolerance=settings.tolerance)
 
 
+def finite(values: np.ndarray, loc: Loc) -> np.ndarray:
+    """Refuse a result that overflowed (finite inputs near the float limit): JSON would carry null."""
+    if not np.isfinite(values).all():
+        raise invalid(loc, "Expected values whose result fits a 64-bit float, got an overflow")
+    return values
+
+
 def rotation_json(encoded: core.Encoded) -> dict[str, Any]:
     """A rotation object with every convention explicit, values as contiguous arrays for orjson."""
     body: dict[str, Any] = {"format": encoded.format}
     for name, value in encoded.values.items():
+        finite(np.asarray(value), ["body"])
         body[name] = np.ascontiguousarray(value) if isinstance(value, np.ndarray) and value.ndim else float(value)
     body.update(encoded.conventions)
     return body
