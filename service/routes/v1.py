@@ -9,30 +9,40 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Callable, TypeVar
 
-from fastapi import APIRouter, Depends
+import numpy as np
+from fastapi import APIRouter, Depends, Request
 from starlette.concurrency import run_in_threadpool
 
 import core
 from service import rotations as glue
 from service.fastjson import OrjsonResponse, OrjsonRoute
 from service.models import (ApplyRequest, ApplyResponse, ComposeRequest, ConvertRequest, DistanceRequest,
-                            DistanceResponse, FormatsResponse, FromVectorsRequest, InverseRequest, MeanRequest,
-                            RotationResponse)
-from service.settings import Settings, get_settings
+                            DistanceResponse, FormatsResponse, FromVectorsRequest, InterpolateRequest,
+                            InterpolateResponse, InverseRequest, Keyframe, MeanRequest, RotationResponse)
+from service.settings import Settings
 
 #: Rotations above which a request's core work leaves the event loop.
 INLINE_LIMIT = 2048
 
 _PROBLEMS = {
+    400: {"description": "Malformed JSON (NaN, Infinity and numbers beyond a double are not JSON).",
+          "content": {"application/problem+json": {}}},
     413: {"description": "A batch above MAX_BATCH, or a body above MAX_BODY_BYTES.",
           "content": {"application/problem+json": {}}},
+    415: {"description": "A body whose Content-Type is not JSON.", "content": {"application/problem+json": {}}},
     422: {"description": "An invalid rotation or field; `errors` names each offending field.",
           "content": {"application/problem+json": {}}},
 }
 
 router = APIRouter(prefix="/v1", route_class=OrjsonRoute, responses=_PROBLEMS)
 
-SettingsDep = Annotated[Settings, Depends(get_settings)]
+
+async def current_settings(request: Request) -> Settings:
+    """The app's settings. An async dependency: a sync one would cost a thread-pool hop per request."""
+    return request.app.state.settings
+
+
+SettingsDep = Annotated[Settings, Depends(current_settings)]
 T = TypeVar("T")
 
 
@@ -114,6 +124,7 @@ async def apply(request: ApplyRequest, settings: SettingsDep) -> OrjsonResponse:
         points, single_vector = glue.vectors(request.vectors, decoded.dimension, ["body", "vectors"], settings)
         with glue.core_errors(["body", "vectors"]):
             rotated = core.apply(decoded.hub, points, decoded.dimension)
+        glue.finite(rotated, ["body", "vectors"])
         return {"vectors": rotated[0] if single_vector and decoded.single else rotated}
 
     return _respond(await _run(request.rotation.count() + len(request.vectors), work))
@@ -188,10 +199,7 @@ async def formats() -> OrjsonResponse:
 
 
 def _catalogue() -> dict[str, Any]:
-    try:
-        from core import INTERPOLATION_METHODS as methods
-    except ImportError:
-        methods = ()
+    methods = core.INTERPOLATION_METHODS
     return {
         "formats": [{
             "name": f.name, "dimension": f.dimension, "description": f.description, "fields": f.fields,
@@ -204,3 +212,60 @@ def _catalogue() -> dict[str, Any]:
 
 
 _CATALOGUE = _catalogue()
+
+
+@router.post("/interpolate", response_model=InterpolateResponse, tags=["interpolation"], name="interpolate",
+             summary="Interpolate between keyframes, sampled at the times asked for")
+async def interpolate(request: InterpolateRequest, settings: SettingsDep) -> OrjsonResponse:
+    """Sample an interpolation through `keyframes` (or from `start` at time 0 to `end` at time 1) at `samples`
+    evenly spaced times over [first, last] time, endpoints included, or at the given `times`.
+
+    `path: shortest` flips each quaternion or spinor into the hemisphere of the one before it; `direct` keeps
+    the signs as given. `lerp` needs every keyframe in one format and convention. `to` defaults to the first
+    keyframe's format and conventions. See the README's interpolation section for each method.
+    """
+    keyframes = request.keyframes or [Keyframe(time=0.0, rotation=request.start),
+                                      Keyframe(time=1.0, rotation=request.end)]
+    count = request.samples if request.samples is not None else len(request.times)
+    glue.check_batch(count, ["body", "samples" if request.times is None else "times"], settings)
+    glue.check_batch(len(keyframes), ["body", "keyframes"], settings)
+
+    def work() -> dict[str, Any]:
+        where = (lambda i: ["body", "keyframes", i, "rotation"]) if request.keyframes else (
+            lambda i: ["body", ("start", "end")[i]])
+        decoded = [glue.decode(k.rotation, where(i), settings) for i, k in enumerate(keyframes)]
+        for i, (d, k) in enumerate(zip(decoded, keyframes)):
+            if not d.single:
+                raise glue.invalid(where(i), f"Expected one rotation per keyframe, got a batch of {d.hub.shape[0]}")
+            if d.dimension != decoded[0].dimension:
+                raise glue.invalid(where(i), f"Expected every keyframe to have dimension {decoded[0].dimension}, "
+                                             f"got dimension {d.dimension}")
+        dimension = decoded[0].dimension
+        times = np.array([k.time for k in keyframes])
+        if request.samples is not None:
+            samples = np.linspace(times[0], times[-1], request.samples)
+        else:
+            samples = np.array(request.times)
+        first = keyframes[0].rotation
+        rename = {"times": "samples"} if request.samples is not None else {}
+        with glue.core_errors(["body"], rename=rename):
+            if request.method == "lerp":
+                for i, k in enumerate(keyframes):
+                    if glue.spec_of(k.rotation) != glue.spec_of(first):
+                        raise glue.invalid(where(i), "Expected every keyframe in the first one's format and "
+                                           f"conventions for lerp ({first.format} {first.conventions()}), got "
+                                           f"{k.rotation.format} {k.rotation.conventions()}")
+                hub = core.lerp_keyframes(first.format, [k.rotation.values() for k in keyframes],
+                                          first.conventions(), times, samples, path=request.path)
+            else:
+                hub = core.make_interpolator(request.method, times, np.concatenate([d.hub for d in decoded]),
+                                             dimension=dimension, path=request.path)(samples)
+        encoded = glue.encode(hub, dimension, glue.spec_of(request.to or first), single=False, loc=["body", "to"],
+                              settings=settings)
+        warnings = [w for i, (d, k) in enumerate(zip(decoded, keyframes))
+                    for w in glue.input_warnings(d, k.rotation.format, settings, f"keyframe {i}")]
+        response = glue.rotation_response(encoded, False, warnings)
+        return {"times": samples, "rotations": response["rotation"], "method": request.method,
+                "path": request.path, "warnings": response["warnings"]}
+
+    return _respond(await _run(count, work))
