@@ -157,7 +157,12 @@ class BodyGuardMiddleware:
 
 
 class GzipIfAcceptedMiddleware:
-    """Starlette's ``GZipMiddleware``, entered only when the client accepts gzip.
+    """Starlette's ``GZipMiddleware``, entered only when the client accepts gzip, and never for ``/v1``.
+
+    API responses are batches of numbers: gzip at any level costs far more CPU
+    than the bytes it saves on a network (about 1 s for the 20 MB of a
+    100,000-matrix response, on the event loop), so only the docs, their
+    assets and the OpenAPI document are compressed.
 
     ``GZipMiddleware`` wraps every response to add ``Vary: Accept-Encoding``,
     which costs about as much as a health check itself. An uncompressed
@@ -170,7 +175,7 @@ class GzipIfAcceptedMiddleware:
         self.gzip = GZipMiddleware(app, minimum_size=minimum_size, compresslevel=compresslevel)
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        if scope["type"] == "http":
+        if scope["type"] == "http" and not scope["path"][len(scope.get("root_path", "")):].startswith("/v1/"):
             for name, value in scope["headers"]:
                 if name == b"accept-encoding":
                     if b"gzip" in value:
