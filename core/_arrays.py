@@ -81,13 +81,16 @@ def row_norms(rows: np.ndarray) -> np.ndarray:
 def unit_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Each row (N, k) divided by its norm, and the norms; rows of norm 0 stay 0.
 
-    Rows are scaled by their largest component first, so even a norm that
-    exceeds the float range (reported as inf) leaves a finite unit direction.
+    Rows of extreme norm are scaled by their largest component first, so even
+    a norm beyond the float range (reported as inf) leaves a finite direction.
     """
+    norm = np.sqrt(np.einsum("ij,ij->i", rows, rows))
+    extreme = ~(norm < 1e150) | (norm < 1e-150)
+    if not extreme.any():
+        return rows / norm[:, None], norm
     norm = row_norms(rows)
     scale = np.abs(rows).max(axis=1)
-    safe = np.where(scale > 0, scale, 1.0)
-    scaled = rows / safe[:, None]
+    scaled = rows / np.where(scale > 0, scale, 1.0)[:, None]
     scaled_norm = np.sqrt(np.einsum("ij,ij->i", scaled, scaled))
     return scaled / np.where(scaled_norm > 0, scaled_norm, 1.0)[:, None], norm
 
