@@ -212,7 +212,10 @@ def random_quaternions(count: int, seed: int) -> np.ndarray:
 
 
 def rotation_object(rotation: ScipyRotation, fmt: str, *, single: bool = False, **conventions: str) -> dict[str, Any]:
-    """An API request object holding scipy ``rotation`` (a batch) in ``fmt`` with ``conventions``."""
+    """An API rotation object holding scipy ``rotation`` in ``fmt`` with ``conventions``, canonical as the service
+    writes it. A single scipy rotation, or ``single=True``, gives one rotation (the first of a batch)."""
+    if rotation.single:
+        rotation, single = ScipyRotation.from_quat(rotation.as_quat()[None]), True
     take = (lambda a: a[0].tolist()) if single else (lambda a: a.tolist())
     unit = conventions.get("unit", "rad")
     degrees = unit == "deg"

@@ -1,0 +1,82 @@
+"""GET /v1/formats: the machine-readable catalogue."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+
+import core
+from v1_helpers import Api, api  # noqa: F401
+
+#: What the catalogue must say of each format: dimension, value fields, and each convention's values and default.
+EXPECTED = {
+    "angle_2d": (2, {"angle"}, {"unit": (["rad", "deg"], "rad")}),
+    "complex_2d": (2, {"complex"}, {}),
+    "spinor_2d": (2, {"spinor"}, {}),
+    "matrix_2d": (2, {"matrix"}, {"convention": (["column_vectors", "row_vectors"], "column_vectors")}),
+    "quaternion": (3, {"quaternion"}, {"order": (["wxyz", "xyzw"], "wxyz")}),
+    "matrix": (3, {"matrix"}, {"convention": (["column_vectors", "row_vectors"], "column_vectors")}),
+    "euler": (3, {"angles"}, {
+        "sequence": (["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX", "XYX", "XZX", "YXY", "YZY", "ZXZ", "ZYZ"], None),
+        "frame": (["intrinsic", "extrinsic"], None),
+        "unit": (["rad", "deg"], "rad")}),
+    "axis_angle": (3, {"axis", "angle"}, {"unit": (["rad", "deg"], "rad")}),
+    "rotation_vector": (3, {"rotation_vector"}, {"unit": (["rad", "deg"], "rad")}),
+    "mrp": (3, {"mrp"}, {}),
+}
+
+
+@pytest.fixture(scope="module")
+def catalogue(api: Api) -> dict[str, Any]:
+    response = api.get("/v1/formats")
+    assert response.status_code == 200, response.text
+    assert response.headers["content-type"].startswith("application/json")
+    return response.json()
+
+
+def test_top_level_keys(catalogue: dict[str, Any]) -> None:
+    assert set(catalogue) == {"formats", "interpolation_methods"}
+
+
+def test_every_core_format_is_listed_once(catalogue: dict[str, Any]) -> None:
+    names = [f["name"] for f in catalogue["formats"]]
+    assert sorted(names) == sorted(core.FORMATS)
+    assert sorted(names) == sorted(EXPECTED)
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_format_entry(catalogue: dict[str, Any], name: str) -> None:
+    (entry,) = [f for f in catalogue["formats"] if f["name"] == name]
+    dimension, fields, conventions = EXPECTED[name]
+    assert set(entry) == {"name", "dimension", "description", "fields", "conventions", "output_ranges",
+                          "normalizable"}
+    assert entry["dimension"] == dimension
+    assert set(entry["fields"]) == fields
+    assert all(isinstance(v, str) and v for v in entry["fields"].values())
+    assert {k: (c["values"], c["default"]) for k, c in entry["conventions"].items()} == conventions
+    assert all(set(c) == {"values", "default", "description"} and c["description"]
+               for c in entry["conventions"].values())
+    assert isinstance(entry["description"], str) and entry["description"]
+    assert entry["output_ranges"] and all(isinstance(v, str) for v in entry["output_ranges"].values())
+    assert entry["normalizable"] is (name not in {"angle_2d", "euler", "rotation_vector", "mrp"})
+
+
+def test_interpolation_methods(catalogue: dict[str, Any]) -> None:
+    methods = catalogue["interpolation_methods"]
+    assert isinstance(methods, list)
+    assert methods and all(isinstance(m, str) for m in methods)
+    assert len(set(methods)) == len(methods)
+    assert {"slerp", "nlerp"} <= set(methods)
+
+
+def test_every_listed_format_converts(api: Api, catalogue: dict[str, Any]) -> None:
+    """A target built from the catalogue alone (defaults, and the first value of a required convention) works."""
+    for entry in catalogue["formats"]:
+        to = {"format": entry["name"], **{k: c["default"] or c["values"][0] for k, c in entry["conventions"].items()}}
+        body = api.ok("/v1/convert", {"rotation": {"format": "angle_2d", "angle": 0.5}, "to": to})
+        assert set(body["rotation"]) == {"format", *entry["fields"], *entry["conventions"]}, body
+
+
+def test_formats_is_get_only(api: Api) -> None:
+    assert api.post("/v1/formats", {}).status_code == 405
