@@ -31,6 +31,8 @@ ROOT = Path(__file__).resolve().parents[1]
 #: The committed document; ``RELIABILITY_OPENAPI`` points elsewhere (e.g. a freshly generated copy).
 OPENAPI_PATH = Path(os.environ.get("RELIABILITY_OPENAPI") or ROOT / "openapi" / "openapi.json")
 LOOPBACK = "127.0.0.1"
+#: Exit codes of a graceful stop: uvicorn finishes its requests, then re-raises the SIGTERM it caught.
+GRACEFUL_EXIT_CODES = (0, -signal.SIGTERM)
 
 #: Value fields of each format, as listed by GET /v1/formats (kept here so no server is needed).
 #: A format missing from this table is left single by ``batch_body``.
@@ -270,12 +272,17 @@ def _rotations(node: Any) -> Iterator[dict[str, Any]]:
 
 def batch_body(body: Any, n: int) -> Any | None:
     """The example as a batch of ``n``: every rotation object, and the top-level ``vectors``, ``source``,
-    ``target`` and ``weights``, tiled to ``n`` items. None when the body holds nothing it knows to batch
-    (such as keyframes, whose count is not a batch dimension).
+    ``target`` and ``weights``, tiled to ``n`` items; an interpolation (``keyframes`` or ``start``) gets
+    ``samples: n`` and keeps its single keyframes. None when the body holds nothing it knows to batch.
     """
-    if not isinstance(body, dict) or "keyframes" in body:
+    if not isinstance(body, dict):
         return None
     body = copy.deepcopy(body)
+    if "keyframes" in body or "start" in body:
+        if isinstance(body.get("samples"), int):
+            body["samples"] = n
+            return body
+        return None
     changed = False
     for rotation in _rotations(body):
         for name in VALUE_FIELDS[rotation["format"]]:
