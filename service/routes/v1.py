@@ -19,10 +19,14 @@ from service.fastjson import OrjsonResponse, OrjsonRoute
 from service.models import (ApplyRequest, ApplyResponse, ComposeRequest, ConvertRequest, DistanceRequest,
                             DistanceResponse, FormatsResponse, FromVectorsRequest, InterpolateRequest,
                             InterpolateResponse, InverseRequest, Keyframe, MeanRequest, RotationResponse)
+from service.problems import ProblemError
 from service.settings import Settings
 
 #: Rotations above which a request's core work leaves the event loop.
 INLINE_LIMIT = 2048
+
+#: Bezier's work budget, in slerps per sample-sized unit of MAX_BATCH.
+BEZIER_WORK_PER_BATCH = 20
 
 _PROBLEMS = {
     400: {"description": "Malformed JSON (NaN, Infinity and numbers beyond a double are not JSON).",
@@ -229,6 +233,14 @@ async def interpolate(request: InterpolateRequest, settings: SettingsDep) -> Orj
     count = request.samples if request.samples is not None else len(request.times)
     glue.check_batch(count, ["body", "samples" if request.times is None else "times"], settings)
     glue.check_batch(len(keyframes), ["body", "keyframes"], settings)
+    if request.method == "bezier":
+        # De Casteljau costs K (K - 1) / 2 slerps per sample
+        work = count * len(keyframes) * (len(keyframes) - 1) // 2
+        if work > BEZIER_WORK_PER_BATCH * settings.max_batch:
+            message = (f"Expected at most {BEZIER_WORK_PER_BATCH} x MAX_BATCH slerps for bezier (samples x K (K - 1) "
+                       f"/ 2 with K keyframes), got {work}: use fewer samples or keyframes")
+            raise ProblemError(413, "Batch too large", message, errors=[{"loc": ["body", "keyframes"],
+                                                                         "message": message}])
 
     def work() -> dict[str, Any]:
         where = (lambda i: ["body", "keyframes", i, "rotation"]) if request.keyframes else (
