@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._arrays import DEFAULT_TOLERANCE, as_batch, first_index
+from ._arrays import DEFAULT_TOLERANCE, as_batch, first_index, row_blocks
 from ._errors import ConventionError, InvalidRotationError
 
 MATRIX_CONVENTIONS = ("column_vectors", "row_vectors")
@@ -34,6 +34,34 @@ _SHEPPERD = np.array([
     [5, 7, 2, 9],
     [6, 8, 9, 3],
 ])
+
+# The checks and the conversion are polynomials in the 9 entries (flat index
+# 3 r + c of a column-vector matrix), each evaluated per block as gathered
+# products and one small matrix product:
+#   det = sum over permutations (a, b, c) of sign * m0a m1b m2c;
+#   (M^T M)_ab = sum_k m_ka m_kb for the 6 entries ab = 00, 11, 22, 01, 02, 12;
+#   Shepperd's 10 symbols are affine in the entries.
+_PERMUTATIONS = [((0, 1, 2), 1.0), ((1, 2, 0), 1.0), ((2, 0, 1), 1.0),
+                 ((0, 2, 1), -1.0), ((2, 1, 0), -1.0), ((1, 0, 2), -1.0)]
+_DET_FACTORS = [np.array([3 * row + perm[row] for perm, _ in _PERMUTATIONS]) for row in range(3)]
+_DET_SIGNS = np.array([sign for _, sign in _PERMUTATIONS])
+_GRAM_PAIRS = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)]
+_GRAM_LEFT = np.array([3 * k + a for a, b in _GRAM_PAIRS for k in range(3)])
+_GRAM_RIGHT = np.array([3 * k + b for a, b in _GRAM_PAIRS for k in range(3)])
+_GRAM_SUM = np.kron(np.eye(6), np.ones((3, 1)))  # (18, 6): add each entry's 3 products
+_GRAM_IDENTITY = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
+_GRAM_WEIGHTS = np.array([1.0, 1.0, 1.0, 2.0, 2.0, 2.0])  # off-diagonal entries appear twice
+_SYMBOLS_LINEAR = np.zeros((9, 10))
+_SYMBOLS_CONSTANT = np.array([1.0, 1, 1, 1, 0, 0, 0, 0, 0, 0])
+for _symbol, _terms in enumerate([
+    {0: 1, 4: 1, 8: 1}, {0: 1, 4: -1, 8: -1}, {0: -1, 4: 1, 8: -1}, {0: -1, 4: -1, 8: 1},  # 1 + trace, 1 + 2 m_kk - trace
+    {7: 1, 5: -1}, {2: 1, 6: -1}, {3: 1, 1: -1},  # m21 - m12, m02 - m20, m10 - m01
+    {1: 1, 3: 1}, {2: 1, 6: 1}, {5: 1, 7: 1},  # m01 + m10, m02 + m20, m12 + m21
+]):
+    for _entry, _coefficient in _terms.items():
+        _SYMBOLS_LINEAR[_entry, _symbol] = _coefficient
+# flat index of entry 3 r + c of the column-vector matrix, for each input convention
+_LAYOUT = {"column_vectors": np.arange(9), "row_vectors": np.array([0, 3, 6, 1, 4, 7, 2, 5, 8])}
 
 
 def check_convention(convention: str) -> str:
@@ -107,7 +135,8 @@ def quaternion_from_matrix(matrix, *, convention: str = "column_vectors", tolera
         Rotation matrices in ``convention`` ('column_vectors': ``v' = M v``;
         'row_vectors': ``v' = v M``).
     tolerance : float
-        Accepted orthogonality defect ``|M^T M - I|_F``.
+        Accepted orthogonality defect ``|M^T M - I|_F``; such matrices are
+        projected exactly onto their nearest rotation.
     normalize : bool
         Replace matrices beyond the tolerance by their nearest rotation (SVD).
         Reflections and singular matrices (det <= 0) are always refused.
@@ -118,38 +147,74 @@ def quaternion_from_matrix(matrix, *, convention: str = "column_vectors", tolera
     defect : ndarray, shape (N,)
         The measured orthogonality defect of the input.
     single : bool
+
+    The determinant, the defect and Shepperd's conversion are computed in one
+    pass over blocks of rows; then reflections are refused, matrices beyond
+    the tolerance refused or projected, and those with a measurable defect
+    refined onto their polar factor.
     """
     m, single = as_batch(matrix, (3, 3), name)
-    if check_convention(convention) == "row_vectors":
-        m = m.transpose(0, 2, 1)
-    m, defect = check_rotation_matrices(m, name=name, tolerance=tolerance, normalize=normalize)
-    q = quaternion_from_rotation_matrix(m)
-    rough = defect > _REFINE_DEFECT
+    layout = _LAYOUT[check_convention(convention)]
+    flat = m.reshape(-1, 9)
+    n = flat.shape[0]
+    q = np.empty((n, 4))
+    det = np.empty(n)
+    defect = np.empty(n)
+    for rows in row_blocks(n):
+        f = flat[rows]
+        if convention == "row_vectors":
+            f = f[:, layout]
+        terms = f[:, _DET_FACTORS[0]]
+        terms *= f[:, _DET_FACTORS[1]]
+        terms *= f[:, _DET_FACTORS[2]]
+        np.matmul(terms, _DET_SIGNS, out=det[rows])
+        gram = f[:, _GRAM_LEFT]
+        gram *= f[:, _GRAM_RIGHT]
+        gram = gram @ _GRAM_SUM
+        gram -= _GRAM_IDENTITY
+        gram *= gram
+        np.sqrt(gram @ _GRAM_WEIGHTS, out=defect[rows])
+        q[rows] = _shepperd_block(f)
+    bad = det <= 0
+    if bad.any():
+        i = first_index(bad)
+        kind = "a singular matrix" if det[i] == 0 else "a reflection"
+        raise InvalidRotationError(
+            f"Expected a rotation matrix with det = +1, got det = {det[i]:.17g} ({kind})", field=name, index=i
+        )
+    beyond = defect > tolerance
+    if beyond.any():
+        if not normalize:
+            i = first_index(beyond)
+            raise InvalidRotationError(
+                f"Expected an orthogonal matrix (|M^T M - I| <= {tolerance:g}), got |M^T M - I| = {defect[i]:.17g}",
+                field=name,
+                index=i,
+            )
+        projected = project_to_rotation(flat[beyond][:, layout].reshape(-1, 3, 3))
+        q[beyond] = _shepperd_block(projected.reshape(-1, 9))
+    rough = (defect > _REFINE_DEFECT) & ~beyond
     if rough.any():
-        q[rough] = _refine_to_polar(m[rough], q[rough])
+        q[rough] = _refine_to_polar(flat[rough][:, layout], q[rough])
     return q, defect, single
 
 
-def _shepperd_symbols(m: np.ndarray) -> np.ndarray:
-    flat = m.reshape(-1, 9)
-    m00, m01, m02, m10, m11, m12, m20, m21, m22 = flat.T
-    symbols = np.empty((flat.shape[0], 10))
-    trace = m00 + m11 + m22
-    symbols[:, 0] = 1 + trace
-    symbols[:, 1] = 1 + 2 * m00 - trace
-    symbols[:, 2] = 1 + 2 * m11 - trace
-    symbols[:, 3] = 1 + 2 * m22 - trace
-    symbols[:, 4] = m21 - m12
-    symbols[:, 5] = m02 - m20
-    symbols[:, 6] = m10 - m01
-    symbols[:, 7] = m01 + m10
-    symbols[:, 8] = m02 + m20
-    symbols[:, 9] = m12 + m21
-    return symbols
+def _shepperd_block(f: np.ndarray) -> np.ndarray:
+    """Shepperd's unit quaternions of flat column-vector matrices (B, 9).
+
+    The 10 symbols are one affine map of the entries; each row then reads the
+    4 symbols of its largest pivot.
+    """
+    symbols = f @ _SYMBOLS_LINEAR
+    symbols += _SYMBOLS_CONSTANT
+    pivot = np.argmax(symbols[:, :4], axis=1)
+    q = np.take_along_axis(symbols, _SHEPPERD[pivot], axis=1)
+    q /= np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
+    return q
 
 
-def _refine_to_polar(m: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Move Shepperd's quaternions of not-quite-orthogonal matrices onto their polar factor.
+def _refine_to_polar(f: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Move Shepperd's quaternions of not-quite-orthogonal matrices (flat, (K, 9)) onto their polar factor.
 
     Shepperd's row for pivot k is ``S e_k`` for the symmetric 4x4 matrix
     ``S = I + D`` whose top eigenvector is the quaternion of the orthogonal
@@ -158,7 +223,8 @@ def _refine_to_polar(m: np.ndarray, q: np.ndarray) -> np.ndarray:
     each power-iteration step multiplies the error by about ``d / 4``; two steps
     take a 1e-6 defect (error ~1e-6 rad) below 1e-18.
     """
-    s = _shepperd_symbols(m)[:, _SHEPPERD]
+    symbols = f @ _SYMBOLS_LINEAR + _SYMBOLS_CONSTANT
+    s = symbols[:, _SHEPPERD]
     for _ in range(2):  # two steps of power iteration, each on the whole batch
         q = np.einsum("nij,nj->ni", s, q)
         q /= np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
@@ -168,13 +234,15 @@ def _refine_to_polar(m: np.ndarray, q: np.ndarray) -> np.ndarray:
 def quaternion_from_rotation_matrix(m: np.ndarray) -> np.ndarray:
     """Shepperd's conversion of column-vector rotation matrices (N, 3, 3), assumed valid.
 
-    The result is normalised, so a matrix within tolerance of orthogonal gives
-    an exact unit quaternion, within about the defect of its nearest rotation.
+    Of the four algebraically equal formulas, each row uses the one with the
+    largest pivot. The result is normalised, so a matrix within tolerance of
+    orthogonal gives an exact unit quaternion, within about the defect of its
+    nearest rotation (:func:`quaternion_from_matrix` also refines that away).
     """
-    symbols = _shepperd_symbols(m)
-    pivot = np.argmax(symbols[:, :4], axis=1)
-    q = np.take_along_axis(symbols, _SHEPPERD[pivot], axis=1)
-    q /= np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
+    flat = m.reshape(-1, 9)
+    q = np.empty((flat.shape[0], 4))
+    for rows in row_blocks(flat.shape[0]):
+        q[rows] = _shepperd_block(flat[rows])
     return q
 
 

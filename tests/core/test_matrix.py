@@ -91,3 +91,26 @@ def test_row_vectors_convention_reads_the_transpose(random_q):
     q_row, _, _ = quaternion_from_matrix(m.transpose(0, 2, 1), convention="row_vectors")
     q_col, _, _ = quaternion_from_matrix(m)
     np.testing.assert_array_equal(q_row, q_col)
+
+
+def test_errors_and_projection_across_blocks_and_conventions(random_q, rng):
+    """The checks run block by block: the first bad row is still found, in either convention."""
+    m = to_scipy(random_q).as_matrix()
+    bad = m.copy()
+    bad[9000] = np.diag([1.0, -1.0, 1.0])
+    bad[9500] = -np.eye(3)
+    with pytest.raises(core.InvalidRotationError, match=r"got det = -1 \(a reflection\)") as info:
+        quaternion_from_matrix(bad)
+    assert info.value.index == 9000
+    noisy = m.copy()
+    noisy[[5000, 7000]] += rng.normal(scale=0.05, size=(2, 3, 3))
+    with pytest.raises(core.InvalidRotationError, match="^Expected an orthogonal matrix") as info:
+        quaternion_from_matrix(noisy.transpose(0, 2, 1), convention="row_vectors")
+    assert info.value.index == 5000
+    q, defect, _ = quaternion_from_matrix(noisy.transpose(0, 2, 1), convention="row_vectors", normalize=True)
+    u, _, vt = np.linalg.svd(noisy[[5000, 7000]])
+    expected = Rotation.from_matrix(u @ vt).as_quat(scalar_first=True)
+    assert quaternion_angle_between(q[[5000, 7000]], expected).max() <= 1e-14
+    assert quaternion_angle_between(np.delete(q, [5000, 7000], axis=0),
+                                    np.delete(random_q, [5000, 7000], axis=0)).max() <= 1e-14
+    np.testing.assert_allclose(defect, orthogonality_defect(noisy), rtol=1e-9, atol=1e-15)
