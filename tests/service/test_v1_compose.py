@@ -10,7 +10,7 @@ import pytest
 from scipy.spatial.transform import Rotation as ScipyRotation
 
 from v1_helpers import (SPECS_2D, SPECS_3D, Api, api, assert_close, assert_problem,  # noqa: F401
-                        assert_same_planar, assert_same_rotations, assert_states_conventions, conventions_of,
+                        assert_same_planar, assert_states_conventions, conventions_of,
                         planar_object, rotation_object, spec_id, spec_of)
 
 Z90 = {"format": "axis_angle", "axis": [0, 0, 1], "angle": 90, "unit": "deg"}
