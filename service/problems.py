@@ -41,6 +41,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.responses import Response
 
 from core import RotationError
+from service.models import public_loc
 
 PROBLEM_MEDIA_TYPE = "application/problem+json"
 _URN = "urn:rotation-service:problem:"
@@ -261,6 +262,10 @@ async def _handle_problem_error(request: Request, exc: Exception) -> Response:
     return problem_response(request.scope, exc.status, exc.title, exc.detail, type=exc.type, errors=exc.errors)
 
 
+#: Pydantic's errors for a missing or unknown discriminator: they concern the `format` field.
+_TAG_ERRORS = frozenset({"union_tag_invalid", "union_tag_not_found"})
+
+
 async def _handle_validation_error(request: Request, exc: Exception) -> Response:
     assert isinstance(exc, RequestValidationError)
     raw = list(exc.errors())
@@ -277,7 +282,8 @@ async def _handle_validation_error(request: Request, exc: Exception) -> Response
             type=MALFORMED_JSON,
             errors=[{"loc": loc, "message": message}],
         )
-    errors = [{"loc": list(e.get("loc", ())), "message": _error_message(e)} for e in raw]
+    errors = [{"loc": public_loc(e.get("loc", ())) + (["format"] if e.get("type") in _TAG_ERRORS else []),
+               "message": _error_message(e)} for e in raw]
     first = errors[0]
     detail = f"Invalid {_format_loc(first['loc']) or 'request'}: {first['message']}"
     if len(errors) > 1:

@@ -28,19 +28,24 @@ DEFECTS = {"quaternion": "| |q| - 1 |", "complex_2d": "| |z| - 1 |", "spinor_2d"
 
 
 @contextmanager
-def core_errors(loc: Loc, *, single: bool | None = None, rename: dict[str, str] | None = None) -> Iterator[None]:
+def core_errors(loc: Loc, *, single: bool | dict[str, bool] | None = None,
+                rename: dict[str, str] | None = None) -> Iterator[None]:
     """Turn a core RotationError into a 422 problem located at ``loc`` (plus the field and batch index).
 
-    ``rename`` maps a core argument name to the request field that carried it.
+    ``single`` says the input held one item, so no batch index is added; a dict
+    says it per core field. ``rename`` maps a core argument name to the request
+    field that carried it.
     """
     try:
         yield
     except core.RotationError as error:
         where = [*loc]
         field = (rename or {}).get(error.field, error.field)
-        if field and field != "rotation" and field != (where[-1] if where else None):
+        # "rotation" names the whole input, which a nested loc already ends with
+        if field and field != (where[-1] if where else None) and not (field == "rotation" and len(where) > 1):
             where.append(field)
-        if error.index is not None and not single:
+        one = single.get(error.field, False) if isinstance(single, dict) else single
+        if error.index is not None and not one:
             where.append(error.index)
         raise invalid(where, error.message, interpolation=isinstance(error, core.InterpolationError)) from None
 
@@ -93,11 +98,14 @@ def finite(values: np.ndarray, loc: Loc) -> np.ndarray:
     return values
 
 
-def rotation_json(encoded: core.Encoded) -> dict[str, Any]:
-    """A rotation object with every convention explicit, values as contiguous arrays for orjson."""
+def rotation_json(encoded: core.Encoded, loc: Loc = ("body",)) -> dict[str, Any]:
+    """A rotation object with every convention explicit, values as contiguous arrays for orjson.
+
+    ``loc`` names the input blamed if a value overflowed.
+    """
     body: dict[str, Any] = {"format": encoded.format}
     for name, value in encoded.values.items():
-        finite(np.asarray(value), ["body"])
+        finite(np.asarray(value), loc)
         body[name] = np.ascontiguousarray(value) if isinstance(value, np.ndarray) and value.ndim else float(value)
     body.update(encoded.conventions)
     return body
@@ -143,8 +151,9 @@ def output_warnings(encoded: core.Encoded, single: bool) -> list[dict[str, Any]]
         f"is defined; angles[2] (about {sequence[2] if sequence else '?'}) was set to 0"))
 
 
-def rotation_response(encoded: core.Encoded, single: bool, warnings: list[dict[str, Any]]) -> dict[str, Any]:
-    return {"rotation": rotation_json(encoded), "warnings": warnings + output_warnings(encoded, single)}
+def rotation_response(encoded: core.Encoded, single: bool, warnings: list[dict[str, Any]],
+                      loc: Loc = ("body",)) -> dict[str, Any]:
+    return {"rotation": rotation_json(encoded, loc), "warnings": warnings + output_warnings(encoded, single)}
 
 
 __all__ = ["ApiWarning", "check_batch", "core_errors", "decode", "encode", "input_warnings", "rotation_response",

@@ -70,7 +70,9 @@ async def convert(request: ConvertRequest, settings: SettingsDep) -> OrjsonRespo
         decoded = glue.decode(request.rotation, ["body", "rotation"], settings)
         encoded = glue.encode(decoded.hub, decoded.dimension, glue.spec_of(request.to), single=decoded.single,
                               loc=["body", "rotation"], settings=settings)
-        return glue.rotation_response(encoded, decoded.single, glue.input_warnings(decoded, request.rotation.format, settings))
+        return glue.rotation_response(encoded, decoded.single,
+                                      glue.input_warnings(decoded, request.rotation.format, settings),
+                                      loc=["body", "rotation"])
 
     return _respond(await _run(request.rotation.count(), work))
 
@@ -96,7 +98,7 @@ async def compose(request: ComposeRequest, settings: SettingsDep) -> OrjsonRespo
             hub = core.compose([d.hub for d in decoded], dimension)
         single = all(d.single for d in decoded)
         spec = glue.spec_of(request.to or request.rotations[0])
-        encoded = glue.encode(hub, dimension, spec, single=single, loc=["body", "rotations"], settings=settings)
+        encoded = glue.encode(hub, dimension, spec, single=single, loc=["body", "to"], settings=settings)
         warnings = [w for i, (d, r) in enumerate(zip(decoded, request.rotations)) for w in glue.input_warnings(d, r.format, settings, f"rotations[{i}]")]
         return glue.rotation_response(encoded, single, warnings)
 
@@ -112,7 +114,9 @@ async def inverse(request: InverseRequest, settings: SettingsDep) -> OrjsonRespo
         hub = core.inverse(decoded.hub, decoded.dimension)
         encoded = glue.encode(hub, decoded.dimension, glue.spec_of(request.to or request.rotation),
                               single=decoded.single, loc=["body", "rotation"], settings=settings)
-        return glue.rotation_response(encoded, decoded.single, glue.input_warnings(decoded, request.rotation.format, settings))
+        return glue.rotation_response(encoded, decoded.single,
+                                      glue.input_warnings(decoded, request.rotation.format, settings),
+                                      loc=["body", "rotation"])
 
     return _respond(await _run(request.rotation.count(), work))
 
@@ -166,7 +170,7 @@ async def from_vectors(request: FromVectorsRequest, settings: SettingsDep) -> Or
         source, single_source = glue.vectors(request.source, dimension, ["body", "source"], settings)
         target_dimension = len(request.target[0]) if isinstance(request.target[0], list) else len(request.target)
         target, single_target = glue.vectors(request.target, target_dimension, ["body", "target"], settings)
-        with glue.core_errors(["body"]):
+        with glue.core_errors(["body"], single={"source": single_source, "target": single_target}):
             hub = core.from_two_vectors(source, target)
         single = single_source and single_target
         spec = glue.spec_of(request.to) if request.to else ("quaternion" if dimension == 3 else "complex_2d", {})
@@ -185,7 +189,7 @@ async def mean(request: MeanRequest, settings: SettingsDep) -> OrjsonResponse:
     """
     def work() -> dict[str, Any]:
         decoded = glue.decode(request.rotation, ["body", "rotation"], settings)
-        with glue.core_errors(["body"]):
+        with glue.core_errors(["body"], single={"weights": False}):
             hub = core.mean(decoded.hub, decoded.dimension, request.weights)
         encoded = glue.encode(hub, decoded.dimension, glue.spec_of(request.to or request.rotation), single=True,
                               loc=["body", "rotation"], settings=settings)
