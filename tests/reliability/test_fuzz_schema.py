@@ -33,7 +33,7 @@ from schemathesis.checks import (
 from service.app import create_app
 from service.settings import Settings
 
-from reliability_support import OPENAPI_PATH
+from reliability_support import OPENAPI_PATH, load_openapi, operations
 
 from .conftest import LONG
 
@@ -76,3 +76,15 @@ def test_operation_conforms(case: schemathesis.Case) -> None:
     _CASES[label] += 1
     _STATUSES[label][response.status_code] += 1
     case.validate_response(response, checks=CHECKS)
+
+
+def test_every_operation_was_fuzzed() -> None:
+    """Runs after the fuzzing above (file order): each operation of the document got its cases."""
+    if not _CASES:
+        pytest.skip("the fuzzing test did not run in this session")
+    labels = {f"{op.method} {op.path}": op for op in operations(load_openapi())}
+    missing = sorted(set(labels) - set(_CASES))
+    assert not missing, f"not fuzzed: {missing}"
+    few = {label: _CASES[label] for label, op in labels.items()
+           if op.body_schema is not None and _CASES[label] < MAX_EXAMPLES}
+    assert not few, f"fewer than {MAX_EXAMPLES} cases: {few}"
