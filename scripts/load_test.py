@@ -168,6 +168,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--batch", type=int, default=100, help="rotations in each batch request (default 100)")
     parser.add_argument("--warmup", type=int, default=3, help="seconds of unmeasured load first (default 3)")
     parser.add_argument("--max-growth", type=float, default=10.0, help="largest RSS growth in percent (default 10)")
+    parser.add_argument("--log-level", default="info",
+                        help="the server's ROTATION_SERVICE_LOG_LEVEL (default info, as deployed: an access log line "
+                             "per request)")
     parser.add_argument("--json", type=Path, help="write the figures to this file")
     args = parser.parse_args(argv)
 
@@ -177,7 +180,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     mix = build_mix(args.batch)
     with tempfile.TemporaryDirectory(prefix="load-test-") as tmp, \
-            ServerProcess({"LOG_LEVEL": "warning"}, log_path=Path(tmp) / "server.log") as server:
+            ServerProcess({"LOG_LEVEL": args.log_level}, log_path=Path(tmp) / "server.log") as server:
         problems = preflight(server.base_url, mix)
         if problems:
             print("load_test: the mix has requests that do not answer 2xx:\n  " + "\n  ".join(problems),
@@ -192,7 +195,9 @@ def main(argv: list[str] | None = None) -> int:
         first, last = sampler.quarters()
         alive = server.process is not None and server.process.poll() is None
         exit_code = server.stop()
-        log_tail = server.log_text()[-3000:]
+        log = server.log_text()
+        log_errors = [line for line in log.splitlines()
+                      if any(mark in line for mark in ('"level":"error"', '"level":"critical"', "Traceback"))]
 
     seconds = result["duration_us"] / 1e6
     errors = result["errors"]
@@ -204,6 +209,7 @@ def main(argv: list[str] | None = None) -> int:
         "duration_s": round(seconds, 2),
         "connections": args.connections,
         "threads": args.threads,
+        "log_level": args.log_level,
         "mix": [f"{e['label']} ({e['kind']})" for e in mix],
         "requests": result["requests"],
         "requests_per_s": round(result["requests"] / seconds, 1),
@@ -217,9 +223,10 @@ def main(argv: list[str] | None = None) -> int:
         "rss_growth_percent": round(growth, 2),
         "server_alive_at_end": alive,
         "server_exit_code": exit_code,
+        "server_log_errors": len(log_errors),
     }
     ok = (socket_errors == 0 and non_2xx == 0 and growth < args.max_growth and alive
-          and exit_code in GRACEFUL_EXIT_CODES)
+          and exit_code in GRACEFUL_EXIT_CODES and not log_errors)
     figures["passed"] = ok
     text = json.dumps(figures, indent=2)
     print(text)
@@ -227,7 +234,7 @@ def main(argv: list[str] | None = None) -> int:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(text + "\n", encoding="utf-8")
     if not ok:
-        print("load_test: FAILED\n" + log_tail, file=sys.stderr)
+        print("load_test: FAILED\n" + "\n".join(log_errors[:20]), file=sys.stderr)
     return 0 if ok else 1
 
 
