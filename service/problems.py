@@ -106,12 +106,14 @@ class ProblemError(Exception):
         *,
         errors: list[dict] | None = None,
         type: str | None = None,  # noqa: A002 - the RFC 9457 member name
+        headers: Mapping[str, str] | None = None,
     ) -> None:
         super().__init__(detail)
         self.status = status
         self.title = title
         self.detail = detail
         self.errors = errors
+        self.headers = headers
         self.type = type if type is not None else _BY_STATUS.get(status, ("about:blank",))[0]
 
     def __repr__(self) -> str:
@@ -259,7 +261,8 @@ def _malformed_json_message(error: Mapping[str, Any], body: Any) -> str:
 
 async def _handle_problem_error(request: Request, exc: Exception) -> Response:
     assert isinstance(exc, ProblemError)
-    return problem_response(request.scope, exc.status, exc.title, exc.detail, type=exc.type, errors=exc.errors)
+    return problem_response(request.scope, exc.status, exc.title, exc.detail, type=exc.type, errors=exc.errors,
+                            headers=exc.headers)
 
 
 #: Pydantic's errors for a missing or unknown discriminator: they concern the `format` field.

@@ -17,5 +17,8 @@ data:
   ROTATION_SERVICE_MAX_BODY_BYTES: "33554432"
   ROTATION_SERVICE_MAX_BATCH: "1000000"
   ROTATION_SERVICE_TOLERANCE: "1e-6"
+  # Batch items in flight per worker, beyond which big requests get 503: one
+  # maximal batch (up to about 1.1 KB an item at the peak) fits the memory limit.
+  ROTATION_SERVICE_MAX_INFLIGHT_ITEMS: "1000000"
   # Comma-separated origins; empty allows no cross-origin requests.
   ROTATION_SERVICE_CORS_ORIGINS: ""

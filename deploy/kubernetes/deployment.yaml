@@ -81,8 +81,10 @@ spec:
               memory: 256Mi
             limits:
               cpu: "1"
-              # Headroom for the largest request body (32 MiB of JSON) and its arrays.
-              memory: 512Mi
+              # One maximal request in flight (MAX_INFLIGHT_ITEMS) peaks near 1.1 GB:
+              # 1,000,000 samples as matrices measured 660 MB, 350,000 quaternions
+              # (a full 32 MiB body) converted to matrices 380 MB.
+              memory: 1536Mi
           securityContext:
             runAsNonRoot: true
             allowPrivilegeEscalation: false

@@ -2,7 +2,8 @@
 
 Small requests run on the event loop: the thread-pool hop costs more than
 microseconds of numpy. Batches above ``INLINE_LIMIT`` rotations run in the
-thread pool so they do not stall other requests.
+thread pool so they do not stall other requests, within a per-worker budget
+of items in flight (``MAX_INFLIGHT_ITEMS``) that bounds memory.
 """
 
 from __future__ import annotations
@@ -34,6 +35,8 @@ _PROBLEMS = {
     413: {"description": "A batch above MAX_BATCH, or a body above MAX_BODY_BYTES.",
           "content": {"application/problem+json": {}}},
     415: {"description": "A body whose Content-Type is not JSON.", "content": {"application/problem+json": {}}},
+    503: {"description": "Too many batch items in flight in this worker (MAX_INFLIGHT_ITEMS); retry after the "
+                         "Retry-After seconds.", "content": {"application/problem+json": {}}},
     422: {"description": "An invalid rotation or field; `errors` names each offending field.",
           "content": {"application/problem+json": {}}},
 }
@@ -50,8 +53,44 @@ SettingsDep = Annotated[Settings, Depends(current_settings)]
 T = TypeVar("T")
 
 
-async def _run(size: int, work: Callable[[], T]) -> T:
-    return await run_in_threadpool(work) if size > INLINE_LIMIT else work()
+class WorkBudget:
+    """Batch items in flight in this worker, capped at MAX_INFLIGHT_ITEMS so that memory stays bounded.
+
+    Small requests (up to INLINE_LIMIT items) are not counted. A request that would pass the cap while others
+    are in flight gets 503 with Retry-After; one alone may use the whole cap (MAX_BATCH bounds it). Reservations
+    happen on the event loop, so no lock is needed.
+    """
+
+    def __init__(self, limit: int) -> None:
+        self.limit = limit
+        self.in_flight = 0
+
+    async def run(self, size: int, work: Callable[[], T]) -> T:
+        if size <= INLINE_LIMIT:
+            return work()
+        if self.in_flight and self.in_flight + size > self.limit:
+            raise ProblemError(
+                503, "Server busy",
+                f"Expected at most {self.limit} batch items in flight in this worker (MAX_INFLIGHT_ITEMS), got "
+                f"{self.in_flight} in flight and {size} more; retry later",
+                headers={"Retry-After": "1"}, type="urn:rotation-service:problem:busy")
+        self.in_flight += size
+        try:
+            return await run_in_threadpool(work)
+        finally:
+            self.in_flight -= size
+
+
+async def current_budget(request: Request) -> WorkBudget:
+    """This app's work budget, made on first use from its settings."""
+    state = request.app.state
+    budget = getattr(state, "work_budget", None)
+    if budget is None:
+        budget = state.work_budget = WorkBudget(state.settings.max_inflight_items)
+    return budget
+
+
+BudgetDep = Annotated[WorkBudget, Depends(current_budget)]
 
 
 def _respond(body: dict[str, Any]) -> OrjsonResponse:
@@ -60,7 +99,7 @@ def _respond(body: dict[str, Any]) -> OrjsonResponse:
 
 @router.post("/convert", response_model=RotationResponse, tags=["rotations"], name="convert",
              summary="Convert rotations to another format or convention")
-async def convert(request: ConvertRequest, settings: SettingsDep) -> OrjsonResponse:
+async def convert(request: ConvertRequest, settings: SettingsDep, budget: BudgetDep) -> OrjsonResponse:
     """Convert one rotation or a batch to the `to` format and conventions.
 
     2D rotations embed in 3D as turns about +z; a 3D rotation converts to 2D only when it is about z (its tilt
@@ -74,12 +113,12 @@ async def convert(request: ConvertRequest, settings: SettingsDep) -> OrjsonRespo
                                       glue.input_warnings(decoded, request.rotation.format, settings),
                                       loc=["body", "rotation"])
 
-    return _respond(await _run(request.rotation.count(), work))
+    return _respond(await budget.run(request.rotation.count(), work))
 
 
 @router.post("/compose", response_model=RotationResponse, tags=["rotations"], name="compose",
              summary="Compose rotations, the first applied first")
-async def compose(request: ComposeRequest, settings: SettingsDep) -> OrjsonResponse:
+async def compose(request: ComposeRequest, settings: SettingsDep, budget: BudgetDep) -> OrjsonResponse:
     """Compose `rotations` in list order: `rotations[0]` is applied first (in 3D the result is q_n ... q_1).
 
     Members hold one rotation or a batch of one common N; single members broadcast. All must have one
@@ -102,12 +141,12 @@ async def compose(request: ComposeRequest, settings: SettingsDep) -> OrjsonRespo
         warnings = [w for i, (d, r) in enumerate(zip(decoded, request.rotations)) for w in glue.input_warnings(d, r.format, settings, f"rotations[{i}]")]
         return glue.rotation_response(encoded, single, warnings)
 
-    return _respond(await _run(sum(r.count() for r in request.rotations), work))
+    return _respond(await budget.run(sum(r.count() for r in request.rotations), work))
 
 
 @router.post("/inverse", response_model=RotationResponse, tags=["rotations"], name="inverse",
              summary="Invert rotations")
-async def inverse(request: InverseRequest, settings: SettingsDep) -> OrjsonResponse:
+async def inverse(request: InverseRequest, settings: SettingsDep, budget: BudgetDep) -> OrjsonResponse:
     """The inverse of each rotation. `to` defaults to the rotation's format and conventions."""
     def work() -> dict[str, Any]:
         decoded = glue.decode(request.rotation, ["body", "rotation"], settings)
@@ -118,12 +157,12 @@ async def inverse(request: InverseRequest, settings: SettingsDep) -> OrjsonRespo
                                       glue.input_warnings(decoded, request.rotation.format, settings),
                                       loc=["body", "rotation"])
 
-    return _respond(await _run(request.rotation.count(), work))
+    return _respond(await budget.run(request.rotation.count(), work))
 
 
 @router.post("/apply", response_model=ApplyResponse, tags=["rotations"], name="apply",
              summary="Rotate vectors")
-async def apply(request: ApplyRequest, settings: SettingsDep) -> OrjsonResponse:
+async def apply(request: ApplyRequest, settings: SettingsDep, budget: BudgetDep) -> OrjsonResponse:
     """Rotate `vectors` by `rotation` (active rotation, v' = R v): one rotation with N vectors, N with N, or N
     with one. Vectors are [x, y] for 2D rotations and [x, y, z] for 3D ones.
     """
@@ -135,12 +174,12 @@ async def apply(request: ApplyRequest, settings: SettingsDep) -> OrjsonResponse:
         glue.finite(rotated, ["body", "vectors"])
         return {"vectors": rotated[0] if single_vector and decoded.single else rotated}
 
-    return _respond(await _run(request.rotation.count() + len(request.vectors), work))
+    return _respond(await budget.run(request.rotation.count() + len(request.vectors), work))
 
 
 @router.post("/distance", response_model=DistanceResponse, tags=["rotations"], name="distance",
              summary="Angle between rotations")
-async def distance(request: DistanceRequest, settings: SettingsDep) -> OrjsonResponse:
+async def distance(request: DistanceRequest, settings: SettingsDep, budget: BudgetDep) -> OrjsonResponse:
     """The geodesic angle between `a` and `b`, in [0, pi] rad or [0, 180] deg. Batches pair up one to one; a
     single rotation broadcasts. Both must have one dimension.
     """
@@ -154,12 +193,12 @@ async def distance(request: DistanceRequest, settings: SettingsDep) -> OrjsonRes
             angle = core.from_radians(core.distance(a.hub, b.hub, a.dimension), request.unit)
         return {"angle": float(angle[0]) if a.single and b.single else angle, "unit": request.unit}
 
-    return _respond(await _run(request.a.count() + request.b.count(), work))
+    return _respond(await budget.run(request.a.count() + request.b.count(), work))
 
 
 @router.post("/from-vectors", response_model=RotationResponse, tags=["rotations"], name="from_vectors",
              summary="The smallest rotation taking one direction onto another")
-async def from_vectors(request: FromVectorsRequest, settings: SettingsDep) -> OrjsonResponse:
+async def from_vectors(request: FromVectorsRequest, settings: SettingsDep, budget: BudgetDep) -> OrjsonResponse:
     """The smallest rotation taking the direction of `source` onto that of `target` (Melax's method). Exactly
     opposite vectors give a half turn about `source x e_k` normalised, `e_k` the coordinate axis along which
     `source` is smallest. 2D vectors give a 2D rotation. `to` defaults to a wxyz quaternion (3D) or a complex
@@ -177,12 +216,12 @@ async def from_vectors(request: FromVectorsRequest, settings: SettingsDep) -> Or
         encoded = glue.encode(hub, dimension, spec, single=single, loc=["body", "to"], settings=settings)
         return glue.rotation_response(encoded, single, [])
 
-    return _respond(await _run(len(request.source) + len(request.target), work))
+    return _respond(await budget.run(len(request.source) + len(request.target), work))
 
 
 @router.post("/mean", response_model=RotationResponse, tags=["rotations"], name="mean",
              summary="The mean rotation of a batch")
-async def mean(request: MeanRequest, settings: SettingsDep) -> OrjsonResponse:
+async def mean(request: MeanRequest, settings: SettingsDep, budget: BudgetDep) -> OrjsonResponse:
     """The chordal L2 mean of the rotations, optionally weighted: the rotation nearest (in the Frobenius norm of
     matrices) to the weighted mean of their matrices, as scipy's `Rotation.mean`. Never a mean of Euler angles.
     `to` defaults to the rotation's format and conventions.
@@ -195,7 +234,7 @@ async def mean(request: MeanRequest, settings: SettingsDep) -> OrjsonResponse:
                               loc=["body", "rotation"], settings=settings)
         return glue.rotation_response(encoded, True, glue.input_warnings(decoded, request.rotation.format, settings))
 
-    return _respond(await _run(request.rotation.count(), work))
+    return _respond(await budget.run(request.rotation.count(), work))
 
 
 @router.get("/formats", response_model=FormatsResponse, tags=["catalogue"], name="formats",
@@ -224,7 +263,7 @@ _CATALOGUE = _catalogue()
 
 @router.post("/interpolate", response_model=InterpolateResponse, tags=["interpolation"], name="interpolate",
              summary="Interpolate between keyframes, sampled at the times asked for")
-async def interpolate(request: InterpolateRequest, settings: SettingsDep) -> OrjsonResponse:
+async def interpolate(request: InterpolateRequest, settings: SettingsDep, budget: BudgetDep) -> OrjsonResponse:
     """Sample an interpolation through `keyframes` (or from `start` at time 0 to `end` at time 1) at `samples`
     evenly spaced times over [first, last] time, endpoints included, or at the given `times`.
 
@@ -284,4 +323,4 @@ async def interpolate(request: InterpolateRequest, settings: SettingsDep) -> Orj
         return {"times": samples, "rotations": response["rotation"], "method": request.method,
                 "path": request.path, "warnings": response["warnings"]}
 
-    return _respond(await _run(count, work))
+    return _respond(await budget.run(count, work))
