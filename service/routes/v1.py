@@ -8,10 +8,10 @@ of items in flight (``MAX_INFLIGHT_ITEMS``) that bounds memory.
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Callable, TypeVar
+from typing import Any, Callable, TypeVar
 
 import numpy as np
-from fastapi import APIRouter, Depends, Request
+from fastapi import APIRouter, Request
 from starlette.concurrency import run_in_threadpool
 
 import core
@@ -44,15 +44,6 @@ _PROBLEMS = {
 router = APIRouter(prefix="/v1", route_class=OrjsonRoute, responses=_PROBLEMS)
 
 
-async def current_settings(request: Request) -> Settings:
-    """The app's settings. An async dependency: a sync one would cost a thread-pool hop per request."""
-    return request.app.state.settings
-
-
-SettingsDep = Annotated[Settings, Depends(current_settings)]
-T = TypeVar("T")
-
-
 class WorkBudget:
     """Batch items in flight in this worker, capped at MAX_INFLIGHT_ITEMS so that memory stays bounded.
 
@@ -81,16 +72,17 @@ class WorkBudget:
             self.in_flight -= size
 
 
-async def current_budget(request: Request) -> WorkBudget:
-    """This app's work budget, made on first use from its settings."""
+def _context(request: Request) -> tuple[Settings, WorkBudget]:
+    """The app's settings and work budget, from its state.
+
+    Read here rather than through ``Depends``: each dependency costs a
+    resolution step on every request, measurable on single rotations.
+    """
     state = request.app.state
     budget = getattr(state, "work_budget", None)
     if budget is None:
         budget = state.work_budget = WorkBudget(state.settings.max_inflight_items)
-    return budget
-
-
-BudgetDep = Annotated[WorkBudget, Depends(current_budget)]
+    return state.settings, budget
 
 
 def _respond(body: dict[str, Any]) -> OrjsonResponse:
@@ -99,33 +91,35 @@ def _respond(body: dict[str, Any]) -> OrjsonResponse:
 
 @router.post("/convert", response_model=RotationResponse, tags=["rotations"], name="convert",
              summary="Convert rotations to another format or convention")
-async def convert(request: ConvertRequest, settings: SettingsDep, budget: BudgetDep) -> OrjsonResponse:
+async def convert(body: ConvertRequest, request: Request) -> OrjsonResponse:
     """Convert one rotation or a batch to the `to` format and conventions.
 
     2D rotations embed in 3D as turns about +z; a 3D rotation converts to 2D only when it is about z (its tilt
     is within the tolerance).
     """
+    settings, budget = _context(request)
     def work() -> dict[str, Any]:
-        decoded = glue.decode(request.rotation, ["body", "rotation"], settings)
-        encoded = glue.encode(decoded.hub, decoded.dimension, glue.spec_of(request.to), single=decoded.single,
+        decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
+        encoded = glue.encode(decoded.hub, decoded.dimension, glue.spec_of(body.to), single=decoded.single,
                               loc=["body", "rotation"], settings=settings)
         return glue.rotation_response(encoded, decoded.single,
-                                      glue.input_warnings(decoded, request.rotation.format, settings),
+                                      glue.input_warnings(decoded, body.rotation.format, settings),
                                       loc=["body", "rotation"])
 
-    return _respond(await budget.run(request.rotation.count(), work))
+    return _respond(await budget.run(body.rotation.count(), work))
 
 
 @router.post("/compose", response_model=RotationResponse, tags=["rotations"], name="compose",
              summary="Compose rotations, the first applied first")
-async def compose(request: ComposeRequest, settings: SettingsDep, budget: BudgetDep) -> OrjsonResponse:
+async def compose(body: ComposeRequest, request: Request) -> OrjsonResponse:
     """Compose `rotations` in list order: `rotations[0]` is applied first (in 3D the result is q_n ... q_1).
 
     Members hold one rotation or a batch of one common N; single members broadcast. All must have one
     dimension. `to` defaults to the first rotation's format and conventions.
     """
+    settings, budget = _context(request)
     def work() -> dict[str, Any]:
-        decoded = [glue.decode(r, ["body", "rotations", i], settings) for i, r in enumerate(request.rotations)]
+        decoded = [glue.decode(r, ["body", "rotations", i], settings) for i, r in enumerate(body.rotations)]
         dimensions = {d.dimension for d in decoded}
         if len(dimensions) > 1:
             first_other = next(i for i, d in enumerate(decoded) if d.dimension != decoded[0].dimension)
@@ -136,105 +130,110 @@ async def compose(request: ComposeRequest, settings: SettingsDep, budget: Budget
         with glue.core_errors(["body", "rotations"]):
             hub = core.compose([d.hub for d in decoded], dimension)
         single = all(d.single for d in decoded)
-        spec = glue.spec_of(request.to or request.rotations[0])
+        spec = glue.spec_of(body.to or body.rotations[0])
         encoded = glue.encode(hub, dimension, spec, single=single, loc=["body", "to"], settings=settings)
-        warnings = [w for i, (d, r) in enumerate(zip(decoded, request.rotations)) for w in glue.input_warnings(d, r.format, settings, f"rotations[{i}]")]
+        warnings = [w for i, (d, r) in enumerate(zip(decoded, body.rotations)) for w in glue.input_warnings(d, r.format, settings, f"rotations[{i}]")]
         return glue.rotation_response(encoded, single, warnings)
 
-    return _respond(await budget.run(sum(r.count() for r in request.rotations), work))
+    return _respond(await budget.run(sum(r.count() for r in body.rotations), work))
 
 
 @router.post("/inverse", response_model=RotationResponse, tags=["rotations"], name="inverse",
              summary="Invert rotations")
-async def inverse(request: InverseRequest, settings: SettingsDep, budget: BudgetDep) -> OrjsonResponse:
+async def inverse(body: InverseRequest, request: Request) -> OrjsonResponse:
     """The inverse of each rotation. `to` defaults to the rotation's format and conventions."""
+    settings, budget = _context(request)
     def work() -> dict[str, Any]:
-        decoded = glue.decode(request.rotation, ["body", "rotation"], settings)
+        decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
         hub = core.inverse(decoded.hub, decoded.dimension)
-        encoded = glue.encode(hub, decoded.dimension, glue.spec_of(request.to or request.rotation),
+        encoded = glue.encode(hub, decoded.dimension, glue.spec_of(body.to or body.rotation),
                               single=decoded.single, loc=["body", "rotation"], settings=settings)
         return glue.rotation_response(encoded, decoded.single,
-                                      glue.input_warnings(decoded, request.rotation.format, settings),
+                                      glue.input_warnings(decoded, body.rotation.format, settings),
                                       loc=["body", "rotation"])
 
-    return _respond(await budget.run(request.rotation.count(), work))
+    return _respond(await budget.run(body.rotation.count(), work))
 
 
 @router.post("/apply", response_model=ApplyResponse, tags=["rotations"], name="apply",
              summary="Rotate vectors")
-async def apply(request: ApplyRequest, settings: SettingsDep, budget: BudgetDep) -> OrjsonResponse:
+async def apply(body: ApplyRequest, request: Request) -> OrjsonResponse:
     """Rotate `vectors` by `rotation` (active rotation, v' = R v): one rotation with N vectors, N with N, or N
     with one. Vectors are [x, y] for 2D rotations and [x, y, z] for 3D ones.
     """
+    settings, budget = _context(request)
     def work() -> dict[str, Any]:
-        decoded = glue.decode(request.rotation, ["body", "rotation"], settings)
-        points, single_vector = glue.vectors(request.vectors, decoded.dimension, ["body", "vectors"], settings)
+        decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
+        points, single_vector = glue.vectors(body.vectors, decoded.dimension, ["body", "vectors"], settings)
         with glue.core_errors(["body", "vectors"]):
             rotated = core.apply(decoded.hub, points, decoded.dimension)
         glue.finite(rotated, ["body", "vectors"])
         return {"vectors": rotated[0] if single_vector and decoded.single else rotated}
 
-    return _respond(await budget.run(request.rotation.count() + len(request.vectors), work))
+    return _respond(await budget.run(body.rotation.count() + len(body.vectors), work))
 
 
 @router.post("/distance", response_model=DistanceResponse, tags=["rotations"], name="distance",
              summary="Angle between rotations")
-async def distance(request: DistanceRequest, settings: SettingsDep, budget: BudgetDep) -> OrjsonResponse:
+async def distance(body: DistanceRequest, request: Request) -> OrjsonResponse:
     """The geodesic angle between `a` and `b`, in [0, pi] rad or [0, 180] deg. Batches pair up one to one; a
     single rotation broadcasts. Both must have one dimension.
     """
+    settings, budget = _context(request)
     def work() -> dict[str, Any]:
-        a = glue.decode(request.a, ["body", "a"], settings)
-        b = glue.decode(request.b, ["body", "b"], settings)
+        a = glue.decode(body.a, ["body", "a"], settings)
+        b = glue.decode(body.b, ["body", "b"], settings)
         if a.dimension != b.dimension:
             message = f"Expected `b` to have the dimension of `a` ({a.dimension}), got {b.dimension}"
             raise glue.invalid(["body", "b"], message)
         with glue.core_errors(["body", "b"]):
-            angle = core.from_radians(core.distance(a.hub, b.hub, a.dimension), request.unit)
-        return {"angle": float(angle[0]) if a.single and b.single else angle, "unit": request.unit}
+            angle = core.from_radians(core.distance(a.hub, b.hub, a.dimension), body.unit)
+        return {"angle": float(angle[0]) if a.single and b.single else angle, "unit": body.unit}
 
-    return _respond(await budget.run(request.a.count() + request.b.count(), work))
+    return _respond(await budget.run(body.a.count() + body.b.count(), work))
 
 
 @router.post("/from-vectors", response_model=RotationResponse, tags=["rotations"], name="from_vectors",
              summary="The smallest rotation taking one direction onto another")
-async def from_vectors(request: FromVectorsRequest, settings: SettingsDep, budget: BudgetDep) -> OrjsonResponse:
+async def from_vectors(body: FromVectorsRequest, request: Request) -> OrjsonResponse:
     """The smallest rotation taking the direction of `source` onto that of `target` (Melax's method). Exactly
     opposite vectors give a half turn about `source x e_k` normalised, `e_k` the coordinate axis along which
     `source` is smallest. 2D vectors give a 2D rotation. `to` defaults to a wxyz quaternion (3D) or a complex
     number (2D). Batches of N pairs work too; a single vector broadcasts.
     """
+    settings, budget = _context(request)
     def work() -> dict[str, Any]:
-        dimension = len(request.source[0]) if isinstance(request.source[0], list) else len(request.source)
-        source, single_source = glue.vectors(request.source, dimension, ["body", "source"], settings)
-        target_dimension = len(request.target[0]) if isinstance(request.target[0], list) else len(request.target)
-        target, single_target = glue.vectors(request.target, target_dimension, ["body", "target"], settings)
+        dimension = len(body.source[0]) if isinstance(body.source[0], list) else len(body.source)
+        source, single_source = glue.vectors(body.source, dimension, ["body", "source"], settings)
+        target_dimension = len(body.target[0]) if isinstance(body.target[0], list) else len(body.target)
+        target, single_target = glue.vectors(body.target, target_dimension, ["body", "target"], settings)
         with glue.core_errors(["body"], single={"source": single_source, "target": single_target}):
             hub = core.from_two_vectors(source, target)
         single = single_source and single_target
-        spec = glue.spec_of(request.to) if request.to else ("quaternion" if dimension == 3 else "complex_2d", {})
+        spec = glue.spec_of(body.to) if body.to else ("quaternion" if dimension == 3 else "complex_2d", {})
         encoded = glue.encode(hub, dimension, spec, single=single, loc=["body", "to"], settings=settings)
         return glue.rotation_response(encoded, single, [])
 
-    return _respond(await budget.run(len(request.source) + len(request.target), work))
+    return _respond(await budget.run(len(body.source) + len(body.target), work))
 
 
 @router.post("/mean", response_model=RotationResponse, tags=["rotations"], name="mean",
              summary="The mean rotation of a batch")
-async def mean(request: MeanRequest, settings: SettingsDep, budget: BudgetDep) -> OrjsonResponse:
+async def mean(body: MeanRequest, request: Request) -> OrjsonResponse:
     """The chordal L2 mean of the rotations, optionally weighted: the rotation nearest (in the Frobenius norm of
     matrices) to the weighted mean of their matrices, as scipy's `Rotation.mean`. Never a mean of Euler angles.
     `to` defaults to the rotation's format and conventions.
     """
+    settings, budget = _context(request)
     def work() -> dict[str, Any]:
-        decoded = glue.decode(request.rotation, ["body", "rotation"], settings)
+        decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
         with glue.core_errors(["body"], single={"weights": False}):
-            hub = core.mean(decoded.hub, decoded.dimension, request.weights)
-        encoded = glue.encode(hub, decoded.dimension, glue.spec_of(request.to or request.rotation), single=True,
+            hub = core.mean(decoded.hub, decoded.dimension, body.weights)
+        encoded = glue.encode(hub, decoded.dimension, glue.spec_of(body.to or body.rotation), single=True,
                               loc=["body", "rotation"], settings=settings)
-        return glue.rotation_response(encoded, True, glue.input_warnings(decoded, request.rotation.format, settings))
+        return glue.rotation_response(encoded, True, glue.input_warnings(decoded, body.rotation.format, settings))
 
-    return _respond(await budget.run(request.rotation.count(), work))
+    return _respond(await budget.run(body.rotation.count(), work))
 
 
 @router.get("/formats", response_model=FormatsResponse, tags=["catalogue"], name="formats",
@@ -263,7 +262,7 @@ _CATALOGUE = _catalogue()
 
 @router.post("/interpolate", response_model=InterpolateResponse, tags=["interpolation"], name="interpolate",
              summary="Interpolate between keyframes, sampled at the times asked for")
-async def interpolate(request: InterpolateRequest, settings: SettingsDep, budget: BudgetDep) -> OrjsonResponse:
+async def interpolate(body: InterpolateRequest, request: Request) -> OrjsonResponse:
     """Sample an interpolation through `keyframes` (or from `start` at time 0 to `end` at time 1) at `samples`
     evenly spaced times over [first, last] time, endpoints included, or at the given `times`.
 
@@ -271,12 +270,13 @@ async def interpolate(request: InterpolateRequest, settings: SettingsDep, budget
     the signs as given. `lerp` needs every keyframe in one format and convention. `to` defaults to the first
     keyframe's format and conventions. See the README's interpolation section for each method.
     """
-    keyframes = request.keyframes or [Keyframe(time=0.0, rotation=request.start),
-                                      Keyframe(time=1.0, rotation=request.end)]
-    count = request.samples if request.samples is not None else len(request.times)
-    glue.check_batch(count, ["body", "samples" if request.times is None else "times"], settings)
+    settings, budget = _context(request)
+    keyframes = body.keyframes or [Keyframe(time=0.0, rotation=body.start),
+                                      Keyframe(time=1.0, rotation=body.end)]
+    count = body.samples if body.samples is not None else len(body.times)
+    glue.check_batch(count, ["body", "samples" if body.times is None else "times"], settings)
     glue.check_batch(len(keyframes), ["body", "keyframes"], settings)
-    if request.method == "bezier":
+    if body.method == "bezier":
         # De Casteljau costs K (K - 1) / 2 slerps per sample
         work = count * len(keyframes) * (len(keyframes) - 1) // 2
         if work > BEZIER_WORK_PER_BATCH * settings.max_batch:
@@ -286,7 +286,7 @@ async def interpolate(request: InterpolateRequest, settings: SettingsDep, budget
                                                                          "message": message}])
 
     def work() -> dict[str, Any]:
-        where = (lambda i: ["body", "keyframes", i, "rotation"]) if request.keyframes else (
+        where = (lambda i: ["body", "keyframes", i, "rotation"]) if body.keyframes else (
             lambda i: ["body", ("start", "end")[i]])
         decoded = [glue.decode(k.rotation, where(i), settings) for i, k in enumerate(keyframes)]
         for i, (d, k) in enumerate(zip(decoded, keyframes)):
@@ -297,30 +297,30 @@ async def interpolate(request: InterpolateRequest, settings: SettingsDep, budget
                                              f"got dimension {d.dimension}")
         dimension = decoded[0].dimension
         times = np.array([k.time for k in keyframes])
-        if request.samples is not None:
-            samples = np.linspace(times[0], times[-1], request.samples)
+        if body.samples is not None:
+            samples = np.linspace(times[0], times[-1], body.samples)
         else:
-            samples = np.array(request.times)
+            samples = np.array(body.times)
         first = keyframes[0].rotation
-        rename = {"times": "samples"} if request.samples is not None else {}
+        rename = {"times": "samples"} if body.samples is not None else {}
         with glue.core_errors(["body"], rename=rename):
-            if request.method == "lerp":
+            if body.method == "lerp":
                 for i, k in enumerate(keyframes):
                     if glue.spec_of(k.rotation) != glue.spec_of(first):
                         raise glue.invalid(where(i), "Expected every keyframe in the first one's format and "
                                            f"conventions for lerp ({first.format} {first.conventions()}), got "
                                            f"{k.rotation.format} {k.rotation.conventions()}")
                 hub = core.lerp_keyframes(first.format, [k.rotation.values() for k in keyframes],
-                                          first.conventions(), times, samples, path=request.path)
+                                          first.conventions(), times, samples, path=body.path)
             else:
-                hub = core.make_interpolator(request.method, times, np.concatenate([d.hub for d in decoded]),
-                                             dimension=dimension, path=request.path)(samples)
-        encoded = glue.encode(hub, dimension, glue.spec_of(request.to or first), single=False, loc=["body", "to"],
+                hub = core.make_interpolator(body.method, times, np.concatenate([d.hub for d in decoded]),
+                                             dimension=dimension, path=body.path)(samples)
+        encoded = glue.encode(hub, dimension, glue.spec_of(body.to or first), single=False, loc=["body", "to"],
                               settings=settings)
         warnings = [w for i, (d, k) in enumerate(zip(decoded, keyframes))
                     for w in glue.input_warnings(d, k.rotation.format, settings, f"keyframe {i}")]
         response = glue.rotation_response(encoded, False, warnings)
-        return {"times": samples, "rotations": response["rotation"], "method": request.method,
-                "path": request.path, "warnings": response["warnings"]}
+        return {"times": samples, "rotations": response["rotation"], "method": body.method,
+                "path": body.path, "warnings": response["warnings"]}
 
     return _respond(await budget.run(count, work))
