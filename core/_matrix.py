@@ -95,6 +95,23 @@ def project_to_rotation(m: np.ndarray) -> np.ndarray:
     return u @ vt
 
 
+def _rescale_extreme(m: np.ndarray):
+    """Scale matrices (N, d, d) whose entries pass 1e100 (or all lie below 1e-100) by their largest entry.
+
+    Their determinant would overflow (underflow); scaling keeps its sign and the
+    nearest rotation. Returns ``(matrices, extreme mask, true defects of those or None)``.
+    """
+    scale = np.abs(m).max(axis=(1, 2))
+    extreme = (scale > 1e100) | ((scale < 1e-100) & (scale > 0))
+    if not extreme.any():
+        return m, extreme, None
+    with np.errstate(over="ignore", under="ignore"):
+        true_defect = orthogonality_defect(m[extreme])
+    m = m.copy()
+    m[extreme] /= scale[extreme, None, None]
+    return m, extreme, true_defect
+
+
 def check_rotation_matrices(m: np.ndarray, *, name: str, tolerance: float, normalize: bool):
     """Refuse reflections and (unless ``normalize``) non-orthogonal matrices.
 
@@ -102,6 +119,7 @@ def check_rotation_matrices(m: np.ndarray, *, name: str, tolerance: float, norma
     their nearest rotation when ``normalize`` is true; those within it are left
     to the conversion, which projects them onto a unit quaternion.
     """
+    m, extreme, true_defect = _rescale_extreme(m)
     det = _det3(m) if m.shape[1] == 3 else m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] * m[:, 1, 0]
     bad = det <= 0
     if bad.any():
@@ -111,6 +129,8 @@ def check_rotation_matrices(m: np.ndarray, *, name: str, tolerance: float, norma
             f"Expected a rotation matrix with det = +1, got det = {det[i]:.17g} ({kind})", field=name, index=i
         )
     defect = orthogonality_defect(m)
+    if true_defect is not None:
+        defect[extreme] = true_defect
     beyond = defect > tolerance
     if beyond.any():
         if not normalize:
@@ -154,6 +174,7 @@ def quaternion_from_matrix(matrix, *, convention: str = "column_vectors", tolera
     refined onto their polar factor.
     """
     m, single = as_batch(matrix, (3, 3), name)
+    m, extreme, true_defect = _rescale_extreme(m)
     layout = _LAYOUT[check_convention(convention)]
     flat = m.reshape(-1, 9)
     n = flat.shape[0]
@@ -175,6 +196,8 @@ def quaternion_from_matrix(matrix, *, convention: str = "column_vectors", tolera
         gram *= gram
         np.sqrt(gram @ _GRAM_WEIGHTS, out=defect[rows])
         q[rows] = _shepperd_block(f)
+    if true_defect is not None:
+        defect[extreme] = true_defect
     bad = det <= 0
     if bad.any():
         i = first_index(bad)
