@@ -18,7 +18,7 @@ from starlette.middleware import Middleware
 
 from service.middleware import BodyGuardMiddleware, GzipIfAcceptedMiddleware, HttpMetrics, TelemetryMiddleware
 from service.problems import add_problem_handlers, add_problem_schema
-from service.routes import docs, health, metrics, v1
+from service.routes import docs, health, metrics, playground, v1
 from service.settings import Settings, get_settings
 
 DESCRIPTION = """\
@@ -132,6 +132,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(metrics.router)
     app.include_router(docs.router)
     app.mount(docs.DOCS_STATIC_PATH, docs.docs_static_files(), name="docs_static")
+    playground.install(app)
     return app
 
 
