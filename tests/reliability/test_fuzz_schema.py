@@ -42,7 +42,8 @@ from .conftest import LONG
 pytestmark = [
     pytest.mark.reliability,
     pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning",
-                               "ignore:invalid value encountered:RuntimeWarning"),
+                               "ignore:invalid value encountered:RuntimeWarning",
+                               "ignore:divide by zero encountered:RuntimeWarning"),
 ]
 
 MAX_EXAMPLES = int(os.environ.get("RELIABILITY_FUZZ_EXAMPLES", 2000 if LONG else 100))

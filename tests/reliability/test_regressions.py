@@ -24,7 +24,8 @@ from ._client import InProcessClient
 pytestmark = [
     pytest.mark.reliability,
     pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning",
-                               "ignore:invalid value encountered:RuntimeWarning"),
+                               "ignore:invalid value encountered:RuntimeWarning",
+                               "ignore:divide by zero encountered:RuntimeWarning"),
 ]
 
 PROBLEM = "application/problem+json"
@@ -173,3 +174,18 @@ def test_normalize_must_be_a_json_boolean(client: InProcessClient, value: Any) -
     response = client.post_json("/v1/convert", {"rotation": {**Q, "normalize": value}, "to": {"format": "matrix"}})
     assert response.status_code == 422, response.text[:300]
     assert any("normalize" in error["loc"] for error in response.json()["errors"])
+
+
+# Gate 1, long form (schemathesis, 2,000 examples): nearly antiparallel vectors with a denormal tilt.
+
+@pytest.mark.parametrize("tilt", [1e-150, 1e-160, 1e-170, 1e-200, 1e-300, 5e-324])
+def test_nearly_antiparallel_vectors_give_a_unit_half_turn(client: InProcessClient, tilt: float) -> None:
+    """Found as a 500 (divide by zero in core.from_two_vectors) for ``{"source": [[0.0, 0.5, 3.18e161]],
+    "target": [0, 0, -1]}``. In production the same input answers 422 "got an overflow" for a tilt of 1e-170,
+    and for 1e-160 a 200 with the quaternion [5e-161, -1.0000055664551362, 0, 0], which is not unit (|q| - 1
+    = 5.6e-6, above the 1e-6 tolerance). The vectors are valid: expected a unit half turn about x."""
+    response = client.post_json("/v1/from-vectors", {"source": [0.0, tilt, 1.0], "target": [0.0, 0.0, -1.0]})
+    assert response.status_code == 200, response.text[:300]
+    w, x, y, z = response.json()["rotation"]["quaternion"]
+    assert math.sqrt(w * w + x * x + y * y + z * z) == pytest.approx(1.0, abs=1e-12)
+    assert [abs(w), abs(x), abs(y), abs(z)] == pytest.approx([0.0, 1.0, 0.0, 0.0], abs=1e-12)
