@@ -146,7 +146,7 @@ def from_two_vectors(source: np.ndarray, target: np.ndarray) -> np.ndarray:
     perpendicular to ``d`` counts (in exact arithmetic ``h . d = 0``). So
     pairs within 1e-9 of parallel or antiparallel keep full precision.
     Antiparallel vectors (exactly, or up to rounding so that ``u x h`` is
-    zero, as for ``(1, 1, 1)`` and ``(-3, -3, -3)``) give a turn of pi about
+    zero or below 1e-150, as for ``(1, 1, 1)`` and ``(-3, -3, -3)``) give a turn of pi about
     the axis ``u x e_k`` normalised, ``e_k`` being the coordinate axis along
     which ``u`` is smallest. Returns hub rows (N, 4) or (N, 2).
     """
@@ -172,9 +172,10 @@ def from_two_vectors(source: np.ndarray, target: np.ndarray) -> np.ndarray:
     q[:, 0] = 0.5 * np.maximum(hh - along, 0.0)
     q[:, 1:] = np.cross(u, h)
     norm = np.sqrt(np.einsum("ij,ij->i", q, q))
-    # antiparallel up to rounding: h lies along d (or is zero), so u x h
-    # vanishes and nothing defines the axis; w alone would read as the identity
-    opposite = past_right_angle & ~np.any(q[:, 1:], axis=1)
+    # antiparallel up to rounding: h lies along d (or is zero, or subnormal), so
+    # u x h vanishes or underflows and nothing defines the axis; w alone would
+    # read as the identity. Below 1e-150 the documented axis is as good as any.
+    opposite = past_right_angle & (np.einsum("ij,ij->i", q[:, 1:], q[:, 1:]) < 1e-300)
     if opposite.any():
         q[opposite, 0] = 0.0
         q[opposite, 1:] = _perpendicular(u[opposite])
