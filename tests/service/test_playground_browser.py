@@ -156,6 +156,16 @@ def screenshot(tab: Page, name: str) -> Path:
     return path
 
 
+def readme_screenshot(tab: Page) -> None:
+    """The README's picture (copy it to docs/playground.png): the Euler preset halfway, at 1200 x 900."""
+    tab.set_viewport_size({"width": 1200, "height": 900})
+    tab.eval_on_selector("#interp-t", "slider => { slider.value = '500'; slider.dispatchEvent(new Event('input')); }")
+    expect(tab.locator("#interp-t-value")).to_have_text("0.500")
+    tab.evaluate("() => window.scrollTo(0, 0)")
+    tab.screenshot(path=str(artifacts_dir() / "playground-readme.png"))
+    tab.set_viewport_size({"width": 1280, "height": 900})
+
+
 def show(tab: Page, view: str) -> None:
     tab.click(f"nav [data-view={view}]")
     expect(tab.locator(f"#{view}")).to_be_visible()
@@ -309,6 +319,7 @@ def test_interpolation_preset_plays_and_plots_speed(preset: str, page: tuple[Pag
     elif preset == "euler-lerp":
         assert "angles = (45, 67.5, 45)" in row("lerp_euler")
         assert "angles = (90, 67.5, 90)" in row("slerp")
+        readme_screenshot(tab)
         tab.select_option("#interp-layout", "overlay")
         expect(tab.locator("#interp-labels .viewport-label")).to_have_count(len(plotted))
         assert_3d_not_blank(tab, "#interp-3d")

@@ -35,7 +35,9 @@ export function drawPlot(canvas, series, { xLabel, yLabel, cursor }) {
   const x0 = xs.length ? Math.min(0, ...xs) : 0;
   const x1 = xs.length ? Math.max(1, ...xs) : 1;
   const top = Math.max(1e-9, ...values) * 1.12;
-  const plotW = width - MARGIN.left - MARGIN.right;
+  g.font = "12px system-ui, sans-serif";
+  const legendWidth = series.length ? Math.max(...series.map((s) => g.measureText(s.label).width)) + 44 : 0;
+  const plotW = width - MARGIN.left - MARGIN.right - legendWidth;
   const plotH = height - MARGIN.top - MARGIN.bottom;
   const px = (x) => MARGIN.left + ((x - x0) / (x1 - x0)) * plotW;
   const py = (y) => MARGIN.top + plotH - (y / top) * plotH;
@@ -75,6 +77,21 @@ export function drawPlot(canvas, series, { xLabel, yLabel, cursor }) {
     g.beginPath();
     s.points.forEach(([x, y], k) => (k ? g.lineTo(px(x), py(y)) : g.moveTo(px(x), py(y))));
     g.stroke();
+  });
+  g.setLineDash([]);
+
+  // Legend, right of the plot.
+  g.textAlign = "left";
+  g.textBaseline = "middle";
+  series.forEach((s, i) => {
+    const x = MARGIN.left + plotW + 12;
+    const y = MARGIN.top + 8 + i * 18;
+    g.strokeStyle = s.colour;
+    g.lineWidth = 2.2;
+    g.setLineDash(i % 2 ? [7, 4] : []);
+    g.beginPath(); g.moveTo(x, y); g.lineTo(x + 22, y); g.stroke();
+    g.fillStyle = "#1d2330";
+    g.fillText(s.label, x + 28, y);
   });
   g.setLineDash([]);
 
