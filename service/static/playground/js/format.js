@@ -44,5 +44,3 @@ export function componentLabels(format, field, length, conventions) {
   if (length === 3) return ["x", "y", "z"];
   return Array.from({ length }, (_, i) => `[${i}]`);
 }
-
-export const DEG = "deg";
