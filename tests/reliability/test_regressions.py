@@ -189,3 +189,12 @@ def test_nearly_antiparallel_vectors_give_a_unit_half_turn(client: InProcessClie
     w, x, y, z = response.json()["rotation"]["quaternion"]
     assert math.sqrt(w * w + x * x + y * y + z * z) == pytest.approx(1.0, abs=1e-12)
     assert [abs(w), abs(x), abs(y), abs(z)] == pytest.approx([0.0, 1.0, 0.0, 0.0], abs=1e-12)
+
+
+def test_mean_of_a_rotation_vector_whose_norm_overflows_is_not_a_500(client: InProcessClient) -> None:
+    """Found by the long schemathesis run: ``POST /v1/mean {"rotation": {"format": "rotation_vector",
+    "rotation_vector": [0.0, 3.280811678258314e+300, 1.7976931348623155e+308]}}`` raises
+    numpy.linalg.LinAlgError("Eigenvalues did not converge"), a 500; /v1/convert and /v1/inverse answer the
+    same rotation with 422 "Expected values whose result fits a 64-bit float, got an overflow"."""
+    rotation = {"format": "rotation_vector", "rotation_vector": [0.0, 3.280811678258314e300, 1.7976931348623155e308]}
+    assert_finite_rotation_or_422(client, "/v1/mean", {"rotation": rotation})
