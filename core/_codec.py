@@ -17,7 +17,7 @@ import numpy as np
 from ._arrays import DEFAULT_TOLERANCE, UNITS, as_batch, check_unit, from_radians, row_norms, to_radians
 from ._axis_angle import (axis_angle_from_quaternion, mrp_from_quaternion, quaternion_from_axis_angle,
                           quaternion_from_mrp, quaternion_from_rotation_vector, rotation_vector_from_quaternion)
-from ._errors import ConventionError, ShapeError
+from ._errors import ConventionError, InvalidRotationError, ShapeError
 from ._euler import FRAMES, SEQUENCES, check_frame, check_sequence, euler_from_quaternion, quaternion_from_euler
 from ._matrix import MATRIX_CONVENTIONS, check_convention, quaternion_from_matrix
 from ._planar import (angle_from_complex, complex_from_angle, complex_from_components, complex_from_matrix_2d,
@@ -169,7 +169,14 @@ def _decode_axis_angle(values, conv, tolerance, normalize):
 def _decode_rotation_vector(values, conv, tolerance, normalize):
     rotvec, single = as_batch(values["rotation_vector"], (3,), "rotation_vector")
     unit = conv["unit"]
-    q = quaternion_from_rotation_vector(to_radians(rotvec, unit))
+    radians = to_radians(rotvec, unit)
+    angle = row_norms(radians)
+    overflow = ~np.isfinite(angle)
+    if overflow.any():
+        i = int(np.argmax(overflow))
+        raise InvalidRotationError("Expected a rotation vector whose norm (the angle) fits a 64-bit float, got "
+                                   "an overflow", field="rotation_vector", index=i)
+    q = quaternion_from_rotation_vector(radians)
     hint = _degrees_hint(row_norms(rotvec), unit)
     return q, single, None, hint
 
