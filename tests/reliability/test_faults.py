@@ -7,8 +7,8 @@
 * SIGTERM while requests are in flight: each of them finishes with a complete 200, and the process exits
   gracefully (uvicorn re-raises the SIGTERM after its shutdown, so -15 is a graceful exit too).
 * Several concurrent maximal requests (MAX_BATCH rotations, or MAX_BATCH interpolation samples) are served
-  or refused with 413 or 503, and the process's peak resident memory stays under the container's memory
-  limit from deploy/kubernetes/deployment.yaml, so it would not be OOM-killed there. The memory of one
+  or refused with 413 or 503, and the process's peak resident memory stays under 90% of the container's
+  memory limit from deploy/kubernetes/deployment.yaml, so it would not be OOM-killed there. The memory of one
   maximal request is measured and written to ``$ROTATION_SERVICE_ARTIFACTS/memory.json``.
 
 Every loop is bounded in count and time, and all traffic goes to 127.0.0.1.
@@ -46,6 +46,9 @@ SLOW_CLIENT_LIMIT = 30.0
 SLOW_CLIENT_WAIT = SLOW_CLIENT_LIMIT + 10.0
 #: The longest /healthz may take while a maximal batch is processed.
 STALL_LIMIT = 1.0
+#: Share of the container's memory limit the process may reach: the rest is for allocator retention
+#: (about 65 MiB after one maximal request), page cache charged to the pod, and timing luck.
+MEMORY_HEADROOM = 0.9
 
 CONVERT = {"rotation": {"format": "quaternion", "quaternion": [0.7071067811865476, 0, 0, 0.7071067811865476]},
            "to": {"format": "euler", "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"}}
@@ -426,7 +429,7 @@ def test_memory_of_one_maximal_request_is_measured(start_server: Callable[..., S
 @pytest.mark.parametrize("kind, concurrency", [("convert", 4), ("interpolate", 8)])
 def test_concurrent_maximal_requests_fit_the_container(start_server: Callable[..., ServerProcess], kind: str,
                                                        concurrency: int) -> None:
-    """Served (200) or refused (413, 503), with the peak RSS under the container limit: never OOM-killed."""
+    """Served (200) or refused (413, 503), with the peak RSS under 90% of the container limit."""
     server = start_server()
     requests = _max_requests(server, 1_000_000)
     if kind not in requests:
@@ -438,10 +441,13 @@ def test_concurrent_maximal_requests_fit_the_container(start_server: Callable[..
     statuses = Counter(status for status, _ in results)
     limit = container_memory_limit_kib()
     peak = hwm_kib(server.pid) or 0
+    print({f"{concurrency} concurrent maximal {kind}": {"statuses": dict(statuses), "peak_mib": round(peak / 1024),
+                                                        "limit_mib": round(limit / 1024)}})
 
     assert server.process is not None and server.process.poll() is None, "the server died"
     assert set(statuses) <= {200, 413, 503}, dict(statuses)
     load.assert_all_served()
-    assert peak < limit, (f"{concurrency} concurrent maximal {kind} requests ({dict(statuses)}) peaked at "
-                          f"{peak / 1024:.0f} MiB resident, over the container limit of {limit / 1024:.0f} MiB: "
-                          "the pod would be OOM-killed")
+    assert peak < MEMORY_HEADROOM * limit, (
+        f"{concurrency} concurrent maximal {kind} requests ({dict(statuses)}) peaked at {peak / 1024:.0f} MiB "
+        f"resident, over {MEMORY_HEADROOM:.0%} of the container limit of {limit / 1024:.0f} MiB: the pod is at risk "
+        "of an OOM kill")
