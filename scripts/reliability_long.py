@@ -9,7 +9,7 @@
 
 Usage: ``python scripts/reliability_long.py [--only fuzz|load|faults|browser|corpus] [pytest args...]``.
 The figures go to ``$ROTATION_SERVICE_ARTIFACTS`` (default ``artifacts/``): schemathesis-cases.json,
-load-long.json and memory.json. Takes about half an hour on a 2-core machine.
+load-long.json and memory.json. Takes about 20 minutes on a 2-core machine.
 """
 
 from __future__ import annotations
