@@ -29,6 +29,7 @@ import numpy as np
 import orjson
 from fastapi import Request, Response
 from fastapi.routing import APIRoute
+from starlette.concurrency import run_in_threadpool
 
 _DUMPS_OPTIONS = orjson.OPT_SERIALIZE_NUMPY | orjson.OPT_NON_STR_KEYS
 
@@ -59,12 +60,22 @@ class OrjsonResponse(Response):
         return dumps(content)
 
 
+#: Bodies above this many bytes are parsed in the thread pool, not on the event loop.
+THREADED_PARSE_BYTES = 1 << 20
+
+
 class OrjsonRequest(Request):
-    """A request whose ``json()`` parses with orjson instead of the stdlib."""
+    """A request whose ``json()`` parses with orjson instead of the stdlib.
+
+    A large body is parsed in the thread pool, so that other requests (and the
+    health probes) are not held up while it is parsed.
+    """
 
     async def json(self) -> Any:
         if not hasattr(self, "_json"):
-            self._json = orjson.loads(await self.body())
+            body = await self.body()
+            self._json = await run_in_threadpool(orjson.loads, body) if len(body) > THREADED_PARSE_BYTES \
+                else orjson.loads(body)
         return self._json
 
 

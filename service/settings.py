@@ -14,7 +14,7 @@ Environment variable                       Default         Meaning
 ``ROTATION_SERVICE_MAX_BODY_BYTES``        32 MiB          Largest accepted request body (else 413).
 ``ROTATION_SERVICE_MAX_BATCH``             ``1000000``     Largest length of any batch dimension.
 ``ROTATION_SERVICE_TOLERANCE``             ``1e-6``        Tolerance for unit norm and orthogonality.
-``ROTATION_SERVICE_MAX_INFLIGHT_ITEMS``    ``2000000``     Batch items in flight per worker (else 503).
+``ROTATION_SERVICE_MAX_INFLIGHT_ITEMS``    ``1000000``     Batch items in flight per worker (else 503).
 ``ROTATION_SERVICE_LOG_LEVEL``             ``info``        Threshold for app and server logs.
 ``ROTATION_SERVICE_CORS_ORIGINS``          empty           Allowed CORS origins: ``a,b`` or JSON list.
 =========================================  ==============  ==========================================
@@ -43,10 +43,10 @@ class Settings(BaseSettings):
     max_body_bytes: int = Field(default=32 * 1024 * 1024, ge=1)
     max_batch: int = Field(default=1_000_000, ge=1)
     tolerance: float = Field(default=1e-6, gt=0.0, lt=1.0)
-    # Peak memory grows with the items being worked on: measured 660 MB for
-    # 1,000,000 interpolated samples as matrices, 380 MB for 350,000
-    # quaternions converted to matrices (0.7 to 1.1 KB an item). This caps it.
-    max_inflight_items: int = Field(default=2_000_000, ge=1)
+    # Peak memory grows with the items being worked on: about 1 KB a rotation
+    # for a conversion (1,000,000 peaked at 935 MB over idle) and up to 0.7 KB
+    # a sample for interpolation. By default one maximal batch at a time.
+    max_inflight_items: int = Field(default=1_000_000, ge=1)
     log_level: LogLevel = "info"
     # NoDecode: pydantic-settings would otherwise insist on a JSON list.
     cors_origins: Annotated[list[str], NoDecode] = Field(default_factory=list)

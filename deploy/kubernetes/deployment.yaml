@@ -67,7 +67,8 @@ spec:
               path: /healthz
               port: http
             periodSeconds: 10
-            timeoutSeconds: 2
+            # A maximal batch's validation holds the event loop for about 1 s.
+            timeoutSeconds: 5
             failureThreshold: 3
           lifecycle:
             preStop:

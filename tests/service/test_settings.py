@@ -30,7 +30,7 @@ def test_defaults(clean_env: pytest.MonkeyPatch) -> None:
         "max_body_bytes": 32 * 1024 * 1024,
         "max_batch": 1_000_000,
         "tolerance": 1e-6,
-        "max_inflight_items": 2_000_000,
+        "max_inflight_items": 1_000_000,
         "log_level": "info",
         "cors_origins": [],
     }
