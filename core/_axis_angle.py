@@ -14,65 +14,99 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._arrays import row_norms
-from ._quaternion import canonical
+from ._arrays import cos_sin, row_blocks, row_norms, scale_columns, unit_rows
+from ._quaternion import canonical_sign
 
-# Below this angle the ratios theta / sin(theta/2) and sin(theta/2) / theta
-# use their Taylor series; the first neglected term is below 1e-22.
-_SMALL_ANGLE = 1e-3
+# The ratios sin(theta/2) / theta and theta / sin(theta/2) are taken as the
+# quotient of the two computed values: near zero both are accurate to an ulp
+# or two relative, so the quotient is too (no series needed), and exactly at
+# zero the limit (1/2, or a zero vector) is filled in.
 
 
 def quaternion_from_axis_angle(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
     """Unit quaternions (N, 4) of unit axes (N, 3) and angles (N,) in radians."""
-    half = angle / 2
+    cos, sin = cos_sin(angle * 0.5)
     q = np.empty((axis.shape[0], 4))
-    q[:, 0] = np.cos(half)
-    q[:, 1:] = axis * np.sin(half)[:, None]
+    q[:, 0] = cos
+    np.multiply(axis, sin[:, None], out=q[:, 1:])
     return q
 
 
 def axis_angle_from_quaternion(q: np.ndarray):
-    """Unit axes (N, 3) and angles (N,) in [0, pi] of unit quaternions (N, 4)."""
-    q = canonical(q)
-    norm = np.sqrt(np.einsum("ij,ij->i", q[:, 1:], q[:, 1:]))
-    angle = 2 * np.arctan2(norm, q[:, 0])
-    axis = np.zeros((q.shape[0], 3))
-    axis[:, 0] = 1.0
-    turned = norm > 0
-    axis[turned] = q[turned, 1:] / norm[turned, None]
+    """Unit axes (N, 3) and angles (N,) in [0, pi] of unit quaternions (N, 4).
+
+    The canonical sign is applied through the axis: ``axis = sign v / |v|``,
+    ``angle = 2 atan2(|v|, |w|)``. The identity has the axis +x.
+    """
+    sign = canonical_sign(q)
+    v = q[:, 1:]
+    norm = np.sqrt(np.einsum("ij,ij->i", v, v))
+    angle = np.arctan2(norm, np.abs(q[:, 0]))
+    angle *= 2
+    if norm.min() >= 1e-150:
+        axis = v * (sign / norm)[:, None]
+    else:  # the identity, or turns so small that |v|^2 underflows
+        direction, length = unit_rows(v)
+        axis = direction * sign[:, None]
+        axis[length == 0] = (1.0, 0.0, 0.0)
     return axis, angle
 
 
 def quaternion_from_rotation_vector(rotvec: np.ndarray) -> np.ndarray:
-    """Unit quaternions (N, 4) of rotation vectors (N, 3) in radians."""
-    angle = row_norms(rotvec)
-    small = angle < _SMALL_ANGLE
-    a2 = angle * angle
-    safe = np.where(small, 1.0, angle)
-    # sin(theta/2) / theta: its series avoids 0/0 at the identity
-    scale = np.where(small, 0.5 - a2 / 48 + a2 * a2 / 3840, np.sin(angle / 2) / safe)
-    q = np.empty((rotvec.shape[0], 4))
-    q[:, 0] = np.cos(angle / 2)
-    q[:, 1:] = rotvec * scale[:, None]
+    """Unit quaternions (N, 4) of rotation vectors (N, 3) in radians, any norm."""
+    n = rotvec.shape[0]
+    q = np.empty((n, 4))
+    for rows in row_blocks(n):
+        r = rotvec[rows]
+        angle = np.sqrt(np.einsum("ij,ij->i", r, r))
+        if not angle.max() < 1e150:  # |r|^2 would overflow: take the rescaled norm
+            angle = row_norms(r)
+        out = q[rows]
+        cos, sin = cos_sin(angle * 0.5)
+        out[:, 0] = cos
+        # sin(theta/2) / theta, 1/2 at the identity
+        scale = np.divide(sin, angle, out=np.full(angle.shape, 0.5), where=angle > 0)
+        scale_columns(r, scale, out[:, 1:])
     return q
 
 
 def rotation_vector_from_quaternion(q: np.ndarray) -> np.ndarray:
-    """Rotation vectors (N, 3), norm <= pi, of unit quaternions (N, 4)."""
-    q = canonical(q)
-    vector = q[:, 1:]
-    norm = np.sqrt(np.einsum("ij,ij->i", vector, vector))
-    angle = 2 * np.arctan2(norm, q[:, 0])
-    small = angle < _SMALL_ANGLE
-    a2 = angle * angle
-    safe = np.where(small, 1.0, norm)
-    # theta / sin(theta/2), with sin(theta/2) = |v| for a unit quaternion
-    scale = np.where(small, 2 + a2 / 12 + 7 * a2 * a2 / 2880, angle / safe)
-    return vector * scale[:, None]
+    """Rotation vectors (N, 3), norm <= pi, of unit quaternions (N, 4).
+
+    ``r = sign v theta / |v|`` with ``theta = 2 atan2(|v|, |w|)`` and the
+    canonical sign, so the angle is in [0, pi]; ``|v| = 0`` gives zero.
+    """
+    n = q.shape[0]
+    rotvec = np.empty((n, 3))
+    for rows in row_blocks(n):
+        block = q[rows]
+        v = block[:, 1:]
+        norm = np.sqrt(np.einsum("ij,ij->i", v, v))
+        angle = np.arctan2(norm, np.abs(block[:, 0]))
+        angle *= 2
+        scale = np.divide(angle, norm, out=np.zeros(angle.shape), where=norm > 0)
+        scale *= canonical_sign(block)
+        scale_columns(v, scale, rotvec[rows])
+    return rotvec
 
 
 def quaternion_from_mrp(mrp: np.ndarray) -> np.ndarray:
-    """Unit quaternions (N, 4) of modified Rodrigues parameters (N, 3), any norm."""
+    """Unit quaternions (N, 4) of modified Rodrigues parameters (N, 3), any norm.
+
+    ``q = ((1 - |p|^2), 2 p) / (1 + |p|^2)``; where ``|p|^2`` would pass 1e300
+    the shadow set is used instead, in terms of ``m = 1 / |p|``, so nothing overflows.
+    """
+    s = np.einsum("ij,ij->i", mrp, mrp)
+    if s.max() < 1e300:
+        q = np.empty((mrp.shape[0], 4))
+        for rows in row_blocks(mrp.shape[0]):
+            sb = s[rows]
+            out = q[rows]
+            inv = 1 / (1 + sb)
+            np.multiply(1 - sb, inv, out=out[:, 0])
+            inv *= 2
+            scale_columns(mrp[rows], inv, out[:, 1:])
+        return q
     norm = row_norms(mrp)
     # |p| > 1 is the shadow set: in terms of m = 1/|p| the same formulas cannot overflow
     outside = norm > 1
@@ -87,9 +121,18 @@ def quaternion_from_mrp(mrp: np.ndarray) -> np.ndarray:
 
 
 def mrp_from_quaternion(q: np.ndarray) -> np.ndarray:
-    """Canonical modified Rodrigues parameters (N, 3), norm <= 1, of unit quaternions (N, 4)."""
-    q = canonical(q)
-    return q[:, 1:] / (1 + q[:, :1])
+    """Canonical modified Rodrigues parameters (N, 3), norm <= 1, of unit quaternions (N, 4).
+
+    ``p = sign v / (1 + |w|)`` with the canonical sign, so ``|p| = tan(theta/4) <= 1``.
+    """
+    n = q.shape[0]
+    mrp = np.empty((n, 3))
+    for rows in row_blocks(n):
+        block = q[rows]
+        scale = canonical_sign(block)
+        scale /= 1 + np.abs(block[:, 0])
+        scale_columns(block[:, 1:], scale, mrp[rows])
+    return mrp
 
 
 __all__ = ["axis_angle_from_quaternion", "mrp_from_quaternion", "quaternion_from_axis_angle",

@@ -31,7 +31,7 @@ import itertools
 
 import numpy as np
 
-from ._arrays import row_blocks, wrap_angle
+from ._arrays import cos_sin, row_blocks, wrap_angle
 from ._errors import ConventionError
 from ._quaternion import quaternion_multiply
 
@@ -107,8 +107,8 @@ def quaternion_from_euler(angles: np.ndarray, sequence: str, frame: str) -> np.n
     """Unit quaternions (N, 4) of Euler angles (N, 3) in radians (see the module conventions).
 
     ``q`` is trilinear in the cosines and sines of the half angles, so each
-    block is two trigonometric calls, the 8 triple products and one small
-    matrix product (:func:`_product_table`).
+    block is one tangent (:func:`cos_sin`), the 8 triple products and one
+    small matrix product (:func:`_product_table`).
     """
     seq = check_sequence(sequence)
     table = _product_table(seq, check_frame(frame))
@@ -116,10 +116,7 @@ def quaternion_from_euler(angles: np.ndarray, sequence: str, frame: str) -> np.n
     n = angles.shape[0]
     out = np.empty((n, 4))
     for rows in row_blocks(n):
-        half = angles[rows] * 0.5
-        trig = np.empty((half.shape[0], 6))
-        np.cos(half, out=trig[:, :3])
-        np.sin(half, out=trig[:, 3:])
+        trig = np.concatenate(cos_sin(angles[rows] * 0.5), axis=1)
         t = trig[:, a]
         t *= trig[:, b]
         t *= trig[:, c]

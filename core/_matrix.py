@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._arrays import DEFAULT_TOLERANCE, as_batch, first_index, row_blocks
+from ._arrays import DEFAULT_TOLERANCE, as_batch, first_index, row_blocks, scale_columns
 from ._errors import ConventionError, InvalidRotationError
 
 MATRIX_CONVENTIONS = ("column_vectors", "row_vectors")
@@ -35,22 +35,8 @@ _SHEPPERD = np.array([
     [6, 8, 9, 3],
 ])
 
-# The checks and the conversion are polynomials in the 9 entries (flat index
-# 3 r + c of a column-vector matrix), each evaluated per block as gathered
-# products and one small matrix product:
-#   det = sum over permutations (a, b, c) of sign * m0a m1b m2c;
-#   (M^T M)_ab = sum_k m_ka m_kb for the 6 entries ab = 00, 11, 22, 01, 02, 12;
-#   Shepperd's 10 symbols are affine in the entries.
-_PERMUTATIONS = [((0, 1, 2), 1.0), ((1, 2, 0), 1.0), ((2, 0, 1), 1.0),
-                 ((0, 2, 1), -1.0), ((2, 1, 0), -1.0), ((1, 0, 2), -1.0)]
-_DET_FACTORS = [np.array([3 * row + perm[row] for perm, _ in _PERMUTATIONS]) for row in range(3)]
-_DET_SIGNS = np.array([sign for _, sign in _PERMUTATIONS])
-_GRAM_PAIRS = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)]
-_GRAM_LEFT = np.array([3 * k + a for a, b in _GRAM_PAIRS for k in range(3)])
-_GRAM_RIGHT = np.array([3 * k + b for a, b in _GRAM_PAIRS for k in range(3)])
-_GRAM_SUM = np.kron(np.eye(6), np.ones((3, 1)))  # (18, 6): add each entry's 3 products
-_GRAM_IDENTITY = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
-_GRAM_WEIGHTS = np.array([1.0, 1.0, 1.0, 2.0, 2.0, 2.0])  # off-diagonal entries appear twice
+# Shepperd's 10 symbols are affine in the 9 entries (flat index 3 r + c of a
+# column-vector matrix): one (9, 10) product and a constant per block.
 _SYMBOLS_LINEAR = np.zeros((9, 10))
 _SYMBOLS_CONSTANT = np.array([1.0, 1, 1, 1, 0, 0, 0, 0, 0, 0])
 for _symbol, _terms in enumerate([
@@ -181,20 +167,44 @@ def quaternion_from_matrix(matrix, *, convention: str = "column_vectors", tolera
     q = np.empty((n, 4))
     det = np.empty(n)
     defect = np.empty(n)
-    for rows in row_blocks(n):
+    if n < 64:  # a few matrices: the fewest calls
+        column = flat[:, layout].reshape(n, 3, 3)
+        det[:] = _det3(column)
+        defect[:] = orthogonality_defect(column)
+        q[:] = _shepperd_block(column.reshape(n, 9))
+    for rows in row_blocks(n) if n >= 64 else ():
         f = flat[rows]
         if convention == "row_vectors":
             f = f[:, layout]
-        terms = f[:, _DET_FACTORS[0]]
-        terms *= f[:, _DET_FACTORS[1]]
-        terms *= f[:, _DET_FACTORS[2]]
-        np.matmul(terms, _DET_SIGNS, out=det[rows])
-        gram = f[:, _GRAM_LEFT]
-        gram *= f[:, _GRAM_RIGHT]
-        gram = gram @ _GRAM_SUM
-        gram -= _GRAM_IDENTITY
-        gram *= gram
-        np.sqrt(gram @ _GRAM_WEIGHTS, out=defect[rows])
+        # columns c0, c1, c2 of M as (B, 3) views; det = c0 . (c1 x c2)
+        c0, c1, c2 = f[:, 0::3], f[:, 1::3], f[:, 2::3]
+        m00, m10, m20 = c0[:, 0], c0[:, 1], c0[:, 2]
+        m01, m11, m21 = c1[:, 0], c1[:, 1], c1[:, 2]
+        m02, m12, m22 = c2[:, 0], c2[:, 1], c2[:, 2]
+        d = m11 * m22
+        d -= m21 * m12
+        d *= m00
+        t = m21 * m02
+        t -= m01 * m22
+        t *= m10
+        d += t
+        np.multiply(m01, m12, out=t)
+        t -= m11 * m02
+        t *= m20
+        np.add(d, t, out=det[rows])
+        # |M^T M - I|_F from the 6 distinct entries of the Gram matrix
+        g = np.einsum("ij,ij->i", c0, c0) - 1
+        g *= g
+        for a, b in ((c1, c1), (c2, c2)):
+            e = np.einsum("ij,ij->i", a, b) - 1
+            e *= e
+            g += e
+        for a, b in ((c0, c1), (c0, c2), (c1, c2)):
+            e = np.einsum("ij,ij->i", a, b)
+            e *= e
+            e += e
+            g += e
+        np.sqrt(g, out=defect[rows])
         q[rows] = _shepperd_block(f)
     if true_defect is not None:
         defect[extreme] = true_defect
@@ -225,15 +235,32 @@ def quaternion_from_matrix(matrix, *, convention: str = "column_vectors", tolera
 def _shepperd_block(f: np.ndarray) -> np.ndarray:
     """Shepperd's unit quaternions of flat column-vector matrices (B, 9).
 
-    The 10 symbols are one affine map of the entries; each row then reads the
-    4 symbols of its largest pivot.
+    The 10 symbols are one affine map of the entries. Each row then takes the
+    4 symbols of its largest pivot; the choice is made component by component
+    with masked copies (much cheaper in numpy than argmax and a fancy gather).
     """
     symbols = f @ _SYMBOLS_LINEAR
     symbols += _SYMBOLS_CONSTANT
-    pivot = np.argmax(symbols[:, :4], axis=1)
-    q = np.take_along_axis(symbols, _SHEPPERD[pivot], axis=1)
-    q /= np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
-    return q
+    if f.shape[0] < 64:  # a few rows: argmax and one gather are the fewest calls
+        q = np.take_along_axis(symbols, _SHEPPERD[np.argmax(symbols[:, :4], axis=1)], axis=1)
+        return q / np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
+    s0, s1, s2, s3 = symbols[:, 0], symbols[:, 1], symbols[:, 2], symbols[:, 3]
+    low = np.maximum(s0, s1)
+    high = np.maximum(s2, s3)
+    use_high = high > low
+    # the pivot (first largest): 0 where s0 >= s1 in the low pair, and so on
+    masks = [
+        ~use_high & (s1 > s0),  # pivot 1
+        use_high & ~(s3 > s2),  # pivot 2
+        use_high & (s3 > s2),  # pivot 3
+    ]
+    q = np.empty((f.shape[0], 4))
+    for j in range(4):  # the 4 components, not rotations
+        column = q[:, j]
+        np.copyto(column, symbols[:, _SHEPPERD[0, j]])
+        for pivot, mask in enumerate(masks, start=1):
+            np.copyto(column, symbols[:, _SHEPPERD[pivot, j]], where=mask)
+    return scale_columns(q, 1 / np.sqrt(np.einsum("ij,ij->i", q, q)), q)
 
 
 def _refine_to_polar(f: np.ndarray, q: np.ndarray) -> np.ndarray:

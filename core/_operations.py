@@ -67,7 +67,8 @@ def apply(rotation: np.ndarray, vectors: np.ndarray, dimension: int) -> np.ndarr
     """Rotate vectors (N, d): one rotation with N vectors, N with N, or N with one."""
     same_length("rotation", rotation, "vectors", vectors)
     scale = None
-    if vectors.size and np.abs(vectors).max() > 1e150:  # rotate huge vectors scaled, so no sum overflows
+    # rotate huge vectors scaled, so no sum overflows (max and min: no temporary)
+    if vectors.size and (vectors.max() > 1e150 or vectors.min() < -1e150):
         scale = row_norms(vectors)
         vectors = vectors / np.where(scale > 0, scale, 1.0)[:, None]
     rotated = rotate_vectors(rotation, vectors) if _check_dimension(dimension) == 3 else rotate_points(rotation, vectors)

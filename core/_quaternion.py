@@ -18,14 +18,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._arrays import DEFAULT_TOLERANCE, as_batch, first_index, unit_rows
+from ._arrays import BLOCK_ROWS, DEFAULT_TOLERANCE, as_batch, first_index, row_blocks, scale_columns, unit_rows
 from ._errors import ConventionError, InvalidRotationError
+from ._matrix import check_convention
 
 QUATERNION_ORDERS = ("wxyz", "xyzw")
+_WXYZ = np.array([3, 0, 1, 2])  # wxyz components of an xyzw row
 
-# Both products below are bilinear in their inputs, so each is one small
-# matrix product over the flattened outer product: a single BLAS call instead
-# of dozens of strided element-wise passes.
+# Both products below are bilinear in their inputs, so each block of rows is
+# one gather of the needed component products and one small matrix product
+# with a constant table, instead of dozens of strided element-wise passes.
 
 # matrix (row-major 3x3, column-vector convention) = (q outer q).reshape(16) @ _MATRIX_FROM_OUTER
 _MATRIX_FROM_OUTER = np.zeros((16, 9))
@@ -55,6 +57,17 @@ def _fill_matrix_table() -> None:
 
 _fill_matrix_table()
 _MATRIX_FROM_OUTER_ROWS = _MATRIX_FROM_OUTER[:, [0, 3, 6, 1, 4, 7, 2, 5, 8]].copy()
+# The 10 distinct products q_a q_b (a <= b) and their (10, 9) tables: one gather of
+# 20 columns, one multiply and one (B, 10) @ (10, 9) product per block.
+_PAIRS = [(a, b) for a in range(4) for b in range(a, 4)]
+_PAIR_COLUMNS = np.array([a for a, _ in _PAIRS] + [b for _, b in _PAIRS])
+_MATRIX_FROM_PAIRS = {
+    convention: np.array([table[4 * a + b] + (table[4 * b + a] if a != b else 0.0) for a, b in _PAIRS])
+    for convention, table in (("column_vectors", _MATRIX_FROM_OUTER), ("row_vectors", _MATRIX_FROM_OUTER_ROWS))
+}
+# p q from the 16 products p_a q_b: columns a of p and b of q, flattened as 4 a + b
+_LEFT = np.repeat(np.arange(4), 4)
+_RIGHT = np.tile(np.arange(4), 4)
 
 # Hamilton product p q = (p outer q).reshape(16) @ _PRODUCT_FROM_OUTER
 _PRODUCT_FROM_OUTER = np.zeros((16, 4))
@@ -73,14 +86,45 @@ def check_order(order: str) -> str:
     return order
 
 
-def normalize_rows(values: np.ndarray, *, name: str, what: str, tolerance: float, normalize: bool):
+def normalize_rows(values: np.ndarray, *, name: str, what: str, tolerance: float, normalize: bool,
+                   columns: np.ndarray | None = None):
     """Divide each row by its norm, after checking the norm.
 
     Returns ``(unit_rows, defect)`` where ``defect = | |v| - 1 |`` per row.
     A zero norm is always refused. A defect above ``tolerance`` is refused
     unless ``normalize`` is true. Within it the row is projected exactly.
+    ``columns``, if given, reorders the output: its column k is input column
+    ``columns[k]``. When every row is within the tolerance (the common case) that is one norm
+    and one division; otherwise norms beyond 1e150 or below 1e-150 take
+    :func:`unit_rows`' rescaled path, so no norm overflows or underflows.
     """
+    n = values.shape[0]
+    if n < 64 and tolerance < 1:  # a few rows: the fewest calls
+        norm = np.sqrt(np.einsum("ij,ij->i", values, values))
+        defect = np.abs(norm - 1.0)
+        if defect.max() <= tolerance:
+            return (values if columns is None else values[:, columns]) / norm[:, None], defect
+    elif tolerance < 1:  # block by block: norm, check, scale, while the block is in cache
+        unit = np.empty(values.shape)
+        defect = np.empty(n)
+        for rows in row_blocks(n):
+            block = values[rows]
+            norm = np.sqrt(np.einsum("ij,ij->i", block, block))
+            within = np.abs(np.subtract(norm, 1.0, out=defect[rows]), out=defect[rows])
+            if within.max() > tolerance:
+                break  # some row is refused, projected or extreme: the careful path below
+            inverse = np.divide(1.0, norm, out=norm)
+            if columns is None:
+                scale_columns(block, inverse, unit[rows])
+            else:
+                target = unit[rows]
+                for k, column in enumerate(columns):  # the components, not rotations
+                    np.multiply(block[:, column], inverse, out=target[:, k])
+        else:
+            return unit, defect
     unit, norm = unit_rows(values)
+    if columns is not None:
+        unit = unit[:, columns]
     zero = norm == 0
     if zero.any():
         i = first_index(zero)
@@ -124,39 +168,95 @@ def quaternion_from_components(components, *, order: str = "wxyz", tolerance: fl
     """
     check_order(order)
     q, single = as_batch(components, (4,), name)
-    if order == "xyzw":
-        q = q[:, [3, 0, 1, 2]]
-    unit, defect = normalize_rows(q, name=name, what="quaternion", tolerance=tolerance, normalize=normalize)
+    unit, defect = normalize_rows(q, name=name, what="quaternion", tolerance=tolerance, normalize=normalize,
+                                  columns=_WXYZ if order == "xyzw" else None)
     return unit, defect, single
+
+
+def canonical_sign(q: np.ndarray) -> np.ndarray:
+    """+1 or -1 per unit quaternion of ``q`` (N, 4): the sign that makes it canonical.
+
+    ``w > 0``, or ``w == 0`` (either zero) and the first non-zero of ``x, y, z``
+    positive. The rows with ``w == 0`` are rare and looked at apart.
+    """
+    w = q[:, 0]
+    sign = np.copysign(1.0, w)
+    if not np.all(w):
+        zero = w == 0
+        rest = q[zero, 1:]
+        lead = rest[:, 0]
+        for k in (1, 2):  # a loop over the components, not over rotations
+            lead = np.where(lead == 0, rest[:, k], lead)
+        sign[zero] = np.where(lead < 0, -1.0, 1.0)
+    return sign
+
+
+def _canonical_into(q: np.ndarray, out: np.ndarray, columns: np.ndarray | None) -> None:
+    if q.shape[0] < 64:  # a few rows: one call
+        np.multiply(q if columns is None else q[:, columns], canonical_sign(q)[:, None], out=out)
+        w = out[:, 0 if columns is None else 3]
+        if not np.all(w):
+            w[w == 0] = 0.0
+        return
+    for rows in row_blocks(q.shape[0]):
+        block = q[rows]
+        sign = canonical_sign(block)
+        if columns is None:  # contiguous rows of 4: here the broadcast is the faster
+            np.multiply(block, sign[:, None], out=out[rows])
+        else:
+            target = out[rows]
+            for k, column in enumerate(columns):  # the 4 components, not rotations
+                np.multiply(block[:, column], sign, out=target[:, k])
+    # a w of -0.0 reads as +0.0 (it may have kept its sign bit)
+    w_column = 0 if columns is None else int(np.flatnonzero(columns == 0)[0])
+    w = out[:, w_column]
+    if not np.all(w):
+        w[w == 0] = 0.0
 
 
 def canonical(q: np.ndarray) -> np.ndarray:
     """Pick the canonical sign of each unit quaternion of ``q`` (shape (N, 4)).
 
     ``w > 0``, or ``w == 0`` and the first non-zero of ``x, y, z`` positive.
+    Returns a new array.
     """
-    lead = q[:, 0]
-    for k in (1, 2, 3):  # a loop over the 3 components, not over rotations
-        lead = np.where(lead == 0, q[:, k], lead)
-    return np.where((lead < 0)[:, None], -q, q)
+    out = np.empty(q.shape)
+    _canonical_into(q, out, None)
+    return out
+
+
+_XYZW = np.array([1, 2, 3, 0])  # xyzw components of a wxyz row
 
 
 def components_from_quaternion(q: np.ndarray, *, order: str = "wxyz") -> np.ndarray:
     """Canonical components of unit quaternions ``q`` (N, 4) in ``order``."""
-    check_order(order)
-    q = canonical(q)
-    return q[:, [1, 2, 3, 0]] if order == "xyzw" else q
+    out = np.empty(q.shape)
+    _canonical_into(q, out, _XYZW if check_order(order) == "xyzw" else None)
+    return out
 
 
 def quaternion_multiply(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Hamilton product ``p q`` of (N, 4) or (1, 4) arrays; ``q`` is applied first."""
-    return (p[:, :, None] * q[:, None, :]).reshape(-1, 16) @ _PRODUCT_FROM_OUTER
+    """Hamilton product ``p q`` of (N, 4) or (1, 4) arrays; ``q`` is applied first.
+
+    Per block: the 16 products ``p_a q_b`` (two gathers, one multiply) times a
+    constant (16, 4) sign table. A length-1 operand broadcasts.
+    """
+    n = max(p.shape[0], q.shape[0])
+    out = np.empty((n, 4))
+    for rows in row_blocks(n):
+        left = p[:, _LEFT] if p.shape[0] == 1 else p[rows][:, _LEFT]
+        right = q[:, _RIGHT] if q.shape[0] == 1 else q[rows][:, _RIGHT]
+        np.matmul(left * right, _PRODUCT_FROM_OUTER, out=out[rows])
+    return out
 
 
 def quaternion_conjugate(q: np.ndarray) -> np.ndarray:
     """Conjugate ``(w, -x, -y, -z)``: the inverse of a unit quaternion."""
-    out = -q
-    out[:, 0] = q[:, 0]
+    out = np.empty(q.shape)
+    for rows in row_blocks(q.shape[0]):
+        block = out[rows]
+        np.negative(q[rows], out=block)
+        block[:, 0] = q[rows, 0]
     return out
 
 
@@ -165,28 +265,47 @@ def matrix_from_quaternion(q: np.ndarray, *, convention: str = "column_vectors")
 
     ``convention='column_vectors'`` gives ``M`` with ``v' = M v``;
     ``'row_vectors'`` gives its transpose, with ``v' = v M``.
-    Every entry is quadratic in ``q``, so one product with a constant (16, 9)
-    table turns the outer products into matrices.
+    Every entry is quadratic in ``q`` (``w^2 + x^2 - y^2 - z^2``, ``2 (xy - wz)``, ...),
+    so per block the 10 products ``q_a q_b`` meet a constant (10, 9) table.
     """
-    from ._matrix import check_convention
-
-    table = _MATRIX_FROM_OUTER if check_convention(convention) == "column_vectors" else _MATRIX_FROM_OUTER_ROWS
-    outer = (q[:, :, None] * q[:, None, :]).reshape(-1, 16)
-    return (outer @ table).reshape(-1, 3, 3)
+    table = _MATRIX_FROM_PAIRS[check_convention(convention)]
+    n = q.shape[0]
+    out = np.empty((n, 9))
+    if n <= BLOCK_ROWS:  # one block: the fewest calls, a gather of the 20 factors
+        pairs = q[:, _PAIR_COLUMNS]
+        np.matmul(pairs[:, :10] * pairs[:, 10:], table, out=out)
+        return out.reshape(n, 3, 3)
+    # many blocks: the 10 products as rows of a contiguous (10, B) buffer, which
+    # BLAS reads transposed (fewer bytes moved than the gather, ~20% faster)
+    products = np.empty((10, BLOCK_ROWS))
+    for rows in row_blocks(n):
+        block = q[rows]
+        buffer = products[:, : block.shape[0]]
+        for k, (a, b) in enumerate(_PAIRS):  # the 10 products, not rotations
+            np.multiply(block[:, a], block[:, b], out=buffer[k])
+        np.matmul(buffer.T, table, out=out[rows])
+    return out.reshape(n, 3, 3)
 
 
 def rotate_vectors(q: np.ndarray, vectors: np.ndarray) -> np.ndarray:
     """Rotate 3D vectors by unit quaternions: ``v' = R(q) v``.
 
     ``q`` (N, 4) and ``vectors`` (N, 3) pair up one to one; either may have
-    length 1 and broadcasts against the other.
+    length 1 and broadcasts against the other. Per block the rotations become
+    matrices, which then meet the vectors.
     """
     if q.shape[0] == 1:
-        return vectors @ matrix_from_quaternion(q)[0].T
-    matrices = matrix_from_quaternion(q)
-    if vectors.shape[0] == 1:
-        return matrices @ vectors[0]
-    return np.matmul(matrices, vectors[:, :, None])[:, :, 0]
+        # (3, 3) @ (3, N): BLAS runs this layout ~40x faster than (N, 3) @ (3, 3)
+        return (matrix_from_quaternion(q)[0] @ vectors.T).T
+    n = max(q.shape[0], vectors.shape[0])
+    out = np.empty((n, 3))
+    for rows in row_blocks(n):
+        m = matrix_from_quaternion(q[rows])
+        if vectors.shape[0] == 1:
+            np.matmul(m, vectors[0], out=out[rows])
+        else:
+            np.einsum("nij,nj->ni", m, vectors[rows], out=out[rows])
+    return out
 
 
 def quaternion_angle(q: np.ndarray) -> np.ndarray:
@@ -243,7 +362,7 @@ def quaternion_mean(q: np.ndarray, weights: np.ndarray | None = None) -> np.ndar
 
 
 __all__ = [
-    "QUATERNION_ORDERS", "canonical", "check_order", "components_from_quaternion", "matrix_from_quaternion",
+    "QUATERNION_ORDERS", "canonical", "canonical_sign", "check_order", "components_from_quaternion", "matrix_from_quaternion",
     "normalize_rows", "quaternion_angle", "quaternion_conjugate", "quaternion_distance",
     "quaternion_from_components", "quaternion_mean", "quaternion_multiply", "quaternions_equal",
     "random_quaternions", "rotate_vectors",

@@ -244,3 +244,27 @@ def test_defect_is_reported(random_q):
 def test_matrix_hard_cases_against_scipy(hard_q):
     ours = core.encode(hard_q, 3, "matrix").values["matrix"]
     assert matrix_angle_between(ours, to_scipy(hard_q).as_matrix()).max() <= 1e-15
+
+
+@pytest.mark.parametrize(("fmt", "conv"), [case for case in CASES if case[1].get("unit", "rad") == "rad"],
+                         ids=[i for i, case in zip(CASE_IDS, CASES) if case[1].get("unit", "rad") == "rad"])
+def test_few_rows_and_many_rows_take_the_same_values(fmt, conv, all_q):
+    """Kernels use fewer numpy calls below 64 rows and blocks of rows above; both must agree."""
+    sample = all_q[-300:]  # mostly the hard cases
+    many = core.encode(sample, 3, fmt, conv).values
+    few = [core.encode(sample[i:i + 7], 3, fmt, conv).values for i in range(0, len(sample), 7)]
+    for name, value in many.items():
+        np.testing.assert_allclose(np.concatenate([part[name] for part in few]), value, rtol=0, atol=2e-15)
+    back_many = core.decode(fmt, many, conv).hub
+    back_few = np.concatenate([core.decode(fmt, {k: v[i:i + 7] for k, v in many.items()}, conv).hub
+                               for i in range(0, len(sample), 7)])
+    assert quaternion_angle_between(back_many, back_few).max() <= 2e-15
+
+
+def test_few_matrices_within_tolerance_are_projected_exactly_too():
+    r = Rotation.from_rotvec([[0.3, -1.2, 2.0], [3.0, 0.1, 0.0]])
+    m = r.as_matrix() @ np.diag([1 + 2.5e-7, 1 - 2e-7, 1 + 1e-7])
+    u, _, vt = np.linalg.svd(m)
+    expected = Rotation.from_matrix(u @ vt).as_quat(scalar_first=True)
+    decoded = core.decode("matrix", {"matrix": m})
+    assert quaternion_angle_between(decoded.hub, expected).max() <= 1e-14

@@ -333,3 +333,21 @@ def test_random_is_seeded_and_unit():
 
 def test_hub_width():
     assert core.hub_width(3) == 4 and core.hub_width(2) == 2
+
+
+def test_batches_spanning_several_blocks_broadcast_like_single_blocks(rng):
+    """The kernels run over blocks of core BLOCK_ROWS rows; a batch of 2 blocks + 3 rows, against scipy."""
+    n = 2 * core._arrays.BLOCK_ROWS + 3
+    q = random_quaternions(rng, n)
+    one = random_quaternions(rng, 1)
+    vectors = rng.standard_normal((n, 3))
+    r, r1 = to_scipy(q), to_scipy(one)
+    assert quaternion_angle_between(core.compose([one, q], 3), (r * r1).as_quat(scalar_first=True)).max() <= 1e-14
+    assert quaternion_angle_between(core.compose([q, one], 3), (r1 * r).as_quat(scalar_first=True)).max() <= 1e-14
+    np.testing.assert_allclose(core.apply(q, vectors, 3), r.apply(vectors), atol=1e-14)
+    np.testing.assert_allclose(core.apply(one, vectors, 3), r1.apply(vectors), atol=1e-14)
+    np.testing.assert_allclose(core.apply(q, vectors[:1], 3), r.apply(vectors[0]), atol=1e-14)
+    np.testing.assert_array_equal(core.inverse(q, 3), q * [1.0, -1.0, -1.0, -1.0])
+    np.testing.assert_allclose(core.matrix_from_quaternion(q), r.as_matrix(), atol=1e-15)
+    np.testing.assert_allclose(core.components_from_quaternion(q, order="xyzw"), r.as_quat(canonical=True),
+                               atol=4.5e-16)
