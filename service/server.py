@@ -14,6 +14,11 @@ is installed. This protocol therefore
   ``MAX_HEAD_BYTES``.
 
 A slow request *body* is bounded by ``BodyGuardMiddleware``.
+
+On shutdown uvicorn closes every connection with no request in progress. A
+request whose bytes arrived while the event loop was busy (parsing another
+large body) has not started yet and would be reset, so an idle connection
+gets ``SHUTDOWN_READ_GRACE_SECONDS`` to start its request first.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ import asyncio
 from uvicorn.protocols.http.httptools_impl import HttpToolsProtocol
 
 HEADER_TIMEOUT_SECONDS = 10.0
+SHUTDOWN_READ_GRACE_SECONDS = 2.0
 MAX_HEAD_BYTES = 64 * 1024
 
 _HEAD_TOO_LARGE = (
@@ -69,6 +75,19 @@ class GuardedHttpToolsProtocol(HttpToolsProtocol):
     def connection_lost(self, exc: Exception | None) -> None:
         self._cancel_header_timer()
         super().connection_lost(exc)
+
+    def shutdown(self) -> None:
+        if self.cycle is None or self.cycle.response_complete:
+            self.loop.call_later(SHUTDOWN_READ_GRACE_SECONDS, self._close_unless_busy)
+        else:
+            self.cycle.keep_alive = False
+
+    def _close_unless_busy(self) -> None:
+        """After the grace: close an idle connection; let a request that started finish, then close."""
+        if self.cycle is None or self.cycle.response_complete:
+            self._close()
+        else:
+            self.cycle.keep_alive = False
 
     def send_400_response(self, msg: str) -> None:
         # uvicorn answers every parser error with 400; say 431 when the head was too large.
