@@ -31,7 +31,7 @@ import itertools
 
 import numpy as np
 
-from ._arrays import cos_sin, row_blocks, wrap_angle
+from ._arrays import cos_sin, row_blocks
 from ._errors import ConventionError
 from ._quaternion import quaternion_multiply
 
@@ -186,9 +186,20 @@ def euler_from_quaternion(q: np.ndarray, sequence: str, frame: str):
                 if lock.any():
                     third += 0.0  # a zeroed third angle stays +0.0, not -0.0
             np.subtract(middle, np.pi / 2, out=out[:, 1])
-        out[:, first_col] = wrap_angle(first)
-        out[:, third_col] = wrap_angle(third)
+        out[:, first_col] = _wrap_once(first)
+        out[:, third_col] = _wrap_once(third)
     return angles, locked
+
+
+def _wrap_once(angles: np.ndarray) -> np.ndarray:
+    """Wrap angles in [-2 pi, 2 pi] into (-pi, pi], in place, by one turn at most.
+
+    The subtraction of 2 pi is exact (Sterbenz), so a value just above pi
+    lands just above -pi, never on it; exactly -pi becomes pi.
+    """
+    np.subtract(angles, 2 * np.pi, out=angles, where=angles > np.pi)
+    np.add(angles, 2 * np.pi, out=angles, where=angles <= -np.pi)
+    return angles
 
 
 __all__ = ["FRAMES", "GIMBAL_LOCK_TOLERANCE", "PROPER_EULER", "SEQUENCES", "TAIT_BRYAN", "check_frame",
