@@ -16,7 +16,7 @@ from scipy.spatial.transform import Rotation
 
 import core
 
-PROPERTY = settings(max_examples=150, deadline=None)
+PROPERTY = settings(max_examples=150, deadline=None, derandomize=True)  # reproducible in CI
 
 finite = st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False)
 quaternion_batches = (
