@@ -29,7 +29,6 @@ import numpy as np
 import orjson
 from fastapi import Request, Response
 from fastapi.routing import APIRoute
-from starlette.concurrency import run_in_threadpool
 
 _DUMPS_OPTIONS = orjson.OPT_SERIALIZE_NUMPY | orjson.OPT_NON_STR_KEYS
 
@@ -60,22 +59,16 @@ class OrjsonResponse(Response):
         return dumps(content)
 
 
-#: Bodies above this many bytes are parsed in the thread pool, not on the event loop.
-THREADED_PARSE_BYTES = 1 << 20
-
-
 class OrjsonRequest(Request):
     """A request whose ``json()`` parses with orjson instead of the stdlib.
 
-    A large body is parsed in the thread pool, so that other requests (and the
-    health probes) are not held up while it is parsed.
+    Parsing stays on the event loop: orjson (like pydantic's validation after
+    it) holds the GIL throughout, so a worker thread would not free the loop.
     """
 
     async def json(self) -> Any:
         if not hasattr(self, "_json"):
-            body = await self.body()
-            self._json = await run_in_threadpool(orjson.loads, body) if len(body) > THREADED_PARSE_BYTES \
-                else orjson.loads(body)
+            self._json = orjson.loads(await self.body())
         return self._json
 
 

@@ -24,6 +24,8 @@ gets ``SHUTDOWN_READ_GRACE_SECONDS`` to start its request first.
 from __future__ import annotations
 
 import asyncio
+import os
+import socket
 
 from uvicorn.protocols.http.httptools_impl import HttpToolsProtocol
 
@@ -83,11 +85,24 @@ class GuardedHttpToolsProtocol(HttpToolsProtocol):
             self.cycle.keep_alive = False
 
     def _close_unless_busy(self) -> None:
-        """After the grace: close an idle connection; let a request that started finish, then close."""
-        if self.cycle is None or self.cycle.response_complete:
-            self._close()
-        else:
+        """After the grace: let a started request finish, wait again while unread bytes wait, else close."""
+        if self.cycle is not None and not self.cycle.response_complete:
             self.cycle.keep_alive = False
+        elif self._has_unread_bytes():
+            self.loop.call_later(SHUTDOWN_READ_GRACE_SECONDS, self._close_unless_busy)
+        else:
+            self._close()
+
+    def _has_unread_bytes(self) -> bool:
+        """Whether the kernel holds bytes of this connection that the busy loop has not read yet (a peek)."""
+        wrapped = self.transport.get_extra_info("socket")
+        if wrapped is None or self.transport.is_closing():
+            return False
+        with socket.socket(fileno=os.dup(wrapped.fileno())) as sock:
+            try:
+                return bool(sock.recv(1, socket.MSG_PEEK | socket.MSG_DONTWAIT))
+            except OSError:  # nothing to read (EAGAIN), or the peer is gone
+                return False
 
     def send_400_response(self, msg: str) -> None:
         # uvicorn answers every parser error with 400; say 431 when the head was too large.
