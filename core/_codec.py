@@ -10,6 +10,7 @@ ranges) for the service's catalogue.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any, Callable, Mapping
 
 import numpy as np
@@ -177,8 +178,7 @@ def _decode_rotation_vector(values, conv, tolerance, normalize):
         raise InvalidRotationError("Expected a rotation vector whose norm (the angle) fits a 64-bit float, got "
                                    "an overflow", field="rotation_vector", index=i)
     q = quaternion_from_rotation_vector(radians)
-    hint = _degrees_hint(row_norms(rotvec), unit)
-    return q, single, None, hint
+    return q, single, None, _degrees_hint(angle, unit)
 
 
 def _decode_mrp(values, conv, tolerance, normalize):
@@ -295,7 +295,23 @@ def get_format(name: str) -> Format:
 
 
 def resolve_conventions(fmt: Format, conventions: Mapping[str, Any]) -> dict[str, str]:
-    """Every convention of ``fmt``, from ``conventions`` or the default; checks each value."""
+    """Every convention of ``fmt``, from ``conventions`` or the default; checks each value.
+
+    Cached per (format, conventions), as single-rotation calls resolve the same few over and over.
+    """
+    try:
+        key = (fmt.name, tuple(sorted(conventions.items())))
+        return dict(_resolve_cached(*key))
+    except TypeError:  # unhashable values: resolve (and refuse) them directly
+        return _resolve(fmt, conventions)
+
+
+@lru_cache(maxsize=1024)
+def _resolve_cached(name: str, items: tuple[tuple[str, Any], ...]) -> dict[str, str]:
+    return _resolve(FORMATS[name], dict(items))
+
+
+def _resolve(fmt: Format, conventions: Mapping[str, Any]) -> dict[str, str]:
     unknown = set(conventions) - set(fmt.conventions)
     if unknown:
         name = sorted(unknown)[0]

@@ -87,6 +87,10 @@ def _rescale_extreme(m: np.ndarray):
     Their determinant would overflow (underflow); scaling keeps its sign and the
     nearest rotation. Returns ``(matrices, extreme mask, true defects of those or None)``.
     """
+    if m.max() <= 1e100 and m.min() >= -1e100 and (np.abs(m.reshape(m.shape[0], -1)[:, 0]) >= 1e-100).all():
+        # the common case, in passes that make no temporary: nothing large, and no row can be all tiny
+        # (a matrix whose first entry is not tiny is not tiny)
+        return m, np.zeros(m.shape[0], bool), None
     scale = np.abs(m).max(axis=(1, 2))
     extreme = (scale > 1e100) | ((scale < 1e-100) & (scale > 0))
     if not extreme.any():
