@@ -111,6 +111,18 @@ def check_rotation_matrices(m: np.ndarray, *, name: str, tolerance: float, norma
     """
     m, extreme, true_defect = _rescale_extreme(m)
     det = _det3(m) if m.shape[1] == 3 else m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] * m[:, 1, 0]
+    defect = orthogonality_defect(m)
+    if true_defect is not None:
+        defect[extreme] = true_defect
+    beyond = _refuse_invalid(det, defect, name=name, tolerance=tolerance, normalize=normalize)
+    if beyond.any():
+        m = m.copy()
+        m[beyond] = project_to_rotation(m[beyond])
+    return m, defect
+
+
+def _refuse_invalid(det: np.ndarray, defect: np.ndarray, *, name: str, tolerance: float, normalize: bool):
+    """Refuse det <= 0 always, and a defect beyond ``tolerance`` unless ``normalize``; return the rows beyond it."""
     bad = det <= 0
     if bad.any():
         i = first_index(bad)
@@ -118,21 +130,15 @@ def check_rotation_matrices(m: np.ndarray, *, name: str, tolerance: float, norma
         raise InvalidRotationError(
             f"Expected a rotation matrix with det = +1, got det = {det[i]:.17g} ({kind})", field=name, index=i
         )
-    defect = orthogonality_defect(m)
-    if true_defect is not None:
-        defect[extreme] = true_defect
     beyond = defect > tolerance
-    if beyond.any():
-        if not normalize:
-            i = first_index(beyond)
-            raise InvalidRotationError(
-                f"Expected an orthogonal matrix (|M^T M - I| <= {tolerance:g}), got |M^T M - I| = {defect[i]:.17g}",
-                field=name,
-                index=i,
-            )
-        m = m.copy()
-        m[beyond] = project_to_rotation(m[beyond])
-    return m, defect
+    if beyond.any() and not normalize:
+        i = first_index(beyond)
+        raise InvalidRotationError(
+            f"Expected an orthogonal matrix (|M^T M - I| <= {tolerance:g}), got |M^T M - I| = {defect[i]:.17g}",
+            field=name,
+            index=i,
+        )
+    return beyond
 
 
 def quaternion_from_matrix(matrix, *, convention: str = "column_vectors", tolerance: float = DEFAULT_TOLERANCE,
@@ -212,22 +218,8 @@ def quaternion_from_matrix(matrix, *, convention: str = "column_vectors", tolera
         q[rows] = _shepperd_block(f)
     if true_defect is not None:
         defect[extreme] = true_defect
-    bad = det <= 0
-    if bad.any():
-        i = first_index(bad)
-        kind = "a singular matrix" if det[i] == 0 else "a reflection"
-        raise InvalidRotationError(
-            f"Expected a rotation matrix with det = +1, got det = {det[i]:.17g} ({kind})", field=name, index=i
-        )
-    beyond = defect > tolerance
+    beyond = _refuse_invalid(det, defect, name=name, tolerance=tolerance, normalize=normalize)
     if beyond.any():
-        if not normalize:
-            i = first_index(beyond)
-            raise InvalidRotationError(
-                f"Expected an orthogonal matrix (|M^T M - I| <= {tolerance:g}), got |M^T M - I| = {defect[i]:.17g}",
-                field=name,
-                index=i,
-            )
         projected = project_to_rotation(flat[beyond][:, layout].reshape(-1, 3, 3))
         q[beyond] = _shepperd_block(projected.reshape(-1, 9))
     rough = (defect > _REFINE_DEFECT) & ~beyond
