@@ -42,6 +42,7 @@ _PROBLEMS = {
 }
 
 router = APIRouter(prefix="/v1", route_class=OrjsonRoute, responses=_PROBLEMS)
+T = TypeVar("T")
 
 
 class WorkBudget:
@@ -98,6 +99,7 @@ async def convert(body: ConvertRequest, request: Request) -> OrjsonResponse:
     is within the tolerance).
     """
     settings, budget = _context(request)
+
     def work() -> dict[str, Any]:
         decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
         encoded = glue.encode(decoded.hub, decoded.dimension, glue.spec_of(body.to), single=decoded.single,
@@ -118,6 +120,7 @@ async def compose(body: ComposeRequest, request: Request) -> OrjsonResponse:
     dimension. `to` defaults to the first rotation's format and conventions.
     """
     settings, budget = _context(request)
+
     def work() -> dict[str, Any]:
         decoded = [glue.decode(r, ["body", "rotations", i], settings) for i, r in enumerate(body.rotations)]
         dimensions = {d.dimension for d in decoded}
@@ -143,6 +146,7 @@ async def compose(body: ComposeRequest, request: Request) -> OrjsonResponse:
 async def inverse(body: InverseRequest, request: Request) -> OrjsonResponse:
     """The inverse of each rotation. `to` defaults to the rotation's format and conventions."""
     settings, budget = _context(request)
+
     def work() -> dict[str, Any]:
         decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
         hub = core.inverse(decoded.hub, decoded.dimension)
@@ -162,6 +166,7 @@ async def apply(body: ApplyRequest, request: Request) -> OrjsonResponse:
     with one. Vectors are [x, y] for 2D rotations and [x, y, z] for 3D ones.
     """
     settings, budget = _context(request)
+
     def work() -> dict[str, Any]:
         decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
         points, single_vector = glue.vectors(body.vectors, decoded.dimension, ["body", "vectors"], settings)
@@ -180,6 +185,7 @@ async def distance(body: DistanceRequest, request: Request) -> OrjsonResponse:
     single rotation broadcasts. Both must have one dimension.
     """
     settings, budget = _context(request)
+
     def work() -> dict[str, Any]:
         a = glue.decode(body.a, ["body", "a"], settings)
         b = glue.decode(body.b, ["body", "b"], settings)
@@ -202,6 +208,7 @@ async def from_vectors(body: FromVectorsRequest, request: Request) -> OrjsonResp
     number (2D). Batches of N pairs work too; a single vector broadcasts.
     """
     settings, budget = _context(request)
+
     def work() -> dict[str, Any]:
         dimension = len(body.source[0]) if isinstance(body.source[0], list) else len(body.source)
         source, single_source = glue.vectors(body.source, dimension, ["body", "source"], settings)
@@ -225,6 +232,7 @@ async def mean(body: MeanRequest, request: Request) -> OrjsonResponse:
     `to` defaults to the rotation's format and conventions.
     """
     settings, budget = _context(request)
+
     def work() -> dict[str, Any]:
         decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
         with glue.core_errors(["body"], single={"weights": False}):
@@ -271,17 +279,16 @@ async def interpolate(body: InterpolateRequest, request: Request) -> OrjsonRespo
     keyframe's format and conventions. See the README's interpolation section for each method.
     """
     settings, budget = _context(request)
-    keyframes = body.keyframes or [Keyframe(time=0.0, rotation=body.start),
-                                      Keyframe(time=1.0, rotation=body.end)]
+    keyframes = body.keyframes or [Keyframe(time=0.0, rotation=body.start), Keyframe(time=1.0, rotation=body.end)]
     count = body.samples if body.samples is not None else len(body.times)
     glue.check_batch(count, ["body", "samples" if body.times is None else "times"], settings)
     glue.check_batch(len(keyframes), ["body", "keyframes"], settings)
     if body.method == "bezier":
         # De Casteljau costs K (K - 1) / 2 slerps per sample
-        work = count * len(keyframes) * (len(keyframes) - 1) // 2
-        if work > BEZIER_WORK_PER_BATCH * settings.max_batch:
+        slerps = count * len(keyframes) * (len(keyframes) - 1) // 2
+        if slerps > BEZIER_WORK_PER_BATCH * settings.max_batch:
             message = (f"Expected at most {BEZIER_WORK_PER_BATCH} x MAX_BATCH slerps for bezier (samples x K (K - 1) "
-                       f"/ 2 with K keyframes), got {work}: use fewer samples or keyframes")
+                       f"/ 2 with K keyframes), got {slerps}: use fewer samples or keyframes")
             raise ProblemError(413, "Batch too large", message, errors=[{"loc": ["body", "keyframes"],
                                                                          "message": message}])
 
