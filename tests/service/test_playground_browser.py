@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import re
+import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -143,8 +144,13 @@ def canvas_pixels(tab: Page, selector: str, colours: list[str] | tuple[str, ...]
     return tab.evaluate(CANVAS_PIXELS_JS, [selector, list(colours)])
 
 
-def assert_3d_not_blank(tab: Page, selector: str) -> None:
+def assert_3d_not_blank(tab: Page, selector: str, wait_seconds: float = 10.0) -> None:
+    # A view just shown is laid out and drawn on a later animation frame: poll, bounded in time.
+    deadline = time.monotonic() + wait_seconds
     pixels = canvas_pixels(tab, selector, FACE_COLOURS)
+    while pixels["distinct"] <= 50 and time.monotonic() < deadline:
+        tab.wait_for_timeout(200)
+        pixels = canvas_pixels(tab, selector, FACE_COLOURS)
     assert pixels["width"] > 100 and pixels["height"] > 100, pixels
     # The clear colour alone is 1 colour; the triad, labels and shaded box give hundreds.
     assert pixels["distinct"] > 50, f"{selector} looks blank: {pixels}"
