@@ -14,13 +14,14 @@ and the metrics carry the route template.
 
 from __future__ import annotations
 
+import asyncio
+import itertools
 import logging
 import re
 import secrets
 from time import perf_counter
 from typing import Any
 
-import anyio
 from prometheus_client import CollectorRegistry, Counter, Histogram
 from prometheus_client import gc_collector, platform_collector, process_collector
 from starlette.exceptions import HTTPException
@@ -130,18 +131,22 @@ class BodyGuardMiddleware:
                 raise rejection
             if body_complete:
                 return await receive()
+            # asyncio's own deadline: uvicorn runs the app on asyncio, and anyio's
+            # cancel scope cost a tenth of a small request's time here.
+            loop = asyncio.get_running_loop()
             if started is None:
-                started = anyio.current_time()
+                started = loop.time()
             allowed = self.grace_seconds + received / self.min_bytes_per_second
-            with anyio.CancelScope(deadline=started + allowed) as timer:
-                message = await receive()
-            if timer.cancelled_caught:
+            try:
+                async with asyncio.timeout_at(started + allowed):
+                    message = await receive()
+            except TimeoutError:
                 raise HTTPException(
                     408,
                     f"Expected the request body at {self.min_bytes_per_second:g} bytes/s or faster "
                     f"after {self.grace_seconds:g} s, got {received} bytes in {allowed:.3g} s",
                     headers=_CLOSE,
-                )
+                ) from None
             if message["type"] == "http.request":
                 received += len(message.get("body", b""))
                 if received > limit:
@@ -245,7 +250,9 @@ class TelemetryMiddleware:
     """Request id, one JSON access-log line, and metrics for every HTTP request.
 
     The request id is the client's ``X-Request-ID`` when it is 1 to 128
-    visible ASCII characters, else a fresh random one. It is echoed in the
+    visible ASCII characters, else a fresh one: 16 random hex digits drawn
+    once per middleware (so per worker process) and a 16-digit counter. That
+    is unique without a system call per request. It is echoed in the
     response header, stored as ``request.state.request_id`` and put in
     problem bodies and the access log.
     """
@@ -254,6 +261,8 @@ class TelemetryMiddleware:
         self.app = app
         self.metrics = metrics
         self.logger = logger if logger is not None else logging.getLogger(ACCESS_LOGGER_NAME)
+        self._id_prefix = secrets.token_hex(8)
+        self._id_counter = itertools.count()
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
@@ -268,7 +277,7 @@ class TelemetryMiddleware:
                     request_id = value.decode("ascii")
                 break
         if request_id is None:
-            request_id = secrets.token_hex(16)
+            request_id = f"{self._id_prefix}{next(self._id_counter):016x}"
         scope.setdefault("state", {})["request_id"] = request_id
         header = (b"x-request-id", request_id.encode("ascii"))
         outer_root_path = scope.get("root_path", "")

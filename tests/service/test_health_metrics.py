@@ -109,6 +109,15 @@ def test_request_id_is_generated_and_echoed(client: PortalClient) -> None:
     assert client.get("/healthz", headers={"x-request-id": "abc-123"}).headers["x-request-id"] == "abc-123"
 
 
+def test_generated_request_ids_differ_between_workers() -> None:
+    # Each worker process builds its own app: ids must not collide across workers or replicas.
+    firsts = []
+    for _ in range(2):
+        with asgi_client(create_app(Settings())) as http:
+            firsts.append(http.get("/healthz").headers["x-request-id"])
+    assert firsts[0] != firsts[1]
+
+
 @pytest.mark.parametrize("unsafe", ["has space", "x" * 129, "tab\there"])
 def test_unsafe_request_id_is_replaced(client: PortalClient, unsafe: str) -> None:
     echoed = client.get("/healthz", headers={"x-request-id": unsafe}).headers["x-request-id"]
