@@ -66,9 +66,19 @@ def orthogonality_defect(m: np.ndarray) -> np.ndarray:
     return np.sqrt(np.einsum("nij,nij->n", gram, gram))
 
 
+# The six terms of the Leibniz formula, as flat indices 3 r + c of their three factors, and their signs.
+_DET_FACTORS = np.array([[0, 4, 8], [1, 5, 6], [2, 3, 7], [2, 4, 6], [1, 3, 8], [0, 5, 7]]).T
+_DET_SIGNS = np.array([1.0, 1.0, 1.0, -1.0, -1.0, -1.0])
+
+
 def _det3(m: np.ndarray) -> np.ndarray:
-    c0, c1, c2 = m[:, :, 0], m[:, :, 1], m[:, :, 2]
-    return np.einsum("ij,ij->i", c0, np.cross(c1, c2))
+    """Determinants of matrices (N, 3, 3) by the Leibniz formula: a few calls, where np.cross costs 20 us."""
+    f = m.reshape(-1, 9)
+    a, b, c = _DET_FACTORS
+    terms = f[:, a]
+    terms *= f[:, b]
+    terms *= f[:, c]
+    return terms @ _DET_SIGNS
 
 
 def project_to_rotation(m: np.ndarray) -> np.ndarray:
@@ -228,6 +238,9 @@ def quaternion_from_matrix(matrix, *, convention: str = "column_vectors", tolera
     return q, defect, single
 
 
+_FEW_ROWS = np.arange(64)[:, None]  # row indices for the gather of a few rows (cheaper than take_along_axis)
+
+
 def _shepperd_block(f: np.ndarray) -> np.ndarray:
     """Shepperd's unit quaternions of flat column-vector matrices (B, 9).
 
@@ -238,7 +251,7 @@ def _shepperd_block(f: np.ndarray) -> np.ndarray:
     symbols = f @ _SYMBOLS_LINEAR
     symbols += _SYMBOLS_CONSTANT
     if f.shape[0] < 64:  # a few rows: argmax and one gather are the fewest calls
-        q = np.take_along_axis(symbols, _SHEPPERD[np.argmax(symbols[:, :4], axis=1)], axis=1)
+        q = symbols[_FEW_ROWS[:f.shape[0]], _SHEPPERD[np.argmax(symbols[:, :4], axis=1)]]
         return q / np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
     s0, s1, s2, s3 = symbols[:, 0], symbols[:, 1], symbols[:, 2], symbols[:, 3]
     low = np.maximum(s0, s1)
