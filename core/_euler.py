@@ -124,8 +124,56 @@ def quaternion_from_euler(angles: np.ndarray, sequence: str, frame: str) -> np.n
     return out
 
 
+def _angle_tables(sequence: str, frame: str) -> tuple[np.ndarray, np.ndarray, bool, bool]:
+    """Constant tables of :func:`euler_from_quaternion` for one convention, cached.
+
+    Returns ``(linear, outer, proper, extrinsic)``. ``q @ linear`` gives Bernardes and Viollet's
+    ``(b, d, a, c)``, each a signed sum of quaternion components (w, x, y, z). ``halves @ outer``
+    maps the half sum and half difference of the outer angles to the user's ``(angles[0], angles[2])``,
+    with the sign of an odd permutation folded into the third angle.
+    """
+    key = (sequence, frame)
+    tables = _ANGLE_TABLES.get(key)
+    if tables is None:
+        extrinsic = frame == "extrinsic"
+        # The method is written for extrinsic sequences; an intrinsic one is the
+        # reversed extrinsic sequence with the angles reversed.
+        alg = sequence if extrinsic else sequence[::-1]
+        i, j, k = (_AXIS[ch] for ch in alg)
+        proper = i == k
+        if proper:
+            k = 3 - i - j
+        sign = (i - j) * (j - k) * (k - i) // 2  # +1 for an even permutation, -1 for odd
+        w, x = 0, [1 + i, 1 + j, 1 + k]
+        vk = {x[2]: float(sign)}
+        if proper:  # a = w, b = x_i, c = x_j, d = sign x_k
+            a, b, c, d = {w: 1.0}, {x[0]: 1.0}, {x[1]: 1.0}, vk
+        else:  # a = w - x_j, b = x_i + vk, c = x_j + w, d = vk - x_i
+            a, b, c, d = {w: 1.0, x[1]: -1.0}, {x[0]: 1.0, **vk}, {x[1]: 1.0, w: 1.0}, {**vk, x[0]: -1.0}
+        linear = np.zeros((4, 4))
+        for column, terms in enumerate((b, d, a, c)):
+            for component, coefficient in terms.items():
+                linear[component, column] = coefficient
+        third_sign = 1.0 if proper else float(sign)
+        # algorithm's first = half_sum - half_diff, third = half_sum + half_diff (times the sign)
+        algorithm = np.array([[1.0, third_sign], [-1.0, third_sign]])
+        # the user's first and third angles are the algorithm's when extrinsic, swapped when intrinsic
+        outer = algorithm if extrinsic else algorithm[:, ::-1].copy()
+        tables = _ANGLE_TABLES[key] = (linear, outer, proper, extrinsic, third_sign)
+    return tables
+
+
+_ANGLE_TABLES: dict[tuple[str, str], tuple] = {}
+# (b, d, a, c) squared -> (a^2 + b^2, c^2 + d^2), component-major
+_PAIR_SUMS_T = np.array([[1.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, 1.0]])
+
+
 def euler_from_quaternion(q: np.ndarray, sequence: str, frame: str):
     """Euler angles of unit quaternions (N, 4).
+
+    Each block is one product with a constant table for Bernardes and Viollet's
+    four sums, one ``arctan2`` for the middle angle, one for both half angles and
+    one product for the outer angles, so one rotation costs a dozen calls.
 
     Returns
     -------
@@ -134,36 +182,22 @@ def euler_from_quaternion(q: np.ndarray, sequence: str, frame: str):
     locked : ndarray of bool, shape (N,)
         True where the rotation is gimbal-locked and ``angles[:, 2]`` was set to zero.
     """
-    seq = check_sequence(sequence)
-    extrinsic = check_frame(frame) == "extrinsic"
-    # The method is written for extrinsic sequences; an intrinsic one is the
-    # reversed extrinsic sequence with the angles reversed.
-    alg = seq if extrinsic else seq[::-1]
-    i, j, k = (_AXIS[ch] for ch in alg)
-    proper = i == k
-    if proper:
-        k = 3 - i - j
-    sign = (i - j) * (j - k) * (k - i) // 2  # +1 for an even permutation, -1 for odd
+    linear, outer, proper, extrinsic, third_sign = _angle_tables(check_sequence(sequence), check_frame(frame))
     n = q.shape[0]
     angles = np.empty((n, 3))
     locked = np.empty(n, dtype=bool)
-    # the user's first and third angles are the algorithm's when extrinsic, swapped when intrinsic
-    first_col, third_col = (0, 2) if extrinsic else (2, 0)
+    # Component-major (4, B) and (2, B) blocks: each row is contiguous, which numpy's
+    # vectorised arctan2 and masked updates need to run at full speed.
+    linear_t, outer_t = linear.T, outer.T
     for rows in row_blocks(n):
-        w, x = q[rows, 0], q[rows, 1:]
-        if proper:
-            a, b, c, d = w, x[:, i], x[:, j], x[:, k] if sign > 0 else -x[:, k]
-        else:
-            vk = x[:, k] if sign > 0 else -x[:, k]
-            a, b, c, d = w - x[:, j], x[:, i] + vk, x[:, j] + w, vk - x[:, i]
+        bdac = linear_t @ q[rows].T
         # sqrt of the sum of squares, not np.hypot (10x slower, unvectorised): the
         # values are at most sqrt(2), and squares below 1e-308 are far inside the lock
-        middle = np.arctan2(np.sqrt(c * c + d * d), np.sqrt(a * a + b * b))
+        norms = np.sqrt(_PAIR_SUMS_T @ np.square(bdac))
+        middle = np.arctan2(norms[1], norms[0])
         middle *= 2
-        half_sum = np.arctan2(b, a)
-        half_diff = np.arctan2(d, c)
-        first = half_sum - half_diff
-        third = half_sum + half_diff
+        halves = np.arctan2(bdac[:2], bdac[2:])  # (half_sum, half_diff) = (atan2(b, a), atan2(d, c))
+        first_third = outer_t @ halves  # the user's (angles[0], angles[2])
         at_zero = middle <= GIMBAL_LOCK_TOLERANCE
         at_pi = middle >= np.pi - GIMBAL_LOCK_TOLERANCE
         lock = np.logical_or(at_zero, at_pi, out=locked[rows])
@@ -171,23 +205,22 @@ def euler_from_quaternion(q: np.ndarray, sequence: str, frame: str):
             # Only first + third (at zero) or third - first (at pi) is defined. The
             # user's third angle is the algorithm's third when extrinsic and its
             # first when intrinsic (the sequence was reversed); that one becomes 0.
+            half_sum, half_diff = halves
+            first, third = first_third
             if extrinsic:
-                first = np.where(at_zero, 2 * half_sum, np.where(at_pi, -2 * half_diff, first))
-                third = np.where(lock, 0.0, third)
+                first[...] = np.where(at_zero, 2 * half_sum, np.where(at_pi, -2 * half_diff, first))
             else:
-                third = np.where(at_zero, 2 * half_sum, np.where(at_pi, 2 * half_diff, third))
-                first = np.where(lock, 0.0, first)
+                first[...] = np.where(at_zero, 2 * third_sign * half_sum,
+                                      np.where(at_pi, 2 * third_sign * half_diff, first))
+            third[lock] = 0.0  # +0.0
+        _wrap_once(first_third)
         out = angles[rows]
+        out[:, 0] = first_third[0]
+        out[:, 2] = first_third[1]
         if proper:
             out[:, 1] = middle
         else:
-            if sign < 0:
-                np.negative(third, out=third)
-                if lock.any():
-                    third += 0.0  # a zeroed third angle stays +0.0, not -0.0
             np.subtract(middle, np.pi / 2, out=out[:, 1])
-        out[:, first_col] = _wrap_once(first)
-        out[:, third_col] = _wrap_once(third)
     return angles, locked
 
 
@@ -195,10 +228,12 @@ def _wrap_once(angles: np.ndarray) -> np.ndarray:
     """Wrap angles in [-2 pi, 2 pi] into (-pi, pi], in place, by one turn at most.
 
     The subtraction of 2 pi is exact (Sterbenz), so a value just above pi
-    lands just above -pi, never on it; exactly -pi becomes pi.
+    lands just above -pi, never on it; exactly -pi becomes pi. Branch-free: the
+    masked ``where=`` form runs three times slower on mixed masks, and adding or
+    subtracting 0.0 leaves every other value as it is (a -0.0 becomes +0.0).
     """
-    np.subtract(angles, 2 * np.pi, out=angles, where=angles > np.pi)
-    np.add(angles, 2 * np.pi, out=angles, where=angles <= -np.pi)
+    angles -= (angles > np.pi) * (2 * np.pi)
+    angles += (angles <= -np.pi) * (2 * np.pi)
     return angles
 
 
