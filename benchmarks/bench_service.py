@@ -4,6 +4,8 @@
    ``orjson.loads`` + the core conversion + ``orjson.dumps`` in-process. Target: at most 2x.
 2. A single-rotation ``/v1/convert`` against a bare ``GET /healthz`` on the same one-worker server,
    under ``wrk -t2 -c64``. Target: at least 0.6x the requests per second.
+3. The framework's floor for that ratio: the same two requests against ``benchmarks/bare_app.py``,
+   FastAPI with the service's request model and nothing else (no middleware, no rotation work).
 
 Run: ``python benchmarks/bench_service.py [--seconds 10]`` (needs wrk for part 2).
 """
@@ -38,11 +40,13 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def start_server(port: int) -> subprocess.Popen:
+def start_server(port: int, bare: bool = False) -> subprocess.Popen:
+    """The service on one worker, or with ``bare`` the framework-only app, uvicorn's defaults otherwise."""
     env = {**os.environ, "ROTATION_SERVICE_PORT": str(port), "ROTATION_SERVICE_LOG_LEVEL": "warning",
            "ROTATION_SERVICE_WORKERS": "1"}
-    proc = subprocess.Popen([sys.executable, "-m", "service"], cwd=ROOT, env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    command = ([sys.executable, "-m", "uvicorn", "benchmarks.bare_app:app", "--port", str(port), "--log-level",
+                "warning", "--no-access-log"] if bare else [sys.executable, "-m", "service"])
+    proc = subprocess.Popen(command, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline:
         try:
@@ -106,7 +110,7 @@ def wrk_rps(url: str, seconds: int, script: str | None = None) -> float:
     return float(match.group(1))
 
 
-def single_rps(base: str, seconds: int) -> None:
+def single_rps(base: str, bare_base: str, seconds: int) -> None:
     if not shutil.which("wrk"):
         print("wrk not found: skipping the requests-per-second comparison")
         return
@@ -117,16 +121,23 @@ def single_rps(base: str, seconds: int) -> None:
         lua.write('wrk.method = "POST"\nwrk.headers["Content-Type"] = "application/json"\n'
                   f"wrk.body = [[{body.decode()}]]\n")
     try:
-        healthz = wrk_rps(f"{base}/healthz", seconds)
-        convert = wrk_rps(f"{base}/v1/convert", seconds, lua.name)
-        healthz_again = wrk_rps(f"{base}/healthz", seconds)
+        figures = {}
+        for name, url in (("service", base), ("bare", bare_base)):
+            healthz = wrk_rps(f"{url}/healthz", seconds)
+            convert = wrk_rps(f"{url}/v1/convert", seconds, lua.name)
+            healthz_again = wrk_rps(f"{url}/healthz", seconds)
+            figures[name] = (healthz, convert, healthz_again)
     finally:
         os.unlink(lua.name)
-    bare = (healthz + healthz_again) / 2
     print(f"wrk -t2 -c64 -d{seconds}s, one uvicorn worker")
-    print(f"  GET /healthz              {bare:8.0f} req/s  (runs: {healthz:.0f}, {healthz_again:.0f})")
-    print(f"  POST /v1/convert (single) {convert:8.0f} req/s")
-    print(f"  ratio                     {convert / bare:8.2f}x   (target >= 0.6x)")
+    for name, title in (("service", "the service"), ("bare", "FastAPI alone (benchmarks/bare_app.py)")):
+        healthz, convert, healthz_again = figures[name]
+        bare = (healthz + healthz_again) / 2
+        target = "   (target >= 0.6x)" if name == "service" else "   (the framework's floor)"
+        print(f"  {title}")
+        print(f"    GET /healthz              {bare:8.0f} req/s  (runs: {healthz:.0f}, {healthz_again:.0f})")
+        print(f"    POST /v1/convert (single) {convert:8.0f} req/s")
+        print(f"    ratio                     {convert / bare:8.2f}x{target}")
 
 
 def main() -> None:
@@ -134,18 +145,22 @@ def main() -> None:
     parser.add_argument("--seconds", type=int, default=10, help="duration of each wrk run")
     parser.add_argument("--repeat", type=int, default=7, help="repeats of the batch conversion")
     args = parser.parse_args()
-    port = free_port()
-    proc = start_server(port)
+    port, bare_port = free_port(), free_port()
+    servers: list[subprocess.Popen] = []
     try:
+        servers.append(start_server(port))
+        servers.append(start_server(bare_port, bare=True))
         base = f"http://127.0.0.1:{port}"
         batch_convert(base, args.repeat)
-        single_rps(base, args.seconds)
+        single_rps(base, f"http://127.0.0.1:{bare_port}", args.seconds)
     finally:
-        proc.send_signal(signal.SIGTERM)
-        try:
-            proc.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        for proc in servers:
+            proc.send_signal(signal.SIGTERM)
+        for proc in servers:
+            try:
+                proc.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                proc.kill()
 
 
 if __name__ == "__main__":
