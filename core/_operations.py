@@ -66,13 +66,15 @@ def check_vectors(vectors, dimension: int, name: str = "vectors") -> tuple[np.nd
 def apply(rotation: np.ndarray, vectors: np.ndarray, dimension: int) -> np.ndarray:
     """Rotate vectors (N, d): one rotation with N vectors, N with N, or N with one."""
     same_length("rotation", rotation, "vectors", vectors)
-    scale = None
-    # rotate huge vectors scaled, so no sum overflows (max and min: no temporary)
-    if vectors.size and (vectors.max() > 1e150 or vectors.min() < -1e150):
-        scale = row_norms(vectors)
-        vectors = vectors / np.where(scale > 0, scale, 1.0)[:, None]
-    rotated = rotate_vectors(rotation, vectors) if _check_dimension(dimension) == 3 else rotate_points(rotation, vectors)
-    return rotated if scale is None else rotated * scale[:, None]
+    rotate = rotate_vectors if _check_dimension(dimension) == 3 else rotate_points
+    with np.errstate(over="ignore", invalid="ignore"):
+        rotated = rotate(rotation, vectors)
+        # Components near the float limit overflow a sum and leave an inf or NaN, so the total
+        # is not finite: one pass over the output, where checking the input took two.
+        if np.isfinite(rotated.sum()):
+            return rotated
+    scale = row_norms(vectors)  # rotate unit vectors, then scale back: no sum overflows
+    return rotate(rotation, vectors / np.where(scale > 0, scale, 1.0)[:, None]) * scale[:, None]
 
 
 def distance(a: np.ndarray, b: np.ndarray, dimension: int) -> np.ndarray:

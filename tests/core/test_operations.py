@@ -150,6 +150,25 @@ def test_apply_shapes_against_scipy(n_rot, n_vec, random_q, rng):
     np.testing.assert_allclose(ours, np.atleast_2d(expected), atol=1e-14)
 
 
+@pytest.mark.parametrize(("n_rot", "n_vec"), [(1, 4), (4, 4), (4, 1)])
+@pytest.mark.parametrize("size", [1e300, 1.7e308])
+def test_apply_to_vectors_near_the_float_limit_does_not_overflow(n_rot, n_vec, size, random_q, rng):
+    # sums of such components overflow; the result is still representable, and ordinary rows stay exact
+    q = random_q[:n_rot]
+    p = rng.standard_normal((n_vec, 3))
+    p[0] = [size, -size, size * 0.5] if size < 1e308 else [size, 0.0, 0.0]
+    largest = np.abs(p).max(axis=1)[:, None]
+    norm = largest * np.linalg.norm(p / largest, axis=1)[:, None]  # without overflow
+    expected = np.atleast_2d(to_scipy(q).apply(p / norm if n_vec > 1 else (p / norm)[0]))
+    ours = core.apply(q, p, 3)
+    assert np.isfinite(ours).all()
+    np.testing.assert_allclose(ours / norm, expected, atol=1e-15)
+    z = core.complex_from_angle(np.linspace(0.3, 2.0, n_rot))
+    flat = core.apply(z, p[:, :2], 2)
+    assert np.isfinite(flat).all()
+    np.testing.assert_allclose(flat / largest, core.apply(z, p[:, :2] / largest, 2), rtol=1e-15, atol=1e-15)
+
+
 def test_apply_refuses_mismatched_lengths(random_q):
     with pytest.raises(core.ShapeError, match="^Expected `rotation` and `vectors` to hold the same number"):
         core.apply(random_q[:3], np.zeros((4, 3)), 3)
