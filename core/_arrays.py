@@ -61,6 +61,22 @@ def require_finite(arr: np.ndarray, name: str) -> None:
         raise NonFiniteError(f"Expected finite numbers in `{name}`, got {value}", field=name, index=index)
 
 
+_ONES = {k: np.ones(k) for k in (2, 3, 4)}
+
+
+def sum_squares(rows: np.ndarray) -> np.ndarray:
+    """Sum of the squares of each row (N, k), k from 2 to 4; inf where it overflows.
+
+    On a block, one square and one BLAS matrix-vector product run three times
+    faster than ``einsum("ij,ij->i")``, whose inner loop runs over k columns;
+    for a few rows the single einsum call is the cheaper.
+    """
+    if rows.shape[0] < 64:
+        return np.einsum("ij,ij->i", rows, rows)
+    with np.errstate(over="ignore"):  # as silent as einsum: callers check for inf
+        return np.square(rows) @ _ONES[rows.shape[1]]
+
+
 def row_norms(rows: np.ndarray) -> np.ndarray:
     """Euclidean norm of each row (N, k), without overflow or underflow for finite input.
 
@@ -76,7 +92,8 @@ def row_norms(rows: np.ndarray) -> np.ndarray:
         scale = np.abs(sub).max(axis=1)
         safe = np.where(scale > 0, scale, 1.0)
         scaled = sub / safe[:, None]
-        norm[extreme] = scale * np.sqrt(np.einsum("ij,ij->i", scaled, scaled))
+        with np.errstate(over="ignore"):  # a norm beyond the float range is inf, for the caller to refuse
+            norm[extreme] = scale * np.sqrt(np.einsum("ij,ij->i", scaled, scaled))
     return norm
 
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._arrays import cos_sin, row_blocks, row_norms, scale_columns, unit_rows
+from ._arrays import cos_sin, row_blocks, row_norms, scale_columns, sum_squares, unit_rows
 from ._quaternion import canonical_sign
 
 # The ratios sin(theta/2) / theta and theta / sin(theta/2) are taken as the
@@ -52,22 +52,29 @@ def axis_angle_from_quaternion(q: np.ndarray):
     return axis, angle
 
 
-def quaternion_from_rotation_vector(rotvec: np.ndarray) -> np.ndarray:
-    """Unit quaternions (N, 4) of rotation vectors (N, 3) in radians, any norm."""
+def quaternion_from_rotation_vector(rotvec: np.ndarray, *, with_angle: bool = False):
+    """Unit quaternions (N, 4) of rotation vectors (N, 3) in radians, any norm.
+
+    With ``with_angle`` it returns ``(quaternions, angles)``, the angles being
+    the norms (N,) it computed anyway. A norm beyond the float range gives an
+    angle and a quaternion of NaN, for the caller to refuse.
+    """
     n = rotvec.shape[0]
     q = np.empty((n, 4))
+    angles = np.empty(n)
     for rows in row_blocks(n):
         r = rotvec[rows]
-        angle = np.sqrt(np.einsum("ij,ij->i", r, r))
-        if not angle.max() < 1e150:  # |r|^2 would overflow: take the rescaled norm
-            angle = row_norms(r)
+        angle = np.sqrt(sum_squares(r), out=angles[rows])
+        if not angle.max() < 1e150:  # |r|^2 overflowed: take the rescaled norm
+            angle[:] = row_norms(r)
+            angle[np.isinf(angle)] = np.nan  # beyond the float range; NaN, unlike inf, passes the trig quietly
         out = q[rows]
         cos, sin = cos_sin(angle * 0.5)
         out[:, 0] = cos
         # sin(theta/2) / theta, 1/2 at the identity
         scale = np.divide(sin, angle, out=np.full(angle.shape, 0.5), where=angle > 0)
         scale_columns(r, scale, out[:, 1:])
-    return q
+    return (q, angles) if with_angle else q
 
 
 def rotation_vector_from_quaternion(q: np.ndarray) -> np.ndarray:
@@ -81,7 +88,7 @@ def rotation_vector_from_quaternion(q: np.ndarray) -> np.ndarray:
     for rows in row_blocks(n):
         block = q[rows]
         v = block[:, 1:]
-        norm = np.sqrt(np.einsum("ij,ij->i", v, v))
+        norm = np.sqrt(sum_squares(v))
         angle = np.arctan2(norm, np.abs(block[:, 0]))
         angle *= 2
         scale = np.divide(angle, norm, out=np.zeros(angle.shape), where=norm > 0)

@@ -170,15 +170,13 @@ def _decode_axis_angle(values, conv, tolerance, normalize):
 def _decode_rotation_vector(values, conv, tolerance, normalize):
     rotvec, single = as_batch(values["rotation_vector"], (3,), "rotation_vector")
     unit = conv["unit"]
-    radians = to_radians(rotvec, unit)
-    angle = row_norms(radians)
+    q, angle = quaternion_from_rotation_vector(to_radians(rotvec, unit), with_angle=True)
     overflow = ~np.isfinite(angle)
     if overflow.any():
         i = int(np.argmax(overflow))
         raise InvalidRotationError("Expected a rotation vector whose norm (the angle) fits a 64-bit float, got "
                                    "an overflow", field="rotation_vector", index=i)
-    q = quaternion_from_rotation_vector(radians)
-    return q, single, None, _degrees_hint(angle, unit)
+    return q, single, None, angle > DEGREES_HINT if unit == "rad" else None  # the angle is a norm: no abs
 
 
 def _decode_mrp(values, conv, tolerance, normalize):

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._arrays import DEFAULT_TOLERANCE, as_batch, first_index, row_blocks, scale_columns
+from ._arrays import DEFAULT_TOLERANCE, as_batch, first_index, row_blocks, scale_columns, sum_squares
 from ._errors import ConventionError, InvalidRotationError
 
 MATRIX_CONVENTIONS = ("column_vectors", "row_vectors")
@@ -269,7 +269,7 @@ def _shepperd_block(f: np.ndarray) -> np.ndarray:
         np.copyto(column, symbols[:, _SHEPPERD[0, j]])
         for pivot, mask in enumerate(masks, start=1):
             np.copyto(column, symbols[:, _SHEPPERD[pivot, j]], where=mask)
-    return scale_columns(q, 1 / np.sqrt(np.einsum("ij,ij->i", q, q)), q)
+    return scale_columns(q, 1 / np.sqrt(sum_squares(q)), q)
 
 
 def _refine_to_polar(f: np.ndarray, q: np.ndarray) -> np.ndarray:

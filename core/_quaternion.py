@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._arrays import BLOCK_ROWS, DEFAULT_TOLERANCE, as_batch, first_index, row_blocks, scale_columns, unit_rows
+from ._arrays import (BLOCK_ROWS, DEFAULT_TOLERANCE, as_batch, first_index, row_blocks, scale_columns, sum_squares,
+                      unit_rows)
 from ._errors import ConventionError, InvalidRotationError
 from ._matrix import check_convention
 
@@ -109,7 +110,7 @@ def normalize_rows(values: np.ndarray, *, name: str, what: str, tolerance: float
         defect = np.empty(n)
         for rows in row_blocks(n):
             block = values[rows]
-            norm = np.sqrt(np.einsum("ij,ij->i", block, block))
+            norm = np.sqrt(sum_squares(block))
             within = np.abs(np.subtract(norm, 1.0, out=defect[rows]), out=defect[rows])
             if within.max() > tolerance:
                 break  # some row is refused, projected or extreme: the careful path below

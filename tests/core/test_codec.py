@@ -233,6 +233,19 @@ def test_radians_that_look_like_degrees_are_flagged():
     assert decoded.radians_look_like_degrees.tolist() == [True, False]
 
 
+def test_rotation_vectors_of_extreme_norm():
+    # |r|^2 overflows above 1e154: the norm is rescaled, and only a norm beyond the float range is refused
+    big = core.decode("rotation_vector", {"rotation_vector": [[1e200, 0, 0], [0, 0, 0.5]]})
+    half = 1e200 / 2  # exact; numpy's trigonometry reduces such arguments exactly
+    expected = np.array([[np.cos(half), np.sin(half), 0, 0], [np.cos(0.25), 0, 0, np.sin(0.25)]])
+    assert core.equal(big.hub, expected, 3, atol=1e-9).all()
+    assert big.radians_look_like_degrees.tolist() == [True, False]
+    with pytest.raises(core.InvalidRotationError, match="^Expected a rotation vector whose norm .* fits a 64-bit float, "
+                                                       "got an overflow") as caught:
+        core.decode("rotation_vector", {"rotation_vector": [[0, 0, 1.0], [1.5e308, 1.5e308, 0]]})
+    assert caught.value.index == 1 and caught.value.field == "rotation_vector"
+
+
 def test_defect_is_reported(random_q):
     scaled = random_q[:10] * 1.0000001
     decoded = core.decode("quaternion", {"quaternion": scaled})
