@@ -3,35 +3,20 @@
 from __future__ import annotations
 
 import base64
-import os
 import re
 from collections.abc import Iterator
-from dataclasses import dataclass, field
 from pathlib import Path
-from urllib.parse import urlsplit
 
 import pytest
-from playwright.sync_api import Browser, ConsoleMessage, Page, Playwright, sync_playwright
+from playwright.sync_api import Browser, Page, Playwright, sync_playwright
 
-from infra_support import REPO_ROOT, ServerProcess, png_size, running_server
+from browser_support import PageWatch, artifacts_dir, launched, watched_page
+from infra_support import ServerProcess, png_size, running_server
 from service.app import create_app
 
 pytestmark = pytest.mark.browser
 
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--host-resolver-rules=MAP * ~NOTFOUND , EXCLUDE 127.0.0.1 , EXCLUDE localhost",
-]
 TIMEOUT_MS = 30_000
-LOCAL_HOSTS = {"127.0.0.1", "localhost"}
 
 # Counted by the browser that decodes the PNG, on a blank page of its own.
 COUNT_COLOURS_JS = """async (dataUrl) => {
@@ -52,23 +37,6 @@ COUNT_COLOURS_JS = """async (dataUrl) => {
 }"""
 
 
-def artifacts_dir() -> Path:
-    directory = Path(os.environ.get("ROTATION_SERVICE_ARTIFACTS", REPO_ROOT / "artifacts"))
-    directory.mkdir(parents=True, exist_ok=True)
-    return directory
-
-
-@dataclass
-class PageWatch:
-    """Every URL a page requested and every console error it logged."""
-
-    urls: list[str] = field(default_factory=list)
-    errors: list[str] = field(default_factory=list)
-
-    def foreign_urls(self) -> list[str]:
-        return [url for url in self.urls if urlsplit(url).scheme not in ("data", "blob") and urlsplit(url).hostname not in LOCAL_HOSTS]
-
-
 @pytest.fixture(scope="module")
 def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[ServerProcess]:
     with running_server(tmp_path_factory.mktemp("docs-server"), {"ROTATION_SERVICE_LOG_LEVEL": "warning"}) as process:
@@ -83,31 +51,14 @@ def playwright() -> Iterator[Playwright]:
 
 @pytest.fixture(scope="module")
 def browser(playwright: Playwright) -> Iterator[Browser]:
-    chromium = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, timeout=TIMEOUT_MS)
-    try:
+    with launched(playwright, TIMEOUT_MS) as chromium:
         yield chromium
-    finally:
-        chromium.close()
 
 
 @pytest.fixture
 def page(browser: Browser) -> Iterator[tuple[Page, PageWatch]]:
-    context = browser.new_context(viewport={"width": 1280, "height": 900})
-    context.set_default_timeout(TIMEOUT_MS)
-    watch = PageWatch()
-    context.on("request", lambda request: watch.urls.append(request.url))
-    tab = context.new_page()
-
-    def on_console(message: ConsoleMessage) -> None:
-        if message.type == "error":
-            watch.errors.append(message.text)
-
-    tab.on("console", on_console)
-    tab.on("pageerror", lambda error: watch.errors.append(f"uncaught: {error}"))
-    try:
+    with watched_page(browser, TIMEOUT_MS) as (tab, watch):
         yield tab, watch
-    finally:
-        context.close()
 
 
 def screenshot(browser: Browser, tab: Page, name: str) -> Path:

@@ -7,39 +7,23 @@ the canvases back in the page: the WebGL renderer keeps its drawing buffer.
 
 from __future__ import annotations
 
-import os
 import re
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass, field
 from pathlib import Path
-from urllib.parse import urlsplit
 
 import pytest
-from playwright.sync_api import Browser, ConsoleMessage, Page, Playwright, expect, sync_playwright
+from playwright.sync_api import Browser, Page, Playwright, expect, sync_playwright
 
-from infra_support import REPO_ROOT, ServerProcess, asgi_client, running_server
+from browser_support import PageWatch, artifacts_dir, launched, watched_page
+from infra_support import ServerProcess, asgi_client, running_server
 from service.app import create_app
 from service.routes.playground import PLAYGROUND_ASSETS_DIR
 from service.settings import Settings
 
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--host-resolver-rules=MAP * ~NOTFOUND , EXCLUDE 127.0.0.1 , EXCLUDE localhost",
-    # WebGL without a GPU: ANGLE on SwiftShader, asked for rather than fallen back to.
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
-]
+# WebGL without a GPU: ANGLE on SwiftShader, asked for rather than fallen back to.
+WEBGL_ARGS = ("--use-angle=swiftshader", "--enable-unsafe-swiftshader")
 TIMEOUT_MS = 20_000
-LOCAL_HOSTS = {"127.0.0.1", "localhost"}
 CDN_HOSTS = re.compile(rb"cdn\.jsdelivr|unpkg|cdnjs|gstatic\.com|googleapis|esm\.sh|skypack")
 #: Chromium logs every HTTP error response of a fetch; expected where the test asks the API for a 422.
 EXPECTED_422 = "Failed to load resource: the server responded with a status of 422 (Unprocessable Entity)"
@@ -73,27 +57,6 @@ METHOD_COLOURS = {"slerp": "#1f6fb4", "nlerp": "#e8800c", "nlerp_blow": "#2a9d3a
 FACE_COLOURS = ["#d94f3d", "#3f9e4d", "#2f7fd1"]
 
 
-def artifacts_dir() -> Path:
-    directory = Path(os.environ.get("ROTATION_SERVICE_ARTIFACTS", REPO_ROOT / "artifacts"))
-    directory.mkdir(parents=True, exist_ok=True)
-    return directory
-
-
-@dataclass
-class PageWatch:
-    """Every URL a page requested and every console error it logged."""
-
-    urls: list[str] = field(default_factory=list)
-    errors: list[str] = field(default_factory=list)
-
-    def foreign_urls(self) -> list[str]:
-        return [url for url in self.urls
-                if urlsplit(url).scheme not in ("data", "blob") and urlsplit(url).hostname not in LOCAL_HOSTS]
-
-    def unexpected_errors(self) -> list[str]:
-        return [error for error in self.errors if error != EXPECTED_422]
-
-
 @pytest.fixture(scope="module")
 def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[ServerProcess]:
     with running_server(tmp_path_factory.mktemp("playground-server"), {"ROTATION_SERVICE_LOG_LEVEL": "warning"}) as process:
@@ -108,36 +71,19 @@ def playwright() -> Iterator[Playwright]:
 
 @pytest.fixture(scope="module")
 def browser(playwright: Playwright) -> Iterator[Browser]:
-    chromium = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, timeout=TIMEOUT_MS)
-    try:
+    with launched(playwright, TIMEOUT_MS, WEBGL_ARGS) as chromium:
         yield chromium
-    finally:
-        chromium.close()
 
 
 @pytest.fixture
 def page(browser: Browser, server: ServerProcess) -> Iterator[tuple[Page, PageWatch]]:
     """A fresh tab on /playground, ready (catalogue read, first conversion shown)."""
-    context = browser.new_context(viewport={"width": 1280, "height": 900})
-    context.set_default_timeout(TIMEOUT_MS)
     expect.set_options(timeout=TIMEOUT_MS)
-    watch = PageWatch()
-    context.on("request", lambda request: watch.urls.append(request.url))
-    tab = context.new_page()
-
-    def on_console(message: ConsoleMessage) -> None:
-        if message.type == "error":
-            watch.errors.append(message.text)
-
-    tab.on("console", on_console)
-    tab.on("pageerror", lambda error: watch.errors.append(f"uncaught: {error}"))
-    response = tab.goto(f"{server.base_url}/playground")
-    assert response is not None and response.status == 200
-    tab.wait_for_selector("body[data-ready=true][data-converter=ok]")
-    try:
+    with watched_page(browser, TIMEOUT_MS, ignored=frozenset({EXPECTED_422})) as (tab, watch):
+        response = tab.goto(f"{server.base_url}/playground")
+        assert response is not None and response.status == 200
+        tab.wait_for_selector("body[data-ready=true][data-converter=ok]")
         yield tab, watch
-    finally:
-        context.close()
 
 
 def canvas_pixels(tab: Page, selector: str, colours: list[str] | tuple[str, ...] = ()) -> dict[str, object]:
