@@ -17,8 +17,10 @@ class RotationError(ValueError):
     field : str, optional
         Name of the offending argument, such as ``"quaternion"``.
     index : int, optional
-        Position of the first offending rotation in a batch, or None when the
-        input was a single rotation or the error concerns the whole input.
+        Position of the first offending rotation in the batch the core worked
+        on: 0 for a single rotation, which is a batch of one (callers that
+        know the input was single drop it). None when the error concerns the
+        whole input rather than one rotation.
     """
 
     def __init__(self, message: str, *, field: str | None = None, index: int | None = None):
