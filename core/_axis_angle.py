@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._arrays import cos_sin, row_blocks, row_norms, scale_columns, sum_squares, unit_rows
+from ._arrays import STREAM_BLOCK_ROWS, cos_sin, row_blocks, row_norms, scale_columns, sum_squares, unit_rows
 from ._quaternion import canonical_sign
 
 # The ratios sin(theta/2) / theta and theta / sin(theta/2) are taken as the
@@ -62,7 +62,7 @@ def quaternion_from_rotation_vector(rotvec: np.ndarray, *, with_angle: bool = Fa
     n = rotvec.shape[0]
     q = np.empty((n, 4))
     angles = np.empty(n)
-    for rows in row_blocks(n):
+    for rows in row_blocks(n, STREAM_BLOCK_ROWS):
         r = rotvec[rows]
         angle = np.sqrt(sum_squares(r), out=angles[rows])
         if not angle.max() < 1e150:  # |r|^2 overflowed: take the rescaled norm
@@ -85,7 +85,7 @@ def rotation_vector_from_quaternion(q: np.ndarray) -> np.ndarray:
     """
     n = q.shape[0]
     rotvec = np.empty((n, 3))
-    for rows in row_blocks(n):
+    for rows in row_blocks(n, STREAM_BLOCK_ROWS):
         block = q[rows]
         v = block[:, 1:]
         norm = np.sqrt(sum_squares(v))
@@ -106,7 +106,7 @@ def quaternion_from_mrp(mrp: np.ndarray) -> np.ndarray:
     s = np.einsum("ij,ij->i", mrp, mrp)
     if s.max() < 1e300:
         q = np.empty((mrp.shape[0], 4))
-        for rows in row_blocks(mrp.shape[0]):
+        for rows in row_blocks(mrp.shape[0], STREAM_BLOCK_ROWS):
             sb = s[rows]
             out = q[rows]
             inv = 1 / (1 + sb)
@@ -134,10 +134,16 @@ def mrp_from_quaternion(q: np.ndarray) -> np.ndarray:
     """
     n = q.shape[0]
     mrp = np.empty((n, 3))
-    for rows in row_blocks(n):
+    for rows in row_blocks(n, STREAM_BLOCK_ROWS):
         block = q[rows]
-        scale = canonical_sign(block)
-        scale /= 1 + np.abs(block[:, 0])
+        w = block[:, 0]
+        scale = np.abs(w)
+        scale += 1
+        np.divide(1.0, scale, out=scale)
+        if np.all(w):  # the sign of w is the canonical sign: one copysign
+            np.copysign(scale, w, out=scale)
+        else:
+            scale *= canonical_sign(block)
         scale_columns(block[:, 1:], scale, mrp[rows])
     return mrp
 

@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._arrays import (BLOCK_ROWS, DEFAULT_TOLERANCE, as_batch, first_index, row_blocks, scale_columns, sum_squares,
-                      unit_rows)
+from ._arrays import (BLOCK_ROWS, DEFAULT_TOLERANCE, STREAM_BLOCK_ROWS, as_batch, first_index, row_blocks,
+                      scale_columns, sum_squares, unit_rows)
 from ._errors import ConventionError, InvalidRotationError
 from ._matrix import check_convention
 
@@ -108,7 +108,7 @@ def normalize_rows(values: np.ndarray, *, name: str, what: str, tolerance: float
     elif tolerance < 1:  # block by block: norm, check, scale, while the block is in cache
         unit = np.empty(values.shape)
         defect = np.empty(n)
-        for rows in row_blocks(n):
+        for rows in row_blocks(n, STREAM_BLOCK_ROWS):
             block = values[rows]
             norm = np.sqrt(sum_squares(block))
             within = np.abs(np.subtract(norm, 1.0, out=defect[rows]), out=defect[rows])
@@ -199,7 +199,7 @@ def _canonical_into(q: np.ndarray, out: np.ndarray, columns: np.ndarray | None) 
         if not np.all(w):
             w[w == 0] = 0.0
         return
-    for rows in row_blocks(q.shape[0]):
+    for rows in row_blocks(q.shape[0], STREAM_BLOCK_ROWS):
         block = q[rows]
         sign = canonical_sign(block)
         if columns is None:  # contiguous rows of 4: here the broadcast is the faster
@@ -254,7 +254,7 @@ def quaternion_multiply(p: np.ndarray, q: np.ndarray) -> np.ndarray:
 def quaternion_conjugate(q: np.ndarray) -> np.ndarray:
     """Conjugate ``(w, -x, -y, -z)``: the inverse of a unit quaternion."""
     out = np.empty(q.shape)
-    for rows in row_blocks(q.shape[0]):
+    for rows in row_blocks(q.shape[0], STREAM_BLOCK_ROWS):
         block = out[rows]
         np.negative(q[rows], out=block)
         block[:, 0] = q[rows, 0]
