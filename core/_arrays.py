@@ -171,10 +171,11 @@ def same_length(name_a: str, a: np.ndarray, name_b: str, b: np.ndarray) -> None:
 #: OpenBLAS's threading threshold (M N K <= 262,144): threaded, they ran 2.5x
 #: slower on this 2-core machine.
 BLOCK_ROWS = 2048
-#: Rows per block of the element-wise kernels that hold few temporaries and make
-#: no matrix-matrix product (norms, scaling, signs): larger blocks still fit the cache
-#: and cut the per-block call overhead by four (at a million rotations the
-#: quaternion, rotation-vector and MRP conversions ran 25-35% faster than at 2,048).
+#: Rows per block of the kernels that hold few temporaries and make at most tiny
+#: matrix products (4 x 4 by 4 x B, far below the threading threshold): norms,
+#: scaling, signs, Euler angles. Larger blocks still fit the cache and cut the
+#: per-block call overhead by four (at a million rotations the quaternion,
+#: rotation-vector and MRP conversions ran 25-35% faster than at 2,048).
 STREAM_BLOCK_ROWS = 8192
 
 

@@ -31,7 +31,7 @@ import itertools
 
 import numpy as np
 
-from ._arrays import cos_sin, row_blocks
+from ._arrays import STREAM_BLOCK_ROWS, cos_sin, row_blocks
 from ._errors import ConventionError
 from ._quaternion import quaternion_multiply
 
@@ -189,7 +189,7 @@ def euler_from_quaternion(q: np.ndarray, sequence: str, frame: str):
     # Component-major (4, B) and (2, B) blocks: each row is contiguous, which numpy's
     # vectorised arctan2 and masked updates need to run at full speed.
     linear_t, outer_t = linear.T, outer.T
-    for rows in row_blocks(n):
+    for rows in row_blocks(n, STREAM_BLOCK_ROWS):
         bdac = linear_t @ q[rows].T
         # sqrt of the sum of squares, not np.hypot (10x slower, unvectorised): the
         # values are at most sqrt(2), and squares below 1e-308 are far inside the lock
