@@ -69,9 +69,12 @@ def apply(rotation: np.ndarray, vectors: np.ndarray, dimension: int) -> np.ndarr
     rotate = rotate_vectors if _check_dimension(dimension) == 3 else rotate_points
     with np.errstate(over="ignore", invalid="ignore"):
         rotated = rotate(rotation, vectors)
-        # Components near the float limit overflow a sum and leave an inf or NaN, so the total
-        # is not finite: one pass over the output, where checking the input took two.
-        if np.isfinite(rotated.sum()):
+        # Components near the float limit overflow a sum and leave an inf or NaN, and then so
+        # does the sum of squares of the output: one BLAS pass, where checking the input took
+        # two. (It also overflows for finite components above 1e154: those few take the
+        # careful path below, which is right for them too.)
+        flat = rotated.ravel(order="K")  # a view, in memory order
+        if np.isfinite(np.dot(flat, flat)):
             return rotated
     scale = row_norms(vectors)  # rotate unit vectors, then scale back: no sum overflows
     return rotate(rotation, vectors / np.where(scale > 0, scale, 1.0)[:, None]) * scale[:, None]
