@@ -124,13 +124,14 @@ def quaternion_from_euler(angles: np.ndarray, sequence: str, frame: str) -> np.n
     return out
 
 
-def _angle_tables(sequence: str, frame: str) -> tuple[np.ndarray, np.ndarray, bool, bool]:
+def _angle_tables(sequence: str, frame: str) -> tuple[np.ndarray, np.ndarray, bool, bool, float]:
     """Constant tables of :func:`euler_from_quaternion` for one convention, cached.
 
-    Returns ``(linear, outer, proper, extrinsic)``. ``q @ linear`` gives Bernardes and Viollet's
-    ``(b, d, a, c)``, each a signed sum of quaternion components (w, x, y, z). ``halves @ outer``
-    maps the half sum and half difference of the outer angles to the user's ``(angles[0], angles[2])``,
-    with the sign of an odd permutation folded into the third angle.
+    Returns ``(linear, outer, proper, extrinsic, third_sign)``. ``q @ linear`` gives Bernardes and
+    Viollet's ``(b, d, a, c)``, each a signed sum of quaternion components (w, x, y, z).
+    ``halves @ outer`` maps the half sum and half difference of the outer angles to the user's
+    ``(angles[0], angles[2])``, with ``third_sign`` (-1 for an odd Tait-Bryan permutation) folded into
+    the algorithm's third angle.
     """
     key = (sequence, frame)
     tables = _ANGLE_TABLES.get(key)
@@ -163,7 +164,7 @@ def _angle_tables(sequence: str, frame: str) -> tuple[np.ndarray, np.ndarray, bo
     return tables
 
 
-_ANGLE_TABLES: dict[tuple[str, str], tuple] = {}
+_ANGLE_TABLES: dict[tuple[str, str], tuple[np.ndarray, np.ndarray, bool, bool, float]] = {}
 # (b, d, a, c) squared -> (a^2 + b^2, c^2 + d^2), component-major
 _PAIR_SUMS_T = np.array([[1.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, 1.0]])
 

@@ -72,7 +72,7 @@ _DET_SIGNS = np.array([1.0, 1.0, 1.0, -1.0, -1.0, -1.0])
 
 
 def _det3(m: np.ndarray) -> np.ndarray:
-    """Determinants of matrices (N, 3, 3) by the Leibniz formula: a few calls, where np.cross costs 20 us."""
+    """Determinants of matrices (N, 3, 3) by the Leibniz formula: four calls, cheaper than np.cross alone."""
     f = m.reshape(-1, 9)
     a, b, c = _DET_FACTORS
     terms = f[:, a]
