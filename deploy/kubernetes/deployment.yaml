@@ -67,7 +67,7 @@ spec:
               path: /healthz
               port: http
             periodSeconds: 10
-            # A maximal batch's validation holds the event loop for about 1 s.
+            # Parsing and validating a maximal batch holds the event loop for 1.3 to 1.8 s.
             timeoutSeconds: 5
             failureThreshold: 3
           lifecycle:
