@@ -15,10 +15,9 @@ and the metrics carry the route template.
 from __future__ import annotations
 
 import asyncio
-import itertools
 import logging
 import re
-import secrets
+from random import getrandbits
 from time import perf_counter
 from typing import Any
 
@@ -250,9 +249,10 @@ class TelemetryMiddleware:
     """Request id, one JSON access-log line, and metrics for every HTTP request.
 
     The request id is the client's ``X-Request-ID`` when it is 1 to 128
-    visible ASCII characters, else a fresh one: 16 random hex digits drawn
-    once per middleware (so per worker process) and a 16-digit counter. That
-    is unique without a system call per request. It is echoed in the
+    visible ASCII characters, else 128 fresh random bits as 32 hex digits,
+    from Python's generator (reseeded in every process, and after a fork):
+    no system call per request, and unlike a counter it does not reveal how
+    many requests a worker has served. It is echoed in the
     response header, stored as ``request.state.request_id`` and put in
     problem bodies and the access log.
     """
@@ -261,8 +261,6 @@ class TelemetryMiddleware:
         self.app = app
         self.metrics = metrics
         self.logger = logger if logger is not None else logging.getLogger(ACCESS_LOGGER_NAME)
-        self._id_prefix = secrets.token_hex(8)
-        self._id_counter = itertools.count()
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
@@ -277,7 +275,7 @@ class TelemetryMiddleware:
                     request_id = value.decode("ascii")
                 break
         if request_id is None:
-            request_id = f"{self._id_prefix}{next(self._id_counter):016x}"
+            request_id = f"{getrandbits(128):032x}"
         scope.setdefault("state", {})["request_id"] = request_id
         header = (b"x-request-id", request_id.encode("ascii"))
         outer_root_path = scope.get("root_path", "")
