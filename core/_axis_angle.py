@@ -136,14 +136,8 @@ def mrp_from_quaternion(q: np.ndarray) -> np.ndarray:
     mrp = np.empty((n, 3))
     for rows in row_blocks(n, STREAM_BLOCK_ROWS):
         block = q[rows]
-        w = block[:, 0]
-        scale = np.abs(w)
-        scale += 1
-        np.divide(1.0, scale, out=scale)
-        if np.all(w):  # the sign of w is the canonical sign: one copysign
-            np.copysign(scale, w, out=scale)
-        else:
-            scale *= canonical_sign(block)
+        scale = canonical_sign(block)
+        scale /= 1 + np.abs(block[:, 0])
         scale_columns(block[:, 1:], scale, mrp[rows])
     return mrp
 

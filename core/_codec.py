@@ -176,7 +176,7 @@ def _decode_rotation_vector(values, conv, tolerance, normalize):
         i = int(np.argmax(overflow))
         raise InvalidRotationError("Expected a rotation vector whose norm (the angle) fits a 64-bit float, got "
                                    "an overflow", field="rotation_vector", index=i)
-    return q, single, None, angle > DEGREES_HINT if unit == "rad" else None  # the angle is a norm: no abs
+    return q, single, None, _degrees_hint(angle, unit)
 
 
 def _decode_mrp(values, conv, tolerance, normalize):
