@@ -87,7 +87,15 @@ def distance(a: np.ndarray, b: np.ndarray, dimension: int) -> np.ndarray:
 
 
 def mean(rotation: np.ndarray, dimension: int, weights=None) -> np.ndarray:
-    """Chordal L2 mean of a batch, optionally weighted (non-negative, not all zero). Shape (1, width)."""
+    """Chordal L2 mean of a batch, optionally weighted. Shape (1, width), a unit quaternion or complex number.
+
+    ``weights`` hold one finite, non-negative number per rotation, not all
+    zero; each of those is refused naming the field ``weights`` (and the
+    first offending index). Only their ratios count: any finite scale, 1e308
+    or subnormal, gives the mean of equal weights. A mean that is not unique
+    (the identity and a half turn, equally weighted) raises
+    InvalidRotationError on the field ``rotation``.
+    """
     w = None
     if weights is not None:
         w, _ = as_batch(weights, (), "weights")

@@ -22,7 +22,7 @@ import numpy as np
 from ._arrays import DEFAULT_TOLERANCE, as_batch, first_index, wrap_angle
 from ._errors import DimensionError, InvalidRotationError
 from ._matrix import check_convention, check_rotation_matrices
-from ._quaternion import normalize_rows
+from ._quaternion import MEAN_RESOLUTION, normalize_rows
 
 
 def complex_from_angle(theta: np.ndarray) -> np.ndarray:
@@ -126,16 +126,35 @@ def complex_mean(z: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray
     """Chordal L2 mean of 2D rotations: the normalised (weighted) sum of ``z``.
 
     The Frobenius-nearest rotation to the mean matrix is the normalised mean of
-    the complex numbers. Undefined when the sum is zero (rotations spread
-    evenly round the circle), which is refused. Returns shape (1, 2).
+    the complex numbers. ``weights`` (N,) are finite, non-negative and not all
+    zero (``core.mean`` checks them); only their ratios count, so they are
+    divided by their largest first, and neither 1e308 nor subnormal weights
+    overflow or underflow. Returns a unit complex number, shape (1, 2).
+
+    Raises InvalidRotationError when the mean is not unique: the sum has a
+    length within ``MEAN_RESOLUTION * N * sum(w)`` of zero (rotations that
+    cancel out, such as 0 and pi equally weighted), so rounding alone could
+    give it any direction.
     """
-    total = (z if weights is None else z * weights[:, None]).sum(axis=0)
+    if weights is None:
+        total = z.sum(axis=0)
+        weight_sum = float(z.shape[0])
+    else:
+        largest = weights.max()
+        w = weights / largest if largest > 0 else weights
+        total = w @ z
+        weight_sum = float(w.sum())
     norm = np.hypot(total[0], total[1])
-    if norm <= 1e-12 * (z.shape[0] if weights is None else np.abs(weights).sum()):
+    resolution = MEAN_RESOLUTION * z.shape[0] * weight_sum
+    if not norm > resolution:
         raise InvalidRotationError(
-            f"Expected rotations whose mean is defined, got a resultant of length {norm:.3g} (they cancel out)",
+            f"Expected rotations with a unique mean, got a weighted sum of complex numbers of length {norm:.3g} "
+            f"(weights scaled to a largest of 1, summing to {weight_sum:.6g}), within {resolution:.3g} of zero "
+            f"(MEAN_RESOLUTION * N * sum w): they cancel out",
             field="rotation",
         )
+    # |total| >= resolution >= 4 eps keeps total far from the subnormals, so one division leaves a
+    # unit number to an ulp or two
     return (total / norm)[None, :]
 
 

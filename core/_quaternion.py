@@ -348,18 +348,56 @@ def quaternions_equal(p: np.ndarray, q: np.ndarray, *, atol: float = 1e-9) -> np
     return same | opposite
 
 
+#: Resolution of a mean, relative, per rotation averaged. ``K = sum_i w_i q_i q_i^T`` (in 2D the
+#: sum ``sum_i w_i z_i``) adds N terms of total size ``W = sum_i w_i`` from inputs unit to an ulp or
+#: two, so its rounding error is at most about ``N eps W`` (Higham's gamma_N bound on a sum of N
+#: terms; the eigensolver's few ``eps ||K|| <= eps W`` are of the same order). By Weyl's inequality
+#: each computed eigenvalue lies within that error of the exact one, so the computed gap between the
+#: two largest lies within ``2 N eps W`` of the exact gap, and a measured gap below it may be an
+#: exact tie (in 2D: a measured ``|sum|`` below ``N eps W`` may be an exact zero). The threshold is
+#: ``MEAN_RESOLUTION * N * W``, that bound with a factor of 2 to spare. It is 8.9e-10 W for a million
+#: rotations, while the gap of a cluster is of order W and that of N uniformly random rotations of
+#: order W / sqrt(N) (6e-4 W at a million): ordinary means are never refused.
+MEAN_RESOLUTION = 4 * np.finfo(float).eps
+
+
 def quaternion_mean(q: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
     """Chordal L2 mean of unit quaternions (N, 4), as scipy's ``Rotation.mean``.
 
     The mean is the eigenvector of ``sum_i w_i q_i q_i^T`` with the largest
     eigenvalue (Markley et al. 2007): the rotation minimising the weighted
     sum of squared chordal (Frobenius) distances to the inputs. It is
-    insensitive to the sign of each ``q_i``. Returns shape (1, 4).
+    insensitive to the sign of each ``q_i``. ``weights`` (N,) are finite,
+    non-negative and not all zero (``core.mean`` checks them); only their
+    ratios count, so they are divided by their largest first, and neither
+    1e308 nor subnormal weights overflow or underflow. Returns the canonical
+    unit quaternion, shape (1, 4).
+
+    Raises InvalidRotationError when the mean is not unique: the two largest
+    eigenvalues agree within ``MEAN_RESOLUTION * N * sum(w)`` (for example the
+    identity and a half turn, equally weighted: every rotation about that
+    axis is a mean).
     """
-    weighted = q if weights is None else q * weights[:, None]
-    k = weighted.T @ q
-    _, vectors = np.linalg.eigh(k)
-    return vectors[:, -1][None, :]
+    if weights is None:
+        k = q.T @ q
+        total = float(q.shape[0])
+    else:
+        largest = weights.max()
+        w = weights / largest if largest > 0 else weights
+        k = (q * w[:, None]).T @ q
+        total = float(w.sum())
+    values, vectors = np.linalg.eigh(k)
+    gap = values[-1] - values[-2]
+    resolution = MEAN_RESOLUTION * q.shape[0] * total
+    if not gap > resolution:
+        raise InvalidRotationError(
+            f"Expected rotations with a unique mean, got the two largest eigenvalues of sum w q q^T "
+            f"({values[-1]:.6g} and {values[-2]:.6g}, {gap:.3g} apart, weights scaled to a largest of 1) "
+            f"equal within {resolution:.3g} (MEAN_RESOLUTION * N * sum w)",
+            field="rotation",
+        )
+    mean = vectors[:, -1]
+    return canonical((mean / np.sqrt(mean @ mean))[None, :])  # eigh's vectors are unit to a few ulps only
 
 
 __all__ = [

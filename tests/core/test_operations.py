@@ -241,12 +241,19 @@ def test_mean_weights_validation(random_q):
     q = random_q[:3]
     with pytest.raises(core.ShapeError, match=r"^Expected one weight per rotation \(3\), got 2 weights"):
         core.mean(q, 3, [1.0, 2.0])
-    with pytest.raises(core.InvalidRotationError, match="^Expected non-negative weights, got -1"):
-        core.mean(q, 3, [1.0, -1.0, 2.0])
-    with pytest.raises(core.InvalidRotationError, match="^Expected at least one positive weight, got all zero"):
-        core.mean(q, 3, [0.0, 0.0, 0.0])
-    with pytest.raises(core.NonFiniteError):
-        core.mean(q, 3, [1.0, np.nan, 2.0])
+    for dimension, hub in ((3, q), (2, core.complex_from_angle(np.array([0.1, 0.2, 0.3])))):
+        with pytest.raises(core.InvalidRotationError, match="^Expected non-negative weights, got -1$") as error:
+            core.mean(hub, dimension, [1.0, -1.0, 2.0])
+        assert (error.value.field, error.value.index) == ("weights", 1)
+        with pytest.raises(core.InvalidRotationError,
+                           match="^Expected at least one positive weight, got all zero$") as error:
+            core.mean(hub, dimension, [0.0, 0.0, 0.0])
+        assert (error.value.field, error.value.index) == ("weights", None)
+        for bad in (np.nan, np.inf, -np.inf):
+            finite = rf"^Expected finite numbers in `weights`, got {bad}$"
+            with pytest.raises(core.NonFiniteError, match=finite) as error:
+                core.mean(hub, dimension, [1.0, 2.0, bad])
+            assert (error.value.field, error.value.index) == ("weights", 2)
     # a zero weight drops a rotation
     dropped = core.mean(q, 3, [1.0, 0.0, 1.0])
     assert quaternion_angle_between(dropped, core.mean(q[[0, 2]], 3)).max() <= 1e-14
@@ -257,8 +264,176 @@ def test_mean_2d_is_the_normalised_sum():
     np.testing.assert_allclose(core.angle_from_complex(core.mean(z, 2)), [0.3], atol=1e-15)
     w = core.mean(z, 2, [1.0, 0.0, 1.0])
     np.testing.assert_allclose(core.angle_from_complex(w), [0.3], atol=1e-15)
-    with pytest.raises(core.InvalidRotationError, match="^Expected rotations whose mean is defined"):
-        core.mean(core.complex_from_angle(np.array([0.0, np.pi])), 2)
+
+
+EPS = np.finfo(float).eps
+IDENTITY_AND_QUARTER_TURN_X = np.array([[1.0, 0.0, 0.0, 0.0], [np.cos(np.pi / 4), np.sin(np.pi / 4), 0.0, 0.0]])
+EIGHTH_TURN_X = np.array([[np.cos(np.pi / 8), np.sin(np.pi / 8), 0.0, 0.0]])  # 45 deg about x
+EXTREME_WEIGHTS = [1.7e308, np.finfo(float).max, 1e300, 5e-324, 1e-320, 2.2250738585072014e-308]
+
+
+@pytest.mark.parametrize("weight", EXTREME_WEIGHTS)
+def test_mean_with_extreme_equal_weights_is_the_unweighted_mean(weight):
+    """Regression: 1.7e308 weights overflowed K (mean: 180 deg about z), 5e-324 ones lost all precision
+    (63.4 deg about x), and in 2D the subnormal sum normalised to the non-unit (1, 1)."""
+    ours = core.mean(IDENTITY_AND_QUARTER_TURN_X, 3, [weight, weight])
+    np.testing.assert_allclose(ours, EIGHTH_TURN_X, atol=2 * EPS)
+    assert core.quaternion_angle(ours)[0] == pytest.approx(np.pi / 4, abs=1e-15)
+    z = core.complex_from_angle(np.array([0.0, np.pi / 2]))
+    flat = core.mean(z, 2, [weight, weight])
+    np.testing.assert_allclose(flat, core.complex_from_angle(np.array([np.pi / 4])), atol=2 * EPS)
+    assert abs(np.hypot(*flat[0]) - 1) <= 2 * EPS
+
+
+@pytest.mark.parametrize("weight", EXTREME_WEIGHTS)
+def test_mean_of_many_rotations_with_weights_whose_sum_overflows(weight, rng):
+    q = random_quaternions(rng, 1000)
+    near = (to_scipy(q[:1]) * Rotation.from_rotvec(rng.normal(scale=0.5, size=(1000, 3)))).as_quat(scalar_first=True)
+    ours = core.mean(near, 3, np.full(1000, weight))
+    assert quaternion_angle_between(ours, core.mean(near, 3)).max() <= 1e-15
+    assert quaternion_angle_between(ours, to_scipy(near).mean().as_quat(scalar_first=True)).max() <= 1e-13
+    z = core.complex_from_angle(rng.normal(scale=1.0, size=1000))
+    np.testing.assert_allclose(core.mean(z, 2, np.full(1000, weight)), core.mean(z, 2), atol=2 * EPS)
+
+
+def test_mean_weights_spanning_the_float_range():
+    # 5e-324 / 1.7e308 underflows to 0: the tiny weight drops its rotation, as its ratio asks
+    q = np.concatenate([IDENTITY_AND_QUARTER_TURN_X, [[0.0, 0.0, 0.0, 1.0]]])
+    ours = core.mean(q, 3, [1.7e308, 1.7e308, 5e-324])
+    np.testing.assert_allclose(ours, EIGHTH_TURN_X, atol=2 * EPS)
+    ratio = core.mean(q, 3, [1e300, 3e300, 1e-300])
+    theirs = to_scipy(q).mean(weights=[1.0, 3.0, 0.0]).as_quat(scalar_first=True)
+    assert quaternion_angle_between(ratio, theirs).max() <= 1e-15
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_mean_of_random_weighted_batches_against_scipy(seed):
+    """Clusters of every spread, weights with zeros, at scales from 1e-300 to 1e300; scipy sees the ratios."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 300))
+    centre = to_scipy(random_quaternions(rng, 1))
+    r = centre * Rotation.from_rotvec(rng.normal(scale=rng.uniform(0.01, 1.5), size=(n, 3)))
+    q = r.as_quat(scalar_first=True) * rng.choice([-1.0, 1.0], size=(n, 1))  # signs must not matter
+    ratios = rng.uniform(0, 1, n) * (rng.uniform(size=n) > 0.2)
+    ratios[rng.integers(n)] = 1.0  # not all zero
+    scale = 10.0 ** rng.uniform(-300, 300)
+    ours = core.mean(q, 3, ratios * scale)
+    assert ours.shape == (1, 4) and ours[0, 0] >= 0  # canonical
+    assert abs(np.linalg.norm(ours) - 1) <= 2 * EPS
+    theirs = r.mean(weights=ratios).as_quat(scalar_first=True)
+    assert quaternion_angle_between(ours, theirs).max() <= 1e-12
+    angles = rng.normal(scale=rng.uniform(0.01, 1.5), size=n) + rng.uniform(-np.pi, np.pi)
+    flat = core.mean(core.complex_from_angle(angles), 2, ratios * scale)
+    assert abs(np.hypot(*flat[0]) - 1) <= 2 * EPS
+    expected = np.angle(np.sum(ratios * np.exp(1j * angles)))
+    np.testing.assert_allclose(core.distance(flat, core.complex_from_angle(np.array([expected])), 2), 0, atol=1e-12)
+    # 2D is the 3D mean of rotations about z
+    as_3d = core.mean(core.quaternion_from_complex(core.complex_from_angle(angles)), 3, ratios * scale)
+    np.testing.assert_allclose(core.complex_from_quaternion(as_3d), flat, atol=1e-12)
+
+
+weight_lists = st.lists(st.one_of(st.just(0.0), st.floats(1e-3, 1.0)), min_size=1, max_size=8).filter(any)
+
+
+@PROPERTY
+@given(quaternion_batches, weight_lists, st.integers(-1000, 1000))
+def test_mean_depends_only_on_the_weight_ratios(q, weights, exponent):
+    """Scaling weights by a power of two is exact, and so must be the mean: bit for bit, or refused both times."""
+    w = np.resize(np.asarray(weights), len(q))
+    w[0] = w[0] if w.any() else 1.0  # resizing may cut off the positive ones
+    for dimension, hub in ((3, q), (2, core.complex_from_angle(np.arctan2(q[:, 1], q[:, 0])))):
+        try:
+            expected = core.mean(hub, dimension, w)
+        except core.InvalidRotationError:
+            with pytest.raises(core.InvalidRotationError, match="^Expected rotations with a unique mean"):
+                core.mean(hub, dimension, np.ldexp(w, exponent))
+            continue
+        np.testing.assert_array_equal(core.mean(hub, dimension, np.ldexp(w, exponent)), expected)
+        assert abs(np.linalg.norm(expected) - 1) <= 2 * EPS
+        assert expected[0, 0] >= 0 or dimension == 2
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_mean_of_uniformly_random_rotations_is_not_refused(seed):
+    """The tolerance refuses only ties: even rotations spread over the whole space have a unique mean."""
+    rng = np.random.default_rng(seed)
+    for n in (2, 3, 10, 1000):
+        weights = rng.uniform(0, 1, n) if seed % 2 else None
+        q = core.random(n, 3, seed=seed)
+        ours = core.mean(q, 3, weights)
+        assert quaternion_angle_between(ours, to_scipy(q).mean(weights=weights).as_quat(scalar_first=True)).max() \
+            <= 1e-9
+        core.mean(core.random(n, 2, seed=seed), 2, weights)
+    core.mean(core.random(200_000, 3, seed=seed), 3)
+
+
+HALF_TURN_Z = [0.0, 0.0, 0.0, 1.0]
+NOT_UNIQUE_3D = {
+    "identity and half turn about z": ([[1.0, 0, 0, 0], HALF_TURN_Z], None),
+    "half turns about x and y": ([[0.0, 1, 0, 0], [0.0, 0, 1, 0]], [2.0, 2.0]),
+    "identity and the three half turns": ([[1.0, 0, 0, 0], [0.0, 1, 0, 0], [0.0, 0, 1, 0], HALF_TURN_Z], None),
+    "a quarter turn each way about x": ([[np.cos(np.pi / 4), np.sin(np.pi / 4), 0, 0],
+                                         [np.cos(np.pi / 4), -np.sin(np.pi / 4), 0, 0]], [1.7e308, 1.7e308]),
+    "identity and half turn, subnormal weights": ([[1.0, 0, 0, 0], HALF_TURN_Z], [5e-324, 5e-324]),
+    "equal weights, repeated": ([[1.0, 0, 0, 0]] * 3 + [HALF_TURN_Z] * 3, [1.0, 2.0, 3.0, 3.0, 2.0, 1.0]),
+}
+
+
+@pytest.mark.parametrize("case", NOT_UNIQUE_3D.values(), ids=NOT_UNIQUE_3D)
+def test_mean_that_is_not_unique_is_refused_in_3d(case):
+    """Regression: the identity and a half turn about z answered an arbitrary rotation about z."""
+    q, weights = np.array(case[0]), case[1]
+    with pytest.raises(core.InvalidRotationError, match=r"^Expected rotations with a unique mean, got the two largest "
+                                                        r"eigenvalues of sum w q q\^T \(.*\) equal within "
+                                                        r"[0-9.e-]+ \(MEAN_RESOLUTION \* N \* sum w\)$") as error:
+        core.mean(q * np.array([[1.0], [-1.0]] * (len(q) // 2)), 3, weights)  # signs must not matter
+    assert (error.value.field, error.value.index) == ("rotation", None)
+
+
+@pytest.mark.parametrize("fmt, values, conventions", [
+    ("axis_angle", {"axis": [[0, 0, 1], [0, 0, 1]], "angle": [0, 180]}, {"unit": "deg"}),
+    ("rotation_vector", {"rotation_vector": [[0, 0, 0], [0, 0, np.pi]]}, {}),
+    ("matrix", {"matrix": [np.eye(3), np.diag([-1.0, -1.0, 1.0])]}, {}),
+    ("euler", {"angles": [[0, 0, 0], [180, 0, 0]]}, {"sequence": "ZYX", "frame": "intrinsic", "unit": "deg"}),
+])
+def test_mean_of_decoded_half_turns_is_refused(fmt, values, conventions):
+    """Decoded half turns carry cos(pi/2) = 6e-17: a tie up to rounding is a tie."""
+    hub = core.decode(fmt, values, conventions).hub
+    with pytest.raises(core.InvalidRotationError, match="^Expected rotations with a unique mean"):
+        core.mean(hub, 3)
+
+
+NOT_UNIQUE_2D = {
+    "0 and pi": ([0.0, np.pi], None),
+    "pi/2 and -pi/2, weighted": ([np.pi / 2, -np.pi / 2], [3.0, 3.0]),
+    "three thirds": ([0.0, 2 * np.pi / 3, -2 * np.pi / 3], None),
+    "0 and pi, 1.7e308 weights": ([0.0, np.pi], [1.7e308, 1.7e308]),
+    "0 and pi, subnormal weights": ([0.0, np.pi], [5e-324, 5e-324]),
+    "0.1 and 0.1 + pi": ([0.1, 0.1 + np.pi], None),
+}
+
+
+@pytest.mark.parametrize("case", NOT_UNIQUE_2D.values(), ids=NOT_UNIQUE_2D)
+def test_mean_that_is_not_unique_is_refused_in_2d(case):
+    z = core.complex_from_angle(np.array(case[0]))
+    with pytest.raises(core.InvalidRotationError,
+                       match=r"^Expected rotations with a unique mean, got a weighted sum of complex numbers of length "
+                             r"[0-9.e-]+ \(weights scaled to a largest of 1, summing to [0-9.]+\), within [0-9.e-]+ "
+                             r"of zero \(MEAN_RESOLUTION \* N \* sum w\): they cancel out$") as error:
+        core.mean(z, 2, case[1])
+    assert (error.value.field, error.value.index) == ("rotation", None)
+
+
+@pytest.mark.parametrize("tilt", [1e-9, 1e-6, 1e-3])
+def test_mean_next_to_a_tie_is_answered(tilt):
+    """Ties are refused, but weights 1 and 1 + tilt are no tie: the heavier rotation is the mean."""
+    q = np.array([[1.0, 0, 0, 0], HALF_TURN_Z])
+    np.testing.assert_allclose(core.mean(q, 3, [1.0, 1.0 + tilt]), [HALF_TURN_Z], atol=1e-15)
+    np.testing.assert_allclose(core.mean(q, 3, [1.0 + tilt, 1.0]), [[1.0, 0, 0, 0]], atol=1e-15)
+    z = core.complex_from_angle(np.array([0.3, 0.3 + np.pi]))
+    np.testing.assert_allclose(core.mean(z, 2, [1.0, 1.0 + tilt]), core.complex_from_angle(np.array([0.3 + np.pi])),
+                               atol=1e-15 / tilt)
+    np.testing.assert_allclose(core.mean(z, 2, [1.0 + tilt, 1.0]), z[:1], atol=1e-15 / tilt)
 
 
 # --- from_two_vectors ---------------------------------------------------------------------------

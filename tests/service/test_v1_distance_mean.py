@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation as ScipyRotation
 
-from v1_helpers import (SPECS_2D, SPECS_3D, Api, api, assert_close, assert_problem,  # noqa: F401
-                        assert_states_conventions, conventions_of, planar_object, rotation_object, spec_id, spec_of)
+from v1_helpers import (INVALID_ROTATION, SPECS_2D, SPECS_3D, Api, api, assert_close, assert_problem,  # noqa: F401
+                        assert_same_planar, assert_same_rotations, assert_states_conventions, conventions_of,
+                        planar_object, rotation_object, spec_id, spec_of)
 
 IDENTITY = {"format": "quaternion", "quaternion": [1, 0, 0, 0]}
 
@@ -168,10 +169,14 @@ def test_negative_weights_are_422(api: Api) -> None:
     assert body["detail"] == "Expected non-negative weights, got -0.5"
 
 
-def test_all_zero_weights_are_422(api: Api) -> None:
-    body = assert_problem(api.post("/v1/mean", {"rotation": rotation_object(random_3d(14, 2), "quaternion"),
-                                                "weights": [0, 0]}), 422, ["body", "weights"])
-    assert body["detail"] == "Expected at least one positive weight, got all zero"
+@pytest.mark.parametrize("rotation", [rotation_object(random_3d(14, 2), "quaternion"),
+                                      {"format": "angle_2d", "angle": [10, 20], "unit": "deg"}],
+                         ids=["3d", "2d"])
+def test_all_zero_weights_are_422(api: Api, rotation: dict[str, Any]) -> None:
+    detail = "Expected at least one positive weight, got all zero"
+    body = assert_problem(api.post("/v1/mean", {"rotation": rotation, "weights": [0, 0]}), 422, ["body", "weights"],
+                          type=INVALID_ROTATION)
+    assert (body["detail"], body["errors"]) == (detail, [{"loc": ["body", "weights"], "message": detail}])
 
 
 def test_empty_weights_are_422(api: Api) -> None:
@@ -179,7 +184,98 @@ def test_empty_weights_are_422(api: Api) -> None:
                                          "weights": []}), 422, ["body", "weights"], message_start=None)
 
 
-def test_2d_rotations_that_cancel_have_no_mean(api: Api) -> None:
-    body = assert_problem(api.post("/v1/mean", {"rotation": {"format": "angle_2d", "angle": [0, 180],
-                                                             "unit": "deg"}}), 422, ["body", "rotation"])
-    assert body["detail"].startswith("Expected rotations whose mean is defined"), body["detail"]
+UNIQUE_MEAN = "Expected rotations with a unique mean, got "
+NOT_UNIQUE = {
+    "3d-identity-and-half-turn": (
+        {"format": "quaternion", "quaternion": [[1, 0, 0, 0], [0, 0, 0, 1]]}, None,
+        UNIQUE_MEAN + "the two largest eigenvalues of sum w q q^T (1 and 1, 0 apart, weights scaled to a largest of 1) "
+                      "equal within 3.55e-15 (MEAN_RESOLUTION * N * sum w)"),
+    "3d-axis-angle-huge-weights": (
+        {"format": "axis_angle", "axis": [[0, 0, 1], [0, 0, 1]], "angle": [0, 180], "unit": "deg"},
+        [1.7e308, 1.7e308], None),
+    "3d-euler-subnormal-weights": (
+        {"format": "euler", "angles": [[0, 0, 0], [180, 0, 0]], "sequence": "ZYX", "frame": "intrinsic",
+         "unit": "deg"}, [5e-324, 5e-324], None),
+    "3d-half-turns-about-x-and-y": ({"format": "matrix", "matrix": [np.diag([1.0, -1, -1]).tolist(),
+                                                                     np.diag([-1.0, 1, -1]).tolist()]}, [2, 2], None),
+    "2d-angle": (
+        {"format": "angle_2d", "angle": [0, 180], "unit": "deg"}, None,
+        UNIQUE_MEAN + "a weighted sum of complex numbers of length 1.22e-16 (weights scaled to a largest of 1, "
+                      "summing to 2), within 3.55e-15 of zero (MEAN_RESOLUTION * N * sum w): they cancel out"),
+    "2d-matrix-huge-weights": (planar_object(np.array([0.3, 0.3 + np.pi]), "matrix_2d"), [1.7e308, 1.7e308], None),
+    "2d-three-thirds": ({"format": "complex_2d", "complex": planar_object(
+        np.array([0, 2 * np.pi / 3, -2 * np.pi / 3]), "complex_2d")["complex"]}, [5e-324] * 3, None),
+}
+
+
+@pytest.mark.parametrize(("rotation", "weights", "detail"), NOT_UNIQUE.values(), ids=NOT_UNIQUE)
+def test_mean_that_is_not_unique_is_422(api: Api, rotation: dict[str, Any], weights: list[float] | None,
+                                        detail: str | None) -> None:
+    """Regression: the identity and a half turn about z answered an arbitrary rotation about z (200) in 3D."""
+    request: dict[str, Any] = {"rotation": rotation} if weights is None else {"rotation": rotation, "weights": weights}
+    body = assert_problem(api.post("/v1/mean", request), 422, ["body", "rotation"], message_start=UNIQUE_MEAN,
+                          type=INVALID_ROTATION)
+    assert body["errors"] == [{"loc": ["body", "rotation"], "message": body["detail"]}]
+    if detail is not None:
+        assert body["detail"] == detail
+    else:
+        assert body["detail"].endswith("(MEAN_RESOLUTION * N * sum w)" if rotation["format"] in SPECS_3D_FORMATS
+                                       else "(MEAN_RESOLUTION * N * sum w): they cancel out"), body["detail"]
+
+
+SPECS_3D_FORMATS = {spec["format"] for spec in SPECS_3D}
+#: Weights whose sum overflows, and subnormal ones: only their ratio (1) counts.
+EXTREME_WEIGHTS = [1.7e308, 5e-324, 1e-320]
+TWO_ABOUT_X = {"format": "axis_angle", "axis": [[1, 0, 0], [1, 0, 0]], "angle": [0, 90], "unit": "deg"}
+
+
+@pytest.mark.parametrize("weight", EXTREME_WEIGHTS)
+def test_mean_with_extreme_weights_is_45_deg_about_x(api: Api, weight: float) -> None:
+    """Regression: 1.7e308 weights answered 180 deg about z, and 5e-324 ones 63.4 deg about x."""
+    body = mean(api, TWO_ABOUT_X, [weight, weight])
+    assert_close(body, {"rotation": {"format": "axis_angle", "axis": [1, 0, 0], "angle": 45, "unit": "deg"},
+                        "warnings": []})
+    flat = mean(api, {"format": "angle_2d", "angle": [0, 90], "unit": "deg"}, [weight, weight])
+    assert_close(flat, {"rotation": {"format": "angle_2d", "angle": 45, "unit": "deg"}, "warnings": []})
+
+
+def unit_defect(rotation: dict[str, Any]) -> float | None:
+    """How far an output is from a unit quaternion, unit complex number or orthogonal matrix; None for the formats
+    that hold no redundant numbers."""
+    fmt = rotation["format"]
+    if fmt in ("quaternion", "complex_2d", "spinor_2d"):
+        return abs(float(np.linalg.norm(rotation[{"complex_2d": "complex", "spinor_2d": "spinor"}.get(fmt, fmt)])) - 1)
+    if fmt in ("matrix", "matrix_2d"):
+        m = np.asarray(rotation["matrix"], dtype=float)
+        return float(np.linalg.norm(m.T @ m - np.eye(len(m))))
+    return None
+
+
+@pytest.mark.parametrize("weight", [*EXTREME_WEIGHTS, 1.0])
+@pytest.mark.parametrize("spec", SPECS_3D + SPECS_2D, ids=spec_id)
+def test_each_mean_output_is_a_valid_input(api: Api, spec: dict[str, str], weight: float) -> None:
+    """Regression: in 2D subnormal weights answered the complex number (1, 1), a non-orthogonal matrix_2d that
+    the API then refused as input. Every output is unit to machine precision, and fed back it is the same."""
+    if spec["format"] in SPECS_3D_FORMATS:
+        rotations = ScipyRotation.from_rotvec([[0.3, -0.2, 0.1], [0.5, 0.4, -1.0], [-0.1, 0.2, 0.6]])
+        rotation = rotation_object(rotations, "quaternion")
+        expected = rotation_object(rotations.mean(), "quaternion", single=True)
+    else:
+        angles = np.array([0.3, 1.2, 2.0])
+        rotation = planar_object(angles, "complex_2d")
+        expected = planar_object(np.array([np.angle(np.exp(1j * angles).sum())]), "complex_2d", single=True)
+    body = mean(api, rotation, [weight] * 3, spec)
+    output = body["rotation"]
+    assert body["warnings"] == []
+    assert_states_conventions(output, spec)
+    if spec["format"] in SPECS_3D_FORMATS:
+        assert_same_rotations(output, expected, atol=1e-15)
+    else:
+        assert_same_planar(output, expected, atol=1e-14)
+    defect = unit_defect(output)  # a matrix carries the rounding of its nine products: twice the room
+    limit = (8 if output["format"] in ("matrix", "matrix_2d") else 4) * np.finfo(float).eps
+    assert defect is None or defect <= limit, defect
+    # fed back: the mean of one rotation is itself, and a conversion to the same format too
+    assert_close(mean(api, output), {"rotation": output, "warnings": []}, atol=1e-12)
+    assert_close(api.ok("/v1/convert", {"rotation": output, "to": spec}), {"rotation": output, "warnings": []},
+                 atol=1e-12)
