@@ -73,9 +73,70 @@ def hwm_kib(pid: int) -> int | None:
     return _proc_status(pid, "VmHWM")
 
 
+def descendants(pid: int) -> list[int]:
+    """The PIDs of every process below ``pid`` (its pool processes), from /proc."""
+    found: list[int] = []
+    pending = [pid]
+    while pending:
+        parent = pending.pop()
+        try:
+            tasks = os.listdir(f"/proc/{parent}/task")
+        except (FileNotFoundError, ProcessLookupError):
+            continue
+        for task in tasks:
+            try:
+                with open(f"/proc/{parent}/task/{task}/children", encoding="ascii") as children:
+                    kids = [int(child) for child in children.read().split()]
+            except (FileNotFoundError, ProcessLookupError):
+                continue
+            found += kids
+            pending += kids
+    return found
+
+
+def tree_rss_kib(pid: int) -> int:
+    """Resident memory of ``pid`` and its descendants, in KiB (0 for those gone)."""
+    return sum(rss_kib(p) or 0 for p in [pid, *descendants(pid)])
+
+
+class TreePeakSampler:
+    """The peak resident memory of a process tree (the server and its pool processes), sampled often.
+
+    Each sample adds every live process's VmHWM, its own peak so far: an upper
+    bound on the tree's resident memory at that moment, which also counts the
+    peaks of pool processes that are replaced (their VmHWM goes with them).
+    """
+
+    def __init__(self, pid: int, interval: float = 0.05) -> None:
+        self.pid = pid
+        self.interval = interval
+        self.peak_kib = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name=f"tree-{pid}", daemon=True)
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            self.sample()
+            self._stop.wait(self.interval)
+
+    def sample(self) -> int:
+        live = {p: hwm_kib(p) or 0 for p in [self.pid, *descendants(self.pid)]}
+        self.peak_kib = max(self.peak_kib, sum(live.values()))
+        return self.peak_kib
+
+    def __enter__(self) -> "TreePeakSampler":
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join(timeout=5)
+        self.sample()
+
+
 @dataclass
 class RssSampler:
-    """Sample VmRSS of one PID every ``interval`` seconds in a daemon thread, as (seconds, KiB) pairs."""
+    """Sample the VmRSS of a PID and its descendants every ``interval`` seconds in a thread, as (seconds, KiB)."""
 
     pid: int
     interval: float = 0.5
@@ -88,9 +149,9 @@ class RssSampler:
     def _run(self) -> None:
         start = time.monotonic()
         while not self._stop.is_set():
-            value = rss_kib(self.pid)
-            if value is None:
+            if rss_kib(self.pid) is None:
                 return
+            value = tree_rss_kib(self.pid)
             self.samples.append((time.monotonic() - start, value))
             self._stop.wait(self.interval)
 

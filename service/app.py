@@ -11,12 +11,18 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from contextlib import asynccontextmanager
+from collections.abc import AsyncIterator
+
 from fastapi import FastAPI
 from fastapi.middleware.cors import CORSMiddleware
 from fastapi.routing import APIRoute
 from starlette.middleware import Middleware
 
-from service.middleware import BodyGuardMiddleware, GzipIfAcceptedMiddleware, HttpMetrics, TelemetryMiddleware
+from service.gateway import GatewayMiddleware
+from service.log import drain_access_log
+from service.middleware import GzipIfAcceptedMiddleware, HttpMetrics
+from service.pool import WorkerPool
 from service.problems import add_problem_handlers, add_problem_schema
 from service.routes import docs, health, metrics, playground, v1
 from service.settings import Settings, get_settings
@@ -62,9 +68,12 @@ def _version() -> str:
         return str(tomllib.loads(pyproject.read_text(encoding="utf-8"))["project"]["version"])
 
 
-def _middleware(settings: Settings, app_metrics: HttpMetrics) -> list[Middleware]:
-    """The user middleware, outermost first."""
-    stack = [Middleware(TelemetryMiddleware, metrics=app_metrics)]
+def _middleware(settings: Settings, app_metrics: HttpMetrics, pool: WorkerPool) -> list[Middleware]:
+    """The user middleware, outermost first.
+
+    CORS, when configured, wraps the gateway, so that the v1 replies the gateway sends carry its headers.
+    """
+    stack = []
     if settings.cors_origins:
         stack.append(
             Middleware(
@@ -76,8 +85,8 @@ def _middleware(settings: Settings, app_metrics: HttpMetrics) -> list[Middleware
                 max_age=600,
             )
         )
+    stack.append(Middleware(GatewayMiddleware, settings=settings, metrics=app_metrics, pool=pool))
     stack.append(Middleware(GzipIfAcceptedMiddleware, minimum_size=GZIP_MINIMUM_BYTES, compresslevel=GZIP_LEVEL))
-    stack.append(Middleware(BodyGuardMiddleware, max_body_bytes=settings.max_body_bytes))
     return stack
 
 
@@ -106,6 +115,18 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     explicit = settings is not None
     settings = settings if settings is not None else get_settings()
     app_metrics = HttpMetrics()
+    pool = WorkerPool(settings)
+
+    @asynccontextmanager
+    async def lifespan(_: FastAPI) -> AsyncIterator[None]:
+        # Start the pool processes with the server, so the first big request does not wait for them.
+        await pool.start()
+        try:
+            yield
+        finally:
+            pool.close()
+            drain_access_log()
+
     app = FastAPI(
         title="Rotation Service",
         version=_version(),
@@ -114,13 +135,17 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         docs_url=None,
         redoc_url=None,
         generate_unique_id_function=operation_id,
-        middleware=_middleware(settings, app_metrics),
+        middleware=_middleware(settings, app_metrics, pool),
+        lifespan=lifespan,
+        # A redirect to the slash-terminated path would take its host from the Host header.
+        redirect_slashes=False,
         # Metrics go to Prometheus; FastAPI's native OpenTelemetry checks the global
         # providers on every request otherwise.
         telemetry={"tracing": False, "metrics": False, "logs": False},
     )
     app.state.settings = settings
     app.state.metrics = app_metrics
+    app.state.pool = pool
     if explicit:
         app.dependency_overrides[get_settings] = lambda: settings
 

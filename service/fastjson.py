@@ -50,6 +50,46 @@ def dumps(value: Any) -> bytes:
     return orjson.dumps(value, default=_default, option=_DUMPS_OPTIONS)
 
 
+#: Rows of a big array serialized at once: orjson's output buffer peaks at about 3.5 times the output.
+CHUNK_ROWS = 32768
+
+
+def dumps_chunks(value: Any) -> list[bytes]:
+    """Serialize to JSON as a list of pieces whose concatenation is ``dumps(value)``.
+
+    Arrays longer than ``CHUNK_ROWS`` are written a block of rows at a time,
+    so the peak memory stays near the output's size (a million random
+    rotation matrices: 173 MiB of JSON, 602 MiB peak in one ``dumps``).
+    """
+    pieces: list[bytes] = []
+
+    def write(item: Any) -> None:
+        if isinstance(item, dict):
+            pieces.append(b"{")
+            for i, (key, member) in enumerate(item.items()):
+                pieces.append((b"," if i else b"") + orjson.dumps(str(key)) + b":")
+                write(member)
+            pieces.append(b"}")
+        elif isinstance(item, list) and any(isinstance(member, (dict, list, np.ndarray)) for member in item):
+            pieces.append(b"[")
+            for i, member in enumerate(item):
+                if i:
+                    pieces.append(b",")
+                write(member)
+            pieces.append(b"]")
+        elif isinstance(item, np.ndarray) and item.ndim and len(item) > CHUNK_ROWS:
+            pieces.append(b"[")
+            for start in range(0, len(item), CHUNK_ROWS):
+                block = dumps(np.ascontiguousarray(item[start:start + CHUNK_ROWS]))
+                pieces.append((b"," if start else b"") + block[1:-1])
+            pieces.append(b"]")
+        else:
+            pieces.append(dumps(item))
+
+    write(value)
+    return pieces
+
+
 class OrjsonResponse(Response):
     """A JSON response rendered by orjson, accepting numpy arrays in ``content``."""
 

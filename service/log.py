@@ -10,8 +10,12 @@ tests and other hosts keep their own logging.
 
 from __future__ import annotations
 
+import atexit
 import logging
+import queue
+import sys
 import time
+from logging.handlers import QueueHandler, QueueListener
 from typing import Any
 
 import orjson
@@ -42,6 +46,48 @@ class JsonLineFormatter(logging.Formatter):
         return orjson.dumps(entry, default=str).decode()
 
 
+class JsonLineHandler(logging.StreamHandler):
+    """JSON lines to stderr. Python's warnings (numpy's RuntimeWarnings, say) are captured into the
+    ``py.warnings`` logger, so that they too come out as JSON lines rather than stray text."""
+
+    def __init__(self) -> None:
+        super().__init__(sys.stderr)
+        self.setFormatter(JsonLineFormatter())
+        logging.captureWarnings(True)
+
+
+class QueuedLineHandler(QueueHandler):
+    """Hand each record to a thread that formats it as a JSON line and writes it to stderr.
+
+    For the access log: the request path then only enqueues a record, and
+    formatting and the write happen off the event loop. ``drain()`` writes
+    what is queued; the app calls it when it shuts down, because uvicorn ends
+    the process by re-raising the signal, which skips ``atexit``.
+    """
+
+    def __init__(self) -> None:
+        super().__init__(queue.SimpleQueue())
+        self.listener = QueueListener(self.queue, JsonLineHandler())
+        self.listener.start()
+        atexit.register(self.drain)
+
+    def prepare(self, record: logging.LogRecord) -> logging.LogRecord:
+        return record  # formatted in the listener's thread, not here
+
+    def drain(self) -> None:
+        """Write every queued record, then carry on listening."""
+        if self.listener._thread is not None:  # noqa: SLF001 - QueueListener has no public "running"
+            self.listener.stop()
+            self.listener.start()
+
+
+def drain_access_log() -> None:
+    """Write the access-log lines still queued (at shutdown)."""
+    for handler in logging.getLogger(ACCESS_LOGGER_NAME).handlers:
+        if isinstance(handler, QueuedLineHandler):
+            handler.drain()
+
+
 def level_number(level: str) -> int:
     """Return the numeric level for a ``LOG_LEVEL`` name such as ``"info"``."""
     try:
@@ -51,16 +97,20 @@ def level_number(level: str) -> int:
 
 
 def logging_config(level: str) -> dict[str, Any]:
-    """Return a ``logging.config.dictConfig`` dict that writes JSON lines to stderr at ``level``."""
+    """Return a ``logging.config.dictConfig`` dict that writes JSON lines to stderr at ``level``.
+
+    The access log goes through a queue to a thread of its own (``QueuedLineHandler``).
+    """
     number = level_number(level)
-    handler = {"class": "logging.StreamHandler", "formatter": "json", "stream": "ext://sys.stderr"}
     return {
         "version": 1,
         "disable_existing_loggers": False,
-        "formatters": {"json": {"()": f"{__name__}.JsonLineFormatter"}},
-        "handlers": {"stderr": handler},
+        "handlers": {"stderr": {"()": f"{__name__}.JsonLineHandler"},
+                     "access": {"()": f"{__name__}.QueuedLineHandler"}},
         "loggers": {
             LOGGER_NAME: {"handlers": ["stderr"], "level": number, "propagate": False},
+            ACCESS_LOGGER_NAME: {"handlers": ["access"], "level": number, "propagate": False},
+            "py.warnings": {"handlers": ["stderr"], "level": logging.WARNING, "propagate": False},
             "uvicorn": {"handlers": ["stderr"], "level": number, "propagate": False},
             "uvicorn.error": {"level": number},
             # The service writes its own access log, with the request id.

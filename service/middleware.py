@@ -1,24 +1,15 @@
-"""Pure ASGI middleware: request ids, access logs, metrics, and request-body guards.
+"""The pieces of the request path: body header checks and guards, metrics, and gzip for the docs.
 
-These run on every request, so each is a plain ASGI callable (no
-``BaseHTTPMiddleware``, whose task group and streaming wrapper cost more than
-the work itself) and touches the headers only once.
-
-``TelemetryMiddleware`` is the outermost user middleware, so that its log
-line and metrics also cover 413, 415, 404 and unhandled errors.
-``BodyGuardMiddleware`` is innermost: it checks the headers up front but
-raises its 413, 415 or 408 only when the app reads the body. By then the
-router has matched, so an unknown path still answers 404, a wrong method 405,
-and the metrics carry the route template.
+``service.gateway`` puts them together in the one middleware that every
+request passes. Each piece is plain ASGI (no ``BaseHTTPMiddleware``, whose
+task group and streaming wrapper cost more than the work itself).
 """
 
 from __future__ import annotations
 
 import asyncio
 import logging
-import re
-from random import getrandbits
-from time import perf_counter
+from dataclasses import dataclass
 from typing import Any
 
 from prometheus_client import CollectorRegistry, Counter, Histogram
@@ -27,11 +18,6 @@ from starlette.exceptions import HTTPException
 from starlette.middleware.gzip import GZipMiddleware
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-from service.log import ACCESS_LOGGER_NAME
-
-_BODY_METHODS = frozenset({"POST", "PUT", "PATCH"})
-_KNOWN_METHODS = frozenset({"GET", "HEAD", "POST", "PUT", "PATCH", "DELETE", "OPTIONS"})
-_REQUEST_ID = re.compile(rb"[!-~]{1,128}")  # visible ASCII: safe to echo and to log
 UNMATCHED_ROUTE = "<unmatched>"
 
 # Seconds; from a bare health check (~0.2 ms) to a million-rotation batch.
@@ -61,65 +47,89 @@ BODY_MIN_BYTES_PER_SECOND = 64 * 1024
 _CLOSE = {"Connection": "close"}
 
 
-class BodyGuardMiddleware:
-    """Reject request bodies that are too large (413), not JSON (415) or too slow (408).
+@dataclass(frozen=True)
+class BodyHeaders:
+    """What a request's headers say of its body."""
 
-    A Content-Length over the limit fails on the first read, before any byte
-    is received. A chunked body is counted as it arrives and fails as soon
-    as it passes the limit, so the app never holds more than the limit. A body
-    without a Content-Type is read as JSON: the header is added, because
-    FastAPI's strict content-type check would otherwise leave it unparsed.
+    content_length: int | None
+    content_type: bytes | None
+    chunked: bool
+    #: The body's refusal, known from the headers alone (413, 415, 400), before any byte is read.
+    rejection: HTTPException | None
 
-    A body that trickles in (the slow "slowloris" upload) fails with 408 once
-    it falls behind ``grace_seconds`` plus one second per
-    ``min_bytes_per_second`` received, counted from the app's first read.
+    @property
+    def has_body(self) -> bool:
+        return self.chunked or bool(self.content_length)
+
+
+def read_body_headers(headers: list[tuple[bytes, bytes]], max_body_bytes: int) -> BodyHeaders:
+    """Check the body's headers: one JSON Content-Type, no Content-Encoding, a length within the limit.
+
+    A second Content-Type is refused rather than guessed at, because the
+    guard and the framework must read the same one.
+    """
+    content_length: int | None = None
+    content_types: list[bytes] = []
+    encoding: bytes | None = None
+    chunked = False
+    bad_length: bytes | None = None
+    for name, value in headers:
+        if name == b"content-length":
+            if value.isdigit() and content_length in (None, int(value)):
+                content_length = int(value)
+            else:
+                bad_length = value
+        elif name == b"content-type":
+            content_types.append(value)
+        elif name == b"content-encoding":
+            encoding = value
+        elif name == b"transfer-encoding":
+            chunked = True
+    content_type = content_types[0] if content_types else None
+    has_body = chunked or bool(content_length)
+    rejection: HTTPException | None = None
+    if bad_length is not None:
+        shown = bad_length.decode("latin-1")
+        rejection = HTTPException(400, f"Expected one Content-Length of digits, got {shown!r}", headers=_CLOSE)
+    elif len(content_types) > 1:
+        shown = ", ".join(repr(t.decode("latin-1")) for t in content_types)
+        rejection = HTTPException(415, f"Expected one Content-Type header, got {len(content_types)}: {shown}",
+                                  headers=_CLOSE)
+    elif encoding is not None and encoding.strip().lower() != b"identity":
+        shown = encoding.decode("latin-1")
+        rejection = HTTPException(415, f"Expected an uncompressed request body (Content-Encoding: identity), got "
+                                       f"Content-Encoding {shown!r}", headers=_CLOSE)
+    elif has_body and content_type is not None and not is_json_media_type(content_type):
+        shown = content_type.decode("latin-1")
+        rejection = HTTPException(
+            415, f"Expected a JSON request body, got Content-Type {shown!r}. Send Content-Type: application/json",
+            headers=_CLOSE)
+    elif content_length is not None and content_length > max_body_bytes:
+        rejection = HTTPException(
+            413, f"Expected a request body of at most {max_body_bytes} bytes, got Content-Length {content_length}",
+            headers=_CLOSE)
+    return BodyHeaders(content_length, content_type, chunked, rejection)
+
+
+class BodyGuard:
+    """Limits on a request body: its size (413) and its pace (408, the slow "slowloris" upload).
+
+    ``receive(raw)`` wraps an ASGI receive. A chunked body is counted as it
+    arrives and fails as soon as it passes the limit, so no one holds more
+    than the limit. A body that trickles in fails with 408 once it falls
+    behind ``grace_seconds`` plus one second per ``min_bytes_per_second``
+    received, counted from the first read.
     """
 
-    def __init__(
-        self,
-        app: ASGIApp,
-        max_body_bytes: int,
-        grace_seconds: float = BODY_GRACE_SECONDS,
-        min_bytes_per_second: float = BODY_MIN_BYTES_PER_SECOND,
-    ) -> None:
-        self.app = app
+    def __init__(self, max_body_bytes: int, grace_seconds: float = BODY_GRACE_SECONDS,
+                 min_bytes_per_second: float = BODY_MIN_BYTES_PER_SECOND) -> None:
         self.max_body_bytes = max_body_bytes
         self.grace_seconds = grace_seconds
         self.min_bytes_per_second = min_bytes_per_second
 
-    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        if scope["type"] != "http" or scope["method"] not in _BODY_METHODS:
-            await self.app(scope, receive, send)
-            return
-
-        content_length: int | None = None
-        content_type: bytes | None = None
-        chunked = False
-        for name, value in scope["headers"]:
-            if name == b"content-length":
-                content_length = int(value) if value.isdigit() else None
-            elif name == b"content-type":
-                content_type = value
-            elif name == b"transfer-encoding":
-                chunked = True
-        if content_type is None:
-            scope["headers"] = [*scope["headers"], (b"content-type", b"application/json")]
-
+    def receive(self, receive: Receive, rejection: HTTPException | None = None) -> Receive:
+        """``receive`` with the limits; ``rejection`` (from the headers) is raised on the first read."""
         limit = self.max_body_bytes
-        rejection: HTTPException | None = None
-        has_body = chunked or bool(content_length)
-        if has_body and content_type is not None and not is_json_media_type(content_type):
-            shown = content_type.decode("latin-1")
-            rejection = HTTPException(
-                415, f"Expected a JSON request body, got Content-Type {shown!r}. Send Content-Type: application/json"
-            )
-        elif content_length is not None and content_length > limit:
-            rejection = HTTPException(
-                413,
-                f"Expected a request body of at most {limit} bytes, got Content-Length {content_length}",
-                headers=_CLOSE,
-            )
-
         received = 0
         body_complete = False
         started: float | None = None
@@ -157,7 +167,23 @@ class BodyGuardMiddleware:
                 body_complete = not message.get("more_body", False)
             return message
 
-        await self.app(scope, guarded_receive, send)
+        return guarded_receive
+
+    async def read(self, receive: Receive, expected: int | None) -> bytes:
+        """The whole body through the limits; raises HTTPException (413, 408) or ``ClientDisconnected``."""
+        guarded = self.receive(receive)
+        parts: list[bytes] = []
+        while True:
+            message = await guarded()
+            if message["type"] == "http.disconnect":
+                raise ClientDisconnected
+            parts.append(message.get("body", b""))
+            if not message.get("more_body", False):
+                return parts[0] if len(parts) == 1 else b"".join(parts)
+
+
+class ClientDisconnected(Exception):
+    """The client went away before its request body arrived."""
 
 
 class GzipIfAcceptedMiddleware:
@@ -243,69 +269,3 @@ def route_template(scope: Scope, outer_root_path: str) -> str:
         # A mount, such as the docs assets: its prefix is all that was matched.
         return root_path[len(outer_root_path) :] + "/{path}"
     return UNMATCHED_ROUTE
-
-
-class TelemetryMiddleware:
-    """Request id, one JSON access-log line, and metrics for every HTTP request.
-
-    The request id is the client's ``X-Request-ID`` when it is 1 to 128
-    visible ASCII characters, else 128 fresh random bits as 32 hex digits,
-    from Python's generator (reseeded in every process, and after a fork):
-    no system call per request, and unlike a counter it does not reveal how
-    many requests a worker has served. It is echoed in the
-    response header, stored as ``request.state.request_id`` and put in
-    problem bodies and the access log.
-    """
-
-    def __init__(self, app: ASGIApp, metrics: HttpMetrics, logger: logging.Logger | None = None) -> None:
-        self.app = app
-        self.metrics = metrics
-        self.logger = logger if logger is not None else logging.getLogger(ACCESS_LOGGER_NAME)
-
-    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        if scope["type"] != "http":
-            await self.app(scope, receive, send)
-            return
-
-        start = perf_counter()
-        request_id: str | None = None
-        for name, value in scope["headers"]:
-            if name == b"x-request-id":
-                if _REQUEST_ID.fullmatch(value):
-                    request_id = value.decode("ascii")
-                break
-        if request_id is None:
-            request_id = f"{getrandbits(128):032x}"
-        scope.setdefault("state", {})["request_id"] = request_id
-        header = (b"x-request-id", request_id.encode("ascii"))
-        outer_root_path = scope.get("root_path", "")
-        status = 500
-
-        async def send_with_request_id(message: Message) -> None:
-            nonlocal status
-            if message["type"] == "http.response.start":
-                status = message["status"]
-                message["headers"] = [*message.get("headers", ()), header]
-            await send(message)
-
-        try:
-            await self.app(scope, receive, send_with_request_id)
-        finally:
-            seconds = perf_counter() - start
-            method = scope["method"] if scope["method"] in _KNOWN_METHODS else "OTHER"
-            route = route_template(scope, outer_root_path)
-            self.metrics.observe(method, route, status, seconds)
-            if self.logger.isEnabledFor(logging.INFO):
-                self._log(scope, route, status, seconds, request_id)
-
-    def _log(self, scope: Scope, route: str, status: int, seconds: float, request_id: str) -> None:
-        fields = {
-            "method": scope["method"],
-            "path": scope["path"],
-            "route": route,
-            "status": status,
-            "duration_ms": round(seconds * 1000.0, 3),
-            "request_id": request_id,
-        }
-        self.logger.info("%s %s %d", scope["method"], scope["path"], status, extra={"fields": fields})
-

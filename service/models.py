@@ -9,6 +9,10 @@ object without its values.
 
 Validation here is of shape, type and finiteness (strict numbers: no strings
 or booleans, no NaN or infinity); the core checks the mathematics.
+
+Validation fails fast, so that a bad body costs no more than a good one of
+its size: every list stops at its first bad item (``FAIL_FAST``), and an object
+with more than ``MAX_UNKNOWN_FIELDS`` unknown keys gets one error for them all.
 """
 
 from __future__ import annotations
@@ -16,7 +20,10 @@ from __future__ import annotations
 from typing import Annotated, Any, ClassVar, Literal, Union
 
 from annotated_types import Len
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, Tag, model_validator
+import numpy as np
+from pydantic import (BaseModel, BeforeValidator, ConfigDict, Discriminator, FailFast, Field, Tag, ValidationInfo,
+                      ValidatorFunctionWrapHandler, WrapValidator, model_validator)
+from pydantic_core import PydanticCustomError
 
 from core import FORMATS, SEQUENCES
 
@@ -33,7 +40,19 @@ Frame = Annotated[
 ]
 
 
+class _FailFast(FailFast):
+    """pydantic's ``FailFast``, hashable so that it may stand inside a ``Union``."""
+
+    __hash__ = object.__hash__
+
+
+#: Stop a list's validation at its first bad item.
+FAIL_FAST = _FailFast()
+
+
 def _depth(value: Any) -> int:
+    if isinstance(value, np.ndarray):
+        return value.ndim
     depth = 0
     while isinstance(value, list) and value:
         depth += 1
@@ -41,18 +60,50 @@ def _depth(value: Any) -> int:
     return depth + (1 if isinstance(value, list) else 0)
 
 
-def one_or_batch(single: Any, rank: int, description: str) -> Any:
-    """A value of one rotation (nesting ``rank``) or a non-empty batch of them.
+#: Validation context key: validate long numeric batches with numpy (``service.pipeline`` sets it).
+FAST_ARRAYS = "fast_arrays"
+#: Batches at least this long are worth numpy's conversion.
+FAST_ARRAY_MIN = 64
+
+
+def numpy_batch(item_shape: tuple[int, ...]) -> WrapValidator:
+    """Validate a long batch of numbers with numpy, in one C pass, when the context allows it.
+
+    The batch becomes a float64 array of shape ``(N, *item_shape)`` when numpy
+    reads it as ints or floats of that shape. Anything else (strings, nulls,
+    ragged rows, wrong lengths) goes to pydantic's strict validation for a
+    precise error. numpy would read ``true`` as 1, so the caller allows this
+    only for a body in which no boolean stands in a list (``FAST_ARRAYS``).
+    Non-finite numbers cannot arrive: JSON has none, and orjson refuses 1e400.
+    """
+
+    def validate(value: Any, handler: ValidatorFunctionWrapHandler, info: ValidationInfo) -> Any:
+        if isinstance(value, list) and len(value) >= FAST_ARRAY_MIN and info.context and info.context.get(FAST_ARRAYS):
+            try:
+                array = np.array(value)
+            except (ValueError, TypeError, OverflowError):  # ragged, or not numbers
+                return handler(value)
+            if array.dtype.kind in "iuf" and array.shape[1:] == item_shape:
+                return array.astype(np.float64, copy=False)
+        return handler(value)
+
+    return WrapValidator(validate)
+
+
+def one_or_batch(single: Any, rank: int, description: str, item_shape: tuple[int, ...] = ()) -> Any:
+    """A value of one rotation (nesting ``rank``, numpy shape ``item_shape``) or a non-empty batch of them.
 
     The branch is chosen by nesting depth, so an error names one shape only.
     """
-    batch = Annotated[list[single], Len(1, None)]
+    batch = Annotated[list[single], Len(1, None), FAIL_FAST, numpy_batch(item_shape)]
     return Annotated[
         Union[Annotated[single, Tag("single")], Annotated[batch, Tag("batch")]],
         Discriminator(lambda v: "batch" if _depth(v) > rank else "single"),
         Field(description=description),
     ]
 
+
+# Fixed-length lists need no FAIL_FAST: pydantic checks their length before their items.
 
 def vector(n: int) -> Any:
     return Annotated[list[Finite], Len(n, n)]
@@ -71,25 +122,53 @@ def _vectors_tag(value: Any) -> str:
     return "2d_batch" if len(value[0]) == 2 else "3d_batch"
 
 
+def vector_count(value: list[Any]) -> int:
+    """How many vectors a ``Vectors`` value holds: 1 for a bare vector."""
+    return len(value) if _depth(value) > 1 else 1
+
+
+def vector_dimension(value: Any) -> int:
+    """2 or 3 (or what was sent) for a ``Vectors`` value, one vector or a batch."""
+    return len(value[0]) if _depth(value) > 1 else len(value)
+
+
 AngleValue = one_or_batch(Finite, 0, "One angle, or a list of angles (a batch).")
-Complex = one_or_batch(vector(2), 1, "[re, im], or a list of them.")
-Quaternion4 = one_or_batch(vector(4), 1, "Four components in `order`, or a list of them.")
-Vector3 = one_or_batch(vector(3), 1, "[x, y, z], or a list of them.")
-Matrix2 = one_or_batch(square(2), 2, "A 2x2 matrix as a list of rows, or a list of them.")
-Matrix3 = one_or_batch(square(3), 2, "A 3x3 matrix as a list of rows, or a list of them.")
+Complex = one_or_batch(vector(2), 1, "[re, im], or a list of them.", (2,))
+Quaternion4 = one_or_batch(vector(4), 1, "Four components in `order`, or a list of them.", (4,))
+Vector3 = one_or_batch(vector(3), 1, "[x, y, z], or a list of them.", (3,))
+Matrix2 = one_or_batch(square(2), 2, "A 2x2 matrix as a list of rows, or a list of them.", (2, 2))
+Matrix3 = one_or_batch(square(3), 2, "A 3x3 matrix as a list of rows, or a list of them.", (3, 3))
 Vectors = Annotated[
     Union[
         Annotated[vector(2), Tag("2d")], Annotated[vector(3), Tag("3d")],
-        Annotated[Annotated[list[vector(2)], Len(1, None)], Tag("2d_batch")],
-        Annotated[Annotated[list[vector(3)], Len(1, None)], Tag("3d_batch")],
+        Annotated[Annotated[list[vector(2)], Len(1, None), FAIL_FAST, numpy_batch((2,))], Tag("2d_batch")],
+        Annotated[Annotated[list[vector(3)], Len(1, None), FAIL_FAST, numpy_batch((3,))], Tag("3d_batch")],
     ],
     Discriminator(_vectors_tag),
     Field(description="[x, y] or [x, y, z], or a list of them (a batch)."),
 ]
 
 
+#: Unknown keys of one object reported one by one; beyond this, one error names the first few.
+MAX_UNKNOWN_FIELDS = 20
+
+
 class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _few_unknown_fields(cls, data: Any) -> Any:
+        """One error for many unknown keys: ``extra="forbid"`` would build one per key (seconds for 300,000)."""
+        if isinstance(data, dict) and len(data) > len(cls.model_fields) + MAX_UNKNOWN_FIELDS:
+            unknown = [key for key in data if key not in cls.model_fields]
+            if len(unknown) > MAX_UNKNOWN_FIELDS:
+                shown = ", ".join(repr(key)[:40] for key in unknown[:5])
+                raise PydanticCustomError(
+                    "extra_forbidden",
+                    "Expected only the fields {fields}, got {count} unknown fields ({shown}, ...)",
+                    {"fields": ", ".join(cls.model_fields), "count": len(unknown), "shown": shown})
+        return data
 
 
 # Targets: a format and its conventions, without values. Each rotation model
@@ -242,7 +321,7 @@ class Euler(EulerTarget, _Rotation):
     (proper Euler). At gimbal lock angles[2] is set to 0 and a `gimbal_lock` warning says so.
     """
 
-    angles: one_or_batch(vector(3), 1, "[a0, a1, a2], or a list of them: angles[i] is about sequence[i].")
+    angles: one_or_batch(vector(3), 1, "[a0, a1, a2], or a list of them: angles[i] is about sequence[i].", (3,))
     model_config = ConfigDict(json_schema_extra={"examples": [
         {"format": "euler", "angles": [90, 0, 0], "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"}]})
 
@@ -297,7 +376,7 @@ class ConvertRequest(_Model):
 
 
 class ComposeRequest(_Model):
-    rotations: Annotated[list[Rotation], Len(1, None)] = Field(
+    rotations: Annotated[list[Rotation], Len(1, None), FAIL_FAST] = Field(
         description="Applied in list order: rotations[0] first. Each holds one rotation or a batch of one common N; "
                     "single ones broadcast. All of one dimension.")
     to: Target | None = Field(None, description="Defaults to the first rotation's format and conventions.")
@@ -347,7 +426,7 @@ class FromVectorsRequest(_Model):
 
 class MeanRequest(_Model):
     rotation: Rotation = Field(description="The rotations to average, usually a batch.")
-    weights: Annotated[list[Finite], Len(1, None)] | None = Field(
+    weights: Annotated[list[Finite], Len(1, None), FAIL_FAST, numpy_batch(())] | None = Field(
         None, description="One non-negative weight per rotation; equal weights by default.")
     to: Target | None = Field(None, description="Defaults to the rotation's format and conventions.")
     model_config = ConfigDict(json_schema_extra={"examples": [{
@@ -414,7 +493,7 @@ class Keyframe(_Model):
 
 
 class InterpolateRequest(_Model):
-    keyframes: Annotated[list[Keyframe], Len(2, None)] | None = Field(
+    keyframes: Annotated[list[Keyframe], Len(2, None), FAIL_FAST] | None = Field(
         None, description="At least two keyframes with strictly increasing times. Or give `start` and `end`.")
     start: Rotation | None = Field(None, description="With `end`, instead of keyframes: times 0 and 1.")
     end: Rotation | None = None
@@ -427,7 +506,7 @@ class InterpolateRequest(_Model):
                     "(scipy's RotationSpline in 3D). bezier: De Casteljau with slerp, keyframes as control points.")
     samples: Annotated[int, Field(strict=True, ge=2)] | None = Field(
         None, description="Number of evenly spaced times over [first, last] time, endpoints included.")
-    times: Annotated[list[Finite], Len(1, None)] | None = Field(
+    times: Annotated[list[Finite], Len(1, None), FAIL_FAST, numpy_batch(())] | None = Field(
         None, description="Explicit sample times, each within [first, last] keyframe time.")
     path: Literal["shortest", "direct"] = Field(
         "shortest", description="shortest: flip each quaternion (or spinor) into the hemisphere of the one before. "

@@ -20,7 +20,10 @@ occurrence, reading "Expected <what>, got <actual>".
 ``urn:rotation-service:problem:validation-error``           422     body, path or query fails the schema
 ``urn:rotation-service:problem:invalid-rotation``           422     values are no valid rotation (the core's
                                                                     ``RotationError`` family)
-``urn:rotation-service:problem:batch-too-large``            413     a batch dimension over ``MAX_BATCH``
+``urn:rotation-service:problem:batch-too-large``            413     a batch dimension over ``MAX_BATCH``, or
+                                                                    work beyond the worker's memory ceiling
+``urn:rotation-service:problem:busy``                       503     the worker's pool is full; retry after
+                                                                    ``Retry-After`` seconds
 ``urn:rotation-service:problem:internal-error``             500     a bug; the traceback is logged, not sent
 ``about:blank``                                             other   any other HTTP error; title is the
                                                                     status phrase
@@ -55,6 +58,7 @@ UNSUPPORTED_MEDIA_TYPE = _URN + "unsupported-media-type"
 VALIDATION_ERROR = _URN + "validation-error"
 INVALID_ROTATION = _URN + "invalid-rotation"
 BATCH_TOO_LARGE = _URN + "batch-too-large"
+BUSY = _URN + "busy"
 INTERNAL_ERROR = _URN + "internal-error"
 
 # Status -> (type, title) for errors raised without a type of their own.
@@ -66,7 +70,11 @@ _BY_STATUS: dict[int, tuple[str, str]] = {
     415: (UNSUPPORTED_MEDIA_TYPE, "Unsupported Media Type"),
     422: (VALIDATION_ERROR, "Invalid request"),
     500: (INTERNAL_ERROR, "Internal Server Error"),
+    503: (BUSY, "Server busy"),
 }
+
+#: Offending inputs listed in a validation problem; the detail counts the rest.
+MAX_ERRORS = 20
 
 # Pydantic error types whose ``input`` is not the offending value itself.
 _NO_INPUT_SUFFIX = frozenset({"missing", "extra_forbidden", "json_invalid", "missing_argument"})
@@ -78,6 +86,11 @@ def _status_phrase(status: int) -> str:
         return HTTPStatus(status).phrase
     except ValueError:
         return "Error"
+
+
+def status_title(status: int) -> str:
+    """The fixed title of the problems of ``status`` raised without a type of their own."""
+    return _BY_STATUS.get(status, ("", _status_phrase(status)))[1]
 
 
 class ProblemError(Exception):
@@ -187,6 +200,31 @@ class ProblemResponse(Response):
         return orjson.dumps(content)
 
 
+def problem_body(
+    instance: str,
+    request_id: str | None,
+    status: int,
+    title: str,
+    detail: str,
+    *,
+    type: str | None = None,  # noqa: A002
+    errors: Sequence[Mapping[str, Any]] | None = None,
+) -> dict[str, Any]:
+    """The problem details object, for ``instance`` (the request path)."""
+    body: dict[str, Any] = {
+        "type": type if type is not None else _BY_STATUS.get(status, ("about:blank",))[0],
+        "title": title,
+        "status": status,
+        "detail": detail,
+        "instance": instance,
+    }
+    if request_id is not None:
+        body["request_id"] = request_id
+    if errors:
+        body["errors"] = [{"loc": list(e["loc"]), "message": e["message"]} for e in errors]
+    return body
+
+
 def problem_response(
     scope: Mapping[str, Any],
     status: int,
@@ -198,18 +236,8 @@ def problem_response(
     headers: Mapping[str, str] | None = None,
 ) -> ProblemResponse:
     """Build the problem+json response for the request described by ``scope``."""
-    body: dict[str, Any] = {
-        "type": type if type is not None else _BY_STATUS.get(status, ("about:blank",))[0],
-        "title": title,
-        "status": status,
-        "detail": detail,
-        "instance": scope.get("path", ""),
-    }
-    request_id = scope.get("state", {}).get("request_id")
-    if request_id is not None:
-        body["request_id"] = request_id
-    if errors:
-        body["errors"] = [{"loc": list(e["loc"]), "message": e["message"]} for e in errors]
+    body = problem_body(scope.get("path", ""), scope.get("state", {}).get("request_id"), status, title, detail,
+                        type=type, errors=errors)
     return ProblemResponse(body, status_code=status, headers=headers)
 
 
@@ -245,10 +273,8 @@ def _error_message(error: Mapping[str, Any]) -> str:
     return f"{message}, got {shown}" if shown is not None else message
 
 
-def _malformed_json_message(error: Mapping[str, Any], body: Any) -> str:
-    reason = (error.get("ctx") or {}).get("error", "a decode error")
-    loc = error.get("loc", ())
-    position = loc[-1] if loc and isinstance(loc[-1], int) else None
+def malformed_json_message(position: int | None, reason: str, body: Any) -> str:
+    """"Expected valid JSON, got a syntax error at position ..." with a hint for NaN, Infinity and 1e400."""
     where = f" at position {position}" if position is not None else ""
     message = f"Expected valid JSON, got a syntax error{where} ({reason})"
     if isinstance(body, (str, bytes)) and position is not None:
@@ -269,14 +295,33 @@ async def _handle_problem_error(request: Request, exc: Exception) -> Response:
 _TAG_ERRORS = frozenset({"union_tag_invalid", "union_tag_not_found"})
 
 
+def validation_problem(raw: Sequence[Mapping[str, Any]], total: int | None = None,
+                       prefix: Sequence[str | int] = ()) -> tuple[str, list[dict[str, Any]]]:
+    """The detail and the located errors (at most ``MAX_ERRORS``) of a validation failure.
+
+    ``raw`` are pydantic's error dicts, ``total`` how many there were in all
+    (``len(raw)`` by default), ``prefix`` the location they are relative to.
+    """
+    total = len(raw) if total is None else total
+    if not raw:
+        raw, total = [{"type": "value_error", "loc": (), "msg": "Invalid request"}], 1
+    errors = [{"loc": [*prefix, *public_loc(e.get("loc", ()))] + (["format"] if e.get("type") in _TAG_ERRORS else []),
+               "message": _error_message(e)} for e in raw[:MAX_ERRORS]]
+    first = errors[0]
+    detail = f"Invalid {_format_loc(first['loc']) or 'request'}: {first['message']}"
+    if total > 1:
+        detail += f" (and {total - 1} more {'error' if total == 2 else 'errors'}"
+        detail += f"; the first {len(errors)} are listed)" if total > len(errors) else ")"
+    return detail, errors
+
+
 async def _handle_validation_error(request: Request, exc: Exception) -> Response:
     assert isinstance(exc, RequestValidationError)
     raw = list(exc.errors())
-    if not raw:
-        raw = [{"type": "value_error", "loc": ["body"], "msg": "Invalid request"}]
-    if raw[0].get("type") == "json_invalid":
-        message = _malformed_json_message(raw[0], exc.body)
+    if raw and raw[0].get("type") == "json_invalid":
         loc = list(raw[0].get("loc", ("body",)))
+        position = loc[-1] if loc and isinstance(loc[-1], int) else None
+        message = malformed_json_message(position, (raw[0].get("ctx") or {}).get("error", "a decode error"), exc.body)
         return problem_response(
             request.scope,
             400,
@@ -285,12 +330,7 @@ async def _handle_validation_error(request: Request, exc: Exception) -> Response
             type=MALFORMED_JSON,
             errors=[{"loc": loc, "message": message}],
         )
-    errors = [{"loc": public_loc(e.get("loc", ())) + (["format"] if e.get("type") in _TAG_ERRORS else []),
-               "message": _error_message(e)} for e in raw]
-    first = errors[0]
-    detail = f"Invalid {_format_loc(first['loc']) or 'request'}: {first['message']}"
-    if len(errors) > 1:
-        detail += f" (and {len(errors) - 1} more {'error' if len(errors) == 2 else 'errors'})"
+    detail, errors = validation_problem(raw)
     return problem_response(request.scope, 422, "Invalid request", detail, type=VALIDATION_ERROR, errors=errors)
 
 

@@ -6,21 +6,20 @@ Routes call these so they stay thin. Nothing here does rotation math.
 from __future__ import annotations
 
 from contextlib import contextmanager
-from typing import Any, Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
 
 import core
 from service.models import Warning as ApiWarning
-from service.problems import ProblemError
+from service.problems import INVALID_ROTATION, ProblemError
 from service.settings import Settings
 
 #: Warnings listed one by one per code; beyond this a single `more_warnings` entry counts the rest.
 MAX_WARNINGS_PER_CODE = 20
 
 Loc = Sequence[str | int]
-
-INVALID_ROTATION = "urn:rotation-service:problem:invalid-rotation"
 
 #: What the core measures as each format's defect.
 DEFECTS = {"quaternion": "| |q| - 1 |", "complex_2d": "| |z| - 1 |", "spinor_2d": "| |s| - 1 |",
@@ -56,27 +55,17 @@ def invalid(loc: Loc, message: str, *, interpolation: bool = False) -> ProblemEr
                         errors=[{"loc": [*loc], "message": message}], type=INVALID_ROTATION)
 
 
-def check_batch(length: int, loc: Loc, settings: Settings) -> None:
-    """Refuse a batch dimension above MAX_BATCH with 413."""
-    if length > settings.max_batch:
-        message = f"Expected at most {settings.max_batch} items (MAX_BATCH), got {length}"
-        raise ProblemError(413, "Batch too large", message, errors=[{"loc": [*loc], "message": message}],
-                           type="urn:rotation-service:problem:batch-too-large")
-
-
 def decode(rotation: Any, loc: Loc, settings: Settings) -> core.Decoded:
     """Validate a rotation model with the core and take it to its hub."""
     with core_errors(loc, single=not rotation.is_batch()):
         decoded = core.decode(rotation.format, rotation.values(), rotation.conventions(),
                               tolerance=settings.tolerance, normalize=rotation.normalize)
-    check_batch(decoded.hub.shape[0], loc, settings)
     return decoded
 
 
 def vectors(value: Any, dimension: int, loc: Loc, settings: Settings) -> tuple[np.ndarray, bool]:
     with core_errors(loc, single=True):
         array, single = core.check_vectors(value, dimension, name=str(loc[-1]))
-    check_batch(array.shape[0], loc, settings)
     return array, single
 
 
@@ -112,13 +101,38 @@ def rotation_json(encoded: core.Encoded, loc: Loc = ("body",)) -> dict[str, Any]
 
 
 def _listed(code: str, indices: np.ndarray, single: bool, message) -> list[dict[str, Any]]:
+    """Warnings of ``code`` at ``indices``: the first ``MAX_WARNINGS_PER_CODE`` built, the rest counted."""
     if single:
         return [{"code": code, "index": None, "message": message(0)}] if indices.size else []
     shown = [{"code": code, "index": int(i), "message": message(int(i))} for i in indices[:MAX_WARNINGS_PER_CODE]]
     if indices.size > MAX_WARNINGS_PER_CODE:
-        rest = indices.size - MAX_WARNINGS_PER_CODE
-        shown.append({"code": "more_warnings", "index": None,
-                      "message": f"{rest} more `{code}` warnings are not listed"})
+        shown.append(_more(code, indices.size - MAX_WARNINGS_PER_CODE))
+    return shown
+
+
+def _more(code: str, rest: int) -> dict[str, Any]:
+    return {"code": "more_warnings", "index": None, "message": f"{rest} more `{code}` warnings are not listed",
+            "_of": code, "_rest": rest}
+
+
+def cap_warnings(warnings: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """At most ``MAX_WARNINGS_PER_CODE`` warnings of each code across every input, and one count of the rest."""
+    shown: list[dict[str, Any]] = []
+    listed: dict[str, int] = {}
+    rest: dict[str, int] = {}
+    for warning in warnings:
+        code = warning["code"]
+        if code == "more_warnings":
+            rest[warning["_of"]] = rest.get(warning["_of"], 0) + warning["_rest"]
+        elif listed.get(code, 0) < MAX_WARNINGS_PER_CODE:
+            listed[code] = listed.get(code, 0) + 1
+            shown.append(warning)
+        else:
+            rest[code] = rest.get(code, 0) + 1
+    for code, count in rest.items():
+        more = _more(code, count)
+        del more["_of"], more["_rest"]
+        shown.append(more)
     return shown
 
 
@@ -153,8 +167,74 @@ def output_warnings(encoded: core.Encoded, single: bool) -> list[dict[str, Any]]
 
 def rotation_response(encoded: core.Encoded, single: bool, warnings: list[dict[str, Any]],
                       loc: Loc = ("body",)) -> dict[str, Any]:
-    return {"rotation": rotation_json(encoded, loc), "warnings": warnings + output_warnings(encoded, single)}
+    return {"rotation": rotation_json(encoded, loc), "warnings": cap_warnings(warnings + output_warnings(encoded, single))}
 
 
-__all__ = ["ApiWarning", "check_batch", "core_errors", "decode", "encode", "input_warnings", "rotation_response",
-           "spec_of", "vectors"]
+@dataclass(frozen=True)
+class Keyframes:
+    """Keyframe rotations decoded to their hub, (K, 4) or (K, 2), and their input warnings."""
+
+    hub: np.ndarray
+    dimension: int
+    warnings: list[dict[str, Any]]
+
+
+def check_keyframe_times(times: np.ndarray, keyframes: bool) -> None:
+    """Refuse keyframe times whose span overflows a double (such as -1.7e308 to 1.7e308): no sample fits between."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        span = times - times[0]
+    if keyframes and not np.isfinite(span).all():
+        i = int(np.argmin(np.isfinite(span)))
+        message = (f"Expected keyframe times whose span fits a 64-bit float, got {times[0]:g} to {times[i]:g}: "
+                   "shift or scale the times")
+        raise invalid(["body", "keyframes", i, "time"], message, interpolation=True)
+
+
+def decode_keyframes(rotations: Sequence[Any], where: Callable[[int], list[str | int]],
+                     settings: Settings) -> Keyframes:
+    """Decode one rotation per keyframe, as one batch per format and conventions, into one hub array.
+
+    ``where(i)`` locates keyframe ``i`` in the request. Errors and warnings name the keyframe.
+    """
+    groups: dict[tuple[Any, ...], list[int]] = {}
+    for i, rotation in enumerate(rotations):
+        if rotation.is_batch():
+            raise invalid(where(i), f"Expected one rotation per keyframe, got a batch of {rotation.count()}")
+        key = (rotation.format, tuple(rotation.conventions().items()), rotation.normalize)
+        groups.setdefault(key, []).append(i)
+    count = len(rotations)
+    parts: list[tuple[list[int], core.Decoded]] = []
+    for (format, conventions, normalize), members in groups.items():
+        values = {name: [getattr(rotations[i], name) for i in members] for name in core.FORMATS[format].fields}
+        try:
+            decoded = core.decode(format, values, dict(conventions), tolerance=settings.tolerance, normalize=normalize)
+        except core.RotationError as error:
+            i = members[error.index] if error.index is not None else members[0]
+            loc = [*where(i)] + ([error.field] if error.field and error.field != "rotation" else [])
+            raise invalid(loc, error.message) from None
+        parts.append((members, decoded))
+    dimension = core.FORMATS[rotations[0].format].dimension
+    other = [i for members, d in parts if d.dimension != dimension for i in members]
+    if other:
+        i = min(other)
+        raise invalid(where(i), f"Expected every keyframe to have dimension {dimension}, got dimension "
+                                f"{core.FORMATS[rotations[i].format].dimension}")
+    hub = np.empty((count, parts[0][1].hub.shape[1]))
+    defect = np.zeros(count)
+    degrees = np.zeros(count, dtype=bool)
+    for members, decoded in parts:
+        hub[members] = decoded.hub
+        if decoded.defect is not None:
+            defect[members] = decoded.defect
+        if decoded.radians_look_like_degrees is not None:
+            degrees[members] = decoded.radians_look_like_degrees
+    warnings = _listed("normalized", np.flatnonzero(defect > settings.tolerance), False, lambda i: (
+        f"The keyframe {i} was normalized: {DEFECTS.get(rotations[i].format, 'its defect')} = {defect[i]:.6g} "
+        f"exceeded the tolerance {settings.tolerance:g}"))
+    warnings += _listed("angle_looks_like_degrees", np.flatnonzero(degrees), False, lambda i: (
+        f"The keyframe {i} has an angle above 2 pi in `unit: rad`; if it is in degrees, send `unit: deg`"))
+    return Keyframes(hub, dimension, warnings)
+
+
+__all__ = ["ApiWarning", "Keyframes", "cap_warnings", "check_keyframe_times", "core_errors", "decode",
+           "decode_keyframes", "encode", "input_warnings", "rotation_response", "spec_of", "vectors"]

@@ -14,7 +14,9 @@ Environment variable                       Default         Meaning
 ``ROTATION_SERVICE_MAX_BODY_BYTES``        32 MiB          Largest accepted request body (else 413).
 ``ROTATION_SERVICE_MAX_BATCH``             ``1000000``     Largest length of any batch dimension.
 ``ROTATION_SERVICE_TOLERANCE``             ``1e-6``        Tolerance for unit norm and orthogonality.
-``ROTATION_SERVICE_MAX_INFLIGHT_ITEMS``    ``1000000``     Batch items in flight per worker (else 503).
+``ROTATION_SERVICE_POOL_WORKERS``          ``1``           Processes per worker for big requests.
+``ROTATION_SERVICE_POOL_BUDGET_MIB``       ``64``          Big requests' bytes at once (else 503).
+``ROTATION_SERVICE_MEMORY_LIMIT_MIB``      ``1280``        A worker's memory ceiling (else 413).
 ``ROTATION_SERVICE_LOG_LEVEL``             ``info``        Threshold for app and server logs.
 ``ROTATION_SERVICE_CORS_ORIGINS``          empty           Allowed CORS origins: ``a,b`` or JSON list.
 =========================================  ==============  ==========================================
@@ -26,7 +28,7 @@ import json
 from functools import lru_cache
 from typing import Annotated, Literal
 
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
 LogLevel = Literal["critical", "error", "warning", "info", "debug", "trace"]
@@ -43,13 +45,28 @@ class Settings(BaseSettings):
     max_body_bytes: int = Field(default=32 * 1024 * 1024, ge=1)
     max_batch: int = Field(default=1_000_000, ge=1)
     tolerance: float = Field(default=1e-6, gt=0.0, lt=1.0)
-    # Peak memory grows with the items being worked on: about 1 KB a rotation
-    # for a conversion (1,000,000 peaked at 935 MB over idle) and up to 0.7 KB
-    # a sample for interpolation. By default one maximal batch at a time.
-    max_inflight_items: int = Field(default=1_000_000, ge=1)
+    # Big requests run in pool processes, this many at once; those running or waiting may hold
+    # this many MiB of bodies in all (see service.pool). One request alone is always admitted.
+    pool_workers: int = Field(default=1, ge=1)
+    pool_budget_mib: int = Field(default=64, ge=1)
+    # The worker's memory ceiling: its event-loop process keeps service.pool.LOOP_RESERVE_MIB,
+    # and each pool process may use the rest. The default fits the deployment's 1536 MiB limit
+    # with room to spare; 0 sets no ceiling.
+    memory_limit_mib: int = Field(default=1280, ge=0)
     log_level: LogLevel = "info"
     # NoDecode: pydantic-settings would otherwise insist on a JSON list.
     cors_origins: Annotated[list[str], NoDecode] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _memory_for_the_pool(self) -> Settings:
+        from service.pool import LOOP_RESERVE_MIB, MIN_POOL_PROCESS_MIB
+
+        needed = LOOP_RESERVE_MIB + MIN_POOL_PROCESS_MIB * self.pool_workers
+        if self.memory_limit_mib and self.memory_limit_mib < needed:
+            raise ValueError(f"Expected MEMORY_LIMIT_MIB of at least {needed} for {self.pool_workers} pool workers "
+                             f"({LOOP_RESERVE_MIB} for the event loop and {MIN_POOL_PROCESS_MIB} per pool process), "
+                             f"got {self.memory_limit_mib}; or 0 for no ceiling")
+        return self
 
     @field_validator("log_level", mode="before")
     @classmethod

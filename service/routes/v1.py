@@ -1,30 +1,30 @@
 """The v1 rotation endpoints. Each is model -> array -> core -> JSON, with no math here.
 
-Small requests run on the event loop: the thread-pool hop costs more than
-microseconds of numpy. Batches above ``INLINE_LIMIT`` rotations run in the
-thread pool so they do not stall other requests, within a per-worker budget
-of items in flight (``MAX_INFLIGHT_ITEMS``) that bounds memory.
+Each endpoint is a row of ``service.pipeline.OPERATIONS``: a work function
+from a validated request to its JSON document, and the sizes of its batch
+dimensions. ``service.gateway`` serves them by path, inline for small
+requests and in a worker process for big ones. The FastAPI routes built
+from the same rows (``router``) document them in OpenAPI, and serve them
+when the app is used without the gateway.
 """
 
 from __future__ import annotations
 
-from typing import Any, Callable, TypeVar
+from typing import Annotated, Any
 
 import numpy as np
-from fastapi import APIRouter, Request
-from starlette.concurrency import run_in_threadpool
+from fastapi import APIRouter, Body, Request
 
 import core
 from service import rotations as glue
-from service.fastjson import OrjsonResponse, OrjsonRoute
+from service.fastjson import OrjsonResponse
 from service.models import (ApplyRequest, ApplyResponse, ComposeRequest, ConvertRequest, DistanceRequest,
                             DistanceResponse, FormatsResponse, FromVectorsRequest, InterpolateRequest,
-                            InterpolateResponse, InverseRequest, Keyframe, MeanRequest, RotationResponse)
-from service.problems import ProblemError
+                            InterpolateResponse, InverseRequest, MeanRequest, RotationResponse, vector_count,
+                            vector_dimension)
+from service.pipeline import OPERATIONS, Operation, check_sizes, operation
+from service.problems import BATCH_TOO_LARGE, ProblemError
 from service.settings import Settings
-
-#: Rotations above which a request's core work leaves the event loop.
-INLINE_LIMIT = 2048
 
 #: Bezier's work budget, in slerps per sample-sized unit of MAX_BATCH.
 BEZIER_WORK_PER_BATCH = 20
@@ -32,216 +32,145 @@ BEZIER_WORK_PER_BATCH = 20
 _PROBLEMS = {
     400: {"description": "Malformed JSON (NaN, Infinity and numbers beyond a double are not JSON).",
           "content": {"application/problem+json": {}}},
-    413: {"description": "A batch above MAX_BATCH, or a body above MAX_BODY_BYTES.",
+    413: {"description": "A batch above MAX_BATCH, a body above MAX_BODY_BYTES, or work beyond the worker's memory "
+                         "ceiling (MEMORY_LIMIT_MIB).",
           "content": {"application/problem+json": {}}},
-    415: {"description": "A body whose Content-Type is not JSON.", "content": {"application/problem+json": {}}},
-    503: {"description": "Too many batch items in flight in this worker (MAX_INFLIGHT_ITEMS); retry after the "
+    415: {"description": "A body whose Content-Type is not JSON, or that is compressed (Content-Encoding).",
+          "content": {"application/problem+json": {}}},
+    503: {"description": "The worker's budget for big requests is spent (POOL_BUDGET_MIB); retry after the "
                          "Retry-After seconds.", "content": {"application/problem+json": {}}},
-    422: {"description": "An invalid rotation or field; `errors` names each offending field.",
+    422: {"description": "An invalid rotation or field; `errors` names each offending field (at most 20).",
           "content": {"application/problem+json": {}}},
 }
 
-router = APIRouter(prefix="/v1", route_class=OrjsonRoute, responses=_PROBLEMS)
-T = TypeVar("T")
+router = APIRouter(prefix="/v1", responses=_PROBLEMS)
 
 
-class WorkBudget:
-    """Batch items in flight in this worker, capped at MAX_INFLIGHT_ITEMS so that memory stays bounded.
-
-    Small requests (up to INLINE_LIMIT items) are not counted. A request that would pass the cap while others
-    are in flight gets 503 with Retry-After; one alone may use the whole cap (MAX_BATCH bounds it). Reservations
-    happen on the event loop, so no lock is needed.
-    """
-
-    def __init__(self, limit: int) -> None:
-        self.limit = limit
-        self.in_flight = 0
-
-    async def run(self, size: int, work: Callable[[], T]) -> T:
-        if size <= INLINE_LIMIT:
-            return work()
-        if self.in_flight and self.in_flight + size > self.limit:
-            raise ProblemError(
-                503, "Server busy",
-                f"Expected at most {self.limit} batch items in flight in this worker (MAX_INFLIGHT_ITEMS), got "
-                f"{self.in_flight} in flight and {size} more; retry later",
-                headers={"Retry-After": "1"}, type="urn:rotation-service:problem:busy")
-        self.in_flight += size
-        try:
-            return await run_in_threadpool(work)
-        finally:
-            self.in_flight -= size
-
-
-def _context(request: Request) -> tuple[Settings, WorkBudget]:
-    """The app's settings and work budget, from its state.
-
-    Read here rather than through ``Depends``: each dependency costs a
-    resolution step on every request, measurable on single rotations.
-    """
-    state = request.app.state
-    budget = getattr(state, "work_budget", None)
-    if budget is None:
-        budget = state.work_budget = WorkBudget(state.settings.max_inflight_items)
-    return state.settings, budget
-
-
-def _respond(body: dict[str, Any]) -> OrjsonResponse:
-    return OrjsonResponse(body)
-
-
-@router.post("/convert", response_model=RotationResponse, tags=["rotations"], name="convert",
-             summary="Convert rotations to another format or convention")
-async def convert(body: ConvertRequest, request: Request) -> OrjsonResponse:
+@operation("/v1/convert", ConvertRequest, RotationResponse, tags=("rotations",),
+           summary="Convert rotations to another format or convention",
+           sizes=lambda b: [(("rotation",), b.rotation.count())])
+def convert(body: ConvertRequest, settings: Settings) -> dict[str, Any]:
     """Convert one rotation or a batch to the `to` format and conventions.
 
     2D rotations embed in 3D as turns about +z; a 3D rotation converts to 2D only when it is about z (its tilt
     is within the tolerance).
     """
-    settings, budget = _context(request)
-
-    def work() -> dict[str, Any]:
-        decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
-        encoded = glue.encode(decoded.hub, decoded.dimension, glue.spec_of(body.to), single=decoded.single,
-                              loc=["body", "rotation"], settings=settings)
-        return glue.rotation_response(encoded, decoded.single,
-                                      glue.input_warnings(decoded, body.rotation.format, settings),
-                                      loc=["body", "rotation"])
-
-    return _respond(await budget.run(body.rotation.count(), work))
+    decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
+    encoded = glue.encode(decoded.hub, decoded.dimension, glue.spec_of(body.to), single=decoded.single,
+                          loc=["body", "rotation"], settings=settings)
+    return glue.rotation_response(encoded, decoded.single,
+                                  glue.input_warnings(decoded, body.rotation.format, settings),
+                                  loc=["body", "rotation"])
 
 
-@router.post("/compose", response_model=RotationResponse, tags=["rotations"], name="compose",
-             summary="Compose rotations, the first applied first")
-async def compose(body: ComposeRequest, request: Request) -> OrjsonResponse:
+@operation("/v1/compose", ComposeRequest, RotationResponse, tags=("rotations",),
+           summary="Compose rotations, the first applied first",
+           sizes=lambda b: [(("rotations", i), r.count()) for i, r in enumerate(b.rotations)])
+def compose(body: ComposeRequest, settings: Settings) -> dict[str, Any]:
     """Compose `rotations` in list order: `rotations[0]` is applied first (in 3D the result is q_n ... q_1).
 
     Members hold one rotation or a batch of one common N; single members broadcast. All must have one
     dimension. `to` defaults to the first rotation's format and conventions.
     """
-    settings, budget = _context(request)
-
-    def work() -> dict[str, Any]:
-        decoded = [glue.decode(r, ["body", "rotations", i], settings) for i, r in enumerate(body.rotations)]
-        dimensions = {d.dimension for d in decoded}
-        if len(dimensions) > 1:
-            first_other = next(i for i, d in enumerate(decoded) if d.dimension != decoded[0].dimension)
-            message = (f"Expected every rotation to have dimension {decoded[0].dimension}, got dimension "
-                       f"{decoded[first_other].dimension} at rotations[{first_other}]")
-            raise glue.invalid(["body", "rotations", first_other], message)
-        dimension = decoded[0].dimension
-        with glue.core_errors(["body", "rotations"]):
-            hub = core.compose([d.hub for d in decoded], dimension)
-        single = all(d.single for d in decoded)
-        spec = glue.spec_of(body.to or body.rotations[0])
-        encoded = glue.encode(hub, dimension, spec, single=single, loc=["body", "to"], settings=settings)
-        warnings = [w for i, (d, r) in enumerate(zip(decoded, body.rotations)) for w in glue.input_warnings(d, r.format, settings, f"rotations[{i}]")]
-        return glue.rotation_response(encoded, single, warnings)
-
-    return _respond(await budget.run(sum(r.count() for r in body.rotations), work))
+    decoded = [glue.decode(r, ["body", "rotations", i], settings) for i, r in enumerate(body.rotations)]
+    dimensions = {d.dimension for d in decoded}
+    if len(dimensions) > 1:
+        first_other = next(i for i, d in enumerate(decoded) if d.dimension != decoded[0].dimension)
+        message = (f"Expected every rotation to have dimension {decoded[0].dimension}, got dimension "
+                   f"{decoded[first_other].dimension} at rotations[{first_other}]")
+        raise glue.invalid(["body", "rotations", first_other], message)
+    dimension = decoded[0].dimension
+    with glue.core_errors(["body", "rotations"]):
+        hub = core.compose([d.hub for d in decoded], dimension)
+    single = all(d.single for d in decoded)
+    spec = glue.spec_of(body.to or body.rotations[0])
+    encoded = glue.encode(hub, dimension, spec, single=single, loc=["body", "to"], settings=settings)
+    warnings = [w for i, (d, r) in enumerate(zip(decoded, body.rotations)) for w in glue.input_warnings(d, r.format, settings, f"rotations[{i}]")]
+    return glue.rotation_response(encoded, single, warnings)
 
 
-@router.post("/inverse", response_model=RotationResponse, tags=["rotations"], name="inverse",
-             summary="Invert rotations")
-async def inverse(body: InverseRequest, request: Request) -> OrjsonResponse:
+@operation("/v1/inverse", InverseRequest, RotationResponse, tags=("rotations",),
+           summary="Invert rotations",
+           sizes=lambda b: [(("rotation",), b.rotation.count())])
+def inverse(body: InverseRequest, settings: Settings) -> dict[str, Any]:
     """The inverse of each rotation. `to` defaults to the rotation's format and conventions."""
-    settings, budget = _context(request)
-
-    def work() -> dict[str, Any]:
-        decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
-        hub = core.inverse(decoded.hub, decoded.dimension)
-        encoded = glue.encode(hub, decoded.dimension, glue.spec_of(body.to or body.rotation),
-                              single=decoded.single, loc=["body", "rotation"], settings=settings)
-        return glue.rotation_response(encoded, decoded.single,
-                                      glue.input_warnings(decoded, body.rotation.format, settings),
-                                      loc=["body", "rotation"])
-
-    return _respond(await budget.run(body.rotation.count(), work))
+    decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
+    hub = core.inverse(decoded.hub, decoded.dimension)
+    encoded = glue.encode(hub, decoded.dimension, glue.spec_of(body.to or body.rotation),
+                          single=decoded.single, loc=["body", "rotation"], settings=settings)
+    return glue.rotation_response(encoded, decoded.single,
+                                  glue.input_warnings(decoded, body.rotation.format, settings),
+                                  loc=["body", "rotation"])
 
 
-@router.post("/apply", response_model=ApplyResponse, tags=["rotations"], name="apply",
-             summary="Rotate vectors")
-async def apply(body: ApplyRequest, request: Request) -> OrjsonResponse:
+@operation("/v1/apply", ApplyRequest, ApplyResponse, tags=("rotations",),
+           summary="Rotate vectors",
+           sizes=lambda b: [(("rotation",), b.rotation.count()), (("vectors",), vector_count(b.vectors))])
+def apply(body: ApplyRequest, settings: Settings) -> dict[str, Any]:
     """Rotate `vectors` by `rotation` (active rotation, v' = R v): one rotation with N vectors, N with N, or N
     with one. Vectors are [x, y] for 2D rotations and [x, y, z] for 3D ones.
     """
-    settings, budget = _context(request)
-
-    def work() -> dict[str, Any]:
-        decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
-        points, single_vector = glue.vectors(body.vectors, decoded.dimension, ["body", "vectors"], settings)
-        with glue.core_errors(["body", "vectors"]):
-            rotated = core.apply(decoded.hub, points, decoded.dimension)
-        glue.finite(rotated, ["body", "vectors"])
-        return {"vectors": rotated[0] if single_vector and decoded.single else rotated}
-
-    return _respond(await budget.run(body.rotation.count() + len(body.vectors), work))
+    decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
+    points, single_vector = glue.vectors(body.vectors, decoded.dimension, ["body", "vectors"], settings)
+    with glue.core_errors(["body", "vectors"]):
+        rotated = core.apply(decoded.hub, points, decoded.dimension)
+    glue.finite(rotated, ["body", "vectors"])
+    return {"vectors": rotated[0] if single_vector and decoded.single else rotated}
 
 
-@router.post("/distance", response_model=DistanceResponse, tags=["rotations"], name="distance",
-             summary="Angle between rotations")
-async def distance(body: DistanceRequest, request: Request) -> OrjsonResponse:
+@operation("/v1/distance", DistanceRequest, DistanceResponse, tags=("rotations",),
+           summary="Angle between rotations",
+           sizes=lambda b: [(("a",), b.a.count()), (("b",), b.b.count())])
+def distance(body: DistanceRequest, settings: Settings) -> dict[str, Any]:
     """The geodesic angle between `a` and `b`, in [0, pi] rad or [0, 180] deg. Batches pair up one to one; a
     single rotation broadcasts. Both must have one dimension.
     """
-    settings, budget = _context(request)
-
-    def work() -> dict[str, Any]:
-        a = glue.decode(body.a, ["body", "a"], settings)
-        b = glue.decode(body.b, ["body", "b"], settings)
-        if a.dimension != b.dimension:
-            message = f"Expected `b` to have the dimension of `a` ({a.dimension}), got {b.dimension}"
-            raise glue.invalid(["body", "b"], message)
-        with glue.core_errors(["body", "b"]):
-            angle = core.from_radians(core.distance(a.hub, b.hub, a.dimension), body.unit)
-        return {"angle": float(angle[0]) if a.single and b.single else angle, "unit": body.unit}
-
-    return _respond(await budget.run(body.a.count() + body.b.count(), work))
+    a = glue.decode(body.a, ["body", "a"], settings)
+    b = glue.decode(body.b, ["body", "b"], settings)
+    if a.dimension != b.dimension:
+        message = f"Expected `b` to have the dimension of `a` ({a.dimension}), got {b.dimension}"
+        raise glue.invalid(["body", "b"], message)
+    with glue.core_errors(["body", "b"]):
+        angle = core.from_radians(core.distance(a.hub, b.hub, a.dimension), body.unit)
+    return {"angle": float(angle[0]) if a.single and b.single else angle, "unit": body.unit}
 
 
-@router.post("/from-vectors", response_model=RotationResponse, tags=["rotations"], name="from_vectors",
-             summary="The smallest rotation taking one direction onto another")
-async def from_vectors(body: FromVectorsRequest, request: Request) -> OrjsonResponse:
+@operation("/v1/from-vectors", FromVectorsRequest, RotationResponse, tags=("rotations",),
+           summary="The smallest rotation taking one direction onto another",
+           sizes=lambda b: [(("source",), vector_count(b.source)), (("target",), vector_count(b.target))])
+def from_vectors(body: FromVectorsRequest, settings: Settings) -> dict[str, Any]:
     """The smallest rotation taking the direction of `source` onto that of `target` (Melax's method). Exactly
     opposite vectors give a half turn about `source x e_k` normalised, `e_k` the coordinate axis along which
     `source` is smallest. 2D vectors give a 2D rotation. `to` defaults to a wxyz quaternion (3D) or a complex
     number (2D). Batches of N pairs work too; a single vector broadcasts.
     """
-    settings, budget = _context(request)
-
-    def work() -> dict[str, Any]:
-        dimension = len(body.source[0]) if isinstance(body.source[0], list) else len(body.source)
-        source, single_source = glue.vectors(body.source, dimension, ["body", "source"], settings)
-        target_dimension = len(body.target[0]) if isinstance(body.target[0], list) else len(body.target)
-        target, single_target = glue.vectors(body.target, target_dimension, ["body", "target"], settings)
-        with glue.core_errors(["body"], single={"source": single_source, "target": single_target}):
-            hub = core.from_two_vectors(source, target)
-        single = single_source and single_target
-        spec = glue.spec_of(body.to) if body.to else ("quaternion" if dimension == 3 else "complex_2d", {})
-        encoded = glue.encode(hub, dimension, spec, single=single, loc=["body", "to"], settings=settings)
-        return glue.rotation_response(encoded, single, [])
-
-    return _respond(await budget.run(len(body.source) + len(body.target), work))
+    dimension = vector_dimension(body.source)
+    source, single_source = glue.vectors(body.source, dimension, ["body", "source"], settings)
+    target_dimension = vector_dimension(body.target)
+    target, single_target = glue.vectors(body.target, target_dimension, ["body", "target"], settings)
+    with glue.core_errors(["body"], single={"source": single_source, "target": single_target}):
+        hub = core.from_two_vectors(source, target)
+    single = single_source and single_target
+    spec = glue.spec_of(body.to) if body.to else ("quaternion" if dimension == 3 else "complex_2d", {})
+    encoded = glue.encode(hub, dimension, spec, single=single, loc=["body", "to"], settings=settings)
+    return glue.rotation_response(encoded, single, [])
 
 
-@router.post("/mean", response_model=RotationResponse, tags=["rotations"], name="mean",
-             summary="The mean rotation of a batch")
-async def mean(body: MeanRequest, request: Request) -> OrjsonResponse:
+@operation("/v1/mean", MeanRequest, RotationResponse, tags=("rotations",),
+           summary="The mean rotation of a batch",
+           sizes=lambda b: [(("rotation",), b.rotation.count())] + ([(("weights",), len(b.weights))] if b.weights is not None else []))
+def mean(body: MeanRequest, settings: Settings) -> dict[str, Any]:
     """The chordal L2 mean of the rotations, optionally weighted: the rotation nearest (in the Frobenius norm of
     matrices) to the weighted mean of their matrices, as scipy's `Rotation.mean`. Never a mean of Euler angles.
     `to` defaults to the rotation's format and conventions.
     """
-    settings, budget = _context(request)
+    decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
+    with glue.core_errors(["body"], single={"weights": False}):
+        hub = core.mean(decoded.hub, decoded.dimension, body.weights)
+    encoded = glue.encode(hub, decoded.dimension, glue.spec_of(body.to or body.rotation), single=True,
+                          loc=["body", "rotation"], settings=settings)
+    return glue.rotation_response(encoded, True, glue.input_warnings(decoded, body.rotation.format, settings))
 
-    def work() -> dict[str, Any]:
-        decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
-        with glue.core_errors(["body"], single={"weights": False}):
-            hub = core.mean(decoded.hub, decoded.dimension, body.weights)
-        encoded = glue.encode(hub, decoded.dimension, glue.spec_of(body.to or body.rotation), single=True,
-                              loc=["body", "rotation"], settings=settings)
-        return glue.rotation_response(encoded, True, glue.input_warnings(decoded, body.rotation.format, settings))
-
-    return _respond(await budget.run(body.rotation.count(), work))
 
 
 @router.get("/formats", response_model=FormatsResponse, tags=["catalogue"], name="formats",
@@ -249,7 +178,7 @@ async def mean(body: MeanRequest, request: Request) -> OrjsonResponse:
 async def formats() -> OrjsonResponse:
     """Every format with its dimension, value fields, conventions (values and default; null when required),
     output ranges, and the interpolation methods."""
-    return _respond(_CATALOGUE)
+    return OrjsonResponse(_CATALOGUE)
 
 
 def _catalogue() -> dict[str, Any]:
@@ -268,9 +197,18 @@ def _catalogue() -> dict[str, Any]:
 _CATALOGUE = _catalogue()
 
 
-@router.post("/interpolate", response_model=InterpolateResponse, tags=["interpolation"], name="interpolate",
-             summary="Interpolate between keyframes, sampled at the times asked for")
-async def interpolate(body: InterpolateRequest, request: Request) -> OrjsonResponse:
+def _interpolation_sizes(body: InterpolateRequest) -> list[tuple[tuple[str | int, ...], int]]:
+    if body.keyframes is not None:
+        sizes = [(("keyframes",), sum(k.rotation.count() for k in body.keyframes))]
+    else:
+        sizes = [(("start",), body.start.count()), (("end",), body.end.count())]
+    samples = (("samples",), body.samples) if body.samples is not None else (("times",), len(body.times))
+    return [*sizes, samples]
+
+
+@operation("/v1/interpolate", InterpolateRequest, InterpolateResponse, tags=("interpolation",),
+           summary="Interpolate between keyframes, sampled at the times asked for", sizes=_interpolation_sizes)
+def interpolate(body: InterpolateRequest, settings: Settings) -> dict[str, Any]:
     """Sample an interpolation through `keyframes` (or from `start` at time 0 to `end` at time 1) at `samples`
     evenly spaced times over [first, last] time, endpoints included, or at the given `times`.
 
@@ -278,56 +216,59 @@ async def interpolate(body: InterpolateRequest, request: Request) -> OrjsonRespo
     the signs as given. `lerp` needs every keyframe in one format and convention. `to` defaults to the first
     keyframe's format and conventions. See the README's interpolation section for each method.
     """
-    settings, budget = _context(request)
-    keyframes = body.keyframes or [Keyframe(time=0.0, rotation=body.start), Keyframe(time=1.0, rotation=body.end)]
+    if body.keyframes is not None:
+        rotations = [k.rotation for k in body.keyframes]
+        times = np.array([k.time for k in body.keyframes])
+        where = lambda i: ["body", "keyframes", i, "rotation"]  # noqa: E731
+    else:
+        rotations, times = [body.start, body.end], np.array([0.0, 1.0])
+        where = lambda i: ["body", ("start", "end")[i]]  # noqa: E731
     count = body.samples if body.samples is not None else len(body.times)
-    glue.check_batch(count, ["body", "samples" if body.times is None else "times"], settings)
-    glue.check_batch(len(keyframes), ["body", "keyframes"], settings)
     if body.method == "bezier":
         # De Casteljau costs K (K - 1) / 2 slerps per sample
-        slerps = count * len(keyframes) * (len(keyframes) - 1) // 2
+        slerps = count * len(rotations) * (len(rotations) - 1) // 2
         if slerps > BEZIER_WORK_PER_BATCH * settings.max_batch:
             message = (f"Expected at most {BEZIER_WORK_PER_BATCH} x MAX_BATCH slerps for bezier (samples x K (K - 1) "
                        f"/ 2 with K keyframes), got {slerps}: use fewer samples or keyframes")
-            raise ProblemError(413, "Batch too large", message, errors=[{"loc": ["body", "keyframes"],
-                                                                         "message": message}])
-
-    def work() -> dict[str, Any]:
-        where = (lambda i: ["body", "keyframes", i, "rotation"]) if body.keyframes else (
-            lambda i: ["body", ("start", "end")[i]])
-        decoded = [glue.decode(k.rotation, where(i), settings) for i, k in enumerate(keyframes)]
-        for i, (d, k) in enumerate(zip(decoded, keyframes)):
-            if not d.single:
-                raise glue.invalid(where(i), f"Expected one rotation per keyframe, got a batch of {d.hub.shape[0]}")
-            if d.dimension != decoded[0].dimension:
-                raise glue.invalid(where(i), f"Expected every keyframe to have dimension {decoded[0].dimension}, "
-                                             f"got dimension {d.dimension}")
-        dimension = decoded[0].dimension
-        times = np.array([k.time for k in keyframes])
-        if body.samples is not None:
-            samples = np.linspace(times[0], times[-1], body.samples)
+            raise ProblemError(413, "Batch too large", message, type=BATCH_TOO_LARGE,
+                               errors=[{"loc": ["body", "keyframes"], "message": message}])
+    glue.check_keyframe_times(times, body.keyframes is not None)
+    keys = glue.decode_keyframes(rotations, where, settings)
+    samples = np.linspace(times[0], times[-1], body.samples) if body.samples is not None else np.array(body.times)
+    first = rotations[0]
+    rename = {"times": "samples"} if body.samples is not None else {}
+    with glue.core_errors(["body"], rename=rename):
+        if body.method == "lerp":
+            for i, rotation in enumerate(rotations):
+                if glue.spec_of(rotation) != glue.spec_of(first):
+                    raise glue.invalid(where(i), "Expected every keyframe in the first one's format and "
+                                       f"conventions for lerp ({first.format} {first.conventions()}), got "
+                                       f"{rotation.format} {rotation.conventions()}")
+            hub = core.lerp_keyframes(first.format, [r.values() for r in rotations], first.conventions(), times,
+                                      samples, path=body.path)
         else:
-            samples = np.array(body.times)
-        first = keyframes[0].rotation
-        rename = {"times": "samples"} if body.samples is not None else {}
-        with glue.core_errors(["body"], rename=rename):
-            if body.method == "lerp":
-                for i, k in enumerate(keyframes):
-                    if glue.spec_of(k.rotation) != glue.spec_of(first):
-                        raise glue.invalid(where(i), "Expected every keyframe in the first one's format and "
-                                           f"conventions for lerp ({first.format} {first.conventions()}), got "
-                                           f"{k.rotation.format} {k.rotation.conventions()}")
-                hub = core.lerp_keyframes(first.format, [k.rotation.values() for k in keyframes],
-                                          first.conventions(), times, samples, path=body.path)
-            else:
-                hub = core.make_interpolator(body.method, times, np.concatenate([d.hub for d in decoded]),
-                                             dimension=dimension, path=body.path)(samples)
-        encoded = glue.encode(hub, dimension, glue.spec_of(body.to or first), single=False, loc=["body", "to"],
-                              settings=settings)
-        warnings = [w for i, (d, k) in enumerate(zip(decoded, keyframes))
-                    for w in glue.input_warnings(d, k.rotation.format, settings, f"keyframe {i}")]
-        response = glue.rotation_response(encoded, False, warnings)
-        return {"times": samples, "rotations": response["rotation"], "method": body.method,
-                "path": body.path, "warnings": response["warnings"]}
+            hub = core.make_interpolator(body.method, times, keys.hub, dimension=keys.dimension,
+                                         path=body.path)(samples)
+    encoded = glue.encode(hub, keys.dimension, glue.spec_of(body.to or first), single=False, loc=["body", "to"],
+                          settings=settings)
+    response = glue.rotation_response(encoded, False, keys.warnings)
+    return {"times": samples, "rotations": response["rotation"], "method": body.method,
+            "path": body.path, "warnings": response["warnings"]}
 
-    return _respond(await budget.run(count, work))
+
+def _documented(op: Operation) -> None:
+    """A FastAPI route for ``op``: its OpenAPI entry, and the endpoint when the app runs without the gateway."""
+    async def endpoint(body: Any, request: Request) -> OrjsonResponse:
+        settings = request.app.state.settings
+        check_sizes(op, body, settings)
+        return OrjsonResponse(op.run(body, settings))
+
+    # The row's model, as a real object: this module's annotations are strings.
+    endpoint.__annotations__ = {"body": Annotated[op.request, Body()], "request": Request, "return": OrjsonResponse}
+    endpoint.__doc__ = op.description
+    router.add_api_route(op.path.removeprefix("/v1"), endpoint, methods=["POST"], response_model=op.response,
+                         tags=list(op.tags), name=op.name, summary=op.summary, description=op.description)
+
+
+for _op in OPERATIONS.values():
+    _documented(_op)

@@ -34,7 +34,7 @@ from typing import Any
 import httpx
 import pytest
 
-from reliability_support import GRACEFUL_EXIT_CODES, LOOPBACK, ServerProcess, hwm_kib, rss_kib
+from reliability_support import GRACEFUL_EXIT_CODES, LOOPBACK, ServerProcess, TreePeakSampler, tree_rss_kib
 
 from .conftest import ROOT
 
@@ -44,10 +44,11 @@ pytestmark = [pytest.mark.reliability, pytest.mark.server]
 SLOW_CLIENT_LIMIT = 30.0
 #: How long the slow-client test waits in all (beyond the limit, to see what the server does).
 SLOW_CLIENT_WAIT = SLOW_CLIENT_LIMIT + 10.0
-#: The longest /healthz may take while a maximal batch is processed: within the Deployment's liveness
-#: timeout (deploy/kubernetes/deployment.yaml, 5 s) with room to spare. Parsing and validating a maximal
-#: body holds the event loop (and the GIL) for about 1.5 s on this machine.
-STALL_LIMIT = 3.0
+#: The longest /healthz may take while a maximal batch is processed. The event loop only moves bytes (a
+#: maximal body is parsed, validated and computed in a pool process), so /healthz answers in milliseconds
+#: when a core is free (benchmarks/bench_request_path.py measures the 250 ms and 50 ms targets); this
+#: limit leaves room for a machine whose cores are both busy, and is far inside the liveness probe's 5 s.
+STALL_LIMIT = 1.0
 #: Share of the container's memory limit the process may reach: the rest is for allocator retention
 #: (about 65 MiB after one maximal request), page cache charged to the pod, and timing luck.
 MEMORY_HEADROOM = 0.9
@@ -161,7 +162,7 @@ def test_disconnect_mid_response_on_a_large_batch_does_not_disturb_others(
                 assert received.startswith(b"HTTP/1.1 200"), received[:200]
                 reset_on_close(sock)
             time.sleep(0.5)
-            rss_after.append(rss_kib(server.pid) or 0)
+            rss_after.append(tree_rss_kib(server.pid))
         time.sleep(1.0)
     load.assert_all_served()
     assert_healthy(server)
@@ -416,13 +417,15 @@ def test_memory_of_one_maximal_request_is_measured(start_server: Callable[..., S
     probe.stop()
     for name, (path, body) in requests.items():
         with _fresh_server(start_server) as server:
-            baseline = rss_kib(server.pid) or 0
+            baseline = tree_rss_kib(server.pid)
             started = time.monotonic()
-            status, size = _post_raw(server.base_url, path, body)
+            with TreePeakSampler(server.pid) as peak:
+                status, size = _post_raw(server.base_url, path, body)
+            time.sleep(1.0)  # a grown pool process is replaced after its request
             figures[name] = {"status": status, "request_bytes": len(body), "response_bytes": size,
                              "seconds": round(time.monotonic() - started, 2), "baseline_kib": baseline,
-                             "peak_kib": hwm_kib(server.pid), "peak_over_baseline_kib": (hwm_kib(server.pid) or 0) - baseline,
-                             "rss_after_kib": rss_kib(server.pid)}
+                             "peak_kib": peak.peak_kib, "peak_over_baseline_kib": peak.peak_kib - baseline,
+                             "rss_after_kib": tree_rss_kib(server.pid)}
             assert status == 200, status
     (artifacts_dir / "memory.json").write_text(json.dumps(figures, indent=2) + "\n", encoding="utf-8")
     print(json.dumps(figures, indent=2))
@@ -438,11 +441,11 @@ def test_concurrent_maximal_requests_fit_the_container(start_server: Callable[..
         pytest.skip(f"no /v1/{kind} route yet")
     path, body = requests[kind]
     with BackgroundLoad(server.base_url, threads=1, max_seconds=120) as load, \
-            ThreadPoolExecutor(max_workers=concurrency) as pool:
+            TreePeakSampler(server.pid) as sampler, ThreadPoolExecutor(max_workers=concurrency) as pool:
         results = list(pool.map(lambda _: _post_raw(server.base_url, path, body), range(concurrency)))
     statuses = Counter(status for status, _ in results)
     limit = container_memory_limit_kib()
-    peak = hwm_kib(server.pid) or 0
+    peak = sampler.peak_kib
     print({f"{concurrency} concurrent maximal {kind}": {"statuses": dict(statuses), "peak_mib": round(peak / 1024),
                                                         "limit_mib": round(limit / 1024)}})
 

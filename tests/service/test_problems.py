@@ -16,7 +16,7 @@ from core import ShapeError
 from infra_support import PortalClient, asgi_client
 from service.app import create_app
 from service.fastjson import OrjsonRoute
-from service.middleware import BodyGuardMiddleware, is_json_media_type
+from service.middleware import BodyGuard, is_json_media_type
 from service.problems import PROBLEM_MEDIA_TYPE, Problem, ProblemError
 from service.settings import Settings
 
@@ -206,11 +206,11 @@ def _guard_with_client(chunks: list[tuple[float, bytes]], **limits: float) -> tu
         await anyio.sleep(delay)
         return {"type": "http.request", "body": body, "more_body": bool(pending)}
 
-    guard = BodyGuardMiddleware(read_everything, max_body_bytes=MAX_BODY, **limits)
+    guard = BodyGuard(MAX_BODY, **limits)
     scope = {"type": "http", "method": "POST", "headers": [(b"transfer-encoding", b"chunked")]}
 
     async def run() -> None:
-        await guard(scope, slow_client, lambda message: anyio.sleep(0))
+        await read_everything(scope, guard.receive(slow_client), lambda message: anyio.sleep(0))
 
     try:
         anyio.run(run)

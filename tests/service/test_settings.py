@@ -30,7 +30,9 @@ def test_defaults(clean_env: pytest.MonkeyPatch) -> None:
         "max_body_bytes": 32 * 1024 * 1024,
         "max_batch": 1_000_000,
         "tolerance": 1e-6,
-        "max_inflight_items": 1_000_000,
+        "pool_workers": 1,
+        "pool_budget_mib": 64,
+        "memory_limit_mib": 1280,
         "log_level": "info",
         "cors_origins": [],
     }

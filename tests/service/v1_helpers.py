@@ -62,8 +62,12 @@ class Api:
 @contextmanager
 def serve(settings: Settings) -> Iterator[Api]:
     # raise_app_exceptions=False: a bug must come back as the 500 a client would see, not as a traceback.
-    with asgi_client(create_app(settings), raise_app_exceptions=False) as client:
-        yield Api(client)
+    app = create_app(settings)
+    try:
+        with asgi_client(app, raise_app_exceptions=False) as client:
+            yield Api(client)
+    finally:
+        app.state.pool.close()
 
 
 @pytest.fixture(scope="module")

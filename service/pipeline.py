@@ -1,0 +1,196 @@
+"""One v1 request, bytes in and bytes out: parse, validate, check sizes, compute, serialize.
+
+Nothing here touches the network or the event loop, so the same function
+serves a small request inline and a big one in a pool process
+(``service.pool``). Each operation is a row of ``OPERATIONS``: its path, its
+request and response models, the sizes of its batch dimensions (checked
+against MAX_BATCH before any work) and its work function (model -> JSON
+document, the route's body). ``service.routes.v1`` fills the table.
+
+The costs are bounded before they are paid: JSON is parsed by orjson (C,
+linear in the bytes); validation fails fast (see ``service.models``); the
+problem lists at most ``MAX_ERRORS`` errors; and every batch dimension is
+compared with MAX_BATCH before the core decodes anything.
+"""
+
+from __future__ import annotations
+
+import inspect
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import orjson
+from pydantic import BaseModel, ValidationError
+
+import core
+from service.fastjson import dumps
+from service.models import FAST_ARRAYS
+from service.problems import (BATCH_TOO_LARGE, INVALID_ROTATION, MALFORMED_JSON, MAX_ERRORS, PROBLEM_MEDIA_TYPE, VALIDATION_ERROR,
+                              ProblemError, malformed_json_message, problem_body, validation_problem)
+from service.settings import Settings
+
+JSON_MEDIA_TYPE = "application/json"
+
+#: Work items (rotations, vectors, samples...) up to which a request is computed on the event loop.
+INLINE_ITEMS = 2048
+
+
+@dataclass(frozen=True)
+class Operation:
+    """A row of the operation table: one v1 endpoint.
+
+    ``sizes`` maps each batch dimension of a validated request to its
+    location, for the MAX_BATCH check; their sum is the request's work.
+    ``run`` is the endpoint itself: a validated request and the settings in,
+    the JSON document out (numpy arrays allowed).
+    """
+
+    name: str
+    path: str
+    request: type[BaseModel]
+    response: type[BaseModel]
+    sizes: Callable[[Any], list[tuple[tuple[str | int, ...], int]]]
+    run: Callable[[Any, Settings], dict[str, Any]]
+    summary: str
+    tags: tuple[str, ...]
+    description: str = field(default="", repr=False)
+
+
+OPERATIONS: dict[str, Operation] = {}
+
+
+def operation(path: str, request: type[BaseModel], response: type[BaseModel], *, sizes: Callable[[Any], Any],
+              summary: str, tags: tuple[str, ...]) -> Callable[[Callable], Callable]:
+    """Register ``run`` as the operation at ``path`` (``/v1/convert``); its docstring documents it."""
+    def register(run: Callable[[Any, Settings], dict[str, Any]]) -> Callable[[Any, Settings], dict[str, Any]]:
+        OPERATIONS[path] = Operation(run.__name__, path, request, response, sizes, run, summary, tags,
+                                     inspect.cleandoc(run.__doc__ or ""))
+        return run
+
+    return register
+
+
+@dataclass(frozen=True)
+class Reply:
+    """An HTTP reply, ready to send."""
+
+    status: int
+    body: bytes
+    media_type: str = JSON_MEDIA_TYPE
+    headers: tuple[tuple[str, str], ...] = ()
+
+
+@dataclass(frozen=True)
+class Parsed:
+    """A request that passed validation and the MAX_BATCH checks; ``work`` is its total size."""
+
+    model: Any
+    work: int
+
+
+def problem_reply(status: int, title: str, detail: str, *, instance: str, request_id: str | None,
+                  type: str | None = None, errors: list[dict[str, Any]] | None = None,  # noqa: A002
+                  headers: tuple[tuple[str, str], ...] = ()) -> Reply:
+    body = problem_body(instance, request_id, status, title, detail, type=type, errors=errors)
+    return Reply(status, orjson.dumps(body), PROBLEM_MEDIA_TYPE, headers)
+
+
+def _from_problem(error: ProblemError, instance: str, request_id: str | None) -> Reply:
+    headers = tuple((error.headers or {}).items())
+    return problem_reply(error.status, error.title, error.detail, instance=instance, request_id=request_id,
+                         type=error.type, errors=error.errors, headers=headers)
+
+
+def parse(op: Operation, body: bytes, settings: Settings, *, request_id: str | None = None) -> Parsed | Reply:
+    """Parse and validate ``body`` for ``op``, and check its sizes against MAX_BATCH; a Reply on failure."""
+    if not body:
+        return problem_reply(422, "Invalid request", "Invalid body: Field required", instance=op.path,
+                             request_id=request_id, type=VALIDATION_ERROR,
+                             errors=[{"loc": ["body"], "message": "Field required"}])
+    try:
+        document = orjson.loads(body)
+    except orjson.JSONDecodeError as error:
+        if "memory" in error.msg:  # orjson could not allocate: the worker's memory ceiling, not the client's JSON
+            raise MemoryError(error.msg) from None
+        message = malformed_json_message(error.pos, error.msg, body)
+        return problem_reply(400, "Malformed JSON", message, instance=op.path, request_id=request_id,
+                             type=MALFORMED_JSON, errors=[{"loc": ["body", error.pos], "message": message}])
+    context = {FAST_ARRAYS: body.count(b"true") + body.count(b"false") == _fields_of_bool(document)}
+    try:
+        model = op.request.model_validate(document, context=context)
+    except ValidationError as error:
+        count = error.error_count()
+        raw = error.errors(include_url=False, include_context=True)[:MAX_ERRORS]
+        detail, errors = validation_problem(raw, count, prefix=("body",))
+        return problem_reply(422, "Invalid request", detail, instance=op.path, request_id=request_id,
+                             type=VALIDATION_ERROR, errors=errors)
+    try:
+        return Parsed(model, check_sizes(op, model, settings))
+    except ProblemError as error:
+        return _from_problem(error, op.path, request_id)
+
+
+def _fields_of_bool(document: Any) -> int:
+    """How many object members of ``document`` are booleans (``"normalize": true``), not looking into number lists.
+
+    When every ``true`` and ``false`` of the body is one of these, no boolean
+    stands in a list of numbers, and numpy may read those lists
+    (``service.models.numpy_batch``). A string that holds the word only makes
+    the counts differ, and pydantic reads the lists then.
+    """
+    count = 0
+    pending = [document]
+    while pending:
+        item = pending.pop()
+        if isinstance(item, dict):
+            for value in item.values():
+                if isinstance(value, bool):
+                    count += 1
+                elif isinstance(value, (dict, list)):
+                    pending.append(value)
+        elif isinstance(item, list) and item and isinstance(item[0], dict):
+            pending.extend(item)
+    return count
+
+
+def check_sizes(op: Operation, model: Any, settings: Settings) -> int:
+    """Refuse any batch dimension above MAX_BATCH with 413, before any work; returns the total work."""
+    work = 0
+    for loc, size in op.sizes(model):
+        if size > settings.max_batch:
+            message = f"Expected at most {settings.max_batch} items (MAX_BATCH), got {size}"
+            raise ProblemError(413, "Batch too large", message, type=BATCH_TOO_LARGE,
+                               errors=[{"loc": ["body", *loc], "message": message}])
+        work += size
+    return work
+
+
+def run(op: Operation, parsed: Parsed, settings: Settings, *, request_id: str | None = None) -> Reply:
+    """Compute a parsed request and serialize its reply; errors become problem replies."""
+    document = compute(op, parsed, settings, request_id=request_id)
+    return document if isinstance(document, Reply) else Reply(200, dumps(document))
+
+
+def compute(op: Operation, parsed: Parsed, settings: Settings, *, request_id: str | None = None
+            ) -> dict[str, Any] | Reply:
+    """The JSON document of a parsed request, or the problem reply of its failure."""
+    try:
+        return op.run(parsed.model, settings)
+    except ProblemError as error:
+        return _from_problem(error, op.path, request_id)
+    except core.RotationError as error:
+        # A core error the route did not locate more precisely: still a 422, never a 500.
+        loc: list[str | int] = ["body"] + ([error.field] if error.field else []) + (
+            [error.index] if error.index is not None else [])
+        return problem_reply(422, "Invalid rotation", error.message, instance=op.path, request_id=request_id,
+                             type=INVALID_ROTATION, errors=[{"loc": loc, "message": error.message}])
+
+
+def execute_document(path: str, body: bytes, settings: Settings, request_id: str | None = None
+                     ) -> dict[str, Any] | Reply:
+    """The whole request, whatever its size: its JSON document, or a problem reply (what a pool process runs)."""
+    op = OPERATIONS[path]
+    parsed = parse(op, body, settings, request_id=request_id)
+    if isinstance(parsed, Reply):
+        return parsed
+    return compute(op, parsed, settings, request_id=request_id)

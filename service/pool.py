@@ -1,0 +1,310 @@
+"""Worker processes for big requests, so that the event loop only moves bytes.
+
+pydantic-core and orjson hold the GIL while they parse and validate, so a
+thread would not free the event loop; a process does. A big request's bytes
+go to a pool process over a pipe; the process parses, validates, computes
+and serializes it (``service.pipeline``) and sends the reply back in pieces,
+which the event loop passes on to the client as they are.
+
+Admission is by a budget of bytes, reserved before a body is read. A
+request costs its Content-Length, or, for a small body with a lot of work
+(``samples: 1000000``), ``ITEM_BYTES`` per work item if that is more. The
+requests running or waiting in the pool may cost ``POOL_BUDGET_MIB`` in all;
+one alone is always admitted (``MAX_BODY_BYTES`` and ``MAX_BATCH`` bound
+it). A request beyond the budget gets 503 with ``Retry-After`` before its
+body is read, so a refused request costs nothing but its headers.
+``POOL_WORKERS`` processes run the admitted requests; the others wait.
+
+Memory is capped, not estimated. Each pool process runs under an
+address-space limit (``RLIMIT_AS``): its share of ``MEMORY_LIMIT_MIB`` less
+``LOOP_RESERVE_MIB``, which is kept for the event-loop process. Work that
+would pass it fails inside the pool process (Python raises ``MemoryError``;
+the Rust inside orjson and pydantic-core aborts the process) and answers
+413, never an OOM kill of the pod. After each request the pool process
+trims its heap; when its resident memory stays more than
+``RECYCLE_ABOVE_MIB`` above its idle size, it is replaced, so idle memory
+comes back after big requests.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import gc
+import multiprocessing
+import os
+import signal
+import threading
+from dataclasses import dataclass
+from multiprocessing.connection import Connection
+
+from service.fastjson import dumps_chunks
+from service.pipeline import Reply, execute_document, problem_reply
+from service.problems import BATCH_TOO_LARGE, BUSY
+from service.settings import Settings
+
+MIB = 1024 * 1024
+#: Kept for the event-loop process: its own ~70 MiB, plus bodies waiting and replies on their way out.
+LOOP_RESERVE_MIB = 448
+#: Least address space a pool process starts in: Python, numpy and the service take about 190 MiB.
+MIN_POOL_PROCESS_MIB = 256
+#: A pool process whose resident memory stays this far above its idle size after a request is replaced.
+RECYCLE_ABOVE_MIB = 64
+#: What a work item costs in the budget: about its JSON size at full precision (a quaternion is 4 x 20 bytes).
+ITEM_BYTES = 32
+#: Seconds a client is asked to wait before retrying a 503.
+RETRY_AFTER_SECONDS = 1
+#: Seconds a new pool process may take to import the service and say it is ready.
+START_TIMEOUT_SECONDS = 60
+
+_PAGE = os.sysconf("SC_PAGE_SIZE") if hasattr(os, "sysconf") else 4096
+#: Exit statuses of a pool process that ran out of memory: Rust's abort on a failed allocation, the OOM killer.
+_OUT_OF_MEMORY = frozenset({-signal.SIGABRT, -signal.SIGKILL})
+
+
+def resident_bytes() -> int | None:
+    """This process's resident memory now (Linux), or None where /proc is missing."""
+    try:
+        with open("/proc/self/statm", "rb") as statm:
+            return int(statm.read().split()[1]) * _PAGE
+    except OSError:
+        return None
+
+
+def _trim_heap() -> None:
+    """Give freed memory back to the OS: Python frees arenas, glibc keeps its heap until trimmed."""
+    gc.collect()
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):  # not glibc
+        pass
+
+
+def _memory_reply(path: str, request_id: str | None, settings: Settings) -> Reply:
+    message = (f"Expected a request whose work fits this worker's memory ceiling (MEMORY_LIMIT_MIB = "
+               f"{settings.memory_limit_mib}), got one that needs more: send a smaller batch")
+    return problem_reply(413, "Batch too large", message, instance=path, request_id=request_id,
+                         type=BATCH_TOO_LARGE, errors=[{"loc": ["body"], "message": message}])
+
+
+@dataclass(frozen=True)
+class _Head:
+    """What a pool process sends before a reply's pieces."""
+
+    status: int
+    media_type: str
+    headers: tuple[tuple[str, str], ...]
+    pieces: int
+
+
+def _serve_requests(conn: Connection, address_space_bytes: int | None) -> None:
+    """A pool process: answer (path, settings, request id) + body messages until the pipe closes."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the server's Ctrl-C stops the pool through the pipe
+    if address_space_bytes is not None:
+        import resource
+
+        resource.setrlimit(resource.RLIMIT_AS, (address_space_bytes, address_space_bytes))
+    import service.routes.v1  # noqa: F401  (fills the operation table)
+
+    # What the imports made lives as long as the process: out of the collector's sight, a
+    # collection after each request takes a millisecond rather than 30.
+    gc.freeze()
+    idle = resident_bytes()
+    conn.send(idle)
+    while True:
+        try:
+            request = conn.recv()
+        except EOFError:
+            return
+        if request is None:
+            return
+        path, settings, request_id = request
+        body = conn.recv_bytes()
+        try:
+            outcome = execute_document(path, body, settings, request_id)
+            del body
+            if isinstance(outcome, Reply):
+                head, pieces = outcome, [outcome.body]
+            else:
+                head, pieces = Reply(200, b""), dumps_chunks(outcome)
+        except MemoryError:
+            outcome = body = None
+            gc.collect()
+            head = _memory_reply(path, request_id, settings)
+            pieces = [head.body]
+        conn.send(_Head(head.status, head.media_type, head.headers, len(pieces)))
+        for piece in pieces:
+            conn.send_bytes(piece)
+        del outcome, pieces
+        _trim_heap()
+        # Then how far the process stays above its idle size, for the parent to replace it if too far.
+        now = resident_bytes()
+        conn.send(None if now is None or idle is None else now - idle)
+
+
+class _Worker:
+    """One pool process and the parent's end of its pipe."""
+
+    def __init__(self, address_space_bytes: int | None) -> None:
+        context = multiprocessing.get_context("spawn")
+        self.conn, child = context.Pipe(duplex=True)
+        # spawn, not fork: the event loop's process has threads. Unlike forkserver it needs no
+        # socket file, so a read-only root file system is enough.
+        self.process = context.Process(target=_serve_requests, args=(child, address_space_bytes),
+                                       name="rotation-service-pool", daemon=True)
+        self.process.start()
+        child.close()
+
+    def wait_ready(self) -> None:
+        if not self.conn.poll(START_TIMEOUT_SECONDS):
+            raise RuntimeError(f"Expected a pool process to start within {START_TIMEOUT_SECONDS} s, got none")
+        self.conn.recv()
+
+    def exchange(self, path: str, body: bytes, settings: Settings, request_id: str | None
+                 ) -> tuple[Reply, list[bytes], int | None]:
+        """Send one request and receive its reply (blocking: run in a thread)."""
+        self.conn.send((path, settings, request_id))
+        self.conn.send_bytes(body)
+        head: _Head = self.conn.recv()
+        pieces = [self.conn.recv_bytes() for _ in range(head.pieces)]
+        grown = self.conn.recv()
+        return Reply(head.status, b"", head.media_type, head.headers), pieces, grown
+
+    def stop(self) -> None:
+        try:
+            self.conn.send(None)
+        except OSError:
+            pass
+        self.conn.close()
+
+    def kill(self) -> int | None:
+        """Wait briefly for the process to end (it died, or was asked to), and return its exit status."""
+        self.process.join(timeout=5)
+        if self.process.exitcode is None:
+            self.process.kill()
+            self.process.join(timeout=5)
+        self.conn.close()
+        return self.process.exitcode
+
+
+def busy_reply(path: str, request_id: str | None, detail: str) -> Reply:
+    return problem_reply(503, "Server busy", detail, instance=path, request_id=request_id, type=BUSY,
+                         headers=(("retry-after", str(RETRY_AFTER_SECONDS)),))
+
+
+class WorkerPool:
+    """``POOL_WORKERS`` processes for big requests, admitted within ``POOL_BUDGET_MIB``; see the module docstring.
+
+    Reservations happen on the event loop, so they need no lock. The
+    processes start on first use, or at app start-up (``start()``).
+    """
+
+    def __init__(self, settings: Settings) -> None:
+        self.workers = settings.pool_workers
+        self.budget = settings.pool_budget_mib * MIB
+        # The pool processes share what the event-loop process leaves.
+        share = (settings.memory_limit_mib - LOOP_RESERVE_MIB) // settings.pool_workers
+        self.address_space_bytes = share * MIB if settings.memory_limit_mib else None
+        self.in_flight = 0  # bytes reserved
+        self.replaced = 0  # pool processes replaced (grown, or died)
+        self._idle: asyncio.Queue[_Worker] | None = None
+        self._all: set[_Worker] = set()
+        self._lock = threading.Lock()
+        self._replacing: set[asyncio.Task[None]] = set()
+
+    async def _idle_workers(self) -> asyncio.Queue[_Worker]:
+        if self._idle is None:
+            self._idle = asyncio.Queue()
+            started = await asyncio.gather(*(asyncio.to_thread(self._new_worker) for _ in range(self.workers)))
+            for worker in started:
+                self._idle.put_nowait(worker)
+        return self._idle
+
+    def _new_worker(self) -> _Worker:
+        worker = _Worker(self.address_space_bytes)
+        with self._lock:
+            self._all.add(worker)
+        worker.wait_ready()
+        return worker
+
+    async def start(self) -> None:
+        """Start the processes and wait until each has imported the service (about a second)."""
+        await self._idle_workers()
+
+    @staticmethod
+    def cost(body_bytes: int, work_items: int = 0) -> int:
+        """A request's share of the budget: its body, or its work if that is more."""
+        return max(body_bytes, work_items * ITEM_BYTES)
+
+    def reserve(self, cost: int) -> str | None:
+        """Reserve ``cost`` bytes of the budget; None when done, else why not (the 503's detail)."""
+        if self.in_flight and self.in_flight + cost > self.budget:
+            return (f"Expected at most {self.budget // MIB} MiB of big requests at once in this worker "
+                    f"(POOL_BUDGET_MIB), got {self.in_flight / MIB:.1f} MiB in progress and {cost / MIB:.1f} MiB more; "
+                    f"retry after {RETRY_AFTER_SECONDS} s")
+        self.in_flight += cost
+        return None
+
+    def release(self, cost: int) -> None:
+        self.in_flight -= cost
+
+    async def execute(self, path: str, body: bytes, settings: Settings, request_id: str | None
+                      ) -> tuple[Reply, list[bytes]]:
+        """Run one reserved request in a pool process: the reply's head and its body in pieces."""
+        idle = await self._idle_workers()
+        worker = await idle.get()
+        while not worker.process.is_alive():  # it died while idle (killed from outside): not this request's fault
+            await asyncio.to_thread(worker.kill)
+            self._retire(worker)
+            worker = await idle.get()
+        try:
+            reply, pieces, grown = await asyncio.to_thread(worker.exchange, path, body, settings, request_id)
+        except (EOFError, OSError):
+            status = await asyncio.to_thread(worker.kill)
+            self._retire(worker)
+            if status in _OUT_OF_MEMORY:
+                reply = _memory_reply(path, request_id, settings)
+            else:
+                reply = busy_reply(path, request_id, f"Expected the pool process to answer, got its exit "
+                                                     f"(status {status}); it is replaced, retry the request")
+            return reply, [reply.body]
+        if grown is not None and grown > RECYCLE_ABOVE_MIB * MIB:
+            worker.stop()
+            self._retire(worker)
+            asyncio.get_running_loop().run_in_executor(None, worker.kill)
+        else:
+            idle.put_nowait(worker)
+        return reply, pieces
+
+    def _retire(self, worker: _Worker) -> None:
+        """Replace a pool process that is gone or going, in the background."""
+        with self._lock:
+            self._all.discard(worker)
+        self.replaced += 1
+        idle = self._idle
+        loop = asyncio.get_running_loop()
+
+        async def replace() -> None:
+            if idle is not None:
+                idle.put_nowait(await asyncio.to_thread(self._new_worker))
+
+        task = loop.create_task(replace())
+        self._replacing.add(task)
+        task.add_done_callback(self._replacing.discard)
+
+    def pids(self) -> list[int]:
+        with self._lock:
+            return [w.process.pid for w in self._all if w.process.pid is not None]
+
+    def close(self) -> None:
+        """Stop every pool process (at app shutdown)."""
+        with self._lock:
+            workers, self._all = list(self._all), set()
+        for worker in workers:
+            worker.stop()
+        for worker in workers:
+            worker.process.join(timeout=5)
+            if worker.process.exitcode is None:
+                worker.process.kill()
+        self._idle = None
