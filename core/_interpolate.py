@@ -918,7 +918,8 @@ def lerp_values(format_name: str, values, times, t, *, path: str = "shortest") -
     InterpolationError
         A lerp that passes within DEGENERATE_TOLERANCE of zero where it must
         be normalised: a matrix lerp at a sample time (naming it), or opposite
-        keys for nlerp (naming the midpoint time).
+        keys for nlerp (naming the midpoint time). A lerp that overflows
+        (keys near the float limit), naming the first keyframe of its segment.
     """
     if format_name not in LERP_SHAPES:
         raise InterpolationError(
@@ -939,13 +940,21 @@ def lerp_values(format_name: str, values, times, t, *, path: str = "shortest") -
         else:
             _refuse_opposite(flat, key_times, "consecutive spinors that are not opposite with path='direct'",
                              "s and -s at keyframes {i} and {j}")
-    steps = flat[1:] - flat[:-1]
-    angles = _ANGLE_COLUMNS.get(format_name)
-    if angles is not None:
-        steps[:, angles] = wrap_angle(steps[:, angles])
     index, fraction = _locate(key_times, samples)
-    rows = fraction[:, None] * _take(steps, index)
-    rows += _take(flat[:-1], index)
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused just below, naming its keyframes
+        steps = flat[1:] - flat[:-1]
+        angles = _ANGLE_COLUMNS.get(format_name)
+        if angles is not None:
+            steps[:, angles] = wrap_angle(steps[:, angles])
+        rows = fraction[:, None] * _take(steps, index)
+        rows += _take(flat[:-1], index)
+    overflow = ~np.isfinite(rows).all(axis=1)
+    if overflow.any():
+        i = int(np.argmax(overflow))
+        k = 0 if index is None else int(index[i])
+        raise InterpolationError(
+            f"Expected keyframe values whose lerp fits a 64-bit float, got an overflow between keyframes {k} and "
+            f"{k + 1} at t = {_number(samples[i])}", field="keyframes", index=k)
     if format_name == "spinor_2d":
         rows = rows / _norms(rows)[:, None]  # never near zero: opposite spinors were flipped or refused
     elif format_name == "axis_angle":

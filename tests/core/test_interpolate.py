@@ -575,3 +575,11 @@ def test_large_batches_are_evaluated_in_blocks_that_agree_with_small_ones(method
     whole = interpolator(t)
     picked = np.array([0, 1, 26213, 26214, 65535, 65536, 70000])
     np.testing.assert_array_equal(whole[picked], interpolator(t[picked]))
+
+
+def test_a_lerp_that_overflows_names_the_first_keyframe_of_its_segment() -> None:
+    values = np.array([[0.0, 0, 0], [1.7e308, 0, 0], [-1.7e308, 0, 0]])
+    with np.errstate(all="raise"):  # no floating-point warning escapes either
+        with pytest.raises(InterpolationError, match="overflow between keyframes 1 and 2 at t = 1.5") as error:
+            lerp_values("rotation_vector", values, np.array([0.0, 1.0, 2.0]), np.array([0.5, 1.5]))
+    assert (error.value.field, error.value.index) == ("keyframes", 1)

@@ -383,3 +383,18 @@ def test_a_bad_keyframe_in_a_group_is_named_by_its_position(client: PortalClient
     keyframes[3] = {"time": 3, "rotation": {"format": "quaternion", "quaternion": [0, 0, 0, 0]}}
     assert_problem(client.post("/v1/interpolate", json={"keyframes": keyframes, "samples": 2}), 422,
                    ["body", "keyframes", 3, "rotation", "quaternion"])
+
+
+@pytest.mark.parametrize(("fmt", "first", "second"), [
+    ("mrp", [1.7e308, 0, 0], [-1.7e308, 0, 0]),
+    ("angle_2d", 1.7e308, -1.7e308),
+])
+def test_a_lerp_that_overflows_names_its_keyframes(client: PortalClient, fmt: str, first: Any, second: Any) -> None:
+    field = "angle" if fmt == "angle_2d" else fmt
+    keyframes = [{"time": 0, "rotation": {"format": fmt, field: first}},
+                 {"time": 1, "rotation": {"format": fmt, field: first}},
+                 {"time": 2, "rotation": {"format": fmt, field: second}}]
+    problem = assert_problem(client.post("/v1/interpolate", json={"keyframes": keyframes, "times": [0.5, 1.5],
+                                                                  "method": "lerp"}), 422, ["body", "keyframes", 1])
+    assert problem["detail"] == ("Expected keyframe values whose lerp fits a 64-bit float, got an overflow between "
+                                 "keyframes 1 and 2 at t = 1.5")
