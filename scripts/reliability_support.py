@@ -102,14 +102,17 @@ def tree_rss_kib(pid: int) -> int:
 class TreePeakSampler:
     """The peak resident memory of a process tree (the server and its pool processes), sampled often.
 
-    Each sample adds every live process's VmHWM, its own peak so far: an upper
-    bound on the tree's resident memory at that moment, which also counts the
-    peaks of pool processes that are replaced (their VmHWM goes with them).
+    By default each sample adds every live process's VmHWM, its own peak so
+    far: an upper bound on the tree's resident memory at that moment, which
+    also counts the peaks of pool processes that are replaced (their VmHWM
+    goes with them). With ``key="VmRSS"`` it adds their present memory instead,
+    which tells one request's peak from an earlier one's.
     """
 
-    def __init__(self, pid: int, interval: float = 0.05) -> None:
+    def __init__(self, pid: int, interval: float = 0.05, key: str = "VmHWM") -> None:
         self.pid = pid
         self.interval = interval
+        self.key = key
         self.peak_kib = 0
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name=f"tree-{pid}", daemon=True)
@@ -120,8 +123,8 @@ class TreePeakSampler:
             self._stop.wait(self.interval)
 
     def sample(self) -> int:
-        live = {p: hwm_kib(p) or 0 for p in [self.pid, *descendants(self.pid)]}
-        self.peak_kib = max(self.peak_kib, sum(live.values()))
+        total = sum(_proc_status(p, self.key) or 0 for p in [self.pid, *descendants(self.pid)])
+        self.peak_kib = max(self.peak_kib, total)
         return self.peak_kib
 
     def __enter__(self) -> "TreePeakSampler":

@@ -17,6 +17,7 @@ with more than ``MAX_UNKNOWN_FIELDS`` unknown keys gets one error for them all.
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Annotated, Any, ClassVar, Literal, Union
 
 from annotated_types import Len
@@ -176,7 +177,14 @@ class _Model(BaseModel):
 
 class _Target(_Model):
     def conventions(self) -> dict[str, str]:
-        return self.model_dump(exclude={"format", "normalize", *FORMATS[self.format].fields})
+        """The format's conventions as given (defaults filled in), without its values."""
+        return {name: getattr(self, name) for name in _convention_names(type(self))}
+
+
+@lru_cache(maxsize=None)
+def _convention_names(model: type[BaseModel]) -> tuple[str, ...]:
+    values = FORMATS[model.model_fields["format"].annotation.__args__[0]].fields
+    return tuple(name for name in model.model_fields if name not in ("format", "normalize", *values))
 
 
 class Angle2DTarget(_Target):

@@ -24,7 +24,7 @@ from pydantic import BaseModel, ValidationError
 
 import core
 from service.fastjson import dumps
-from service.models import FAST_ARRAYS
+from service.models import FAST_ARRAY_MIN, FAST_ARRAYS
 from service.problems import (BATCH_TOO_LARGE, INVALID_ROTATION, MALFORMED_JSON, MAX_ERRORS, PROBLEM_MEDIA_TYPE, VALIDATION_ERROR,
                               ProblemError, malformed_json_message, problem_body, validation_problem)
 from service.settings import Settings
@@ -115,7 +115,9 @@ def parse(op: Operation, body: bytes, settings: Settings, *, request_id: str | N
         message = malformed_json_message(error.pos, error.msg, body)
         return problem_reply(400, "Malformed JSON", message, instance=op.path, request_id=request_id,
                              type=MALFORMED_JSON, errors=[{"loc": ["body", error.pos], "message": message}])
-    context = {FAST_ARRAYS: body.count(b"true") + body.count(b"false") == _fields_of_bool(document)}
+    # A body too short to hold a list of FAST_ARRAY_MIN numbers skips the count.
+    fast = len(body) > 2 * FAST_ARRAY_MIN and body.count(b"true") + body.count(b"false") == _fields_of_bool(document)
+    context = {FAST_ARRAYS: fast}
     try:
         model = op.request.model_validate(document, context=context)
     except ValidationError as error:

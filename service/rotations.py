@@ -140,13 +140,13 @@ def input_warnings(decoded: core.Decoded, format: str, settings: Settings, what:
                    ) -> list[dict[str, Any]]:
     """`normalized` and `angle_looks_like_degrees` warnings for one decoded input."""
     found: list[dict[str, Any]] = []
-    if decoded.defect is not None:
+    if decoded.defect is not None and (decoded.defect > settings.tolerance).any():
         beyond = np.flatnonzero(decoded.defect > settings.tolerance)
         defect = decoded.defect
         found += _listed("normalized", beyond, decoded.single, lambda i: (
             f"The {what} was normalized: {DEFECTS.get(format, 'its defect')} = {defect[i]:.6g} exceeded the "
             f"tolerance {settings.tolerance:g}"))
-    if decoded.radians_look_like_degrees is not None:
+    if decoded.radians_look_like_degrees is not None and decoded.radians_look_like_degrees.any():
         large = np.flatnonzero(decoded.radians_look_like_degrees)
         found += _listed("angle_looks_like_degrees", large, decoded.single, lambda i: (
             f"The {what} has an angle above 2 pi in `unit: rad`; if it is in degrees, send `unit: deg`"))
@@ -154,7 +154,7 @@ def input_warnings(decoded: core.Decoded, format: str, settings: Settings, what:
 
 
 def output_warnings(encoded: core.Encoded, single: bool) -> list[dict[str, Any]]:
-    if encoded.gimbal_locked is None:
+    if encoded.gimbal_locked is None or not encoded.gimbal_locked.any():
         return []
     locked = np.flatnonzero(encoded.gimbal_locked)
     sequence = encoded.conventions.get("sequence", "")
