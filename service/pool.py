@@ -100,7 +100,10 @@ class _Head:
 
 def _serve_requests(conn: Connection, address_space_bytes: int | None) -> None:
     """A pool process: answer (path, settings, request id) + body messages until the pipe closes."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the server's Ctrl-C stops the pool through the pipe
+    # A signal to the whole process group (Ctrl-C, or kill -TERM -PGID) is the server's to handle: the
+    # pool process finishes its request, and ends when the server closes the pipe, or exits.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     if address_space_bytes is not None:
         import resource
 

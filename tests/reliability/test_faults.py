@@ -323,7 +323,9 @@ def test_sigterm_answers_large_requests_already_sent(start_server: Callable[...,
     signalled = time.monotonic()
     os.kill(server.pid, signal.SIGTERM)
     time.sleep(0.5)
-    with pytest.raises(httpx.ConnectError):  # no new connections once shutting down
+    # No new request is served once shutting down: the connection is refused, or, when the listener
+    # had not closed yet (a busy machine), accepted and closed unanswered.
+    with pytest.raises((httpx.ConnectError, httpx.ReadError, httpx.RemoteProtocolError)):
         httpx.get(server.base_url + "/healthz", timeout=5)
     for thread in threads:
         thread.join(timeout=90)

@@ -74,9 +74,11 @@ export function setupConverter(catalogue) {
     // quaternion is clearly non-zero, skip the request that would be refused; near zero, ask.
     const [, x, y] = hub.rotation.quaternion;
     const offAxis = form.dimension === 3 && Math.hypot(x, y) > TILTED;
-    const outputs = await Promise.allSettled(cards.map((card) => (offAxis && card.info.dimension === 2
-      ? Promise.reject(new Error(NOT_PLANAR)) : convert(rotation, card.target()))));
-    return { hub, outputs, tilted: offAxis };
+    // Each card's target as asked: a card whose conventions change meanwhile is asked again.
+    const targets = cards.map((card) => card.target());
+    const outputs = await Promise.allSettled(cards.map((card, i) => (offAxis && card.info.dimension === 2
+      ? Promise.reject(new Error(NOT_PLANAR)) : convert(rotation, targets[i]))));
+    return { hub, outputs, tilted: offAxis, targets: targets.map((target) => JSON.stringify(target)) };
   });
 
   async function update() {
@@ -107,17 +109,21 @@ export function setupConverter(catalogue) {
     outputs.forEach((outcome, i) => {
       cards[i].node.classList.remove("stale");
       cards[i].node.classList.toggle("same-format", cards[i].info.name === rotation.format);
-      if (outcome.status === "fulfilled") cards[i].show(outcome.value.rotation, outcome.value.warnings);
+      if (JSON.stringify(cards[i].target()) !== answer.result.targets[i]) refreshCard(cards[i]);
+      else if (outcome.status === "fulfilled") cards[i].show(outcome.value.rotation, outcome.value.warnings);
       else cards[i].fail(outcome.reason);
     });
     document.body.dataset.converter = "ok";
   }
 
+  // One newest-only refresh per card: an older answer never overwrites a newer one.
+  const refreshes = new Map(cards.map((card) => [card, latestOnly((rotation, target) => convert(rotation, target))]));
+
   async function refreshCard(card) {
     if (!valid || (tilted && card.info.dimension === 2)) return;
     try {
-      const answer = await convert(valid, card.target());
-      card.show(answer.rotation, answer.warnings);
+      const answer = await refreshes.get(card)(valid, card.target());
+      if (answer) card.show(answer.result.rotation, answer.result.warnings);
     } catch (error) {
       card.fail(error);
     }
