@@ -57,8 +57,9 @@ RETRY_AFTER_SECONDS = 1
 START_TIMEOUT_SECONDS = 60
 
 _PAGE = os.sysconf("SC_PAGE_SIZE") if hasattr(os, "sysconf") else 4096
-#: Exit statuses of a pool process that ran out of memory: Rust's abort on a failed allocation, the OOM killer.
-_OUT_OF_MEMORY = frozenset({-signal.SIGABRT, -signal.SIGKILL})
+#: The exit status of a pool process that ran out of memory: the Rust in orjson and pydantic-core aborts when an
+#: allocation fails. Any other end (a SIGKILL from outside, say) is the server's trouble, not the request's: 503.
+_OUT_OF_MEMORY = frozenset({-signal.SIGABRT})
 
 
 def resident_bytes() -> int | None:
@@ -70,9 +71,13 @@ def resident_bytes() -> int | None:
         return None
 
 
-def _trim_heap() -> None:
-    """Give freed memory back to the OS: Python frees arenas, glibc keeps its heap until trimmed."""
-    gc.collect()
+def trim_heap(collect: bool = True) -> None:
+    """Give freed memory back to the OS: Python frees arenas, glibc keeps its heap until trimmed.
+
+    ``collect`` first runs the garbage collector (cheap in a pool process, whose imports are frozen).
+    """
+    if collect:
+        gc.collect()
     try:
         import ctypes
 
@@ -140,7 +145,7 @@ def _serve_requests(conn: Connection, address_space_bytes: int | None) -> None:
         for piece in pieces:
             conn.send_bytes(piece)
         del outcome, pieces
-        _trim_heap()
+        trim_heap()
         # Then how far the process stays above its idle size, for the parent to replace it if too far.
         now = resident_bytes()
         conn.send(None if now is None or idle is None else now - idle)
@@ -251,6 +256,9 @@ class WorkerPool:
 
     def release(self, cost: int) -> None:
         self.in_flight -= cost
+        if not self.in_flight:
+            # The last big body and reply are gone from this process too: a millisecond, once per burst.
+            trim_heap(collect=False)
 
     async def execute(self, path: str, body: bytes, settings: Settings, request_id: str | None
                       ) -> tuple[Reply, list[bytes]]:

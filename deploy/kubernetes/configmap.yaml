@@ -17,8 +17,12 @@ data:
   ROTATION_SERVICE_MAX_BODY_BYTES: "33554432"
   ROTATION_SERVICE_MAX_BATCH: "1000000"
   ROTATION_SERVICE_TOLERANCE: "1e-6"
-  # Batch items in flight per worker, beyond which big requests get 503: one
-  # maximal batch (up to about 1.1 KB an item at the peak) fits the memory limit.
-  ROTATION_SERVICE_MAX_INFLIGHT_ITEMS: "1000000"
+  # Big requests run in one pool process per worker; the bodies running or waiting
+  # there may take 64 MiB in all, beyond which a big request gets 503 unread.
+  ROTATION_SERVICE_POOL_WORKERS: "1"
+  ROTATION_SERVICE_POOL_BUDGET_MIB: "64"
+  # The worker's memory ceiling, under the container's 1536Mi limit: work beyond it
+  # is a 413, never an OOM kill (448 MiB for the event loop, the rest for the pool).
+  ROTATION_SERVICE_MEMORY_LIMIT_MIB: "1280"
   # Comma-separated origins; empty allows no cross-origin requests.
   ROTATION_SERVICE_CORS_ORIGINS: ""

@@ -82,9 +82,9 @@ spec:
               memory: 256Mi
             limits:
               cpu: "1"
-              # One maximal request in flight (MAX_INFLIGHT_ITEMS) peaks near 1.1 GB:
-              # 1,000,000 samples as matrices measured 660 MB, 350,000 quaternions
-              # (a full 32 MiB body) converted to matrices 380 MB.
+              # MEMORY_LIMIT_MIB (1280, in the ConfigMap) caps the worker below this. Four
+              # concurrent 1,000,000-quaternion conversions peaked at 473 MiB for the
+              # server and its pool process together (benchmarks/bench_request_path.py).
               memory: 1536Mi
           securityContext:
             runAsNonRoot: true

@@ -281,8 +281,7 @@ def test_a_pool_process_that_grew_is_replaced(app: Counted, client: PortalClient
     assert set(pool.pids()).isdisjoint(before)
 
 
-def test_a_pool_process_killed_while_idle_is_replaced_without_failing_a_request(app: Counted,
-                                                                                client: PortalClient) -> None:
+def test_a_pool_process_killed_from_outside_is_replaced(app: Counted, client: PortalClient) -> None:
     pool = app.state.pool
     assert post(client, "/v1/convert", convert_body(5_000)).status_code == 200
     (pid,) = pool.pids()
@@ -290,10 +289,14 @@ def test_a_pool_process_killed_while_idle_is_replaced_without_failing_a_request(
     deadline = time.monotonic() + 10
     while _running(pid) and time.monotonic() < deadline:  # gone, or a zombie: the kill has landed
         time.sleep(0.01)
-    deadline = time.monotonic() + 10
-    while pid in pool.pids() and time.monotonic() < deadline:
+    # The next request is served by a new pool process; or, if it met the dead one, is a 503 to retry.
+    statuses = []
+    while 200 not in statuses and len(statuses) < 3:
         response = post(client, "/v1/convert", convert_body(5_000))
-        assert response.status_code == 200, response.text
+        statuses.append(response.status_code)
+        if response.status_code == 503:
+            assert response.headers["retry-after"] == "1"
+    assert statuses in ([200], [503, 200]), statuses
     assert pid not in pool.pids()
 
 
