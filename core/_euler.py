@@ -27,6 +27,9 @@ computationally efficient method", PLoS ONE 17(11), 2022, as in scipy.
 
 from __future__ import annotations
 
+import math
+from functools import lru_cache
+
 import itertools
 
 import numpy as np
@@ -185,6 +188,8 @@ def euler_from_quaternion(q: np.ndarray, sequence: str, frame: str):
     """
     linear, outer, proper, extrinsic, third_sign = _angle_tables(check_sequence(sequence), check_frame(frame))
     n = q.shape[0]
+    if n == 1:
+        return _euler_of_one(q[0].tolist(), linear, outer, proper, extrinsic, third_sign)
     angles = np.empty((n, 3))
     locked = np.empty(n, dtype=bool)
     # Component-major (4, B) and (2, B) blocks: each row is contiguous, which numpy's
@@ -223,6 +228,52 @@ def euler_from_quaternion(q: np.ndarray, sequence: str, frame: str):
         else:
             np.subtract(middle, np.pi / 2, out=out[:, 1])
     return angles, locked
+
+
+def _euler_of_one(q: list[float], linear: np.ndarray, outer: np.ndarray, proper: bool, extrinsic: bool,
+                  third_sign: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`euler_from_quaternion`'s steps for one quaternion, in Python floats.
+
+    A dozen numpy calls on arrays of one row cost about 15 us, the same
+    arithmetic on floats 2 us. The tables' entries are 0 and +-1, so the sums
+    are exact either way; only ``atan2`` may round its last bit differently.
+    """
+    b, d, a, c = (sum(coefficient * value for coefficient, value in zip(column, q) if coefficient)
+                  for column in _columns(linear))
+    middle = 2.0 * math.atan2(math.sqrt(d * d + c * c), math.sqrt(b * b + a * a))
+    half_sum, half_diff = math.atan2(b, a), math.atan2(d, c)
+    first = outer[0, 0] * half_sum + outer[1, 0] * half_diff
+    third = outer[0, 1] * half_sum + outer[1, 1] * half_diff
+    at_zero, at_pi = middle <= GIMBAL_LOCK_TOLERANCE, middle >= math.pi - GIMBAL_LOCK_TOLERANCE
+    locked = at_zero or at_pi
+    if locked:
+        scale = 1.0 if extrinsic else third_sign
+        if at_zero:
+            first = 2.0 * scale * half_sum
+        else:
+            first = (-2.0 if extrinsic else 2.0 * third_sign) * half_diff
+        third = 0.0
+    first, third = (_wrap_one(first), _wrap_one(third))
+    second = middle if proper else middle - math.pi / 2
+    return np.array([[first, second, third]]), np.array([locked])
+
+
+@lru_cache(maxsize=None)
+def _columns_cached(key: bytes) -> tuple[tuple[float, ...], ...]:
+    return tuple(map(tuple, np.frombuffer(key).reshape(4, 4).T.tolist()))
+
+
+def _columns(linear: np.ndarray) -> tuple[tuple[float, ...], ...]:
+    return _columns_cached(linear.tobytes())
+
+
+def _wrap_one(angle: float) -> float:
+    """:func:`_wrap_once` for one float: (-pi, pi], exactly as the array form rounds."""
+    if angle > math.pi:
+        angle -= 2 * math.pi
+    if angle <= -math.pi:
+        angle += 2 * math.pi
+    return angle + 0.0  # -0.0 becomes +0.0, as in the array form
 
 
 def _wrap_once(angles: np.ndarray) -> np.ndarray:

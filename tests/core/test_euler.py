@@ -159,3 +159,21 @@ def test_constants_describe_the_24_conventions():
     assert set(core.TAIT_BRYAN) | set(core.PROPER_EULER) == set(core.SEQUENCES)
     assert core.FRAMES == ("intrinsic", "extrinsic")
     assert core.GIMBAL_LOCK_TOLERANCE <= 1e-12
+
+
+@pytest.mark.parametrize("frame", ["intrinsic", "extrinsic"])
+@pytest.mark.parametrize("sequence", ["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX", "XYX", "XZX", "YXY", "YZY", "ZXZ", "ZYZ"])
+def test_one_quaternion_takes_the_float_path_to_the_angles_of_the_array_path(sequence: str, frame: str) -> None:
+    rng = np.random.default_rng(7)
+    q = rng.normal(size=(300, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    # near and at gimbal lock too: the middle angle at its singular values
+    locked = euler_from_quaternion(q, sequence, frame)[0]
+    locked[:, 1] = 0.0 if sequence[0] == sequence[2] else np.pi / 2
+    q = np.concatenate([q, quaternion_from_euler(locked[:50], sequence, frame)])
+    batch_angles, batch_locked = euler_from_quaternion(q, sequence, frame)
+    for i in range(q.shape[0]):
+        angles, lock = euler_from_quaternion(q[i:i + 1], sequence, frame)
+        assert angles.shape == (1, 3) and lock.shape == (1,)
+        np.testing.assert_allclose(angles[0], batch_angles[i], rtol=0, atol=4e-16 * np.pi)
+        assert lock[0] == batch_locked[i]

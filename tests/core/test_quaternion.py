@@ -8,6 +8,7 @@ from core_helpers import quaternion_angle_between, random_quaternions, rodrigues
 from scipy.spatial.transform import Rotation
 
 import core
+from core import RotationError
 from core import (canonical, components_from_quaternion, matrix_from_quaternion, quaternion_angle,
                   quaternion_conjugate, quaternion_from_components, quaternion_mean, quaternion_multiply,
                   quaternions_equal, random_quaternions as core_random, rotate_vectors)
@@ -146,3 +147,26 @@ def test_mean_equals_scipy(weighted, rng):
         assert ours.shape == (1, 4)
         theirs = r.mean(weights=weights).as_quat(scalar_first=True)
         assert quaternion_angle_between(ours, theirs).max() <= 1e-12
+
+
+@pytest.mark.parametrize("order", ["wxyz", "xyzw"])
+def test_one_quaternion_as_a_list_takes_the_float_path_to_the_rows_of_the_array_path(order: str) -> None:
+    rng = np.random.default_rng(11)
+    values = rng.normal(size=(200, 4))
+    values /= np.linalg.norm(values, axis=1, keepdims=True)
+    values[:100] *= 1 + rng.uniform(-1e-7, 1e-7, size=(100, 1))  # within the tolerance, projected
+    for row in values:
+        one, defect, single = quaternion_from_components(row.tolist(), order=order)
+        many, many_defect, _ = quaternion_from_components(np.stack([row, row]), order=order)
+        assert single and one.shape == (1, 4)
+        # the norm's four squares may be summed in another order: a few units in the last place
+        np.testing.assert_allclose(one[0], many[0], rtol=0, atol=4.5e-16)
+        np.testing.assert_allclose(defect[0], many_defect[0], rtol=0, atol=4.5e-16)
+    # ints are numbers; anything else, or a norm beyond the tolerance, takes the checked array path
+    np.testing.assert_array_equal(quaternion_from_components([0, 0, 0, 1], order=order)[0],
+                                  quaternion_from_components(np.array([0.0, 0, 0, 1]), order=order)[0])
+    with pytest.raises(RotationError, match=r"Expected a unit quaternion"):
+        quaternion_from_components([2, 0, 0, 0], order=order)
+    with pytest.raises(RotationError, match=r"non-zero quaternion"):
+        quaternion_from_components([0, 0, 0, 0], order=order)
+    assert quaternion_from_components([1e200, 0, 0, 0], order=order, normalize=True)[1][0] > 1
