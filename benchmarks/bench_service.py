@@ -25,7 +25,6 @@ import time
 from pathlib import Path
 
 import httpx
-import numpy as np
 import orjson
 
 ROOT = Path(__file__).resolve().parents[1]

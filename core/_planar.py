@@ -22,7 +22,7 @@ import numpy as np
 from ._arrays import DEFAULT_TOLERANCE, as_batch, first_index, wrap_angle
 from ._errors import DimensionError, InvalidRotationError
 from ._matrix import check_convention, check_rotation_matrices
-from ._quaternion import MEAN_RESOLUTION, normalize_rows
+from ._quaternion import MEAN_RESOLUTION, normalize_rows, scaled_weights
 
 
 def complex_from_angle(theta: np.ndarray) -> np.ndarray:
@@ -140,8 +140,7 @@ def complex_mean(z: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray
         total = z.sum(axis=0)
         weight_sum = float(z.shape[0])
     else:
-        largest = weights.max()
-        w = weights / largest if largest > 0 else weights
+        w = scaled_weights(weights)
         total = w @ z
         weight_sum = float(w.sum())
     norm = np.hypot(total[0], total[1])

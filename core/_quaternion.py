@@ -388,6 +388,12 @@ def quaternions_equal(p: np.ndarray, q: np.ndarray, *, atol: float = 1e-9) -> np
 MEAN_RESOLUTION = 4 * np.finfo(float).eps
 
 
+def scaled_weights(weights: np.ndarray) -> np.ndarray:
+    """Non-negative weights divided by their largest: only their ratios count, and no sum overflows or underflows."""
+    largest = weights.max()
+    return weights / largest if largest > 0 else weights
+
+
 def quaternion_mean(q: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
     """Chordal L2 mean of unit quaternions (N, 4), as scipy's ``Rotation.mean``.
 
@@ -409,8 +415,7 @@ def quaternion_mean(q: np.ndarray, weights: np.ndarray | None = None) -> np.ndar
         k = q.T @ q
         total = float(q.shape[0])
     else:
-        largest = weights.max()
-        w = weights / largest if largest > 0 else weights
+        w = scaled_weights(weights)
         k = (q * w[:, None]).T @ q
         total = float(w.sum())
     values, vectors = np.linalg.eigh(k)
@@ -431,5 +436,5 @@ __all__ = [
     "QUATERNION_ORDERS", "canonical", "canonical_sign", "check_order", "components_from_quaternion", "matrix_from_quaternion",
     "normalize_rows", "quaternion_angle", "quaternion_conjugate", "quaternion_distance",
     "quaternion_from_components", "quaternion_mean", "quaternion_multiply", "quaternions_equal",
-    "random_quaternions", "rotate_vectors",
+    "random_quaternions", "rotate_vectors", "scaled_weights",
 ]

@@ -140,7 +140,7 @@ class GatewayMiddleware:
             if refused is not None:
                 return await _send(send, busy_reply(op.path, request_id, refused), close=headers.has_body)
             try:
-                body = await self._read(receive, headers.content_length, op.path, request_id)
+                body = await self._read(receive, op.path, request_id)
                 if isinstance(body, Reply):
                     return await _send(send, body, close=True)
                 reply, pieces = await self.pool.execute(op.path, body, settings, request_id)
@@ -148,7 +148,7 @@ class GatewayMiddleware:
                 self.pool.release(cost)
             return await _send(send, reply, pieces=pieces)
 
-        body = await self._read(receive, headers.content_length, op.path, request_id)
+        body = await self._read(receive, op.path, request_id)
         if isinstance(body, Reply):
             return await _send(send, body, close=True)
         parsed = pipeline.parse(op, body, settings, request_id=request_id)
@@ -166,10 +166,9 @@ class GatewayMiddleware:
             self.pool.release(cost)
         return await _send(send, reply, pieces=pieces)
 
-    async def _read(self, receive: Receive, expected: int | None, path: str = "", request_id: str | None = None
-                    ) -> bytes | Reply:
+    async def _read(self, receive: Receive, path: str, request_id: str | None) -> bytes | Reply:
         try:
-            return await self.guard.read(receive, expected)
+            return await self.guard.read(receive)
         except HTTPException as error:
             return _refusal(error, path, request_id)
         except ClientDisconnected:

@@ -8,7 +8,6 @@ task group and streaming wrapper cost more than the work itself).
 from __future__ import annotations
 
 import asyncio
-import logging
 from dataclasses import dataclass
 from typing import Any
 
@@ -169,7 +168,7 @@ class BodyGuard:
 
         return guarded_receive
 
-    async def read(self, receive: Receive, expected: int | None) -> bytes:
+    async def read(self, receive: Receive) -> bytes:
         """The whole body through the limits; raises HTTPException (413, 408) or ``ClientDisconnected``."""
         guarded = self.receive(receive)
         parts: list[bytes] = []

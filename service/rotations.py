@@ -63,7 +63,7 @@ def decode(rotation: Any, loc: Loc, settings: Settings) -> core.Decoded:
     return decoded
 
 
-def vectors(value: Any, dimension: int, loc: Loc, settings: Settings) -> tuple[np.ndarray, bool]:
+def vectors(value: Any, dimension: int, loc: Loc) -> tuple[np.ndarray, bool]:
     with core_errors(loc, single=True):
         array, single = core.check_vectors(value, dimension, name=str(loc[-1]))
     return array, single

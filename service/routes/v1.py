@@ -111,7 +111,7 @@ def apply(body: ApplyRequest, settings: Settings) -> dict[str, Any]:
     with one. Vectors are [x, y] for 2D rotations and [x, y, z] for 3D ones.
     """
     decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
-    points, single_vector = glue.vectors(body.vectors, decoded.dimension, ["body", "vectors"], settings)
+    points, single_vector = glue.vectors(body.vectors, decoded.dimension, ["body", "vectors"])
     with glue.core_errors(["body", "vectors"]):
         rotated = core.apply(decoded.hub, points, decoded.dimension)
     glue.finite(rotated, ["body", "vectors"])
@@ -145,9 +145,9 @@ def from_vectors(body: FromVectorsRequest, settings: Settings) -> dict[str, Any]
     number (2D). Batches of N pairs work too; a single vector broadcasts.
     """
     dimension = vector_dimension(body.source)
-    source, single_source = glue.vectors(body.source, dimension, ["body", "source"], settings)
+    source, single_source = glue.vectors(body.source, dimension, ["body", "source"])
     target_dimension = vector_dimension(body.target)
-    target, single_target = glue.vectors(body.target, target_dimension, ["body", "target"], settings)
+    target, single_target = glue.vectors(body.target, target_dimension, ["body", "target"])
     with glue.core_errors(["body"], single={"source": single_source, "target": single_target}):
         hub = core.from_two_vectors(source, target)
     single = single_source and single_target

@@ -55,6 +55,24 @@ def asgi_client(app: Any, *, raise_app_exceptions: bool = True, root_path: str =
             portal.call(client.aclose)
 
 
+class BodyCounter:
+    """ASGI wrapper that counts the request-body bytes the app pulled through ``receive``."""
+
+    def __init__(self, app: Any) -> None:
+        self.app = app
+        self.state = getattr(app, "state", None)
+        self.bytes_received = 0
+
+    async def __call__(self, scope: Any, receive: Any, send: Any) -> None:
+        async def counting_receive() -> Any:
+            message = await receive()
+            if message["type"] == "http.request":
+                self.bytes_received += len(message.get("body", b""))
+            return message
+
+        await self.app(scope, counting_receive, send)
+
+
 def free_port() -> int:
     """A TCP port on 127.0.0.1 that was free a moment ago."""
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:

@@ -13,7 +13,7 @@ from starlette.exceptions import HTTPException
 from starlette.types import Message, Receive, Scope, Send
 
 from core import ShapeError
-from infra_support import PortalClient, asgi_client
+from infra_support import BodyCounter, PortalClient, asgi_client
 from service.app import create_app
 from service.fastjson import OrjsonRoute
 from service.middleware import BodyGuard, is_json_media_type
@@ -30,23 +30,6 @@ class EchoBody(BaseModel):
 
     unit: Literal["rad", "deg"]
     values: list[float]
-
-
-class BodyCounter:
-    """ASGI wrapper that counts the request-body bytes the app pulled through ``receive``."""
-
-    def __init__(self, app: FastAPI) -> None:
-        self.app = app
-        self.bytes_received = 0
-
-    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        async def counting_receive() -> Message:
-            message = await receive()
-            if message["type"] == "http.request":
-                self.bytes_received += len(message.get("body", b""))
-            return message
-
-        await self.app(scope, counting_receive, send)
 
 
 @pytest.fixture

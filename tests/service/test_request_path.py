@@ -16,9 +16,8 @@ from typing import Any
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation as ScipyRotation
-from starlette.types import Message, Receive, Scope, Send
 
-from infra_support import PortalClient, asgi_client
+from infra_support import BodyCounter, PortalClient, asgi_client
 from service import pipeline, pool as pool_module
 from service.app import create_app
 from service.models import FAST_ARRAYS, FAST_ARRAY_MIN, ConvertRequest, MAX_UNKNOWN_FIELDS
@@ -29,27 +28,9 @@ from v1_helpers import BATCH_TOO_LARGE, VALIDATION_ERROR, assert_problem
 Q = {"format": "quaternion", "quaternion": [1, 0, 0, 0]}
 
 
-class Counted:
-    """ASGI wrapper that counts the request-body bytes the app pulled through ``receive``."""
-
-    def __init__(self, app: Any) -> None:
-        self.app = app
-        self.state = app.state
-        self.bytes_received = 0
-
-    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        async def counting_receive() -> Message:
-            message = await receive()
-            if message["type"] == "http.request":
-                self.bytes_received += len(message.get("body", b""))
-            return message
-
-        await self.app(scope, counting_receive, send)
-
-
 @pytest.fixture(scope="module")
-def served() -> Iterator[tuple[Counted, PortalClient]]:
-    app = Counted(create_app(Settings(max_batch=1_000_000)))
+def served() -> Iterator[tuple[BodyCounter, PortalClient]]:
+    app = BodyCounter(create_app(Settings(max_batch=1_000_000)))
     try:
         with asgi_client(app, raise_app_exceptions=False) as client:
             yield app, client
@@ -58,13 +39,13 @@ def served() -> Iterator[tuple[Counted, PortalClient]]:
 
 
 @pytest.fixture
-def app(served: tuple[Counted, PortalClient]) -> Counted:
+def app(served: tuple[BodyCounter, PortalClient]) -> BodyCounter:
     served[0].bytes_received = 0
     return served[0]
 
 
 @pytest.fixture
-def client(served: tuple[Counted, PortalClient]) -> PortalClient:
+def client(served: tuple[BodyCounter, PortalClient]) -> PortalClient:
     return served[1]
 
 
@@ -80,7 +61,7 @@ def post(client: PortalClient, path: str, body: bytes, **headers: str) -> Any:
 
 # Admission before reading
 
-def test_a_big_body_beyond_the_budget_is_503_before_it_is_read(app: Counted, client: PortalClient) -> None:
+def test_a_big_body_beyond_the_budget_is_503_before_it_is_read(app: BodyCounter, client: PortalClient) -> None:
     body = convert_body(20_000)  # 200 KB: above the inline size, so it needs the pool's budget
     pool = app.state.pool
     assert pool.reserve(pool.budget) is None  # another request holds the whole budget
@@ -98,7 +79,7 @@ def test_a_big_body_beyond_the_budget_is_503_before_it_is_read(app: Counted, cli
     assert len(again.json()["rotation"]["matrix"]) == 20_000
 
 
-def test_small_requests_are_served_inline_while_the_budget_is_spent(app: Counted, client: PortalClient) -> None:
+def test_small_requests_are_served_inline_while_the_budget_is_spent(app: BodyCounter, client: PortalClient) -> None:
     pool = app.state.pool
     assert pool.reserve(pool.budget) is None
     try:
@@ -268,7 +249,7 @@ def test_work_beyond_the_memory_ceiling_is_413_and_the_pool_recovers() -> None:
         app.state.pool.close()
 
 
-def test_a_pool_process_that_grew_is_replaced(app: Counted, client: PortalClient,
+def test_a_pool_process_that_grew_is_replaced(app: BodyCounter, client: PortalClient,
                                               monkeypatch: pytest.MonkeyPatch) -> None:
     pool = app.state.pool
     assert post(client, "/v1/convert", convert_body(5_000)).status_code == 200
@@ -281,7 +262,7 @@ def test_a_pool_process_that_grew_is_replaced(app: Counted, client: PortalClient
     assert set(pool.pids()).isdisjoint(before)
 
 
-def test_a_pool_process_killed_from_outside_is_replaced(app: Counted, client: PortalClient) -> None:
+def test_a_pool_process_killed_from_outside_is_replaced(app: BodyCounter, client: PortalClient) -> None:
     pool = app.state.pool
     assert post(client, "/v1/convert", convert_body(5_000)).status_code == 200
     (pid,) = pool.pids()
@@ -321,7 +302,7 @@ def test_head_answers_every_get_route_without_a_body(client: PortalClient, path:
         assert head.headers["content-length"] == get.headers["content-length"]
 
 
-def test_a_compressed_body_is_415(client: PortalClient, app: Counted) -> None:
+def test_a_compressed_body_is_415(client: PortalClient, app: BodyCounter) -> None:
     problem = assert_problem(post(client, "/v1/convert", convert_body(1), **{"content-encoding": "gzip"}), 415,
                              type="urn:rotation-service:problem:unsupported-media-type")
     assert problem["detail"] == ("Expected an uncompressed request body (Content-Encoding: identity), got "
