@@ -4,10 +4,11 @@
    ``orjson.loads`` + the core conversion + ``orjson.dumps`` in-process. Target: at most 2x.
 2. A single-rotation ``/v1/convert`` against a bare ``GET /healthz`` on the same one-worker server,
    under ``wrk -t2 -c64``. Target: at least 0.6x the requests per second.
-3. The framework's floor for that ratio: the same two requests against ``benchmarks/bare_app.py``,
-   FastAPI with the service's request model and nothing else (no middleware, no rotation work).
+3. The same request against ``benchmarks/bare_app.py``, FastAPI with the service's request model and
+   nothing else (no middleware, no rotation work). Target: at least 0.8x its requests per second.
+   The four runs are interleaved in rounds, and each ratio is taken within a round.
 
-Run: ``python benchmarks/bench_service.py [--seconds 10]`` (needs wrk for part 2).
+Run: ``python benchmarks/bench_service.py [--seconds 10] [--rounds 3]`` (needs wrk for parts 2 and 3).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import re
 import shutil
 import signal
 import socket
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -109,7 +111,7 @@ def wrk_rps(url: str, seconds: int, script: str | None = None) -> float:
     return float(match.group(1))
 
 
-def single_rps(base: str, bare_base: str, seconds: int) -> None:
+def single_rps(base: str, bare_base: str, seconds: int, rounds: int) -> None:
     if not shutil.which("wrk"):
         print("wrk not found: skipping the requests-per-second comparison")
         return
@@ -120,29 +122,39 @@ def single_rps(base: str, bare_base: str, seconds: int) -> None:
         lua.write('wrk.method = "POST"\nwrk.headers["Content-Type"] = "application/json"\n'
                   f"wrk.body = [[{body.decode()}]]\n")
     try:
-        figures = {}
-        for name, url in (("service", base), ("bare", bare_base)):
-            healthz = wrk_rps(f"{url}/healthz", seconds)
-            convert = wrk_rps(f"{url}/v1/convert", seconds, lua.name)
-            healthz_again = wrk_rps(f"{url}/healthz", seconds)
-            figures[name] = (healthz, convert, healthz_again)
+        # Rounds interleave the four measurements, so that the machine's noise hits each alike.
+        runs: dict[str, list[float]] = {"healthz": [], "convert": [], "bare_healthz": [], "bare_convert": []}
+        for _ in range(rounds):
+            runs["healthz"].append(wrk_rps(f"{base}/healthz", seconds))
+            runs["convert"].append(wrk_rps(f"{base}/v1/convert", seconds, lua.name))
+            runs["bare_healthz"].append(wrk_rps(f"{bare_base}/healthz", seconds))
+            runs["bare_convert"].append(wrk_rps(f"{bare_base}/v1/convert", seconds, lua.name))
     finally:
         os.unlink(lua.name)
-    print(f"wrk -t2 -c64 -d{seconds}s, one uvicorn worker")
-    for name, title in (("service", "the service"), ("bare", "FastAPI alone (benchmarks/bare_app.py)")):
-        healthz, convert, healthz_again = figures[name]
-        bare = (healthz + healthz_again) / 2
-        target = "   (target >= 0.6x)" if name == "service" else "   (the framework's floor)"
-        print(f"  {title}")
-        print(f"    GET /healthz              {bare:8.0f} req/s  (runs: {healthz:.0f}, {healthz_again:.0f})")
-        print(f"    POST /v1/convert (single) {convert:8.0f} req/s")
-        print(f"    ratio                     {convert / bare:8.2f}x{target}")
+    median = {name: statistics.median(values) for name, values in runs.items()}
+    per_round = {
+        "against /healthz": [c / h for c, h in zip(runs["convert"], runs["healthz"])],
+        "against FastAPI alone": [c / b for c, b in zip(runs["convert"], runs["bare_convert"])],
+        "FastAPI alone against its /healthz": [c / h for c, h in zip(runs["bare_convert"], runs["bare_healthz"])],
+    }
+    print(f"wrk -t2 -c64 -d{seconds}s, one uvicorn worker, {rounds} interleaved rounds (medians; runs in brackets)")
+    for name, title in (("healthz", "the service, GET /healthz"), ("convert", "the service, POST /v1/convert (single)"),
+                        ("bare_healthz", "FastAPI alone, GET /healthz"),
+                        ("bare_convert", "FastAPI alone, POST /v1/convert (single)")):
+        shown = ", ".join(f"{value:.0f}" for value in runs[name])
+        print(f"  {title:42} {median[name]:7.0f} req/s  ({shown})")
+    targets = {"against /healthz": "target >= 0.6x", "against FastAPI alone": "target >= 0.8x",
+               "FastAPI alone against its /healthz": "the framework's floor"}
+    for name, ratios in per_round.items():
+        shown = ", ".join(f"{ratio:.2f}" for ratio in ratios)
+        print(f"  single convert {name:36} {statistics.median(ratios):5.2f}x  ({shown})   ({targets[name]})")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=int, default=10, help="duration of each wrk run")
     parser.add_argument("--repeat", type=int, default=7, help="repeats of the batch conversion")
+    parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds of the four wrk runs")
     args = parser.parse_args()
     port, bare_port = free_port(), free_port()
     servers: list[subprocess.Popen] = []
@@ -151,7 +163,7 @@ def main() -> None:
         servers.append(start_server(bare_port, bare=True))
         base = f"http://127.0.0.1:{port}"
         batch_convert(base, args.repeat)
-        single_rps(base, f"http://127.0.0.1:{bare_port}", args.seconds)
+        single_rps(base, f"http://127.0.0.1:{bare_port}", args.seconds, args.rounds)
     finally:
         for proc in servers:
             proc.send_signal(signal.SIGTERM)
