@@ -87,7 +87,23 @@ def dumps_chunks(value: Any) -> list[bytes]:
             pieces.append(dumps(item))
 
     write(value)
-    return pieces
+    # Join the runs of small pieces (brackets, keys, short values), leaving the blocks as they are.
+    joined: list[bytes] = []
+    run: list[bytes] = []
+    for piece in pieces:
+        if len(piece) < _SMALL_PIECE:
+            run.append(piece)
+            continue
+        if run:
+            joined.append(b"".join(run))
+            run = []
+        joined.append(piece)
+    if run:
+        joined.append(b"".join(run))
+    return joined
+
+
+_SMALL_PIECE = 64 * 1024
 
 
 class OrjsonResponse(Response):

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import asyncio
 import gc
+import logging
 import multiprocessing
 import os
 import signal
@@ -114,6 +115,12 @@ def _serve_requests(conn: Connection, address_space_bytes: int | None) -> None:
 
         resource.setrlimit(resource.RLIMIT_AS, (address_space_bytes, address_space_bytes))
     import service.routes.v1  # noqa: F401  (fills the operation table)
+    from service.log import JsonLineHandler
+
+    # Python's warnings (numpy's, say) as JSON lines on the server's stderr, as in the server itself.
+    warnings_logger = logging.getLogger("py.warnings")
+    warnings_logger.addHandler(JsonLineHandler())
+    warnings_logger.propagate = False
 
     # What the imports made lives as long as the process: out of the collector's sight, a
     # collection after each request takes a millisecond rather than 30.

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 import logging
 from collections.abc import Iterator
 
@@ -166,3 +167,30 @@ def test_gzip_only_when_accepted(client: PortalClient) -> None:
     assert "content-encoding" not in plain.headers
     assert compressed.content == plain.content  # httpx decodes gzip
     assert compressed.num_bytes_downloaded < len(plain.content) / 3
+
+
+_LOGGING_PROBE = """
+import logging, logging.config, warnings
+import numpy as np
+from service.log import ACCESS_LOGGER_NAME, drain_access_log, logging_config
+logging.config.dictConfig(logging_config("info"))
+logging.getLogger(ACCESS_LOGGER_NAME).info("GET /healthz 200", extra={"fields": {"status": 200}})
+np.float64(1e308) * 10  # numpy's RuntimeWarning: overflow
+drain_access_log()
+"""
+
+
+def test_access_log_through_its_queue_and_warnings_come_out_as_json_lines() -> None:
+    import subprocess
+    import sys
+
+    result = subprocess.run([sys.executable, "-W", "default", "-c", _LOGGING_PROBE], capture_output=True, text=True,
+                            timeout=60, cwd=Path(__file__).resolve().parents[2])
+    assert result.returncode == 0, result.stderr
+    lines = result.stderr.splitlines()
+    entries = [json.loads(line) for line in lines]  # every line is JSON: nothing stray
+    by_logger = {entry["logger"]: entry for entry in entries}
+    assert by_logger[ACCESS_LOGGER_NAME]["message"] == "GET /healthz 200"
+    assert by_logger[ACCESS_LOGGER_NAME]["status"] == 200
+    assert "RuntimeWarning: overflow" in by_logger["py.warnings"]["message"]
+    assert by_logger["py.warnings"]["level"] == "warning"

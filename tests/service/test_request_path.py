@@ -382,3 +382,16 @@ def test_a_lerp_that_overflows_names_its_keyframes(client: PortalClient, fmt: st
                                                                   "method": "lerp"}), 422, ["body", "keyframes", 1])
     assert problem["detail"] == ("Expected keyframe values whose lerp fits a 64-bit float, got an overflow between "
                                  "keyframes 1 and 2 at t = 1.5")
+
+
+def test_a_reply_in_pieces_is_the_whole_reply() -> None:
+    from service.fastjson import CHUNK_ROWS, dumps, dumps_chunks
+
+    rng = np.random.default_rng(3)
+    document = {"rotation": {"format": "matrix", "matrix": rng.normal(size=(2 * CHUNK_ROWS + 7, 3, 3)),
+                             "convention": "column_vectors"},
+                "times": np.arange(CHUNK_ROWS + 1.0), "empty": [], "nested": [[1, 2], {"k": np.arange(3.0)}],
+                "warnings": [{"code": "normalized", "index": 4, "message": "x"}], "scalar": 1.5, "none": None}
+    pieces = dumps_chunks(document)
+    assert b"".join(pieces) == dumps(document)
+    assert 3 <= len(pieces) <= 8  # the blocks apart, the small pieces between them joined
