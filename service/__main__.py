@@ -35,7 +35,7 @@ def main() -> None:
         workers=settings.workers,
         log_config=logging_config(settings.log_level),
         log_level=level_number(settings.log_level),
-        access_log=False,  # TelemetryMiddleware writes the access log, with request ids.
+        access_log=False,  # the gateway (service.gateway) writes the access log, with request ids.
         server_header=False,
         timeout_keep_alive=KEEP_ALIVE_SECONDS,
         timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_SECONDS,

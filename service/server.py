@@ -13,7 +13,7 @@ is installed. This protocol therefore
 * answers 431 and closes when the request line and headers pass
   ``MAX_HEAD_BYTES``.
 
-A slow request *body* is bounded by ``BodyGuardMiddleware``.
+A slow request *body* is bounded by ``service.middleware.BodyGuard``.
 
 On shutdown uvicorn closes every connection with no request in progress. A
 request whose bytes arrived while the event loop was busy (parsing another
