@@ -111,6 +111,7 @@ def _listed(code: str, indices: np.ndarray, single: bool, message) -> list[dict[
 
 
 def _more(code: str, rest: int) -> dict[str, Any]:
+    # "_of" and "_rest" let cap_warnings add up the counts; rotation_response drops them.
     return {"code": "more_warnings", "index": None, "message": f"{rest} more `{code}` warnings are not listed",
             "_of": code, "_rest": rest}
 
@@ -139,17 +140,22 @@ def cap_warnings(warnings: list[dict[str, Any]]) -> list[dict[str, Any]]:
 def input_warnings(decoded: core.Decoded, format: str, settings: Settings, what: str = "rotation"
                    ) -> list[dict[str, Any]]:
     """`normalized` and `angle_looks_like_degrees` warnings for one decoded input."""
+    return _input_warnings(decoded.defect, decoded.radians_look_like_degrees, decoded.single, settings,
+                           lambda i: what, lambda i: format)
+
+
+def _input_warnings(defect: np.ndarray | None, degrees: np.ndarray | None, single: bool, settings: Settings,
+                    what: Callable[[int], str], format: Callable[[int], str]) -> list[dict[str, Any]]:
+    """The input warnings at each index: ``what(i)`` names the input, ``format(i)`` its format."""
     found: list[dict[str, Any]] = []
-    if decoded.defect is not None and (decoded.defect > settings.tolerance).any():
-        beyond = np.flatnonzero(decoded.defect > settings.tolerance)
-        defect = decoded.defect
-        found += _listed("normalized", beyond, decoded.single, lambda i: (
-            f"The {what} was normalized: {DEFECTS.get(format, 'its defect')} = {defect[i]:.6g} exceeded the "
+    beyond = None if defect is None else defect > settings.tolerance
+    if beyond is not None and beyond.any():
+        found += _listed("normalized", np.flatnonzero(beyond), single, lambda i: (
+            f"The {what(i)} was normalized: {DEFECTS.get(format(i), 'its defect')} = {defect[i]:.6g} exceeded the "
             f"tolerance {settings.tolerance:g}"))
-    if decoded.radians_look_like_degrees is not None and decoded.radians_look_like_degrees.any():
-        large = np.flatnonzero(decoded.radians_look_like_degrees)
-        found += _listed("angle_looks_like_degrees", large, decoded.single, lambda i: (
-            f"The {what} has an angle above 2 pi in `unit: rad`; if it is in degrees, send `unit: deg`"))
+    if degrees is not None and degrees.any():
+        found += _listed("angle_looks_like_degrees", np.flatnonzero(degrees), single, lambda i: (
+            f"The {what(i)} has an angle above 2 pi in `unit: rad`; if it is in degrees, send `unit: deg`"))
     return found
 
 
@@ -228,11 +234,8 @@ def decode_keyframes(rotations: Sequence[Any], where: Callable[[int], list[str |
             defect[members] = decoded.defect
         if decoded.radians_look_like_degrees is not None:
             degrees[members] = decoded.radians_look_like_degrees
-    warnings = _listed("normalized", np.flatnonzero(defect > settings.tolerance), False, lambda i: (
-        f"The keyframe {i} was normalized: {DEFECTS.get(rotations[i].format, 'its defect')} = {defect[i]:.6g} "
-        f"exceeded the tolerance {settings.tolerance:g}"))
-    warnings += _listed("angle_looks_like_degrees", np.flatnonzero(degrees), False, lambda i: (
-        f"The keyframe {i} has an angle above 2 pi in `unit: rad`; if it is in degrees, send `unit: deg`"))
+    warnings = _input_warnings(defect, degrees, False, settings, lambda i: f"keyframe {i}",
+                               lambda i: rotations[i].format)
     return Keyframes(hub, dimension, warnings)
 
 
