@@ -12,14 +12,16 @@ Conventions (each module's docstring has the details):
 * quaternions are Hamilton, ``q p q*``, ``p q`` applies ``q`` first; output
   is canonical (``w > 0``, or ``w = 0`` and the first non-zero of x, y, z positive);
 * Euler ``angles[i]`` is about ``sequence[i]``; ``frame`` says intrinsic or extrinsic;
+  sequences are upper case (any case is accepted and upper-cased);
+* conventions are checked once, by :func:`spec`, into a :class:`Spec` that
+  :func:`decode`, :func:`encode` and :func:`lerp_keyframes` trust;
 * every error is a :class:`RotationError` whose message reads "Expected ..., got ...".
 """
 
 from ._arrays import DEFAULT_TOLERANCE, UNITS, as_batch, from_radians, restore, to_radians, wrap_angle
 from ._axis_angle import (axis_angle_from_quaternion, mrp_from_quaternion, quaternion_from_axis_angle,
                           quaternion_from_mrp, quaternion_from_rotation_vector, rotation_vector_from_quaternion)
-from ._codec import (FORMATS, Convention, Decoded, Encoded, Format, convert, decode, encode, get_format, lerp_keyframes,
-                     to_dimension)
+from ._codec import FORMATS, convert, decode, encode, get_format, lerp_keyframes, spec, to_dimension
 from ._errors import (ConventionError, DimensionError, InterpolationError, InvalidRotationError, NonFiniteError,
                       RotationError, ShapeError)
 from ._euler import (FRAMES, GIMBAL_LOCK_TOLERANCE, PROPER_EULER, SEQUENCES, TAIT_BRYAN, euler_from_quaternion,
@@ -32,6 +34,7 @@ from ._operations import (DIMENSIONS, apply, check_vectors, compose, distance, e
 from ._planar import (angle_from_complex, complex_conjugate, complex_from_angle, complex_from_components,
                       complex_from_matrix_2d, complex_from_quaternion, complex_from_spinor, complex_multiply,
                       matrix_2d_from_complex, quaternion_from_complex, spinor_from_complex, tilt_of_quaternion)
+from ._table import Convention, Decoded, Encoded, Format, LerpRule, Spec, ValueField
 from ._quaternion import (QUATERNION_ORDERS, canonical, components_from_quaternion, matrix_from_quaternion,
                           quaternion_angle, quaternion_conjugate, quaternion_distance, quaternion_from_components,
                           quaternion_mean, quaternion_multiply, quaternions_equal, random_quaternions,

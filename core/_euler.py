@@ -2,10 +2,11 @@
 
 Conventions
 -----------
-* ``sequence`` is three axis letters from x, y, z (any case; case carries no
-  meaning), with no two neighbours equal: six Tait–Bryan sequences (all three
-  axes: xyz, xzy, yxz, yzx, zxy, zyx) and six proper Euler ones (first and
-  last equal: xyx, xzx, yxy, yzy, zxz, zyz).
+* ``sequence`` is three axis letters from X, Y, Z, with no two neighbours
+  equal: six Tait–Bryan sequences (all three axes: XYZ, XZY, YXZ, YZX, ZXY,
+  ZYX) and six proper Euler ones (first and last equal: XYX, XZX, YXY, YZY,
+  ZXZ, ZYZ). Upper case is canonical; :func:`check_sequence` takes any case,
+  which carries no meaning (unlike scipy, where case picks the frame).
 * ``angles[i]`` is the angle about ``sequence[i]``, and ``sequence[0]`` is
   applied first.
 * ``frame='intrinsic'``: each turn is about the axes of the rotating body,
@@ -39,8 +40,8 @@ from ._errors import ConventionError
 from ._quaternion import quaternion_multiply
 
 FRAMES = ("intrinsic", "extrinsic")
-TAIT_BRYAN = ("xyz", "xzy", "yxz", "yzx", "zxy", "zyx")
-PROPER_EULER = ("xyx", "xzx", "yxy", "yzy", "zxz", "zyz")
+TAIT_BRYAN = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
+PROPER_EULER = ("XYX", "XZX", "YXY", "YZY", "ZXZ", "ZYZ")
 SEQUENCES = TAIT_BRYAN + PROPER_EULER
 
 #: Distance in rad of the middle angle from its singular value below which a
@@ -49,24 +50,22 @@ SEQUENCES = TAIT_BRYAN + PROPER_EULER
 #: trips stay within 1e-12 rad (scipy's 1e-7 costs about 2e-9 rad).
 GIMBAL_LOCK_TOLERANCE = 1e-13
 
-_AXIS = {"x": 0, "y": 1, "z": 2}
+_AXIS = {"X": 0, "Y": 1, "Z": 2}
 
 
 def check_sequence(sequence: str) -> str:
-    """Lower-cased ``sequence`` after checking it is one of the 12."""
-    seq = sequence.lower() if isinstance(sequence, str) else sequence
+    """``sequence`` in its canonical upper case, after checking it is one of the 12 (in any case)."""
+    seq = sequence.upper() if isinstance(sequence, str) else sequence
     if seq not in SEQUENCES:
-        raise ConventionError(
-            f"Expected `sequence` to be one of the 12 Euler sequences ({', '.join(s.upper() for s in SEQUENCES)}), "
-            f"got {sequence!r}",
-            field="sequence",
-        )
+        raise ConventionError(f"Expected `sequence` to be one of {', '.join(map(repr, SEQUENCES))}, got {sequence!r}",
+                              field="sequence")
     return seq
 
 
 def check_frame(frame: str) -> str:
     if frame not in FRAMES:
-        raise ConventionError(f"Expected `frame` to be one of 'intrinsic', 'extrinsic', got {frame!r}", field="frame")
+        raise ConventionError(f"Expected `frame` to be one of {', '.join(map(repr, FRAMES))}, got {frame!r}",
+                              field="frame")
     return frame
 
 
@@ -113,8 +112,12 @@ def quaternion_from_euler(angles: np.ndarray, sequence: str, frame: str) -> np.n
     block is one tangent (:func:`cos_sin`), the 8 triple products and one
     small matrix product (:func:`_product_table`).
     """
-    seq = check_sequence(sequence)
-    table = _product_table(seq, check_frame(frame))
+    return quaternion_of_spec(angles, check_sequence(sequence), check_frame(frame))
+
+
+def quaternion_of_spec(angles: np.ndarray, sequence: str, frame: str) -> np.ndarray:
+    """:func:`quaternion_from_euler` for a checked, upper-case ``sequence`` and ``frame`` (a resolved spec)."""
+    table = _product_table(sequence, frame)
     a, b, c = _TRIG_COLUMNS
     n = angles.shape[0]
     out = np.empty((n, 4))
@@ -186,7 +189,12 @@ def euler_from_quaternion(q: np.ndarray, sequence: str, frame: str):
     locked : ndarray of bool, shape (N,)
         True where the rotation is gimbal-locked and ``angles[:, 2]`` was set to zero.
     """
-    linear, outer, proper, extrinsic, third_sign = _angle_tables(check_sequence(sequence), check_frame(frame))
+    return euler_of_spec(q, check_sequence(sequence), check_frame(frame))
+
+
+def euler_of_spec(q: np.ndarray, sequence: str, frame: str) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`euler_from_quaternion` for a checked, upper-case ``sequence`` and ``frame`` (a resolved spec)."""
+    linear, outer, proper, extrinsic, third_sign = _angle_tables(sequence, frame)
     n = q.shape[0]
     if n == 1:
         return _euler_of_one(q[0].tolist(), linear, outer, proper, extrinsic, third_sign)
@@ -290,4 +298,4 @@ def _wrap_once(angles: np.ndarray) -> np.ndarray:
 
 
 __all__ = ["FRAMES", "GIMBAL_LOCK_TOLERANCE", "PROPER_EULER", "SEQUENCES", "TAIT_BRYAN", "check_frame",
-           "check_sequence", "euler_from_quaternion", "quaternion_from_euler"]
+           "check_sequence", "euler_from_quaternion", "euler_of_spec", "quaternion_from_euler", "quaternion_of_spec"]

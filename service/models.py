@@ -17,6 +17,7 @@ with more than ``MAX_UNKNOWN_FIELDS`` unknown keys gets one error for them all.
 
 from __future__ import annotations
 
+from enum import StrEnum
 from functools import lru_cache
 from typing import Annotated, Any, ClassVar, Literal, Union
 
@@ -26,19 +27,39 @@ from pydantic import (BaseModel, BeforeValidator, ConfigDict, Discriminator, Fai
                       ValidatorFunctionWrapHandler, WrapValidator, model_validator)
 from pydantic_core import PydanticCustomError
 
-from core import FORMATS, SEQUENCES
+import core
+from core import FORMATS
 
 Finite = Annotated[float, Field(strict=True, allow_inf_nan=False)]
-Unit = Annotated[Literal["rad", "deg"], Field(description="Unit of every angle of this object.")]
-MatrixConvention = Annotated[
-    Literal["column_vectors", "row_vectors"],
-    Field(description="column_vectors: v' = M v. row_vectors: v' = v M, the transpose (as in the source talk)."),
-]
-SequenceName = Literal[tuple(s.upper() for s in SEQUENCES)]  # type: ignore[valid-type]
-Frame = Annotated[
-    Literal["intrinsic", "extrinsic"],
-    Field(description="intrinsic: turns about the rotating body's axes. extrinsic: about the fixed world axes."),
-]
+
+
+@lru_cache(maxsize=None)
+def value_set(kind: str, values: tuple[str, ...], description: str) -> type[StrEnum]:
+    """One named enum per value set (``AngleUnit``, ``EulerSequence``...), a single OpenAPI component wherever used.
+
+    Models store the plain strings (``use_enum_values``), so the core sees str.
+    """
+    enum = StrEnum(kind, {value: value for value in values})  # type: ignore[misc]
+    enum.__doc__ = description
+    enum.__module__ = __name__
+    return enum
+
+
+def _convention_enum(convention: core.Convention) -> type[StrEnum]:
+    return value_set(convention.kind, convention.values, _KIND_DESCRIPTIONS.get(convention.kind, convention.description))
+
+
+_KIND_DESCRIPTIONS = {
+    "AngleUnit": "Unit of angles: radians or degrees.",
+    "MatrixConvention": "column_vectors: v' = M v. row_vectors: v' = v M, the transpose.",
+    "QuaternionOrder": "Quaternion component order: wxyz (scalar first) or xyzw (scalar last).",
+    "EulerSequence": "The three axes of Euler angles, in order. Tait-Bryan: XYZ XZY YXZ YZX ZXY ZYX. Proper Euler: "
+                     "XYX XZX YXY YZY ZXZ ZYZ. Requests may use any case.",
+    "EulerFrame": "intrinsic: turns about the rotating body's axes. extrinsic: about the fixed world axes.",
+}
+
+AngleUnit = value_set("AngleUnit", core.UNITS, _KIND_DESCRIPTIONS["AngleUnit"])
+Unit = Annotated[AngleUnit, Field(description="Unit of every angle of this object.")]
 
 
 class _FailFast(FailFast):
@@ -91,14 +112,17 @@ def numpy_batch(item_shape: tuple[int, ...]) -> WrapValidator:
     return WrapValidator(validate)
 
 
-def one_or_batch(single: Any, rank: int, description: str, item_shape: tuple[int, ...] = ()) -> Any:
+def one_or_batch(single: Any, rank: int, description: str, item_shape: tuple[int, ...] = (), *,
+                 titles: tuple[str, str] = ("One value", "Batch")) -> Any:
     """A value of one rotation (nesting ``rank``, numpy shape ``item_shape``) or a non-empty batch of them.
 
-    The branch is chosen by nesting depth, so an error names one shape only.
+    The branch is chosen by nesting depth, so an error names one shape only. ``titles`` name the two branches
+    in the schema, for documentation and generated clients.
     """
     batch = Annotated[list[single], Len(1, None), FAIL_FAST, numpy_batch(item_shape)]
     return Annotated[
-        Union[Annotated[single, Tag("single")], Annotated[batch, Tag("batch")]],
+        Union[Annotated[single, Tag("single"), Field(title=titles[0])],
+              Annotated[batch, Tag("batch"), Field(title=titles[1])]],
         Discriminator(lambda v: "batch" if _depth(v) > rank else "single"),
         Field(description=description),
     ]
@@ -133,17 +157,15 @@ def vector_dimension(value: Any) -> int:
     return len(value[0]) if _depth(value) > 1 else len(value)
 
 
-AngleValue = one_or_batch(Finite, 0, "One angle, or a list of angles (a batch).")
-Complex = one_or_batch(vector(2), 1, "[re, im], or a list of them.", (2,))
-Quaternion4 = one_or_batch(vector(4), 1, "Four components in `order`, or a list of them.", (4,))
-Vector3 = one_or_batch(vector(3), 1, "[x, y, z], or a list of them.", (3,))
-Matrix2 = one_or_batch(square(2), 2, "A 2x2 matrix as a list of rows, or a list of them.", (2, 2))
-Matrix3 = one_or_batch(square(3), 2, "A 3x3 matrix as a list of rows, or a list of them.", (3, 3))
+AngleValue = one_or_batch(Finite, 0, "One angle, or a list of angles (a batch).", titles=("Angle", "Angle batch"))
 Vectors = Annotated[
     Union[
-        Annotated[vector(2), Tag("2d")], Annotated[vector(3), Tag("3d")],
-        Annotated[Annotated[list[vector(2)], Len(1, None), FAIL_FAST, numpy_batch((2,))], Tag("2d_batch")],
-        Annotated[Annotated[list[vector(3)], Len(1, None), FAIL_FAST, numpy_batch((3,))], Tag("3d_batch")],
+        Annotated[vector(2), Tag("2d"), Field(title="2D vector")],
+        Annotated[vector(3), Tag("3d"), Field(title="3D vector")],
+        Annotated[Annotated[list[vector(2)], Len(1, None), FAIL_FAST, numpy_batch((2,))], Tag("2d_batch"),
+                  Field(title="2D vector batch")],
+        Annotated[Annotated[list[vector(3)], Len(1, None), FAIL_FAST, numpy_batch((3,))], Tag("3d_batch"),
+                  Field(title="3D vector batch")],
     ],
     Discriminator(_vectors_tag),
     Field(description="[x, y] or [x, y, z], or a list of them (a batch)."),
@@ -155,7 +177,10 @@ MAX_UNKNOWN_FIELDS = 20
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    # Reply schemas require every field the server always sends (OpenAPI gets separate input and output
+    # schemas); enums are stored as their plain strings.
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, use_enum_values=True,
+                              json_schema_serialization_defaults_required=True)
 
     @model_validator(mode="before")
     @classmethod
@@ -172,79 +197,24 @@ class _Model(BaseModel):
         return data
 
 
-# Targets: a format and its conventions, without values. Each rotation model
-# below extends its target with the value fields.
+# Rotations and targets, one of each per row of the format table (core.FORMATS). A target is a format and
+# its conventions; a rotation model extends its target with the value fields and `normalize`.
 
 class _Target(_Model):
+    #: The row this model was made from.
+    row: ClassVar[core.Format]
+
     def conventions(self) -> dict[str, str]:
         """The format's conventions as given (defaults filled in), without its values."""
-        return {name: getattr(self, name) for name in _convention_names(type(self))}
+        return {c.name: getattr(self, c.name) for c in self.row.conventions}
 
-
-@lru_cache(maxsize=None)
-def _convention_names(model: type[BaseModel]) -> tuple[str, ...]:
-    values = FORMATS[model.model_fields["format"].annotation.__args__[0]].fields
-    return tuple(name for name in model.model_fields if name not in ("format", "normalize", *values))
-
-
-class Angle2DTarget(_Target):
-    format: Literal["angle_2d"]
-    unit: Unit = "rad"
-
-
-class Complex2DTarget(_Target):
-    format: Literal["complex_2d"]
-
-
-class Spinor2DTarget(_Target):
-    format: Literal["spinor_2d"]
-
-
-class Matrix2DTarget(_Target):
-    format: Literal["matrix_2d"]
-    convention: MatrixConvention = "column_vectors"
-
-
-class QuaternionTarget(_Target):
-    format: Literal["quaternion"]
-    order: Annotated[
-        Literal["wxyz", "xyzw"], Field(description="Component order: wxyz (scalar first) or xyzw (scalar last).")
-    ] = "wxyz"
-
-
-class MatrixTarget(_Target):
-    format: Literal["matrix"]
-    convention: MatrixConvention = "column_vectors"
-
-
-class EulerTarget(_Target):
-    format: Literal["euler"]
-    sequence: Annotated[
-        SequenceName,
-        BeforeValidator(lambda v: v.upper() if isinstance(v, str) else v),
-        Field(description="The three axes in order, any case (case carries no meaning); angles[i] is about "
-                          "sequence[i]. Tait-Bryan: XYZ XZY YXZ YZX ZXY ZYX. Proper Euler: XYX XZX YXY YZY ZXZ ZYZ."),
-    ]
-    frame: Frame
-    unit: Unit = "rad"
-
-
-class AxisAngleTarget(_Target):
-    format: Literal["axis_angle"]
-    unit: Unit = "rad"
-
-
-class RotationVectorTarget(_Target):
-    format: Literal["rotation_vector"]
-    unit: Unit = "rad"
-
-
-class MrpTarget(_Target):
-    format: Literal["mrp"]
+    def spec(self) -> core.Spec:
+        """The resolved conventions, for the core (pydantic has checked every value)."""
+        return core.spec(self.row.name, self.conventions())
 
 
 _NORMALIZE = Field(
-    False,
+    False, exclude=True,
     description="Project values beyond the tolerance onto a rotation instead of refusing them (the measured defect "
                 "comes back as a `normalized` warning). No effect for formats whose every value is a rotation.",
 )
@@ -252,127 +222,80 @@ _NORMALIZE = Field(
 
 class _Rotation(_Model):
     normalize: Annotated[bool, Field(strict=True)] = _NORMALIZE
-
-    #: Nesting depth of one rotation's first value field (0 for a number, 1 for a vector, 2 for a matrix).
-    rank: ClassVar[int] = 1
+    row: ClassVar[core.Format]
 
     def values(self) -> dict[str, Any]:
-        return {name: getattr(self, name) for name in FORMATS[self.format].fields}
+        return {f.name: getattr(self, f.name) for f in self.row.fields}
 
     def is_batch(self) -> bool:
-        return _depth(getattr(self, next(iter(FORMATS[self.format].fields)))) > self.rank
+        first = self.row.fields[0]
+        return _depth(getattr(self, first.name)) > first.rank
 
     def count(self) -> int:
         """Number of rotations held."""
-        return len(getattr(self, next(iter(FORMATS[self.format].fields)))) if self.is_batch() else 1
+        return len(getattr(self, self.row.fields[0].name)) if self.is_batch() else 1
 
 
-class Angle2D(Angle2DTarget, _Rotation):
-    """A 2D rotation by a counter-clockwise angle; output in (-180, 180] deg or (-pi, pi] rad."""
-
-    angle: AngleValue
-    rank: ClassVar[int] = 0
-    model_config = ConfigDict(json_schema_extra={"examples": [{"format": "angle_2d", "angle": 30, "unit": "deg"}]})
-
-
-class Complex2D(Complex2DTarget, _Rotation):
-    """A 2D rotation as the unit complex number [cos t, sin t]."""
-
-    complex: Complex
-    model_config = ConfigDict(json_schema_extra={"examples": [{"format": "complex_2d", "complex": [0.8660254037844387, 0.5]}]})
+def _item(shape: tuple[int, ...]) -> Any:
+    """The type of one value of ``shape``: a number, a vector or a matrix of finite numbers."""
+    if not shape:
+        return Finite
+    if len(shape) == 1:
+        return vector(shape[0])
+    return square(shape[0])
 
 
-class Spinor2D(Spinor2DTarget, _Rotation):
-    """A 2D rotation as the half-angle complex number [cos t/2, sin t/2], rotating p as s p s*.
-
-    s and -s are the same rotation; output has re > 0, or re = 0 and im > 0.
-    """
-
-    spinor: Complex
-    model_config = ConfigDict(json_schema_extra={"examples": [{"format": "spinor_2d", "spinor": [0.9659258262890683, 0.25881904510252074]}]})
+def _value_type(fmt: core.Format, field: core.ValueField) -> Any:
+    name = fmt.title if len(fmt.fields) == 1 else f"{fmt.title} {field.name}"
+    return one_or_batch(_item(field.shape), field.rank, field.description, field.shape,
+                        titles=(name, f"{name} batch"))
 
 
-class Matrix2D(Matrix2DTarget, _Rotation):
-    """A 2x2 rotation matrix, a list of rows: [[c, -s], [s, c]] for column vectors."""
-
-    matrix: Matrix2
-    rank: ClassVar[int] = 2
-    model_config = ConfigDict(json_schema_extra={"examples": [
-        {"format": "matrix_2d", "matrix": [[0.8660254037844387, -0.5], [0.5, 0.8660254037844387]],
-         "convention": "column_vectors"}]})
+def _convention_field(convention: core.Convention) -> tuple[Any, Any]:
+    enum = _convention_enum(convention)
+    validators = [BeforeValidator(lambda v: v.upper() if isinstance(v, str) else v)] if (
+        convention.kind == "EulerSequence") else []
+    annotation = Annotated[enum, *validators, Field(description=convention.description)]  # type: ignore[valid-type]
+    return annotation, (... if convention.default is None else convention.default)
 
 
-class Quaternion(QuaternionTarget, _Rotation):
-    """A unit Hamilton quaternion (cos t/2, sin t/2 axis) in `order`.
-
-    q and -q are the same rotation; output has w > 0, or w = 0 and the first non-zero of x, y, z positive.
-    """
-
-    quaternion: Quaternion4
-    model_config = ConfigDict(json_schema_extra={"examples": [
-        {"format": "quaternion", "quaternion": [0.7071067811865476, 0, 0, 0.7071067811865476], "order": "wxyz"}]})
+def _docstring(fmt: core.Format) -> str:
+    ranges = "; ".join(f"{name} in {text}" for name, text in fmt.output_ranges.items())
+    return f"{fmt.description}\n\nOutput: {ranges}."
 
 
-class Matrix(MatrixTarget, _Rotation):
-    """A 3x3 rotation matrix as a list of rows (orthogonal, det = +1)."""
-
-    matrix: Matrix3
-    rank: ClassVar[int] = 2
-    model_config = ConfigDict(json_schema_extra={"examples": [
-        {"format": "matrix", "matrix": [[0, -1, 0], [1, 0, 0], [0, 0, 1]], "convention": "column_vectors"}]})
-
-
-class Euler(EulerTarget, _Rotation):
-    """Euler angles: angles[i] is about sequence[i], applied first to last.
-
-    Output: angles[0] and angles[2] in (-180, 180]; angles[1] in [-90, 90] (Tait-Bryan) or [0, 180]
-    (proper Euler). At gimbal lock angles[2] is set to 0 and a `gimbal_lock` warning says so.
-    """
-
-    angles: one_or_batch(vector(3), 1, "[a0, a1, a2], or a list of them: angles[i] is about sequence[i].", (3,))
-    model_config = ConfigDict(json_schema_extra={"examples": [
-        {"format": "euler", "angles": [90, 0, 0], "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"}]})
+def _model(name: str, bases: tuple[type, ...], fields: dict[str, tuple[Any, Any]], doc: str,
+           row: core.Format, **config: Any) -> type[BaseModel]:
+    namespace: dict[str, Any] = {"__module__": __name__, "__qualname__": name, "__doc__": doc,
+                                 "__annotations__": {k: t for k, (t, _) in fields.items()}, "row": row,
+                                 **{k: d for k, (_, d) in fields.items() if d is not ...}}
+    if config:
+        namespace["model_config"] = ConfigDict(**config)  # type: ignore[typeddict-item]
+    return type(name, bases, namespace)
 
 
-class AxisAngle(AxisAngleTarget, _Rotation):
-    """A unit axis and a right-handed angle about it; output angle in [0, pi], axis +x for the identity."""
-
-    axis: Vector3
-    angle: AngleValue
-    model_config = ConfigDict(json_schema_extra={"examples": [
-        {"format": "axis_angle", "axis": [0, 0, 1], "angle": 90, "unit": "deg"}]})
-
-
-class RotationVector(RotationVectorTarget, _Rotation):
-    """The unit axis times the angle; output norm <= pi rad (180 deg)."""
-
-    rotation_vector: Vector3
-    model_config = ConfigDict(json_schema_extra={"examples": [
-        {"format": "rotation_vector", "rotation_vector": [0, 0, 1.5707963267948966], "unit": "rad"}]})
+def _models_of(fmt: core.Format) -> tuple[type[BaseModel], type[BaseModel]]:
+    """The target and rotation models of one format row."""
+    conventions = {c.name: _convention_field(c) for c in fmt.conventions}
+    target = _model(f"{fmt.title}Target", (_Target,), {"format": (Literal[fmt.name], ...), **conventions},
+                    f"The {fmt.name} format and its conventions, without values: a target.", fmt)
+    values = {f.name: (_value_type(fmt, f), ...) for f in fmt.fields}
+    rotation = _model(fmt.title, (target, _Rotation), values, _docstring(fmt), fmt,
+                      json_schema_extra={"examples": [{"format": fmt.name, **fmt.example}]})
+    return target, rotation
 
 
-class Mrp(MrpTarget, _Rotation):
-    """Modified Rodrigues parameters, axis times tan(angle/4); output norm <= 1."""
+_MODELS = {name: _models_of(fmt) for name, fmt in FORMATS.items()}
+#: The target model of each format, by format name.
+TARGETS: dict[str, type[BaseModel]] = {name: pair[0] for name, pair in _MODELS.items()}
+#: The rotation model of each format, by format name.
+ROTATIONS: dict[str, type[BaseModel]] = {name: pair[1] for name, pair in _MODELS.items()}
 
-    mrp: Vector3
-    model_config = ConfigDict(json_schema_extra={"examples": [{"format": "mrp", "mrp": [0, 0, 0.41421356237309503]}]})
-
-
-Rotation = Annotated[
-    Union[Angle2D, Complex2D, Spinor2D, Matrix2D, Quaternion, Matrix, Euler, AxisAngle, RotationVector, Mrp],
-    Field(discriminator="format"),
-]
-Target = Annotated[
-    Union[Angle2DTarget, Complex2DTarget, Spinor2DTarget, Matrix2DTarget, QuaternionTarget, MatrixTarget,
-          EulerTarget, AxisAngleTarget, RotationVectorTarget, MrpTarget],
-    Field(discriminator="format"),
-]
+Rotation = Annotated[Union[tuple(ROTATIONS.values())], Field(discriminator="format")]  # type: ignore[valid-type]
+Target = Annotated[Union[tuple(TARGETS.values())], Field(discriminator="format")]  # type: ignore[valid-type]
 
 
 # Requests
-
-_TO = Field(None, description="Target format and conventions; defaults as stated on each endpoint.")
-
 
 class ConvertRequest(_Model):
     rotation: Rotation
@@ -446,18 +369,24 @@ class MeanRequest(_Model):
 
 # Responses
 
-class Warning(_Model):
-    code: Literal["gimbal_lock", "normalized", "angle_looks_like_degrees", "more_warnings"] = Field(
-        description="gimbal_lock: an Euler output lost a degree of freedom and angles[2] was set to 0. normalized: "
-                    "the input was projected onto a rotation (the defect is in the message). "
-                    "angle_looks_like_degrees: a radian input above 2 pi. more_warnings: the list was cut short.")
+WarningCode = value_set(
+    "WarningCode", ("gimbal_lock", "normalized", "angle_looks_like_degrees", "more_warnings"),
+    "gimbal_lock: an Euler output lost a degree of freedom and angles[2] was set to 0. normalized: the input was "
+    "projected onto a rotation (the defect is in the message). angle_looks_like_degrees: a radian input above 2 pi. "
+    "more_warnings: the list was cut short.")
+
+
+class ReplyWarning(_Model):
+    """Something the client should know about an answer that is nonetheless right."""
+
+    code: WarningCode
     index: int | None = Field(description="The rotation's position in its batch, or null for a single rotation.")
     message: str
 
 
 class RotationResponse(_Model):
     rotation: Rotation
-    warnings: list[Warning]
+    warnings: list[ReplyWarning]
 
 
 class ApplyResponse(_Model):
@@ -492,7 +421,17 @@ class FormatsResponse(_Model):
 
 # Interpolation
 
-InterpolationMethod = Literal["slerp", "nlerp", "nlerp_blow", "lerp", "squad", "spline", "bezier"]
+InterpolationMethod = value_set(
+    "InterpolationMethod", core.INTERPOLATION_METHODS,
+    "slerp: piecewise geodesic at constant speed. nlerp: normalized linear, piecewise. nlerp_blow: nlerp with "
+    "Blow's correction of t, nearly constant speed. lerp: component-wise in the keyframes' own format, then "
+    "projected (as the source talk shows the pitfalls). squad: Shoemake's spherical quadrangle, C1 even for uneven "
+    "times. spline: C2 cubic rotation spline (scipy's RotationSpline in 3D). bezier: De Casteljau with slerp, "
+    "keyframes as control points.")
+InterpolationPath = value_set(
+    "InterpolationPath", core.PATHS,
+    "shortest: flip each quaternion (or spinor) into the hemisphere of the one before. direct: use the signs as "
+    "given.")
 
 
 class Keyframe(_Model):
@@ -505,20 +444,12 @@ class InterpolateRequest(_Model):
         None, description="At least two keyframes with strictly increasing times. Or give `start` and `end`.")
     start: Rotation | None = Field(None, description="With `end`, instead of keyframes: times 0 and 1.")
     end: Rotation | None = None
-    method: InterpolationMethod = Field(
-        "slerp",
-        description="slerp: piecewise geodesic at constant speed. nlerp: normalized linear, piecewise. "
-                    "nlerp_blow: nlerp with Blow's correction of t, nearly constant speed. lerp: component-wise in "
-                    "the keyframes' own format, then projected (as the source talk shows the pitfalls). squad: "
-                    "Shoemake's spherical quadrangle, C1 even for uneven times. spline: C2 cubic rotation spline "
-                    "(scipy's RotationSpline in 3D). bezier: De Casteljau with slerp, keyframes as control points.")
+    method: InterpolationMethod = Field("slerp", description="The interpolation method (see each value).")
     samples: Annotated[int, Field(strict=True, ge=2)] | None = Field(
         None, description="Number of evenly spaced times over [first, last] time, endpoints included.")
     times: Annotated[list[Finite], Len(1, None), FAIL_FAST, numpy_batch(())] | None = Field(
         None, description="Explicit sample times, each within [first, last] keyframe time.")
-    path: Literal["shortest", "direct"] = Field(
-        "shortest", description="shortest: flip each quaternion (or spinor) into the hemisphere of the one before. "
-                                "direct: use the signs as given.")
+    path: InterpolationPath = Field("shortest", description="Quaternion and spinor sign handling.")
     to: Target | None = Field(None, description="Defaults to the first keyframe's format and conventions.")
     model_config = ConfigDict(json_schema_extra={"examples": [{
         "keyframes": [{"time": 0, "rotation": {"format": "euler", "angles": [0, 90, 0], "sequence": "ZYX",
@@ -546,8 +477,8 @@ class InterpolateResponse(_Model):
     times: list[float] = Field(description="The sample times.")
     rotations: Rotation = Field(description="One rotation per sample time, as a batch.")
     method: InterpolationMethod
-    path: Literal["shortest", "direct"]
-    warnings: list[Warning]
+    path: InterpolationPath
+    warnings: list[ReplyWarning]
 
 
 _UNION_TAGS = frozenset({"single", "batch", "2d", "3d", "2d_batch", "3d_batch"})

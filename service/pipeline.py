@@ -25,8 +25,9 @@ from pydantic import BaseModel, ValidationError
 import core
 from service.fastjson import dumps
 from service.models import FAST_ARRAY_MIN, FAST_ARRAYS
-from service.problems import (BATCH_TOO_LARGE, INVALID_ROTATION, MALFORMED_JSON, MAX_ERRORS, PROBLEM_MEDIA_TYPE, VALIDATION_ERROR,
+from service.problems import (BATCH_TOO_LARGE, MALFORMED_JSON, MAX_ERRORS, PROBLEM_MEDIA_TYPE, VALIDATION_ERROR,
                               ProblemError, malformed_json_message, problem_body, validation_problem)
+from service.rotations import locate, problem_of
 from service.settings import Settings
 
 JSON_MEDIA_TYPE = "application/json"
@@ -42,7 +43,9 @@ class Operation:
     ``sizes`` maps each batch dimension of a validated request to its
     location, for the MAX_BATCH check; their sum is the request's work.
     ``run`` is the endpoint itself: a validated request and the settings in,
-    the JSON document out (numpy arrays allowed).
+    the JSON document out (numpy arrays allowed). ``blame`` locates a core
+    error that ``run`` let through (the inputs' own errors are located as
+    they are decoded): the request and the error in, the ``loc`` out.
     """
 
     name: str
@@ -53,17 +56,24 @@ class Operation:
     run: Callable[[Any, Settings], dict[str, Any]]
     summary: str
     tags: tuple[str, ...]
+    blame: Callable[[Any, core.RotationError], list[str | int]]
     description: str = field(default="", repr=False)
 
 
 OPERATIONS: dict[str, Operation] = {}
 
 
+def _blame_body(body: Any, error: core.RotationError) -> list[str | int]:
+    return locate(["body"], error)
+
+
 def operation(path: str, request: type[BaseModel], response: type[BaseModel], *, sizes: Callable[[Any], Any],
-              summary: str, tags: tuple[str, ...]) -> Callable[[Callable], Callable]:
+              summary: str, tags: tuple[str, ...],
+              blame: Callable[[Any, core.RotationError], list[str | int]] = _blame_body
+              ) -> Callable[[Callable], Callable]:
     """Register ``run`` as the operation at ``path`` (``/v1/convert``); its docstring documents it."""
     def register(run: Callable[[Any, Settings], dict[str, Any]]) -> Callable[[Any, Settings], dict[str, Any]]:
-        OPERATIONS[path] = Operation(run.__name__, path, request, response, sizes, run, summary, tags,
+        OPERATIONS[path] = Operation(run.__name__, path, request, response, sizes, run, summary, tags, blame,
                                      inspect.cleandoc(run.__doc__ or ""))
         return run
 
@@ -181,11 +191,7 @@ def compute(op: Operation, parsed: Parsed, settings: Settings, *, request_id: st
     except ProblemError as error:
         return _from_problem(error, op.path, request_id)
     except core.RotationError as error:
-        # A core error the route did not locate more precisely: still a 422, never a 500.
-        loc: list[str | int] = ["body"] + ([error.field] if error.field else []) + (
-            [error.index] if error.index is not None else [])
-        return problem_reply(422, "Invalid rotation", error.message, instance=op.path, request_id=request_id,
-                             type=INVALID_ROTATION, errors=[{"loc": loc, "message": error.message}])
+        return _from_problem(problem_of(error, op.blame(parsed.model, error)), op.path, request_id)
 
 
 def execute_document(path: str, body: bytes, settings: Settings, request_id: str | None = None

@@ -5,14 +5,12 @@ Routes call these so they stay thin. Nothing here does rotation math.
 
 from __future__ import annotations
 
-from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any, Callable, Iterator, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
 import core
-from service.models import Warning as ApiWarning
 from service.problems import INVALID_ROTATION, ProblemError
 from service.settings import Settings
 
@@ -21,32 +19,23 @@ MAX_WARNINGS_PER_CODE = 20
 
 Loc = Sequence[str | int]
 
-#: What the core measures as each format's defect.
-DEFECTS = {"quaternion": "| |q| - 1 |", "complex_2d": "| |z| - 1 |", "spinor_2d": "| |s| - 1 |",
-           "axis_angle": "| |axis| - 1 |", "matrix": "|M^T M - I|", "matrix_2d": "|M^T M - I|"}
+def locate(loc: Loc, error: core.RotationError, *, single: bool = False,
+           rename: dict[str, str] | None = None) -> list[str | int]:
+    """Where in the request a core error lies: ``loc``, then the error's field (renamed to the request field
+    that carried it) and its batch index (none for a ``single`` input)."""
+    where = [*loc]
+    field = (rename or {}).get(error.field, error.field) if error.field else None
+    # "rotation" names the whole input, which a nested loc already ends with
+    if field and field != (where[-1] if where else None) and not (field == "rotation" and len(where) > 1):
+        where.append(field)
+    if error.index is not None and not single:
+        where.append(error.index)
+    return where
 
 
-@contextmanager
-def core_errors(loc: Loc, *, single: bool | dict[str, bool] | None = None,
-                rename: dict[str, str] | None = None) -> Iterator[None]:
-    """Turn a core RotationError into a 422 problem located at ``loc`` (plus the field and batch index).
-
-    ``single`` says the input held one item, so no batch index is added; a dict
-    says it per core field. ``rename`` maps a core argument name to the request
-    field that carried it.
-    """
-    try:
-        yield
-    except core.RotationError as error:
-        where = [*loc]
-        field = (rename or {}).get(error.field, error.field)
-        # "rotation" names the whole input, which a nested loc already ends with
-        if field and field != (where[-1] if where else None) and not (field == "rotation" and len(where) > 1):
-            where.append(field)
-        one = single.get(error.field, False) if isinstance(single, dict) else single
-        if error.index is not None and not one:
-            where.append(error.index)
-        raise invalid(where, error.message, interpolation=isinstance(error, core.InterpolationError)) from None
+def problem_of(error: core.RotationError, loc: Loc) -> ProblemError:
+    """The 422 problem of a core error found at ``loc``: the one mapping from the core's errors to problems."""
+    return invalid(loc, error.message, interpolation=isinstance(error, core.InterpolationError))
 
 
 def invalid(loc: Loc, message: str, *, interpolation: bool = False) -> ProblemError:
@@ -56,28 +45,32 @@ def invalid(loc: Loc, message: str, *, interpolation: bool = False) -> ProblemEr
 
 
 def decode(rotation: Any, loc: Loc, settings: Settings) -> core.Decoded:
-    """Validate a rotation model with the core and take it to its hub."""
-    with core_errors(loc, single=not rotation.is_batch()):
-        decoded = core.decode(rotation.format, rotation.values(), rotation.conventions(),
-                              tolerance=settings.tolerance, normalize=rotation.normalize)
-    return decoded
+    """Validate a rotation model with the core and take it to its hub; errors name the field at ``loc``."""
+    try:
+        return core.decode(rotation.spec(), rotation.values(), tolerance=settings.tolerance,
+                           normalize=rotation.normalize)
+    except core.RotationError as error:
+        raise problem_of(error, locate(loc, error, single=not rotation.is_batch())) from None
 
 
 def vectors(value: Any, dimension: int, loc: Loc) -> tuple[np.ndarray, bool]:
-    with core_errors(loc, single=True):
-        array, single = core.check_vectors(value, dimension, name=str(loc[-1]))
-    return array, single
+    try:
+        return core.check_vectors(value, dimension, name=str(loc[-1]))
+    except core.RotationError as error:
+        raise problem_of(error, locate(loc, error, single=True)) from None
 
 
-def spec_of(model: Any) -> tuple[str, dict[str, str]]:
-    """The format and conventions of a rotation or target model."""
-    return model.format, model.conventions()
+def spec_of(model: Any) -> core.Spec:
+    """The resolved format and conventions of a rotation or target model."""
+    return model.spec()
 
 
-def encode(hub: np.ndarray, dimension: int, spec: tuple[str, dict[str, str]], *, single: bool, loc: Loc,
+def encode(hub: np.ndarray, dimension: int, spec: core.Spec, *, single: bool, loc: Loc,
            settings: Settings) -> core.Encoded:
-    with core_errors(loc, single=single):
-        return core.encode(hub, dimension, spec[0], spec[1], single=single, tolerance=settings.tolerance)
+    try:
+        return core.encode(hub, dimension, spec, single=single, tolerance=settings.tolerance)
+    except core.RotationError as error:
+        raise problem_of(error, locate(loc, error, single=single)) from None
 
 
 def finite(values: np.ndarray, loc: Loc) -> np.ndarray:
@@ -151,7 +144,7 @@ def _input_warnings(defect: np.ndarray | None, degrees: np.ndarray | None, singl
     beyond = None if defect is None else defect > settings.tolerance
     if beyond is not None and beyond.any():
         found += _listed("normalized", np.flatnonzero(beyond), single, lambda i: (
-            f"The {what(i)} was normalized: {DEFECTS.get(format(i), 'its defect')} = {defect[i]:.6g} exceeded the "
+            f"The {what(i)} was normalized: {core.FORMATS[format(i)].defect or 'its defect'} = {defect[i]:.6g} exceeded the "
             f"tolerance {settings.tolerance:g}"))
     if degrees is not None and degrees.any():
         found += _listed("angle_looks_like_degrees", np.flatnonzero(degrees), single, lambda i: (
@@ -206,18 +199,16 @@ def decode_keyframes(rotations: Sequence[Any], where: Callable[[int], list[str |
     for i, rotation in enumerate(rotations):
         if rotation.is_batch():
             raise invalid(where(i), f"Expected one rotation per keyframe, got a batch of {rotation.count()}")
-        key = (rotation.format, tuple(rotation.conventions().items()), rotation.normalize)
-        groups.setdefault(key, []).append(i)
+        groups.setdefault((rotation.spec(), rotation.normalize), []).append(i)
     count = len(rotations)
     parts: list[tuple[list[int], core.Decoded]] = []
-    for (format, conventions, normalize), members in groups.items():
-        values = {name: [getattr(rotations[i], name) for i in members] for name in core.FORMATS[format].fields}
+    for (spec, normalize), members in groups.items():
+        values = {f.name: [getattr(rotations[i], f.name) for i in members] for f in spec.format.fields}
         try:
-            decoded = core.decode(format, values, dict(conventions), tolerance=settings.tolerance, normalize=normalize)
+            decoded = core.decode(spec, values, tolerance=settings.tolerance, normalize=normalize)
         except core.RotationError as error:
             i = members[error.index] if error.index is not None else members[0]
-            loc = [*where(i)] + ([error.field] if error.field and error.field != "rotation" else [])
-            raise invalid(loc, error.message) from None
+            raise problem_of(error, locate(where(i), error, single=True)) from None
         parts.append((members, decoded))
     dimension = core.FORMATS[rotations[0].format].dimension
     other = [i for members, d in parts if d.dimension != dimension for i in members]
@@ -239,5 +230,5 @@ def decode_keyframes(rotations: Sequence[Any], where: Callable[[int], list[str |
     return Keyframes(hub, dimension, warnings)
 
 
-__all__ = ["ApiWarning", "Keyframes", "cap_warnings", "check_keyframe_times", "core_errors", "decode",
-           "decode_keyframes", "encode", "input_warnings", "rotation_response", "spec_of", "vectors"]
+__all__ = ["Keyframes", "cap_warnings", "check_keyframe_times", "decode", "decode_keyframes", "encode",
+           "input_warnings", "invalid", "locate", "problem_of", "rotation_response", "spec_of", "vectors"]

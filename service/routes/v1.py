@@ -10,7 +10,7 @@ when the app is used without the gateway.
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+from typing import Annotated, Any, Callable
 
 import numpy as np
 from fastapi import APIRouter, Body, Request
@@ -65,7 +65,8 @@ def convert(body: ConvertRequest, settings: Settings) -> dict[str, Any]:
 
 @operation("/v1/compose", ComposeRequest, RotationResponse, tags=("rotations",),
            summary="Compose rotations, the first applied first",
-           sizes=lambda b: [(("rotations", i), r.count()) for i, r in enumerate(b.rotations)])
+           sizes=lambda b: [(("rotations", i), r.count()) for i, r in enumerate(b.rotations)],
+           blame=lambda b, e: glue.locate(["body", "rotations"], e))
 def compose(body: ComposeRequest, settings: Settings) -> dict[str, Any]:
     """Compose `rotations` in list order: `rotations[0]` is applied first (in 3D the result is q_n ... q_1).
 
@@ -80,8 +81,7 @@ def compose(body: ComposeRequest, settings: Settings) -> dict[str, Any]:
                    f"{decoded[first_other].dimension} at rotations[{first_other}]")
         raise glue.invalid(["body", "rotations", first_other], message)
     dimension = decoded[0].dimension
-    with glue.core_errors(["body", "rotations"]):
-        hub = core.compose([d.hub for d in decoded], dimension)
+    hub = core.compose([d.hub for d in decoded], dimension)
     single = all(d.single for d in decoded)
     spec = glue.spec_of(body.to or body.rotations[0])
     encoded = glue.encode(hub, dimension, spec, single=single, loc=["body", "to"], settings=settings)
@@ -105,22 +105,23 @@ def inverse(body: InverseRequest, settings: Settings) -> dict[str, Any]:
 
 @operation("/v1/apply", ApplyRequest, ApplyResponse, tags=("rotations",),
            summary="Rotate vectors",
-           sizes=lambda b: [(("rotation",), b.rotation.count()), (("vectors",), vector_count(b.vectors))])
+           sizes=lambda b: [(("rotation",), b.rotation.count()), (("vectors",), vector_count(b.vectors))],
+           blame=lambda b, e: glue.locate(["body", "vectors"], e))
 def apply(body: ApplyRequest, settings: Settings) -> dict[str, Any]:
     """Rotate `vectors` by `rotation` (active rotation, v' = R v): one rotation with N vectors, N with N, or N
     with one. Vectors are [x, y] for 2D rotations and [x, y, z] for 3D ones.
     """
     decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
     points, single_vector = glue.vectors(body.vectors, decoded.dimension, ["body", "vectors"])
-    with glue.core_errors(["body", "vectors"]):
-        rotated = core.apply(decoded.hub, points, decoded.dimension)
+    rotated = core.apply(decoded.hub, points, decoded.dimension)
     glue.finite(rotated, ["body", "vectors"])
     return {"vectors": rotated[0] if single_vector and decoded.single else rotated}
 
 
 @operation("/v1/distance", DistanceRequest, DistanceResponse, tags=("rotations",),
            summary="Angle between rotations",
-           sizes=lambda b: [(("a",), b.a.count()), (("b",), b.b.count())])
+           sizes=lambda b: [(("a",), b.a.count()), (("b",), b.b.count())],
+           blame=lambda b, e: glue.locate(["body", "b"], e))
 def distance(body: DistanceRequest, settings: Settings) -> dict[str, Any]:
     """The geodesic angle between `a` and `b`, in [0, pi] rad or [0, 180] deg. Batches pair up one to one; a
     single rotation broadcasts. Both must have one dimension.
@@ -130,14 +131,15 @@ def distance(body: DistanceRequest, settings: Settings) -> dict[str, Any]:
     if a.dimension != b.dimension:
         message = f"Expected `b` to have the dimension of `a` ({a.dimension}), got {b.dimension}"
         raise glue.invalid(["body", "b"], message)
-    with glue.core_errors(["body", "b"]):
-        angle = core.from_radians(core.distance(a.hub, b.hub, a.dimension), body.unit)
+    angle = core.from_radians(core.distance(a.hub, b.hub, a.dimension), body.unit)
     return {"angle": float(angle[0]) if a.single and b.single else angle, "unit": body.unit}
 
 
 @operation("/v1/from-vectors", FromVectorsRequest, RotationResponse, tags=("rotations",),
            summary="The smallest rotation taking one direction onto another",
-           sizes=lambda b: [(("source",), vector_count(b.source)), (("target",), vector_count(b.target))])
+           sizes=lambda b: [(("source",), vector_count(b.source)), (("target",), vector_count(b.target))],
+           blame=lambda b, e: glue.locate(["body"], e, single=e.field in ("source", "target")
+                                          and vector_count(getattr(b, e.field)) == 1))
 def from_vectors(body: FromVectorsRequest, settings: Settings) -> dict[str, Any]:
     """The smallest rotation taking the direction of `source` onto that of `target` (Melax's method). Exactly
     opposite vectors give a half turn about `source x e_k` normalised, `e_k` the coordinate axis along which
@@ -148,10 +150,9 @@ def from_vectors(body: FromVectorsRequest, settings: Settings) -> dict[str, Any]
     source, single_source = glue.vectors(body.source, dimension, ["body", "source"])
     target_dimension = vector_dimension(body.target)
     target, single_target = glue.vectors(body.target, target_dimension, ["body", "target"])
-    with glue.core_errors(["body"], single={"source": single_source, "target": single_target}):
-        hub = core.from_two_vectors(source, target)
+    hub = core.from_two_vectors(source, target)
     single = single_source and single_target
-    spec = glue.spec_of(body.to) if body.to else ("quaternion" if dimension == 3 else "complex_2d", {})
+    spec = glue.spec_of(body.to) if body.to else core.spec("quaternion" if dimension == 3 else "complex_2d")
     encoded = glue.encode(hub, dimension, spec, single=single, loc=["body", "to"], settings=settings)
     return glue.rotation_response(encoded, single, [])
 
@@ -165,8 +166,7 @@ def mean(body: MeanRequest, settings: Settings) -> dict[str, Any]:
     `to` defaults to the rotation's format and conventions.
     """
     decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
-    with glue.core_errors(["body"], single={"weights": False}):
-        hub = core.mean(decoded.hub, decoded.dimension, body.weights)
+    hub = core.mean(decoded.hub, decoded.dimension, body.weights)
     encoded = glue.encode(hub, decoded.dimension, glue.spec_of(body.to or body.rotation), single=True,
                           loc=["body", "rotation"], settings=settings)
     return glue.rotation_response(encoded, True, glue.input_warnings(decoded, body.rotation.format, settings))
@@ -185,9 +185,10 @@ def _catalogue() -> dict[str, Any]:
     methods = core.INTERPOLATION_METHODS
     return {
         "formats": [{
-            "name": f.name, "dimension": f.dimension, "description": f.description, "fields": f.fields,
-            "conventions": {name: {"values": list(c.values), "default": c.default, "description": c.description}
-                            for name, c in f.conventions.items()},
+            "name": f.name, "dimension": f.dimension, "description": f.description,
+            "fields": {v.name: v.description for v in f.fields},
+            "conventions": {c.name: {"values": list(c.values), "default": c.default, "description": c.description}
+                            for c in f.conventions},
             "output_ranges": f.output_ranges, "normalizable": f.normalizable,
         } for f in core.FORMATS.values()],
         "interpolation_methods": list(methods),
@@ -207,7 +208,8 @@ def _interpolation_sizes(body: InterpolateRequest) -> list[tuple[tuple[str | int
 
 
 @operation("/v1/interpolate", InterpolateRequest, InterpolateResponse, tags=("interpolation",),
-           summary="Interpolate between keyframes, sampled at the times asked for", sizes=_interpolation_sizes)
+           summary="Interpolate between keyframes, sampled at the times asked for", sizes=_interpolation_sizes,
+           blame=lambda b, e: glue.locate(["body"], e, rename={"times": "samples"} if b.samples is not None else {}))
 def interpolate(body: InterpolateRequest, settings: Settings) -> dict[str, Any]:
     """Sample an interpolation through `keyframes` (or from `start` at time 0 to `end` at time 1) at `samples`
     evenly spaced times over [first, last] time, endpoints included, or at the given `times`.
@@ -216,44 +218,46 @@ def interpolate(body: InterpolateRequest, settings: Settings) -> dict[str, Any]:
     the signs as given. `lerp` needs every keyframe in one format and convention. `to` defaults to the first
     keyframe's format and conventions. See the README's interpolation section for each method.
     """
-    if body.keyframes is not None:
-        rotations = [k.rotation for k in body.keyframes]
-        times = np.array([k.time for k in body.keyframes])
-        where = lambda i: ["body", "keyframes", i, "rotation"]  # noqa: E731
-    else:
-        rotations, times = [body.start, body.end], np.array([0.0, 1.0])
-        where = lambda i: ["body", ("start", "end")[i]]  # noqa: E731
-    count = body.samples if body.samples is not None else len(body.times)
+    rotations, times, where = _keyframes(body)
     if body.method == "bezier":
-        # De Casteljau costs K (K - 1) / 2 slerps per sample
-        slerps = count * len(rotations) * (len(rotations) - 1) // 2
-        if slerps > BEZIER_WORK_PER_BATCH * settings.max_batch:
-            message = (f"Expected at most {BEZIER_WORK_PER_BATCH} x MAX_BATCH slerps for bezier (samples x K (K - 1) "
-                       f"/ 2 with K keyframes), got {slerps}: use fewer samples or keyframes")
-            raise ProblemError(413, "Batch too large", message, type=BATCH_TOO_LARGE,
-                               errors=[{"loc": ["body", "keyframes"], "message": message}])
+        _check_bezier_work(body.samples if body.samples is not None else len(body.times), len(rotations), settings)
     glue.check_keyframe_times(times, body.keyframes is not None)
-    keys = glue.decode_keyframes(rotations, where, settings)
     samples = np.linspace(times[0], times[-1], body.samples) if body.samples is not None else np.array(body.times)
+    keys = glue.decode_keyframes(rotations, where, settings)
     first = rotations[0]
-    rename = {"times": "samples"} if body.samples is not None else {}
-    with glue.core_errors(["body"], rename=rename):
-        if body.method == "lerp":
-            for i, rotation in enumerate(rotations):
-                if glue.spec_of(rotation) != glue.spec_of(first):
-                    raise glue.invalid(where(i), "Expected every keyframe in the first one's format and "
-                                       f"conventions for lerp ({first.format} {first.conventions()}), got "
-                                       f"{rotation.format} {rotation.conventions()}")
-            hub = core.lerp_keyframes(first.format, [r.values() for r in rotations], first.conventions(), times,
-                                      samples, path=body.path)
-        else:
-            hub = core.make_interpolator(body.method, times, keys.hub, dimension=keys.dimension,
-                                         path=body.path)(samples)
+    if body.method == "lerp":
+        for i, rotation in enumerate(rotations):
+            if rotation.spec() != first.spec():
+                raise glue.invalid(where(i), "Expected every keyframe in the first one's format and conventions "
+                                             f"for lerp ({first.format} {first.conventions()}), got "
+                                             f"{rotation.format} {rotation.conventions()}")
+        hub = core.lerp_keyframes(first.spec(), [r.values() for r in rotations], None, times, samples,
+                                  path=body.path)
+    else:
+        hub = core.make_interpolator(body.method, times, keys.hub, dimension=keys.dimension, path=body.path)(samples)
     encoded = glue.encode(hub, keys.dimension, glue.spec_of(body.to or first), single=False, loc=["body", "to"],
                           settings=settings)
     response = glue.rotation_response(encoded, False, keys.warnings)
     return {"times": samples, "rotations": response["rotation"], "method": body.method,
             "path": body.path, "warnings": response["warnings"]}
+
+
+def _keyframes(body: InterpolateRequest) -> tuple[list[Any], np.ndarray, Callable[[int], list[str | int]]]:
+    """The keyframe rotations, their times, and where keyframe i sits in the request."""
+    if body.keyframes is not None:
+        return ([k.rotation for k in body.keyframes], np.array([k.time for k in body.keyframes]),
+                lambda i: ["body", "keyframes", i, "rotation"])
+    return [body.start, body.end], np.array([0.0, 1.0]), lambda i: ["body", ("start", "end")[i]]
+
+
+def _check_bezier_work(samples: int, keyframes: int, settings: Settings) -> None:
+    """Refuse bezier work beyond its budget: De Casteljau costs K (K - 1) / 2 slerps per sample."""
+    slerps = samples * keyframes * (keyframes - 1) // 2
+    if slerps > BEZIER_WORK_PER_BATCH * settings.max_batch:
+        message = (f"Expected at most {BEZIER_WORK_PER_BATCH} x MAX_BATCH slerps for bezier (samples x K (K - 1) "
+                   f"/ 2 with K keyframes), got {slerps}: use fewer samples or keyframes")
+        raise ProblemError(413, "Batch too large", message, type=BATCH_TOO_LARGE,
+                           errors=[{"loc": ["body", "keyframes"], "message": message}])
 
 
 def _documented(op: Operation) -> None:

@@ -131,7 +131,7 @@ def test_reflections_and_singular_matrices_are_always_refused(normalize):
 
 @pytest.mark.parametrize(("fmt", "conv", "field", "pattern"), [
     ("euler", {"sequence": "XXY", "frame": "intrinsic"}, "sequence",
-     r"^Expected `sequence` to be one of the 12 Euler sequences \(XYZ, .*ZYZ\), got 'XXY'$"),
+     r"^Expected `sequence` to be one of 'XYZ', .*'ZYZ', got 'XXY'$"),
     ("euler", {"sequence": "xyzx", "frame": "intrinsic"}, "sequence", r"got 'xyzx'$"),
     ("euler", {"sequence": 3, "frame": "intrinsic"}, "sequence", r"got 3$"),
     ("euler", {"sequence": "xyz", "frame": "local"}, "frame",
