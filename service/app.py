@@ -108,11 +108,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     Parameters
     ----------
     settings : Settings, optional
-        Configuration for the middleware and, through the ``get_settings``
-        dependency, for the routes. Defaults to ``get_settings()``, read from
-        the ``ROTATION_SERVICE_*`` environment variables.
+        Configuration for the middleware, the pool and the operations (which
+        read ``app.state.settings``). Defaults to ``get_settings()``, read
+        from the ``ROTATION_SERVICE_*`` environment variables.
     """
-    explicit = settings is not None
     settings = settings if settings is not None else get_settings()
     app_metrics = HttpMetrics()
     pool = WorkerPool(settings)
@@ -146,8 +145,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.metrics = app_metrics
     app.state.pool = pool
-    if explicit:
-        app.dependency_overrides[get_settings] = lambda: settings
 
     add_problem_handlers(app)
     _document_problems(app)

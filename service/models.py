@@ -291,8 +291,10 @@ TARGETS: dict[str, type[BaseModel]] = {name: pair[0] for name, pair in _MODELS.i
 #: The rotation model of each format, by format name.
 ROTATIONS: dict[str, type[BaseModel]] = {name: pair[1] for name, pair in _MODELS.items()}
 
-Rotation = Annotated[Union[tuple(ROTATIONS.values())], Field(discriminator="format")]  # type: ignore[valid-type]
-Target = Annotated[Union[tuple(TARGETS.values())], Field(discriminator="format")]  # type: ignore[valid-type]
+Rotation = Annotated[Union[tuple(ROTATIONS.values())],  # type: ignore[valid-type]
+                     Field(discriminator="format", title="Rotation")]
+Target = Annotated[Union[tuple(TARGETS.values())],  # type: ignore[valid-type]
+                   Field(discriminator="format", title="Target")]
 
 
 # Requests

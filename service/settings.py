@@ -1,9 +1,8 @@
 """Service settings, read once from ``ROTATION_SERVICE_*`` environment variables.
 
-Routes take the settings through the ``get_settings`` dependency, so a test
-can swap them with ``app.dependency_overrides[get_settings]`` in a fixture.
-Middleware is configured when the app is built, from the ``Settings`` given to
-``create_app`` (or ``get_settings()`` when none is given).
+The app is configured when it is built, from the ``Settings`` given to
+``create_app`` (or ``get_settings()`` when none is given): the middleware and
+the pool take them then, and the operations read ``app.state.settings``.
 
 =========================================  ==============  ==========================================
 Environment variable                       Default         Meaning

@@ -1,12 +1,10 @@
-"""Settings come from ROTATION_SERVICE_* variables and reach routes through get_settings."""
+"""Settings come from ROTATION_SERVICE_* variables, or are given to create_app, and reach the operations."""
 
 from __future__ import annotations
 
 from collections.abc import Iterator
-from typing import Annotated
 
 import pytest
-from fastapi import APIRouter, Depends, FastAPI
 from pydantic import ValidationError
 
 from infra_support import PortalClient, asgi_client
@@ -75,34 +73,14 @@ def test_unknown_keyword_is_refused() -> None:
         Settings(max_batches=3)  # type: ignore[call-arg]
 
 
-def _settings_probe_app(settings: Settings | None) -> FastAPI:
-    app = create_app(settings)
-    router = APIRouter()
-
-    @router.get("/test/settings")
-    async def probe(current: Annotated[Settings, Depends(get_settings)]) -> dict[str, int]:
-        return {"max_batch": current.max_batch}
-
-    app.include_router(router)
-    return app
-
-
-@pytest.fixture
-def overridden_client() -> Iterator[PortalClient]:
-    app = _settings_probe_app(None)
-    app.dependency_overrides[get_settings] = lambda: Settings(max_batch=7)
-    with asgi_client(app) as client:
-        yield client
-    app.dependency_overrides.clear()
-
-
-def test_dependency_override_reaches_routes(overridden_client: PortalClient) -> None:
-    assert overridden_client.get("/test/settings").json() == {"max_batch": 7}
-
-
-def test_settings_given_to_the_factory_reach_routes() -> None:
-    with asgi_client(_settings_probe_app(Settings(max_batch=11))) as client:
-        assert client.get("/test/settings").json() == {"max_batch": 11}
+def test_settings_given_to_the_factory_reach_the_operations() -> None:
+    batch = {"rotation": {"format": "quaternion", "quaternion": [[1, 0, 0, 0]] * 12}, "to": {"format": "matrix"}}
+    with asgi_client(create_app(Settings(max_batch=11))) as client:
+        response = client.post("/v1/convert", json=batch)
+        assert response.status_code == 413
+        assert "at most 11 items" in response.json()["detail"]
+    with asgi_client(create_app(Settings(max_batch=12))) as client:
+        assert client.post("/v1/convert", json=batch).status_code == 200
 
 
 def test_cors_is_off_by_default() -> None:
