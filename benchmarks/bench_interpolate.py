@@ -25,8 +25,8 @@ from scipy.spatial.transform import Rotation, RotationSpline, Slerp
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from core._interpolate import make_interpolator  # noqa: E402
 from core._quaternion import quaternion_distance, random_quaternions  # noqa: E402
+from core.interpolate import make_interpolator  # noqa: E402
 
 SAMPLES = 1_000_000
 REPEATS = 7

@@ -24,8 +24,8 @@ from ._errors import (ConventionError, DimensionError, InterpolationError, Inval
                       RotationError, ShapeError)
 from ._euler import (FRAMES, GIMBAL_LOCK_TOLERANCE, PROPER_EULER, SEQUENCES, TAIT_BRYAN, euler_from_quaternion,
                      quaternion_from_euler)
-from ._interpolate import METHODS as INTERPOLATION_METHODS
-from ._interpolate import PATHS, Interpolator, make_interpolator
+from .interpolate import METHODS as INTERPOLATION_METHODS
+from .interpolate import PATHS, Interpolator, make_interpolator
 from ._matrix import MATRIX_CONVENTIONS, orthogonality_defect, project_to_rotation, quaternion_from_matrix
 from ._operations import (DIMENSIONS, apply, check_vectors, compose, distance, equal, from_two_vectors, hub_width,
                           inverse, mean, random)

@@ -450,7 +450,7 @@ def lerp_keyframes(format: str, values: list[Mapping[str, Any]], conventions: Ma
     ndarray, shape (M, 4) or (M, 2)
         The hub rotations of the lerped values (see ``_interpolate.lerp_values`` for each format's rule).
     """
-    from ._interpolate import lerp_values
+    from .interpolate import lerp_values
 
     fmt = get_format(format)
     conv = resolve_conventions(fmt, conventions or {})

@@ -1,4 +1,4 @@
-"""Tests of core._interpolate: every method against its definition, scipy, and the source talk's examples."""
+"""Tests of core.interpolate: every method against its definition, scipy, and the source talk's examples."""
 
 from __future__ import annotations
 
@@ -11,13 +11,14 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation, RotationSpline, Slerp
 
 from core._errors import InterpolationError, RotationError
-from core._interpolate import (
-    BEZIER_MAX_KEYFRAMES, BLOW_PUBLISHED, HUB_METHODS, LERP_FORMATS, METHODS, _BlockTridiagonal,
-    _acceleration_nonlinear_term, _rate_to_rotvec_dot, _rotvec_dot_to_rate, blow_coefficient, lerp_values,
-    make_interpolator, quaternion_exp, quaternion_log, slerp_rows,
-)
 from core._planar import complex_distance, complex_from_angle, quaternion_from_complex
 from core._quaternion import quaternion_conjugate, quaternion_distance, quaternion_multiply, random_quaternions
+from core.interpolate import (
+    BEZIER_MAX_KEYFRAMES, BLOW_PUBLISHED, HUB_METHODS, LERP_FORMATS, METHODS, blow_coefficient, lerp_values,
+    make_interpolator, quaternion_exp, quaternion_log, slerp_rows,
+)
+from core.interpolate._spline_solver import (_acceleration_nonlinear_term, _BlockTridiagonal, _rate_to_rotvec_dot,
+                                             _rotvec_dot_to_rate)
 
 SEED = 20240613
 
