@@ -25,23 +25,6 @@ _SPLINE_MAX_ITERATIONS = 10
 _SPLINE_TOLERANCE = 1e-9
 
 
-def _hamilton(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """``p q`` for quaternion rows (N or 1, 4), one column at a time.
-
-    The per-sample twin of :func:`quaternion_multiply`, whose single BLAS
-    product is slower on a block of samples and shares threads unpredictably
-    on a busy machine.
-    """
-    pw, px, py, pz = (p[:, k] for k in range(4))
-    qw, qx, qy, qz = (q[:, k] for k in range(4))
-    out = np.empty((max(p.shape[0], q.shape[0]), 4))
-    out[:, 0] = pw * qw - px * qx - py * qy - pz * qz
-    out[:, 1] = pw * qx + px * qw + py * qz - pz * qy
-    out[:, 2] = pw * qy - px * qz + py * qw + pz * qx
-    out[:, 3] = pw * qz + px * qy - py * qx + pz * qw
-    return out
-
-
 class _Spline(Interpolator):
     method = "spline"
 
@@ -116,4 +99,4 @@ class _Spline(Interpolator):
             start = _take(self.keys[:-1], index)
             angle = vector[:, 0]
             return _arc(start, _perpendicular(start), angle, np.ones_like(angle))
-        return _hamilton(_take(self.keys[:-1], index), quaternion_exp(0.5 * vector))
+        return quaternion_multiply(_take(self.keys[:-1], index), quaternion_exp(0.5 * vector))
