@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._arrays import row_norms
 from .._errors import InterpolationError
 
 PATHS = ("shortest", "direct")
@@ -26,10 +27,6 @@ def _number(x: float) -> str:
     """Shortest text of a float: 1.0 -> '1', 0.25 -> '0.25'."""
     text = repr(float(x))
     return text[:-2] if text.endswith(".0") else text
-
-
-def _norms(rows: np.ndarray) -> np.ndarray:
-    return np.sqrt(np.einsum("ij,ij->i", rows, rows))
 
 
 # ---------------------------------------------------------------------------
@@ -142,7 +139,7 @@ def _refuse_opposite(keys: np.ndarray, times: np.ndarray, expected: str, got: st
     The lerp between them passes through zero at the segment's midpoint, which
     the message names. ``got`` may use ``{i}`` and ``{j}`` for the keyframes.
     """
-    chord = _norms(keys[1:] + keys[:-1])
+    chord = row_norms(keys[1:] + keys[:-1])
     bad = chord <= DEGENERATE_TOLERANCE
     if bad.any():
         i = int(np.argmax(bad))
@@ -156,7 +153,7 @@ def _refuse_opposite(keys: np.ndarray, times: np.ndarray, expected: str, got: st
 
 def _normalise_lerp(rows: np.ndarray, t: np.ndarray, expected: str, got: str) -> np.ndarray:
     """Normalise lerped rows, refusing any of length at most DEGENERATE_TOLERANCE, naming its sample time."""
-    n = _norms(rows)
+    n = row_norms(rows)
     bad = n <= DEGENERATE_TOLERANCE
     if bad.any():
         i = int(np.argmax(bad))
@@ -226,7 +223,7 @@ class Interpolator:
     def _refuse_opposite_direct(self) -> None:
         """3D with path='direct': consecutive q, -q would be a full turn about an undefined axis."""
         if self.dimension == 3 and self.path == "direct":
-            chord = _norms(self.keys[1:] + self.keys[:-1])
+            chord = row_norms(self.keys[1:] + self.keys[:-1])
             bad = chord <= DEGENERATE_TOLERANCE
             if bad.any():
                 i = int(np.argmax(bad))

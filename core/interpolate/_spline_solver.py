@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._base import _norms
+from .._arrays import row_norms
 
 # Below this angle (rad) the spline's coefficient functions use their Taylor
 # series (seven terms: truncation below 1e-16 relative); above it, the closed
@@ -67,7 +67,7 @@ def _skew(r: np.ndarray) -> np.ndarray:
 
 def _rate_to_rotvec_dot(r: np.ndarray) -> np.ndarray:
     """Matrices (N, 3, 3) mapping the body angular rate at ``exp(r)`` to the derivative of the rotation vector ``r``."""
-    n = _norms(r)
+    n = row_norms(r)
     k = _series_or_closed(n, _K_RATE_TO_DOT, lambda m: (1 - 0.5 * m / np.tan(0.5 * m)) / m ** 2)
     s = _skew(r)
     return np.eye(3) + 0.5 * s + k[:, None, None] * (s @ s)
@@ -75,7 +75,7 @@ def _rate_to_rotvec_dot(r: np.ndarray) -> np.ndarray:
 
 def _rotvec_dot_to_rate(r: np.ndarray) -> np.ndarray:
     """The inverses of :func:`_rate_to_rotvec_dot`: rotation vector derivative to body angular rate."""
-    n = _norms(r)
+    n = row_norms(r)
     k1 = _series_or_closed(n, _K1_DOT_TO_RATE, lambda m: _one_minus_cos(m) / m ** 2)
     k2 = _series_or_closed(n, _K2_DOT_TO_RATE, lambda m: (m - np.sin(m)) / m ** 3)
     s = _skew(r)
@@ -84,7 +84,7 @@ def _rotvec_dot_to_rate(r: np.ndarray) -> np.ndarray:
 
 def _acceleration_nonlinear_term(r: np.ndarray, r_dot: np.ndarray) -> np.ndarray:
     """The part of the angular acceleration quadratic in ``r_dot``: ``(d/dt of the rate matrix) r_dot``."""
-    n = _norms(r)
+    n = row_norms(r)
     k1 = _series_or_closed(n, _K1_ACCELERATION, lambda m: (2 * _one_minus_cos(m) - m * np.sin(m)) / m ** 4)
     k2 = _series_or_closed(n, _K2_ACCELERATION, lambda m: (3 * np.sin(m) - m * np.cos(m) - 2 * m) / m ** 5)
     k3 = _series_or_closed(n, _K2_DOT_TO_RATE, lambda m: (m - np.sin(m)) / m ** 3)

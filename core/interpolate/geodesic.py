@@ -15,7 +15,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._base import Interpolator, _locate, _norms, _take
+from ._base import Interpolator, _locate, _take
+
+
+def _unit_scale_norms(rows: np.ndarray) -> np.ndarray:
+    """Norms of rows of unit scale (chords and logarithms of unit vectors), shape (N, D) -> (N,).
+
+    Not ``row_norms``: at this scale the plain sum of squares cannot overflow
+    and what underflows is zero for every purpose here, while exact zero rows
+    (equal keys, held poses) are common, and ``row_norms`` takes those for
+    underflow and rescales them on its slow path.
+    """
+    return np.sqrt(np.einsum("ij,ij->i", rows, rows))
 
 
 def quaternion_log(q: np.ndarray) -> np.ndarray:
@@ -26,7 +37,7 @@ def quaternion_log(q: np.ndarray) -> np.ndarray:
     logarithm (a full turn about any axis) is undefined; callers refuse it.
     """
     v = q[:, 1:]
-    s = _norms(v)
+    s = _unit_scale_norms(v)
     phi = np.arctan2(s, q[:, 0])
     scale = np.divide(phi, s, out=np.ones_like(s), where=s > 0)
     return v * scale[:, None]
@@ -34,7 +45,7 @@ def quaternion_log(q: np.ndarray) -> np.ndarray:
 
 def quaternion_exp(v: np.ndarray) -> np.ndarray:
     """Exponential of pure quaternions ``v`` (N, 3): ``(cos |v|, sin|v| v/|v|)``, unit (N, 4)."""
-    n = _norms(v)
+    n = _unit_scale_norms(v)
     scale = np.divide(np.sin(n), n, out=np.ones_like(n), where=n > 0)
     return np.concatenate([np.cos(n)[:, None], v * scale[:, None]], axis=1)
 
@@ -50,10 +61,10 @@ def _orthogonal_direction(p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.
     """
     difference = q - p
     total = q + p
-    angle = 2 * np.arctan2(_norms(difference), _norms(total))
+    angle = 2 * np.arctan2(_unit_scale_norms(difference), _unit_scale_norms(total))
     base = np.where((np.einsum("ij,ij->i", p, q) >= 0)[:, None], difference, total)
     u = base - np.einsum("ij,ij->i", base, p)[:, None] * p
-    n = _norms(u)
+    n = _unit_scale_norms(u)
     u /= np.where(n > 0, n, 1.0)[:, None]
     return u, angle
 

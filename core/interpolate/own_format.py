@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._arrays import wrap_angle
+from .._arrays import row_norms, wrap_angle
 from .._errors import InterpolationError
 from ._base import (_check_keyframe_times, _check_path, _check_sample_times, _check_values, _locate, _normalise_lerp,
-                    _norms, _number, _refuse_opposite, _shortest_signs, _take)
+                    _number, _refuse_opposite, _shortest_signs, _take)
 from .geodesic import _perpendicular
 from .nlerp import _Nlerp
 
@@ -136,8 +136,10 @@ def _lerp_rows(format_name: str, flat: np.ndarray, key_times: np.ndarray, sample
 
 def _project(format_name: str, rows: np.ndarray, samples: np.ndarray) -> np.ndarray:
     """Lerped rows back to rotations: the unit parts normalised, matrices orthonormalised."""
+    if rows.shape[0] == 0:  # no samples; row_norms needs at least one row
+        return rows
     if format_name == "spinor_2d":
-        return rows / _norms(rows)[:, None]  # never near zero: opposite spinors were flipped or refused
+        return rows / row_norms(rows)[:, None]  # never near zero: opposite spinors were flipped or refused
     if format_name == "axis_angle":
         rows[:, :3] = _normalise_lerp(rows[:, :3], samples, "a lerped axis that can be normalised", "an axis")
     elif format_name in ("matrix", "matrix_2d"):

@@ -212,6 +212,13 @@ def test_slerp_rows_and_exp_log_primitives():
     np.testing.assert_array_equal(quaternion_exp(np.zeros((1, 3))), [[1.0, 0, 0, 0]])
 
 
+def test_primitives_take_zero_rows():
+    assert quaternion_log(np.empty((0, 4))).shape == (0, 3)
+    assert quaternion_exp(np.empty((0, 3))).shape == (0, 4)
+    assert slerp_rows(np.empty((0, 4)), np.empty((0, 4)), np.empty(0)).shape == (0, 4)
+    assert lerp_values("spinor_2d", [[1.0, 0.0], [0.0, 1.0]], [0, 1], []).shape == (0, 2)
+
+
 # --- nlerp and nlerp_blow -----------------------------------------------------------------------------------------
 
 def test_nlerp_is_the_normalised_lerp():
