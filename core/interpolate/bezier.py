@@ -14,7 +14,7 @@ import numpy as np
 
 from .._errors import InterpolationError
 from ._base import Interpolator
-from .geodesic import _arc, _orthogonal_direction, _perpendicular, _wrapped_steps, slerp_rows
+from .geodesic import _arc, _orthogonal_direction, _quarter_turn, _wrapped_steps, slerp_rows
 
 #: Bezier control points at most (each sample costs K (K - 1) / 2 slerps).
 BEZIER_MAX_KEYFRAMES = 64
@@ -57,7 +57,7 @@ class _Bezier(Interpolator):
             for _ in range(count - 1):  # a loop over the control points
                 points = points[:-1] + f * (points[1:] - points[:-1])
             start = self.keys[:1]
-            return _arc(start, _perpendicular(start), points[0], np.ones(m))
+            return _arc(start, _quarter_turn(start), points[0], np.ones(m))
         # the first level from the precomputed arcs between control points, then slerps between rows
         level = _arc(np.repeat(self._start, m, axis=0), np.repeat(self._direction, m, axis=0),
                      np.repeat(self._angle, m), np.tile(f, count - 1))

@@ -88,7 +88,7 @@ def slerp_rows(p: np.ndarray, q: np.ndarray, fraction: np.ndarray) -> np.ndarray
     return _arc(p, u, angle, fraction)
 
 
-def _perpendicular(z: np.ndarray) -> np.ndarray:
+def _quarter_turn(z: np.ndarray) -> np.ndarray:
     """``i z``: the complex rows (N, 2) turned by +90 degrees."""
     return np.stack([-z[:, 1], z[:, 0]], axis=1)
 
@@ -109,7 +109,7 @@ class _Slerp(Interpolator):
         """Per segment: start key, unit direction ``u`` and angle, so that the slerp is ``_arc``."""
         if self.dimension == 2:
             start = self.keys[:-1]
-            self._start, self._direction, self._angle = start, _perpendicular(start), _wrapped_steps(self.keys)
+            self._start, self._direction, self._angle = start, _quarter_turn(start), _wrapped_steps(self.keys)
             return
         self._refuse_opposite_direct()
         u, angle = _orthogonal_direction(self.keys[:-1], self.keys[1:])

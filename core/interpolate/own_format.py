@@ -13,7 +13,7 @@ from .._arrays import row_norms, wrap_angle
 from .._errors import InterpolationError
 from ._base import (_check_keyframe_times, _check_path, _check_sample_times, _check_values, _locate, _normalise_lerp,
                     _number, _refuse_opposite, _shortest_signs, _take)
-from .geodesic import _perpendicular
+from .geodesic import _quarter_turn
 from .nlerp import _Nlerp
 
 #: Formats :func:`lerp_values` accepts, with the trailing shape of one value.
@@ -152,7 +152,7 @@ def _gram_schmidt(m: np.ndarray, t: np.ndarray) -> np.ndarray:
     expected = "a lerped matrix that Gram-Schmidt can orthonormalise"
     first = _normalise_lerp(m[:, :, 0], t, expected, "a first column")
     if m.shape[1] == 2:
-        return np.stack([first, _perpendicular(first)], axis=2)
+        return np.stack([first, _quarter_turn(first)], axis=2)
     second = m[:, :, 1] - np.einsum("ij,ij->i", first, m[:, :, 1])[:, None] * first
     second = _normalise_lerp(second, t, expected, "a second column residual")
     return np.stack([first, second, np.cross(first, second)], axis=2)

@@ -17,7 +17,7 @@ import numpy as np
 from .._quaternion import quaternion_conjugate, quaternion_multiply
 from ._base import Interpolator, _locate, _take
 from ._spline_solver import _acceleration_nonlinear_term, _BlockTridiagonal, _rate_to_rotvec_dot, _rotvec_dot_to_rate
-from .geodesic import _arc, _perpendicular, _wrapped_steps, quaternion_exp, quaternion_log
+from .geodesic import _arc, _quarter_turn, _wrapped_steps, quaternion_exp, quaternion_log
 
 # scipy's RotationSpline stopping rule for the fixed-point iteration of the
 # angular rates, kept so that both stop after the same iterations.
@@ -98,5 +98,5 @@ class _Spline(Interpolator):
         if self.dimension == 2:
             start = _take(self.keys[:-1], index)
             angle = vector[:, 0]
-            return _arc(start, _perpendicular(start), angle, np.ones_like(angle))
+            return _arc(start, _quarter_turn(start), angle, np.ones_like(angle))
         return quaternion_multiply(_take(self.keys[:-1], index), quaternion_exp(0.5 * vector))

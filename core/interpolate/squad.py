@@ -18,7 +18,7 @@ import numpy as np
 
 from .._quaternion import quaternion_conjugate, quaternion_multiply
 from ._base import Interpolator, _locate, _take
-from .geodesic import (_arc, _orthogonal_direction, _perpendicular, _wrapped_steps, quaternion_exp, quaternion_log,
+from .geodesic import (_arc, _orthogonal_direction, _quarter_turn, _wrapped_steps, quaternion_exp, quaternion_log,
                        slerp_rows)
 
 
@@ -61,7 +61,7 @@ class _Squad(Interpolator):
             offset = fraction * self._steps[i] + blend * (
                 self._tangents[i] * (1 - fraction) + self._tangents[i + 1] * fraction)
             start = _take(self.keys[:-1], index)
-            return _arc(start, _perpendicular(start), offset, np.ones_like(offset))
+            return _arc(start, _quarter_turn(start), offset, np.ones_like(offset))
         a = _arc(_take(self._start, index), _take(self._direction, index), _take(self._angle, index), fraction)
         b = _arc(_take(self._control, index), _take(self._control_direction, index),
                  _take(self._control_angle, index), fraction)
