@@ -86,6 +86,12 @@ def _check_sample_times(t, first: float, last: float) -> np.ndarray:
 
 
 def _check_values(values, trailing: tuple[int, ...], count: int, what: str) -> np.ndarray:
+    """Keyframe values as float64 of shape (count, *trailing), finite.
+
+    Not :func:`as_batch`: that accepts a bare single value and raises
+    ShapeError or NonFiniteError on the field it names, where keyframes need
+    exactly one value per time and an InterpolationError on ``keyframes``.
+    """
     try:
         v = np.asarray(values, dtype=np.float64)
     except (TypeError, ValueError) as exc:
