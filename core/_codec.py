@@ -18,7 +18,7 @@ import numpy as np
 from ._arrays import DEFAULT_TOLERANCE, UNITS, as_batch, from_radians, row_norms, to_radians
 from ._axis_angle import (axis_angle_from_quaternion, mrp_from_quaternion, quaternion_from_axis_angle,
                           quaternion_from_mrp, quaternion_from_rotation_vector, rotation_vector_from_quaternion)
-from ._errors import ConventionError, InvalidRotationError, ShapeError
+from ._errors import ConventionError, InterpolationError, InvalidRotationError, ShapeError
 from ._euler import FRAMES, SEQUENCES, euler_of_spec, quaternion_of_spec
 from ._matrix import MATRIX_CONVENTIONS, quaternion_from_matrix
 from ._planar import (angle_from_complex, complex_from_angle, complex_from_components, complex_from_matrix_2d,
@@ -27,6 +27,8 @@ from ._planar import (angle_from_complex, complex_from_angle, complex_from_compo
 from ._quaternion import (QUATERNION_ORDERS, components_from_quaternion, matrix_from_quaternion, normalize_rows,
                           quaternion_from_components)
 from ._table import Convention, Decoded, Encoded, Format, LerpRule, Spec, ValueField
+from .interpolate._base import _check_keyframe_times, _check_path, _check_values
+from .interpolate.own_format import gram_schmidt, lerp_rows, unit_axis, unit_rows
 
 #: A radian angle beyond this magnitude is more likely meant in degrees.
 DEGREES_HINT = 2 * np.pi
@@ -230,13 +232,13 @@ FORMATS: dict[str, Format] = {f.name: f for f in [
         "are the same rotation.",
         (ValueField("spinor", (2,), "(2,) or (N, 2): [cos t/2, sin t/2]"),),
         (), {"spinor": "unit norm; re > 0, or re = 0 and im > 0"}, "| |s| - 1 |",
-        LerpRule(before=_raw_unit, double_cover=True), {"spinor": [0.9659258262890683, 0.25881904510252074]},
+        LerpRule(before=_raw_unit, project=unit_rows, double_cover=True), {"spinor": [0.9659258262890683, 0.25881904510252074]},
         _decode_spinor_2d, _encode_spinor_2d),
     Format(
         "matrix_2d", "Matrix2D", 2, "A 2x2 rotation matrix as a list of rows: [[c, -s], [s, c]] for column vectors.",
         (ValueField("matrix", (2, 2), "(2, 2) or (N, 2, 2)"),),
         (_MATRIX_CONVENTION,), {"matrix": "orthogonal, det = +1"}, "|M^T M - I|",
-        LerpRule(before=_raw_matrix, raw={"convention": "column_vectors"}),
+        LerpRule(before=_raw_matrix, project=gram_schmidt, raw={"convention": "column_vectors"}),
         {"matrix": [[0.8660254037844387, -0.5], [0.5, 0.8660254037844387]], "convention": "column_vectors"},
         _decode_matrix_2d, _encode_matrix_2d),
     Format(
@@ -252,7 +254,7 @@ FORMATS: dict[str, Format] = {f.name: f for f in [
         "matrix", "Matrix", 3, "A 3x3 rotation matrix as a list of rows (orthogonal, det = +1).",
         (ValueField("matrix", (3, 3), "(3, 3) or (N, 3, 3)"),),
         (_MATRIX_CONVENTION,), {"matrix": "orthogonal, det = +1"}, "|M^T M - I|",
-        LerpRule(before=_raw_matrix, raw={"convention": "column_vectors"}),
+        LerpRule(before=_raw_matrix, project=gram_schmidt, raw={"convention": "column_vectors"}),
         {"matrix": [[0, -1, 0], [1, 0, 0], [0, 0, 1]], "convention": "column_vectors"},
         _decode_matrix, _encode_matrix),
     Format(
@@ -272,7 +274,7 @@ FORMATS: dict[str, Format] = {f.name: f for f in [
         (ValueField("axis", (3,), "(3,) or (N, 3), unit"),
          ValueField("angle", (), "number, or (N,) numbers", angular=True, wraps=True)),
         (_UNIT,), {"angle": "[0, 180] deg / [0, pi] rad", "axis": "unit; +x for the identity"}, "| |axis| - 1 |",
-        LerpRule(before=_raw_axis_angle, raw={"unit": "rad"}), {"axis": [0, 0, 1], "angle": 90, "unit": "deg"},
+        LerpRule(before=_raw_axis_angle, project=unit_axis, raw={"unit": "rad"}), {"axis": [0, 0, 1], "angle": 90, "unit": "deg"},
         _decode_axis_angle, _encode_axis_angle),
     Format(
         "rotation_vector", "RotationVector", 3, "The unit axis times the angle.",
@@ -444,18 +446,11 @@ def lerp_keyframes(format: str | Spec, values: list[Mapping[str, Any]], conventi
     ndarray, shape (M, 4) or (M, 2)
         The hub rotations of the lerped values.
     """
-    from ._interpolate import LERP_SHAPES, lerp_values
-
-    def lerp_rows(rule, raw, angles, times, t, *, path):  # until the rule-based lerp lands
-        out = lerp_values(fmt.name, raw.reshape(raw.shape[0], *LERP_SHAPES[fmt.name]), times, t, path=path)
-        return out.reshape(out.shape[0], -1)
-
     resolved = spec(format, conventions)
     fmt, rule = resolved.format, resolved.format.lerp
     stacked = {f.name: _stack(values, f) for f in fmt.fields}
-    raw = (rule.before or _raw_fields)(stacked, resolved)
-    angles = np.concatenate([np.full(f.width, f.wraps) for f in fmt.fields])
-    rows = lerp_rows(rule, raw, angles, times, t, path=path)
+    rows = lerp_rows(rule, (rule.before or _raw_fields)(stacked, resolved), _angle_columns(fmt), times, t,
+                     path=path, what=f"{fmt.name} values")
     if rule.hub is not None:
         return rows  # the raw rows are the hub: lerp_rows gave nlerp
     canonical = spec(fmt.name, {**resolved.conventions, **rule.raw})
@@ -463,6 +458,34 @@ def lerp_keyframes(format: str | Spec, values: list[Mapping[str, Any]], conventi
     return decode(canonical, _split(fmt, rows), normalize=True).hub
 
 
+def _angle_columns(fmt: Format) -> np.ndarray:
+    return np.concatenate([np.full(f.width, f.wraps) for f in fmt.fields])
+
+
+def raw_shape(fmt: Format) -> tuple[int, ...]:
+    """The shape of one raw lerp value: the field's own shape for one field, else the fields side by side."""
+    return fmt.fields[0].shape if len(fmt.fields) == 1 else (sum(f.width for f in fmt.fields),)
+
+
+def lerp_values(format_name: str, values: Any, times: Any, t: Any, *, path: str = "shortest") -> np.ndarray:
+    """Lerp raw values of a format (the rows its :class:`LerpRule` works on) and project them to rotations.
+
+    ``values`` (K, *raw_shape): angles in radians, matrices for column vectors, quaternions (w, x, y, z),
+    ``axis_angle`` as (x, y, z, angle). Returns the lerped raw values (M, *raw_shape), each a rotation; see
+    ``core.interpolate.own_format`` for the rules.
+    """
+    fmt = FORMATS.get(format_name) if isinstance(format_name, str) else None
+    if fmt is None:
+        raise InterpolationError(
+            f"Expected a format to lerp, one of {', '.join(map(repr, FORMATS))}, got {format_name!r}", field="format")
+    shape = raw_shape(fmt)
+    _check_path(path)
+    array = _check_values(values, shape, _check_keyframe_times(times).shape[0], f"{fmt.name} values")
+    rows = lerp_rows(fmt.lerp, array.reshape(array.shape[0], -1), _angle_columns(fmt), times, t, path=path,
+                     what=f"{fmt.name} values")
+    return rows.reshape(rows.shape[0], *shape)
+
+
 __all__ = ["DEGREES_HINT", "FORMATS", "Convention", "Decoded", "Encoded", "Format", "LerpRule", "Spec", "ValueField",
-           "convert", "decode", "encode", "get_format", "lerp_keyframes", "resolve_conventions", "spec",
-           "to_dimension"]
+           "convert", "decode", "encode", "get_format", "lerp_keyframes", "lerp_values", "raw_shape",
+           "resolve_conventions", "spec", "to_dimension"]

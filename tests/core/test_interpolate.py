@@ -1,4 +1,4 @@
-"""Tests of core._interpolate: every method against its definition, scipy, and the source talk's examples."""
+"""Tests of core.interpolate: every method against its definition, scipy, and the source talk's examples."""
 
 from __future__ import annotations
 
@@ -11,13 +11,17 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation, RotationSpline, Slerp
 
 from core._errors import InterpolationError, RotationError
-from core._interpolate import (
-    BEZIER_MAX_KEYFRAMES, BLOW_PUBLISHED, HUB_METHODS, LERP_FORMATS, METHODS, _BlockTridiagonal,
-    _acceleration_nonlinear_term, _rate_to_rotvec_dot, _rotvec_dot_to_rate, blow_coefficient, lerp_values,
-    make_interpolator, quaternion_exp, quaternion_log, slerp_rows,
-)
 from core._planar import complex_distance, complex_from_angle, quaternion_from_complex
 from core._quaternion import quaternion_conjugate, quaternion_distance, quaternion_multiply, random_quaternions
+from core.interpolate import (
+    BEZIER_MAX_KEYFRAMES, BLOW_PUBLISHED, HUB_METHODS, METHODS, blow_coefficient, make_interpolator, quaternion_exp,
+    quaternion_log, slerp_rows,
+)
+from core._codec import FORMATS, lerp_values
+
+LERP_FORMATS = tuple(FORMATS)
+from core.interpolate._spline_solver import (_acceleration_nonlinear_term, _BlockTridiagonal, _rate_to_rotvec_dot,
+                                             _rotvec_dot_to_rate)
 
 SEED = 20240613
 
@@ -209,6 +213,13 @@ def test_slerp_rows_and_exp_log_primitives():
     np.testing.assert_allclose(quaternion_exp(quaternion_log(p)), p, atol=1e-15)
     np.testing.assert_allclose(np.linalg.norm(quaternion_log(p), axis=1), four_d_angle(np.array([[1.0, 0, 0, 0]]), p))
     np.testing.assert_array_equal(quaternion_exp(np.zeros((1, 3))), [[1.0, 0, 0, 0]])
+
+
+def test_primitives_take_zero_rows():
+    assert quaternion_log(np.empty((0, 4))).shape == (0, 3)
+    assert quaternion_exp(np.empty((0, 3))).shape == (0, 4)
+    assert slerp_rows(np.empty((0, 4)), np.empty((0, 4)), np.empty(0)).shape == (0, 4)
+    assert lerp_values("spinor_2d", [[1.0, 0.0], [0.0, 1.0]], [0, 1], []).shape == (0, 2)
 
 
 # --- nlerp and nlerp_blow -----------------------------------------------------------------------------------------
