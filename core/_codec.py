@@ -342,11 +342,6 @@ def _resolve(fmt: Format, conventions: Mapping[str, Any]) -> Spec:
     return Spec(fmt, resolved)
 
 
-def resolve_conventions(fmt: Format, conventions: Mapping[str, Any]) -> dict[str, str]:
-    """Every convention of ``fmt``, from ``conventions`` or the default, checked (see :func:`spec`)."""
-    return dict(spec(fmt.name, conventions).conventions)
-
-
 def decode(format: str | Spec, values: Mapping[str, Any], conventions: Mapping[str, Any] | None = None, *,  # noqa: A002
            tolerance: float = DEFAULT_TOLERANCE, normalize: bool = False) -> Decoded:
     """Validate rotations given in ``format`` and take them to the hub.
@@ -488,4 +483,4 @@ def lerp_values(format_name: str, values: Any, times: Any, t: Any, *, path: str 
 
 __all__ = ["DEGREES_HINT", "FORMATS", "Convention", "Decoded", "Encoded", "Format", "LerpRule", "Spec", "ValueField",
            "convert", "decode", "encode", "get_format", "lerp_keyframes", "lerp_values", "raw_shape",
-           "resolve_conventions", "spec", "to_dimension"]
+           "spec", "to_dimension"]
