@@ -22,6 +22,7 @@ from starlette.middleware import Middleware
 from service.gateway import GatewayMiddleware
 from service.log import drain_access_log
 from service.middleware import GzipIfAcceptedMiddleware, HttpMetrics
+from service.models import title_split_schemas
 from service.pool import WorkerPool
 from service.problems import add_problem_handlers, add_problem_schema
 from service.routes import docs, health, metrics, playground, v1
@@ -91,12 +92,13 @@ def _middleware(settings: Settings, app_metrics: HttpMetrics, pool: WorkerPool) 
 
 
 def _document_problems(app: FastAPI) -> None:
-    """Extend ``app.openapi`` (FastAPI's documented pattern) with the problem+json schema."""
+    """Extend ``app.openapi`` (FastAPI's documented pattern) with the problem+json schema and distinct titles."""
     generate = app.openapi
 
     def openapi() -> dict[str, Any]:
         document = generate()  # FastAPI caches it, so the patch below runs on one dict
         add_problem_schema(document)
+        title_split_schemas(document)
         return document
 
     app.openapi = openapi  # type: ignore[method-assign]

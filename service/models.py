@@ -24,7 +24,7 @@ from typing import Annotated, Any, ClassVar, Literal, Union
 from annotated_types import Len
 import numpy as np
 from pydantic import (BaseModel, BeforeValidator, ConfigDict, Discriminator, FailFast, Field, Tag, ValidationInfo,
-                      ValidatorFunctionWrapHandler, WrapValidator, model_validator)
+                      ValidatorFunctionWrapHandler, WithJsonSchema, WrapValidator, model_validator)
 from pydantic_core import PydanticCustomError
 
 import core
@@ -247,8 +247,20 @@ def _item(shape: tuple[int, ...]) -> Any:
 
 def _value_type(fmt: core.Format, field: core.ValueField) -> Any:
     name = fmt.title if len(fmt.fields) == 1 else f"{fmt.title} {field.name}"
-    return one_or_batch(_item(field.shape), field.rank, field.description, field.shape,
-                        titles=(name, f"{name} batch"))
+    value = one_or_batch(_item(field.shape), field.rank, field.description, field.shape,
+                         titles=(name, f"{name} batch"))
+    if field.rank == 2:
+        # A oneOf of two nested lists (one matrix, or a batch) makes generated clients that fail mypy --strict
+        # (openapi-python-client 0.29); the schema states the choice one level down instead. The server still
+        # refuses a matrix of the wrong size and a mix of rows and matrices.
+        n = field.shape[0]
+        row = {"type": "array", "items": {"type": "number"}, "minItems": n, "maxItems": n}
+        value = Annotated[value, WithJsonSchema({
+            "type": "array", "minItems": 1,
+            "items": {"oneOf": [{**row, "title": f"{name} row"},
+                                {"type": "array", "items": row, "minItems": n, "maxItems": n,
+                                 "title": f"{name} in a batch"}]}})]
+    return value
 
 
 def _convention_field(convention: core.Convention) -> tuple[Any, Any]:
@@ -408,7 +420,7 @@ class ConventionInfo(_Model):
 
 class FormatInfo(_Model):
     name: str
-    dimension: Literal[2, 3]
+    dimension: Annotated[int, Field(ge=2, le=3, description="2 or 3.")]
     description: str
     fields: dict[str, str] = Field(description="Value fields and their shapes.")
     conventions: dict[str, ConventionInfo]
@@ -481,6 +493,14 @@ class InterpolateResponse(_Model):
     method: InterpolationMethod
     path: InterpolationPath
     warnings: list[ReplyWarning]
+
+
+def title_split_schemas(document: dict[str, Any]) -> None:
+    """Title each request and reply schema of a model by its component name (``QuaternionInput``,
+    ``QuaternionOutput``): generators name classes by title, and two schemas titled ``Quaternion`` would be one."""
+    for name, schema in document.get("components", {}).get("schemas", {}).items():
+        if name.endswith(("-Input", "-Output")):
+            schema["title"] = name.replace("-", "")
 
 
 _UNION_TAGS = frozenset({"single", "batch", "2d", "3d", "2d_batch", "3d_batch"})
