@@ -29,7 +29,6 @@ import re
 from random import getrandbits
 from time import perf_counter
 
-from starlette.exceptions import HTTPException
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from service import pipeline
@@ -37,7 +36,7 @@ from service.log import ACCESS_LOGGER_NAME
 from service.middleware import BodyGuard, ClientDisconnected, HttpMetrics, read_body_headers, route_template
 from service.pipeline import OPERATIONS, Reply, problem_reply
 from service.pool import WorkerPool, busy_reply
-from service.problems import status_title
+from service.problems import ProblemError
 from service.settings import Settings
 
 #: Bodies up to this size are parsed on the event loop: a few milliseconds at worst.
@@ -169,7 +168,7 @@ class GatewayMiddleware:
     async def _read(self, receive: Receive, path: str, request_id: str | None) -> bytes | Reply:
         try:
             return await self.guard.read(receive)
-        except HTTPException as error:
+        except ProblemError as error:
             return _refusal(error, path, request_id)
         except ClientDisconnected:
             return Reply(CLIENT_CLOSED_REQUEST, b"")
@@ -186,10 +185,8 @@ class GatewayMiddleware:
         self.logger.info("%s %s %d", scope["method"], scope["path"], status, extra={"fields": fields})
 
 
-def _refusal(error: HTTPException, path: str, request_id: str | None) -> Reply:
-    headers = tuple((name.lower(), value) for name, value in (error.headers or {}).items())
-    return problem_reply(error.status_code, status_title(error.status_code), str(error.detail), instance=path,
-                         request_id=request_id, headers=headers)
+def _refusal(error: ProblemError, path: str, request_id: str | None) -> Reply:
+    return problem_reply(error, instance=path, request_id=request_id)
 
 
 async def _send(send: Send, reply: Reply, *, close: bool = False, pieces: list[bytes] | None = None) -> int:

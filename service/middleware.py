@@ -13,9 +13,10 @@ from typing import Any
 
 from prometheus_client import CollectorRegistry, Counter, Histogram
 from prometheus_client import gc_collector, platform_collector, process_collector
-from starlette.exceptions import HTTPException
 from starlette.middleware.gzip import GZipMiddleware
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+from service.problems import CONTENT_TOO_LARGE, REQUEST_TIMEOUT, UNSUPPORTED_MEDIA_TYPE, ProblemError
 
 UNMATCHED_ROUTE = "<unmatched>"
 
@@ -54,7 +55,7 @@ class BodyHeaders:
     content_type: bytes | None
     chunked: bool
     #: The body's refusal, known from the headers alone (413, 415, 400), before any byte is read.
-    rejection: HTTPException | None
+    rejection: ProblemError | None
 
     @property
     def has_body(self) -> bool:
@@ -86,26 +87,32 @@ def read_body_headers(headers: list[tuple[bytes, bytes]], max_body_bytes: int) -
             chunked = True
     content_type = content_types[0] if content_types else None
     has_body = chunked or bool(content_length)
-    rejection: HTTPException | None = None
+    rejection: ProblemError | None = None
     if bad_length is not None:
+        # Broken HTTP framing, which servers refuse before the app: no type of the API's own.
         shown = bad_length.decode("latin-1")
-        rejection = HTTPException(400, f"Expected one Content-Length of digits, got {shown!r}", headers=_CLOSE)
+        rejection = ProblemError.untyped(400, f"Expected one Content-Length of digits, got {shown!r}", headers=_CLOSE)
     elif len(content_types) > 1:
         shown = ", ".join(repr(t.decode("latin-1")) for t in content_types)
-        rejection = HTTPException(415, f"Expected one Content-Type header, got {len(content_types)}: {shown}",
-                                  headers=_CLOSE)
+        rejection = ProblemError.of(
+            UNSUPPORTED_MEDIA_TYPE, f"Expected one Content-Type header, got {len(content_types)}: {shown}",
+            headers=_CLOSE)
     elif encoding is not None and encoding.strip().lower() != b"identity":
         shown = encoding.decode("latin-1")
-        rejection = HTTPException(415, f"Expected an uncompressed request body (Content-Encoding: identity), got "
-                                       f"Content-Encoding {shown!r}", headers=_CLOSE)
+        rejection = ProblemError.of(
+            UNSUPPORTED_MEDIA_TYPE,
+            f"Expected an uncompressed request body (Content-Encoding: identity), got Content-Encoding {shown!r}",
+            headers=_CLOSE)
     elif has_body and content_type is not None and not is_json_media_type(content_type):
         shown = content_type.decode("latin-1")
-        rejection = HTTPException(
-            415, f"Expected a JSON request body, got Content-Type {shown!r}. Send Content-Type: application/json",
+        rejection = ProblemError.of(
+            UNSUPPORTED_MEDIA_TYPE,
+            f"Expected a JSON request body, got Content-Type {shown!r}. Send Content-Type: application/json",
             headers=_CLOSE)
     elif content_length is not None and content_length > max_body_bytes:
-        rejection = HTTPException(
-            413, f"Expected a request body of at most {max_body_bytes} bytes, got Content-Length {content_length}",
+        rejection = ProblemError.of(
+            CONTENT_TOO_LARGE,
+            f"Expected a request body of at most {max_body_bytes} bytes, got Content-Length {content_length}",
             headers=_CLOSE)
     return BodyHeaders(content_length, content_type, chunked, rejection)
 
@@ -126,7 +133,7 @@ class BodyGuard:
         self.grace_seconds = grace_seconds
         self.min_bytes_per_second = min_bytes_per_second
 
-    def receive(self, receive: Receive, rejection: HTTPException | None = None) -> Receive:
+    def receive(self, receive: Receive, rejection: ProblemError | None = None) -> Receive:
         """``receive`` with the limits; ``rejection`` (from the headers) is raised on the first read."""
         limit = self.max_body_bytes
         received = 0
@@ -149,8 +156,8 @@ class BodyGuard:
                 async with asyncio.timeout_at(started + allowed):
                     message = await receive()
             except TimeoutError:
-                raise HTTPException(
-                    408,
+                raise ProblemError.of(
+                    REQUEST_TIMEOUT,
                     f"Expected the request body at {self.min_bytes_per_second:g} bytes/s or faster "
                     f"after {self.grace_seconds:g} s, got {received} bytes in {allowed:.3g} s",
                     headers=_CLOSE,
@@ -158,8 +165,8 @@ class BodyGuard:
             if message["type"] == "http.request":
                 received += len(message.get("body", b""))
                 if received > limit:
-                    raise HTTPException(
-                        413,
+                    raise ProblemError.of(
+                        CONTENT_TOO_LARGE,
                         f"Expected a request body of at most {limit} bytes, got more than {limit} bytes",
                         headers=_CLOSE,
                     )
@@ -169,7 +176,7 @@ class BodyGuard:
         return guarded_receive
 
     async def read(self, receive: Receive) -> bytes:
-        """The whole body through the limits; raises HTTPException (413, 408) or ``ClientDisconnected``."""
+        """The whole body through the limits; raises ProblemError (413, 408) or ``ClientDisconnected``."""
         guarded = self.receive(receive)
         parts: list[bytes] = []
         while True:

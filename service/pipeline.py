@@ -25,8 +25,8 @@ from pydantic import BaseModel, ValidationError
 import core
 from service.fastjson import dumps
 from service.models import FAST_ARRAY_MIN, FAST_ARRAYS
-from service.problems import (BATCH_TOO_LARGE, INVALID_ROTATION, MALFORMED_JSON, MAX_ERRORS, PROBLEM_MEDIA_TYPE, VALIDATION_ERROR,
-                              ProblemError, malformed_json_message, problem_body, validation_problem)
+from service.problems import (BATCH_TOO_LARGE, MALFORMED_JSON, MAX_ERRORS, PROBLEM_MEDIA_TYPE, ProblemError,
+                              malformed_json_message, problem_body, rotation_problem, validation_problem)
 from service.settings import Settings
 
 JSON_MEDIA_TYPE = "application/json"
@@ -88,33 +88,25 @@ class Parsed:
     work: int
 
 
-def problem_reply(status: int, title: str, detail: str, *, instance: str, request_id: str | None,
-                  type: str | None = None, errors: list[dict[str, Any]] | None = None,  # noqa: A002
-                  headers: tuple[tuple[str, str], ...] = ()) -> Reply:
-    body = problem_body(instance, request_id, status, title, detail, type=type, errors=errors)
-    return Reply(status, orjson.dumps(body), PROBLEM_MEDIA_TYPE, headers)
-
-
-def _from_problem(error: ProblemError, instance: str, request_id: str | None) -> Reply:
-    headers = tuple((error.headers or {}).items())
-    return problem_reply(error.status, error.title, error.detail, instance=instance, request_id=request_id,
-                         type=error.type, errors=error.errors, headers=headers)
+def problem_reply(problem: ProblemError, *, instance: str, request_id: str | None) -> Reply:
+    """The reply of ``problem``, for ``instance`` (the request path)."""
+    body = problem_body(instance, request_id, problem)
+    headers = tuple((name.lower(), value) for name, value in (problem.headers or {}).items())
+    return Reply(problem.status, orjson.dumps(body), PROBLEM_MEDIA_TYPE, headers)
 
 
 def parse(op: Operation, body: bytes, settings: Settings, *, request_id: str | None = None) -> Parsed | Reply:
     """Parse and validate ``body`` for ``op``, and check its sizes against MAX_BATCH; a Reply on failure."""
     if not body:
-        return problem_reply(422, "Invalid request", "Invalid body: Field required", instance=op.path,
-                             request_id=request_id, type=VALIDATION_ERROR,
-                             errors=[{"loc": ["body"], "message": "Field required"}])
+        return problem_reply(validation_problem([], prefix=("body",)), instance=op.path, request_id=request_id)
     try:
         document = orjson.loads(body)
     except orjson.JSONDecodeError as error:
         if "memory" in error.msg:  # orjson could not allocate: the worker's memory ceiling, not the client's JSON
             raise MemoryError(error.msg) from None
         message = malformed_json_message(error.pos, error.msg, body)
-        return problem_reply(400, "Malformed JSON", message, instance=op.path, request_id=request_id,
-                             type=MALFORMED_JSON, errors=[{"loc": ["body", error.pos], "message": message}])
+        problem = ProblemError.of(MALFORMED_JSON, message, errors=[{"loc": ["body", error.pos], "message": message}])
+        return problem_reply(problem, instance=op.path, request_id=request_id)
     # A body too short to hold a list of FAST_ARRAY_MIN numbers skips the count.
     fast = len(body) > 2 * FAST_ARRAY_MIN and body.count(b"true") + body.count(b"false") == _fields_of_bool(document)
     context = {FAST_ARRAYS: fast}
@@ -123,13 +115,11 @@ def parse(op: Operation, body: bytes, settings: Settings, *, request_id: str | N
     except ValidationError as error:
         count = error.error_count()
         raw = error.errors(include_url=False, include_context=True)[:MAX_ERRORS]
-        detail, errors = validation_problem(raw, count, prefix=("body",))
-        return problem_reply(422, "Invalid request", detail, instance=op.path, request_id=request_id,
-                             type=VALIDATION_ERROR, errors=errors)
+        return problem_reply(validation_problem(raw, count, prefix=("body",)), instance=op.path, request_id=request_id)
     try:
         return Parsed(model, check_sizes(op, model, settings))
     except ProblemError as error:
-        return _from_problem(error, op.path, request_id)
+        return problem_reply(error, instance=op.path, request_id=request_id)
 
 
 def _fields_of_bool(document: Any) -> int:
@@ -161,8 +151,7 @@ def check_sizes(op: Operation, model: Any, settings: Settings) -> int:
     for loc, size in op.sizes(model):
         if size > settings.max_batch:
             message = f"Expected at most {settings.max_batch} items (MAX_BATCH), got {size}"
-            raise ProblemError(413, "Batch too large", message, type=BATCH_TOO_LARGE,
-                               errors=[{"loc": ["body", *loc], "message": message}])
+            raise ProblemError.of(BATCH_TOO_LARGE, message, errors=[{"loc": ["body", *loc], "message": message}])
         work += size
     return work
 
@@ -179,13 +168,9 @@ def compute(op: Operation, parsed: Parsed, settings: Settings, *, request_id: st
     try:
         return op.run(parsed.model, settings)
     except ProblemError as error:
-        return _from_problem(error, op.path, request_id)
+        return problem_reply(error, instance=op.path, request_id=request_id)
     except core.RotationError as error:
-        # A core error the route did not locate more precisely: still a 422, never a 500.
-        loc: list[str | int] = ["body"] + ([error.field] if error.field else []) + (
-            [error.index] if error.index is not None else [])
-        return problem_reply(422, "Invalid rotation", error.message, instance=op.path, request_id=request_id,
-                             type=INVALID_ROTATION, errors=[{"loc": loc, "message": error.message}])
+        return problem_reply(rotation_problem(error), instance=op.path, request_id=request_id)
 
 
 def execute_document(path: str, body: bytes, settings: Settings, request_id: str | None = None

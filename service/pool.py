@@ -40,7 +40,7 @@ from multiprocessing.connection import Connection
 
 from service.fastjson import dumps_chunks
 from service.pipeline import Reply, execute_document, problem_reply
-from service.problems import BATCH_TOO_LARGE, BUSY
+from service.problems import BATCH_TOO_LARGE, BUSY, ProblemError
 from service.settings import Settings
 
 MIB = 1024 * 1024
@@ -90,8 +90,8 @@ def trim_heap(collect: bool = True) -> None:
 def _memory_reply(path: str, request_id: str | None, settings: Settings) -> Reply:
     message = (f"Expected a request whose work fits this worker's memory ceiling (MEMORY_LIMIT_MIB = "
                f"{settings.memory_limit_mib}), got one that needs more: send a smaller batch")
-    return problem_reply(413, "Batch too large", message, instance=path, request_id=request_id,
-                         type=BATCH_TOO_LARGE, errors=[{"loc": ["body"], "message": message}])
+    problem = ProblemError.of(BATCH_TOO_LARGE, message, errors=[{"loc": ["body"], "message": message}])
+    return problem_reply(problem, instance=path, request_id=request_id)
 
 
 @dataclass(frozen=True)
@@ -204,8 +204,8 @@ class _Worker:
 
 
 def busy_reply(path: str, request_id: str | None, detail: str) -> Reply:
-    return problem_reply(503, "Server busy", detail, instance=path, request_id=request_id, type=BUSY,
-                         headers=(("retry-after", str(RETRY_AFTER_SECONDS)),))
+    problem = ProblemError.of(BUSY, detail, headers={"retry-after": str(RETRY_AFTER_SECONDS)})
+    return problem_reply(problem, instance=path, request_id=request_id)
 
 
 class WorkerPool:

@@ -6,6 +6,8 @@ request has one and ``errors`` (a list of ``{"loc": [...], "message": str}``)
 when particular inputs are at fault. Clients branch on ``type``, which is
 stable; ``title`` is a fixed summary of the type and ``detail`` explains this
 occurrence, reading "Expected <what>, got <actual>".
+Each type has one status and one title, ``PROBLEM_TYPES``; raise
+``ProblemError.of(TYPE, detail)`` and they follow.
 
 ==========================================================  ======  =========================================
 ``type``                                                    status  when
@@ -20,6 +22,8 @@ occurrence, reading "Expected <what>, got <actual>".
 ``urn:rotation-service:problem:validation-error``           422     body, path or query fails the schema
 ``urn:rotation-service:problem:invalid-rotation``           422     values are no valid rotation (the core's
                                                                     ``RotationError`` family)
+``urn:rotation-service:problem:invalid-interpolation``      422     keyframes or times admit no interpolation
+                                                                    (the core's ``InterpolationError``)
 ``urn:rotation-service:problem:batch-too-large``            413     a batch dimension over ``MAX_BATCH``, or
                                                                     work beyond the worker's memory ceiling
 ``urn:rotation-service:problem:busy``                       503     the worker's pool is full; retry after
@@ -33,6 +37,7 @@ occurrence, reading "Expected <what>, got <actual>".
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from http import HTTPStatus
 from typing import Any
 
@@ -43,7 +48,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.responses import Response
 
-from core import RotationError
+from core import InterpolationError, RotationError
 from service.models import public_loc
 
 PROBLEM_MEDIA_TYPE = "application/problem+json"
@@ -57,28 +62,46 @@ CONTENT_TOO_LARGE = _URN + "content-too-large"
 UNSUPPORTED_MEDIA_TYPE = _URN + "unsupported-media-type"
 VALIDATION_ERROR = _URN + "validation-error"
 INVALID_ROTATION = _URN + "invalid-rotation"
+INVALID_INTERPOLATION = _URN + "invalid-interpolation"
 BATCH_TOO_LARGE = _URN + "batch-too-large"
 BUSY = _URN + "busy"
 INTERNAL_ERROR = _URN + "internal-error"
+#: RFC 9457's type for a problem with no type of its own: its title is the status phrase.
+ABOUT_BLANK = "about:blank"
 
-# Status -> (type, title) for errors raised without a type of their own.
-_BY_STATUS: dict[int, tuple[str, str]] = {
-    404: (NOT_FOUND, "Not Found"),
-    405: (METHOD_NOT_ALLOWED, "Method Not Allowed"),
-    408: (REQUEST_TIMEOUT, "Request Timeout"),
-    413: (CONTENT_TOO_LARGE, "Content Too Large"),
-    415: (UNSUPPORTED_MEDIA_TYPE, "Unsupported Media Type"),
-    422: (VALIDATION_ERROR, "Invalid request"),
-    500: (INTERNAL_ERROR, "Internal Server Error"),
-    503: (BUSY, "Server busy"),
+
+@dataclass(frozen=True)
+class ProblemType:
+    """The fixed status and title of one problem type."""
+
+    status: int
+    title: str
+
+
+#: Every problem type of the API (the table above, bar ``about:blank``).
+PROBLEM_TYPES: dict[str, ProblemType] = {
+    MALFORMED_JSON: ProblemType(400, "Malformed JSON"),
+    NOT_FOUND: ProblemType(404, "Not Found"),
+    METHOD_NOT_ALLOWED: ProblemType(405, "Method Not Allowed"),
+    REQUEST_TIMEOUT: ProblemType(408, "Request Timeout"),
+    CONTENT_TOO_LARGE: ProblemType(413, "Content Too Large"),
+    UNSUPPORTED_MEDIA_TYPE: ProblemType(415, "Unsupported Media Type"),
+    VALIDATION_ERROR: ProblemType(422, "Invalid request"),
+    INVALID_ROTATION: ProblemType(422, "Invalid rotation"),
+    INVALID_INTERPOLATION: ProblemType(422, "Invalid interpolation"),
+    BATCH_TOO_LARGE: ProblemType(413, "Batch too large"),
+    BUSY: ProblemType(503, "Server busy"),
+    INTERNAL_ERROR: ProblemType(500, "Internal Server Error"),
 }
+
+# The type of an error that has only a status: Starlette's 404 and 405, and ProblemErrors raised the old way.
+_BY_STATUS: dict[int, str] = {404: NOT_FOUND, 405: METHOD_NOT_ALLOWED, 408: REQUEST_TIMEOUT, 413: CONTENT_TOO_LARGE,
+                              415: UNSUPPORTED_MEDIA_TYPE, 422: VALIDATION_ERROR, 500: INTERNAL_ERROR, 503: BUSY}
+# A status and title name their type, for ProblemErrors raised the old way.
+_BY_TITLE: dict[tuple[int, str], str] = {(p.status, p.title): t for t, p in PROBLEM_TYPES.items()}
 
 #: Offending inputs listed in a validation problem; the detail counts the rest.
 MAX_ERRORS = 20
-
-# Pydantic error types whose ``input`` is not the offending value itself.
-_NO_INPUT_SUFFIX = frozenset({"missing", "extra_forbidden", "json_invalid", "missing_argument"})
-_MAX_INPUT_CHARS = 40
 
 
 def _status_phrase(status: int) -> str:
@@ -88,13 +111,17 @@ def _status_phrase(status: int) -> str:
         return "Error"
 
 
-def status_title(status: int) -> str:
-    """The fixed title of the problems of ``status`` raised without a type of their own."""
-    return _BY_STATUS.get(status, ("", _status_phrase(status)))[1]
-
-
-class ProblemError(Exception):
+class ProblemError(StarletteHTTPException):
     """An error that the service reports as one problem+json response.
+
+    Raise ``ProblemError.of(TYPE, detail)``: the type's status and title come
+    from ``PROBLEM_TYPES``; ``ProblemError.untyped(status, detail)`` is an
+    ``about:blank`` problem. ``ProblemError(status, title, detail, type=...)``
+    is the older form, kept until every call site names its type: a status
+    and title of the table name that type, else ``type``, else the status's.
+
+    It is a Starlette ``HTTPException``, so that one raised while FastAPI
+    reads a body (the body guards) reaches its handler as it is.
 
     Parameters
     ----------
@@ -107,8 +134,9 @@ class ProblemError(Exception):
     errors : list of dict, optional
         Offending inputs, each ``{"loc": [...], "message": str}``.
     type : str, optional
-        Problem type URI. Defaults to the type this module gives ``status``
-        (see the table above), else ``about:blank``.
+        Problem type URI, when the status and title name none of the table.
+    headers : mapping, optional
+        Response headers, such as ``Retry-After``.
     """
 
     def __init__(
@@ -121,16 +149,52 @@ class ProblemError(Exception):
         type: str | None = None,  # noqa: A002 - the RFC 9457 member name
         headers: Mapping[str, str] | None = None,
     ) -> None:
-        super().__init__(detail)
+        super().__init__(status, detail, dict(headers) if headers is not None else None)
         self.status = status
         self.title = title
-        self.detail = detail
         self.errors = errors
-        self.headers = headers
-        self.type = type if type is not None else _BY_STATUS.get(status, ("about:blank",))[0]
+        self.type = _BY_TITLE.get((status, title)) or type or _BY_STATUS.get(status, ABOUT_BLANK)
+
+    @classmethod
+    def of(cls, type: str, detail: str, *, errors: list[dict] | None = None,  # noqa: A002
+           headers: Mapping[str, str] | None = None) -> ProblemError:
+        """The problem of ``type`` (a key of ``PROBLEM_TYPES``), with its status and title."""
+        kind = PROBLEM_TYPES[type]
+        error = cls(kind.status, kind.title, detail, errors=errors, headers=headers)
+        error.type = type
+        return error
+
+    @classmethod
+    def untyped(cls, status: int, detail: str, *, headers: Mapping[str, str] | None = None) -> ProblemError:
+        """An ``about:blank`` problem: its title is the status phrase."""
+        error = cls(status, _status_phrase(status), detail, headers=headers)
+        error.type = ABOUT_BLANK
+        return error
+
+    def __str__(self) -> str:
+        return self.detail
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(status={self.status!r}, title={self.title!r}, detail={self.detail!r})"
+
+
+def problem_of(error: StarletteHTTPException) -> ProblemError:
+    """``error`` as a problem: a ProblemError as it is, any other HTTP error by its status."""
+    if isinstance(error, ProblemError):
+        return error
+    detail = error.detail if isinstance(error.detail, str) else str(error.detail)
+    type_ = _BY_STATUS.get(error.status_code)
+    if type_ is not None:
+        return ProblemError.of(type_, detail, headers=error.headers)
+    return ProblemError.untyped(error.status_code, detail, headers=error.headers)
+
+
+def rotation_problem(error: RotationError) -> ProblemError:
+    """A core error that no route located more precisely: a 422 at its field and index, never a 500."""
+    loc: list[str | int] = ["body"] + ([error.field] if error.field else []) + (
+        [error.index] if error.index is not None else [])
+    type_ = INVALID_INTERPOLATION if isinstance(error, InterpolationError) else INVALID_ROTATION
+    return ProblemError.of(type_, error.message, errors=[{"loc": loc, "message": error.message}])
 
 
 class ProblemLocation(BaseModel):
@@ -200,45 +264,26 @@ class ProblemResponse(Response):
         return orjson.dumps(content)
 
 
-def problem_body(
-    instance: str,
-    request_id: str | None,
-    status: int,
-    title: str,
-    detail: str,
-    *,
-    type: str | None = None,  # noqa: A002
-    errors: Sequence[Mapping[str, Any]] | None = None,
-) -> dict[str, Any]:
-    """The problem details object, for ``instance`` (the request path)."""
+def problem_body(instance: str, request_id: str | None, problem: ProblemError) -> dict[str, Any]:
+    """The problem details object of ``problem``, for ``instance`` (the request path)."""
     body: dict[str, Any] = {
-        "type": type if type is not None else _BY_STATUS.get(status, ("about:blank",))[0],
-        "title": title,
-        "status": status,
-        "detail": detail,
+        "type": problem.type,
+        "title": problem.title,
+        "status": problem.status,
+        "detail": problem.detail,
         "instance": instance,
     }
     if request_id is not None:
         body["request_id"] = request_id
-    if errors:
-        body["errors"] = [{"loc": list(e["loc"]), "message": e["message"]} for e in errors]
+    if problem.errors:
+        body["errors"] = [{"loc": list(e["loc"]), "message": e["message"]} for e in problem.errors]
     return body
 
 
-def problem_response(
-    scope: Mapping[str, Any],
-    status: int,
-    title: str,
-    detail: str,
-    *,
-    type: str | None = None,  # noqa: A002
-    errors: Sequence[Mapping[str, Any]] | None = None,
-    headers: Mapping[str, str] | None = None,
-) -> ProblemResponse:
-    """Build the problem+json response for the request described by ``scope``."""
-    body = problem_body(scope.get("path", ""), scope.get("state", {}).get("request_id"), status, title, detail,
-                        type=type, errors=errors)
-    return ProblemResponse(body, status_code=status, headers=headers)
+def problem_response(scope: Mapping[str, Any], problem: ProblemError) -> ProblemResponse:
+    """Build the problem+json response of ``problem`` for the request described by ``scope``."""
+    body = problem_body(scope.get("path", ""), scope.get("state", {}).get("request_id"), problem)
+    return ProblemResponse(body, status_code=problem.status, headers=problem.headers)
 
 
 def _format_loc(loc: Sequence[Any]) -> str:
@@ -247,6 +292,11 @@ def _format_loc(loc: Sequence[Any]) -> str:
     for part in loc:
         text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else str(part))
     return text
+
+
+# Pydantic error types whose ``input`` is not the offending value itself.
+_NO_INPUT_SUFFIX = frozenset({"missing", "extra_forbidden", "json_invalid", "missing_argument"})
+_MAX_INPUT_CHARS = 40
 
 
 def _short_input(value: Any) -> str | None:
@@ -287,8 +337,7 @@ def malformed_json_message(position: int | None, reason: str, body: Any) -> str:
 
 async def _handle_problem_error(request: Request, exc: Exception) -> Response:
     assert isinstance(exc, ProblemError)
-    return problem_response(request.scope, exc.status, exc.title, exc.detail, type=exc.type, errors=exc.errors,
-                            headers=exc.headers)
+    return problem_response(request.scope, exc)
 
 
 #: Pydantic's errors for a missing or unknown discriminator: they concern the `format` field.
@@ -296,15 +345,15 @@ _TAG_ERRORS = frozenset({"union_tag_invalid", "union_tag_not_found"})
 
 
 def validation_problem(raw: Sequence[Mapping[str, Any]], total: int | None = None,
-                       prefix: Sequence[str | int] = ()) -> tuple[str, list[dict[str, Any]]]:
-    """The detail and the located errors (at most ``MAX_ERRORS``) of a validation failure.
+                       prefix: Sequence[str | int] = ()) -> ProblemError:
+    """The 422 problem of a validation failure: a detail and the located errors (at most ``MAX_ERRORS``).
 
     ``raw`` are pydantic's error dicts, ``total`` how many there were in all
     (``len(raw)`` by default), ``prefix`` the location they are relative to.
     """
     total = len(raw) if total is None else total
     if not raw:
-        raw, total = [{"type": "value_error", "loc": (), "msg": "Invalid request"}], 1
+        raw, total = [{"type": "missing", "loc": (), "msg": "Field required"}], 1
     errors = [{"loc": [*prefix, *public_loc(e.get("loc", ()))] + (["format"] if e.get("type") in _TAG_ERRORS else []),
                "message": _error_message(e)} for e in raw[:MAX_ERRORS]]
     first = errors[0]
@@ -312,7 +361,7 @@ def validation_problem(raw: Sequence[Mapping[str, Any]], total: int | None = Non
     if total > 1:
         detail += f" (and {total - 1} more {'error' if total == 2 else 'errors'}"
         detail += f"; the first {len(errors)} are listed)" if total > len(errors) else ")"
-    return detail, errors
+    return ProblemError.of(VALIDATION_ERROR, detail, errors=errors)
 
 
 async def _handle_validation_error(request: Request, exc: Exception) -> Response:
@@ -322,66 +371,39 @@ async def _handle_validation_error(request: Request, exc: Exception) -> Response
         loc = list(raw[0].get("loc", ("body",)))
         position = loc[-1] if loc and isinstance(loc[-1], int) else None
         message = malformed_json_message(position, (raw[0].get("ctx") or {}).get("error", "a decode error"), exc.body)
-        return problem_response(
-            request.scope,
-            400,
-            "Malformed JSON",
-            message,
-            type=MALFORMED_JSON,
-            errors=[{"loc": loc, "message": message}],
-        )
-    detail, errors = validation_problem(raw)
-    return problem_response(request.scope, 422, "Invalid request", detail, type=VALIDATION_ERROR, errors=errors)
+        return problem_response(request.scope, ProblemError.of(MALFORMED_JSON, message,
+                                                               errors=[{"loc": loc, "message": message}]))
+    return problem_response(request.scope, validation_problem(raw))
 
 
 async def _handle_rotation_error(request: Request, exc: Exception) -> Response:
-    """A core error that no route turned into a located problem: still a 422, never a 500."""
     assert isinstance(exc, RotationError)
-    loc: list[Any] = ["body"]
-    if exc.field is not None:
-        loc.append(exc.field)
-    if exc.index is not None:
-        loc.append(exc.index)
-    return problem_response(
-        request.scope,
-        422,
-        "Invalid rotation",
-        exc.message,
-        type=INVALID_ROTATION,
-        errors=[{"loc": loc, "message": exc.message}],
-    )
+    return problem_response(request.scope, rotation_problem(exc))
 
 
 async def _handle_http_exception(request: Request, exc: Exception) -> Response:
     assert isinstance(exc, StarletteHTTPException)
     status = exc.status_code
-    headers = dict(exc.headers) if exc.headers else None
     if status in (204, 304) or status < 400:
-        return Response(status_code=status, headers=headers)
-    type_, title = _BY_STATUS.get(status, ("about:blank", _status_phrase(status)))
-    detail = exc.detail if isinstance(exc.detail, str) else str(exc.detail)
-    if detail == _status_phrase(status):
+        return Response(status_code=status, headers=dict(exc.headers) if exc.headers else None)
+    problem = problem_of(exc)
+    if problem is not exc and problem.detail == _status_phrase(status):
         # Starlette's default detail only repeats the title; say what was wrong.
         path = request.scope.get("path", "")
         if status == 404:
-            detail = f"Expected a path of this API (see /docs), got {path!r}"
-        elif status == 405 and headers and "Allow" in headers:
-            detail = f"Expected one of {headers['Allow']} for {path!r}, got {request.method}"
-    return problem_response(request.scope, status, title, detail, type=type_, headers=headers)
+            problem.detail = f"Expected a path of this API (see /docs), got {path!r}"
+        elif status == 405 and problem.headers and "Allow" in problem.headers:
+            problem.detail = f"Expected one of {problem.headers['Allow']} for {path!r}, got {request.method}"
+    return problem_response(request.scope, problem)
 
 
 async def _handle_unexpected(request: Request, exc: Exception) -> Response:
     # ServerErrorMiddleware re-raises after sending this, so the server logs the traceback.
     # It sends outside the user middleware, so the request id header is set here.
     request_id = request.scope.get("state", {}).get("request_id")
-    return problem_response(
-        request.scope,
-        500,
-        "Internal Server Error",
-        "The server failed to handle this request; the error has been logged.",
-        type=INTERNAL_ERROR,
-        headers={"X-Request-ID": request_id} if request_id is not None else None,
-    )
+    return problem_response(request.scope, ProblemError.of(
+        INTERNAL_ERROR, "The server failed to handle this request; the error has been logged.",
+        headers={"X-Request-ID": request_id} if request_id is not None else None))
 
 
 def add_problem_handlers(app: FastAPI) -> None:
