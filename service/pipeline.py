@@ -115,7 +115,8 @@ def parse(op: Operation, body: bytes, settings: Settings, *, request_id: str | N
     except ValidationError as error:
         count = error.error_count()
         raw = error.errors(include_url=False, include_context=True)[:MAX_ERRORS]
-        return problem_reply(validation_problem(raw, count, prefix=("body",)), instance=op.path, request_id=request_id)
+        return problem_reply(validation_problem(raw, count, prefix=("body",), model=op.request), instance=op.path,
+                             request_id=request_id)
     try:
         return Parsed(model, check_sizes(op, model, settings))
     except ProblemError as error:

@@ -5,7 +5,8 @@ Each error response is one JSON object with ``type``, ``title``, ``status``,
 request has one and ``errors`` (a list of ``{"loc": [...], "message": str}``)
 when particular inputs are at fault. Clients branch on ``type``, which is
 stable; ``title`` is a fixed summary of the type and ``detail`` explains this
-occurrence, reading "Expected <what>, got <actual>".
+occurrence, reading "Expected <what>, got <actual>", as does every message
+in ``errors`` (pydantic's own are reworded from their ``type`` and ``ctx``).
 Each type has one status and one title, ``PROBLEM_TYPES``; raise
 ``ProblemError.of(TYPE, detail)`` and they follow.
 
@@ -24,7 +25,8 @@ Each type has one status and one title, ``PROBLEM_TYPES``; raise
                                                                     ``RotationError`` family)
 ``urn:rotation-service:problem:invalid-interpolation``      422     keyframes or times admit no interpolation
                                                                     (the core's ``InterpolationError``)
-``urn:rotation-service:problem:batch-too-large``            413     a batch dimension over ``MAX_BATCH``, or
+``urn:rotation-service:problem:batch-too-large``            413     a batch dimension over ``MAX_BATCH``,
+                                                                    bezier work over 20 x ``MAX_BATCH``, or
                                                                     work beyond the worker's memory ceiling
 ``urn:rotation-service:problem:busy``                       503     the worker's pool is full; retry after
                                                                     ``Retry-After`` seconds
@@ -36,6 +38,7 @@ Each type has one status and one title, ``PROBLEM_TYPES``; raise
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from http import HTTPStatus
@@ -217,11 +220,11 @@ class Problem(BaseModel):
                     "type": VALIDATION_ERROR,
                     "title": "Invalid request",
                     "status": 422,
-                    "detail": "Invalid body.rotation.unit: Input should be 'rad' or 'deg', got 'grad'",
+                    "detail": "Expected one of 'rad', 'deg' at `body.rotation.unit`, got 'grad'",
                     "instance": "/v1/convert",
                     "request_id": "4bf92f3577b34da6a3ce929d0e0e4736",
                     "errors": [
-                        {"loc": ["body", "rotation", "unit"], "message": "Input should be 'rad' or 'deg', got 'grad'"}
+                        {"loc": ["body", "rotation", "unit"], "message": "Expected one of 'rad', 'deg', got 'grad'"}
                     ],
                 }
             ]
@@ -294,33 +297,170 @@ def _format_loc(loc: Sequence[Any]) -> str:
     return text
 
 
-# Pydantic error types whose ``input`` is not the offending value itself.
-_NO_INPUT_SUFFIX = frozenset({"missing", "extra_forbidden", "json_invalid", "missing_argument"})
+#: Inputs up to this many characters are quoted in a message; longer ones are described.
 _MAX_INPUT_CHARS = 40
+#: The message of a request without a body.
+NO_BODY_MESSAGE = "Expected a JSON request body, got none"
 
 
-def _short_input(value: Any) -> str | None:
-    """The input as a client wrote it, or None when it is too long to quote."""
+def _plural(count: int, noun: str) -> str:
+    return f"{count} {noun}" if count == 1 else f"{count} {noun}s"
+
+
+def _got(value: Any) -> str:
+    """The input as a client wrote it in JSON, or its JSON type and size when that is too long to quote."""
     if isinstance(value, str):
         text = repr(value)
+    elif isinstance(value, float) and not math.isfinite(value):
+        text = "NaN" if math.isnan(value) else "Infinity" if value > 0 else "-Infinity"  # orjson would write null
     else:
         try:
-            text = orjson.dumps(value).decode()
-        except TypeError:
-            return None
-    return text if len(text) <= _MAX_INPUT_CHARS else None
+            text = orjson.dumps(value, option=orjson.OPT_SERIALIZE_NUMPY).decode()
+        except TypeError:  # an integer beyond 64 bits
+            text = str(value) if isinstance(value, int) else ""
+    if text and len(text) <= _MAX_INPUT_CHARS:
+        return text
+    if isinstance(value, str):
+        return f"a string of {_plural(len(value), 'character')}"
+    if isinstance(value, Mapping):
+        return f"an object with {_plural(len(value), 'field')}"
+    if isinstance(value, Sequence) or hasattr(value, "__len__"):
+        return f"a list of {_plural(len(value), 'item')}"
+    return "a value"
 
 
-def _error_message(error: Mapping[str, Any]) -> str:
-    """Pydantic's message, naming the offending input when that is short."""
-    message = str(error.get("msg", "Invalid value"))
-    kind = error.get("type", "")
-    if kind == "value_error":
-        message = message.removeprefix("Value error, ")
-    if kind in _NO_INPUT_SUFFIX or "input" not in error or ", got " in message:
+def _name(field: Any) -> str:
+    """A field name for a message, cut short: a client may send any key."""
+    text = str(field)
+    return f"`{text}`" if len(text) <= _MAX_INPUT_CHARS else f"`{text[:_MAX_INPUT_CHARS]}...`"
+
+
+#: What a value of each pydantic type error should have been.
+_EXPECTED_TYPES = {
+    "float_type": "a number", "float_parsing": "a number", "int_type": "an integer", "int_parsing": "an integer",
+    "int_from_float": "an integer", "bool_type": "a boolean", "bool_parsing": "a boolean",
+    "string_type": "a string", "list_type": "a list", "tuple_type": "a list", "set_type": "a list",
+    "dict_type": "an object", "model_type": "an object", "model_attributes_type": "an object",
+    "dataclass_type": "an object", "finite_number": "a finite number", "none_required": "null",
+}
+#: Pydantic's number bounds, as comparisons.
+_BOUNDS = {"greater_than": ("gt", ">"), "greater_than_equal": ("ge", ">="), "less_than": ("lt", "<"),
+           "less_than_equal": ("le", "<=")}
+#: Pydantic's prefixes of a validator's own message.
+_RAISED = ("Value error, ", "Assertion failed, ")
+
+
+def _schema_at(schema: Mapping[str, Any], loc: Sequence[Any]) -> Mapping[str, Any] | None:
+    """The pydantic-core schema that validated ``loc`` (a raw error location, union tags included)."""
+    definitions: dict[str, Any] = {}
+
+    def unwrap(node: Mapping[str, Any]) -> Mapping[str, Any]:
+        while True:
+            kind = node.get("type")
+            if kind == "definitions":
+                definitions.update({d["ref"]: d for d in node["definitions"]})
+                node = node["schema"]
+            elif kind == "definition-ref":
+                node = definitions[node["schema_ref"]]
+            elif kind not in ("model-fields", "tagged-union", "list") and "schema" in node:
+                node = node["schema"]  # models, fields, defaults, nullables, validator functions
+            else:
+                return node
+
+    try:
+        node = unwrap(schema)
+        for part in loc:
+            kind = node.get("type")
+            if kind == "model-fields":
+                node = node["fields"][part]
+            elif kind == "tagged-union":
+                node = node["choices"][part]
+            elif kind == "list" and isinstance(part, int):
+                node = node["items_schema"]
+            else:
+                return None
+            node = unwrap(node)
+    except (KeyError, TypeError):
+        return None
+    return node
+
+
+def _length_message(error: Mapping[str, Any], model: type[BaseModel] | None) -> str:
+    """"Expected exactly 4 items, got 3": a list of one fixed length (``Len(n, n)``) says so."""
+    ctx = error.get("ctx") or {}
+    noun = "character" if isinstance(error.get("input"), str) else "item"
+    low, high = ctx.get("min_length"), ctx.get("max_length")
+    schema = _schema_at(model.__pydantic_core_schema__, error.get("loc", ())) if model is not None else None
+    if schema is not None:
+        low, high = schema.get("min_length", low), schema.get("max_length", high)
+    actual = ctx.get("actual_length")
+    got = str(actual) if actual is not None else "more"
+    if low is not None and low == high:
+        return f"Expected exactly {_plural(low, noun)}, got {got}"
+    if error.get("type") == "too_short":
+        return f"Expected at least {_plural(low, noun)}, got {got}"
+    return f"Expected at most {_plural(high, noun)}, got {got}"
+
+
+def _one_of(expected: str) -> str:
+    """Pydantic's ``'a', 'b' or 'c'`` (its ctx, not its message) as ``one of 'a', 'b', 'c'``."""
+    head, sep, last = expected.rpartition(" or ")
+    return f"one of {head}, {last}" if sep else expected
+
+
+def _error_message(error: Mapping[str, Any], loc: Sequence[Any], model: type[BaseModel] | None = None) -> str:
+    """An "Expected <what>, got <actual>" message for one of pydantic's errors, from its type, ctx and input.
+
+    ``loc`` is the error's public location (``body`` first), ``model`` the
+    request model, whose schema says when a list has one fixed length.
+    """
+    kind = str(error.get("type", ""))
+    message = str(error.get("msg", ""))
+    ctx = error.get("ctx") or {}
+    has_input = "input" in error
+    value = error.get("input")
+    got = _got(value) if has_input else "an invalid value"
+    for prefix in _RAISED:
+        message = message.removeprefix(prefix)
+    if message.startswith("Expected ") and ", got " in message:
+        return message  # the service's own validators, and their custom errors, already read so
+    if kind == "missing":
+        names = [part for part in loc[1:] if isinstance(part, str)]
+        return f"Expected the field {_name(names[-1])}, got none" if names else NO_BODY_MESSAGE
+    if kind == "extra_forbidden":
+        return f"Expected no field {_name(loc[-1])}, got {got}" if len(loc) > 1 else f"Expected no field, got {got}"
+    if kind in ("union_tag_invalid", "union_tag_not_found"):
+        field = str(ctx.get("discriminator", "'format'")).strip("'")
+        if kind == "union_tag_not_found":
+            return f"Expected the field {_name(field)}, got none"
+        tag = _got(value[field]) if isinstance(value, Mapping) and field in value else repr(ctx.get("tag"))
+        return f"Expected {_name(field)} to be one of {ctx.get('expected_tags', '...')}, got {tag}"
+    if kind in ("literal_error", "enum"):
+        return f"Expected {_one_of(str(ctx.get('expected', '')))}, got {got}"
+    if kind in ("too_short", "too_long"):
+        return _length_message(error, model)
+    if kind in _BOUNDS:
+        key, sign = _BOUNDS[kind]
+        return f"Expected a number {sign} {ctx.get(key)}, got {got}"
+    if kind == "multiple_of":
+        return f"Expected a multiple of {ctx.get('multiple_of')}, got {got}"
+    if kind in _EXPECTED_TYPES:
+        return f"Expected {_EXPECTED_TYPES[kind]}, got {got}"
+    # A type this API does not produce today: pydantic's words, in the same form.
+    if message.startswith("Input should be "):
+        return f"Expected {message.removeprefix('Input should be ')}, got {got}"
+    if not message:
+        return f"Expected a valid value, got {got}"
+    return f"Expected a valid value ({message[:1].lower()}{message[1:]}), got {got}"
+
+
+def _detail(message: str, loc: Sequence[Any]) -> str:
+    """A message with its place: "Expected X at `body.a.b`, got Y"."""
+    where = _format_loc(loc)
+    expected, sep, got = message.partition(", got ")
+    if where in ("", "body") or not sep:
         return message
-    shown = _short_input(error["input"])
-    return f"{message}, got {shown}" if shown is not None else message
+    return f"{expected} at `{where}`, got {got}"
 
 
 def malformed_json_message(position: int | None, reason: str, body: Any) -> str:
@@ -345,19 +485,23 @@ _TAG_ERRORS = frozenset({"union_tag_invalid", "union_tag_not_found"})
 
 
 def validation_problem(raw: Sequence[Mapping[str, Any]], total: int | None = None,
-                       prefix: Sequence[str | int] = ()) -> ProblemError:
+                       prefix: Sequence[str | int] = (), model: type[BaseModel] | None = None) -> ProblemError:
     """The 422 problem of a validation failure: a detail and the located errors (at most ``MAX_ERRORS``).
 
     ``raw`` are pydantic's error dicts, ``total`` how many there were in all
-    (``len(raw)`` by default), ``prefix`` the location they are relative to.
+    (``len(raw)`` by default), ``prefix`` the location they are relative to,
+    ``model`` the model that raised them (for the lengths of its lists).
     """
     total = len(raw) if total is None else total
     if not raw:
-        raw, total = [{"type": "missing", "loc": (), "msg": "Field required"}], 1
-    errors = [{"loc": [*prefix, *public_loc(e.get("loc", ()))] + (["format"] if e.get("type") in _TAG_ERRORS else []),
-               "message": _error_message(e)} for e in raw[:MAX_ERRORS]]
-    first = errors[0]
-    detail = f"Invalid {_format_loc(first['loc']) or 'request'}: {first['message']}"
+        raw, total = [{"type": "missing", "loc": ()}], 1
+    errors = []
+    for error in raw[:MAX_ERRORS]:
+        loc = [*prefix, *public_loc(error.get("loc", ()))]
+        if error.get("type") in _TAG_ERRORS:
+            loc.append(str((error.get("ctx") or {}).get("discriminator", "'format'")).strip("'"))
+        errors.append({"loc": loc, "message": _error_message(error, loc, model)})
+    detail = _detail(errors[0]["message"], errors[0]["loc"])
     if total > 1:
         detail += f" (and {total - 1} more {'error' if total == 2 else 'errors'}"
         detail += f"; the first {len(errors)} are listed)" if total > len(errors) else ")"

@@ -219,7 +219,7 @@ def test_invalid_input_shows_the_api_error_next_to_the_field(page: tuple[Page, P
     expect(message).to_contain_text("Expected a unit quaternion (|quaternion| = 1 ± 1e-06), got |quaternion| = ")
     assert tab.locator("#converter-input input[aria-invalid=true]").count() == 4
     tab.fill('#converter-input input[aria-label="quaternion y"]', "abc")
-    expect(message).to_contain_text("Input should be a valid number")
+    expect(message).to_contain_text("Expected a number")
     # The API names the component: only that input is marked.
     expect(tab.locator("#converter-input input[aria-invalid=true]")).to_have_count(1)
     assert tab.locator("#converter-input input[aria-invalid=true]").get_attribute("aria-label") == "quaternion y"
@@ -328,5 +328,5 @@ def test_2d_view_shows_both_spinors(page: tuple[Page, PageWatch]) -> None:
     expect(values.locator("[data-value=half]")).to_have_text("195°, which is −s")
     assert canvas_pixels(tab, "#plane-canvas")["distinct"] > 20
     tab.fill("#plane-angle", "ninety")
-    expect(tab.locator("#plane-error")).to_contain_text("Input should be a valid number")
+    expect(tab.locator("#plane-error")).to_contain_text("Expected a number")
     assert watch.unexpected_errors() == []

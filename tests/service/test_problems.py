@@ -239,24 +239,24 @@ def test_validation_error_names_field_and_input(client: PortalClient) -> None:
     response = client.post("/test/echo", json={"unit": "grad", "values": [1.0], "extra": 1})
     body = assert_problem(response, 422, "validation-error")
     assert body["errors"] == [
-        {"loc": ["body", "unit"], "message": "Input should be 'rad' or 'deg', got 'grad'"},
-        {"loc": ["body", "extra"], "message": "Extra inputs are not permitted"},
+        {"loc": ["body", "unit"], "message": "Expected one of 'rad', 'deg', got 'grad'"},
+        {"loc": ["body", "extra"], "message": "Expected no field `extra`, got 1"},
     ]
-    assert body["detail"] == "Invalid body.unit: Input should be 'rad' or 'deg', got 'grad' (and 1 more error)"
+    assert body["detail"] == "Expected one of 'rad', 'deg' at `body.unit`, got 'grad' (and 1 more error)"
 
 
 def test_validation_error_in_a_list_item(client: PortalClient) -> None:
     response = client.post("/test/echo", json={"unit": "rad", "values": [1.0, "x"]})
     body = assert_problem(response, 422, "validation-error")
     assert body["errors"] == [
-        {"loc": ["body", "values", 1], "message": "Input should be a valid number, unable to parse string as a number, got 'x'"}
+        {"loc": ["body", "values", 1], "message": "Expected a number, got 'x'"}
     ]
-    assert body["detail"].startswith("Invalid body.values[1]: ")
+    assert body["detail"] == "Expected a number at `body.values[1]`, got 'x'"
 
 
 def test_missing_field_does_not_quote_the_whole_body(client: PortalClient) -> None:
     body = assert_problem(client.post("/test/echo", json={"values": []}), 422, "validation-error")
-    assert body["errors"] == [{"loc": ["body", "unit"], "message": "Field required"}]
+    assert body["errors"] == [{"loc": ["body", "unit"], "message": "Expected the field `unit`, got none"}]
 
 
 def test_problem_error_from_a_route(client: PortalClient) -> None:

@@ -156,7 +156,7 @@ def test_a_list_of_bad_values_stops_at_the_first(client: PortalClient) -> None:
     response = post(client, "/v1/convert", body)
     seconds = time.monotonic() - started
     problem = assert_problem(response, 422, ["body", "rotation", "angle", 0], type=VALIDATION_ERROR,
-                             message_start="Input should be a valid number")
+                             message_start="Expected a number, got ''")
     assert len(problem["errors"]) == 1
     assert len(response.content) < 1000
     print({"400,000 bad values": {"seconds": round(seconds, 3), "reply_bytes": len(response.content)}})
@@ -183,7 +183,8 @@ def test_a_few_unknown_fields_are_named_each(client: PortalClient) -> None:
     problem = assert_problem(client.post("/v1/convert", json={"rotation": rotation, "to": {"format": "angle_2d"}}),
                              422, ["body", "rotation", "k0"], type=VALIDATION_ERROR, message_start=None)
     assert len(problem["errors"]) == MAX_UNKNOWN_FIELDS
-    assert {e["message"] for e in problem["errors"]} == {"Extra inputs are not permitted"}
+    assert [e["message"] for e in problem["errors"]] == [f"Expected no field `k{i}`, got 1"
+                                                         for i in range(MAX_UNKNOWN_FIELDS)]
 
 
 def test_at_most_20_errors_are_listed_and_the_rest_counted(client: PortalClient) -> None:
@@ -210,9 +211,9 @@ def test_long_batches_read_by_numpy_give_the_answers_of_pydantic() -> None:
 
 
 @pytest.mark.parametrize(("bad", "message_start"), [
-    (True, "Input should be a valid number"),
-    ("0.5", "Input should be a valid number"),
-    (None, "Input should be a valid number"),
+    (True, "Expected a number, got true"),
+    ("0.5", "Expected a number, got '0.5'"),
+    (None, "Expected a number, got null"),
 ])
 def test_a_long_batch_with_one_non_number_is_refused_at_that_item(client: PortalClient, bad: Any,
                                                                    message_start: str) -> None:
@@ -228,7 +229,8 @@ def test_a_long_ragged_batch_is_refused_at_the_short_row(client: PortalClient) -
     values[9] = [1, 0, 0]
     assert_problem(client.post("/v1/convert", json={"rotation": {"format": "quaternion", "quaternion": values},
                                                     "to": {"format": "matrix"}}),
-                   422, ["body", "rotation", "quaternion", 9], type=VALIDATION_ERROR, message_start="List should")
+                   422, ["body", "rotation", "quaternion", 9], type=VALIDATION_ERROR,
+                   message_start="Expected exactly 4 items, got 3")
 
 
 # Memory: capped per pool process, and given back

@@ -217,7 +217,7 @@ def test_every_error_is_listed(api: Api) -> None:
 def test_messages_quote_short_inputs(api: Api) -> None:
     body = assert_problem(api.post("/v1/convert", {"rotation": {**EULER, "frame": "local"}, "to": TO_QUATERNION}),
                           422, ["body", "rotation", "frame"], message_start=None)
-    assert body["errors"][0]["message"] == "Input should be 'intrinsic' or 'extrinsic', got 'local'"
+    assert body["errors"][0]["message"] == "Expected one of 'intrinsic', 'extrinsic', got 'local'"
 
 
 # 413: a batch above MAX_BATCH (3 here), on every batch dimension.

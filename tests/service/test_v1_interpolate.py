@@ -149,7 +149,7 @@ def test_to_defaults_to_first_keyframe_and_can_be_given(client: PortalClient) ->
     ({"start": euler([0, 0, 0]), "end": euler([10, 0, 0])}, 422, "exactly one of `samples` and `times`"),
     ({"start": euler([0, 0, 0]), "end": euler([10, 0, 0]), "samples": 3, "times": [0]}, 422, "got both"),
     ({"start": euler([0, 0, 0]), "samples": 3}, 422, "`start` without `end`"),
-    ({"start": euler([0, 0, 0]), "end": euler([10, 0, 0]), "samples": 1}, 422, "greater than or equal to 2"),
+    ({"start": euler([0, 0, 0]), "end": euler([10, 0, 0]), "samples": 1}, 422, "Expected a number >= 2, got 1"),
     ({"start": euler([0, 0, 0]), "end": euler([10, 0, 0]), "times": [0.5, 1.5]}, 422, "[0, 1]"),
     ({"keyframes": [{"time": 1, "rotation": euler([0, 0, 0])}, {"time": 1, "rotation": euler([1, 0, 0])}],
       "samples": 3}, 422, "strictly increasing"),
