@@ -265,8 +265,9 @@ def _value_type(fmt: core.Format, field: core.ValueField) -> Any:
 
 def _convention_field(convention: core.Convention) -> tuple[Any, Any]:
     enum = _convention_enum(convention)
-    validators = [BeforeValidator(lambda v: v.upper() if isinstance(v, str) else v)] if (
-        convention.kind == "EulerSequence") else []
+    # Any case is accepted; a value that is no sequence in any case is reported as sent.
+    validators = [BeforeValidator(lambda v: v.upper() if isinstance(v, str) and v.upper() in convention.values
+                                  else v)] if convention.kind == "EulerSequence" else []
     annotation = Annotated[enum, *validators, Field(description=convention.description)]  # type: ignore[valid-type]
     return annotation, (... if convention.default is None else convention.default)
 

@@ -5,7 +5,10 @@ Each error response is one JSON object with ``type``, ``title``, ``status``,
 request has one and ``errors`` (a list of ``{"loc": [...], "message": str}``)
 when particular inputs are at fault. Clients branch on ``type``, which is
 stable; ``title`` is a fixed summary of the type and ``detail`` explains this
-occurrence, reading "Expected <what>, got <actual>".
+occurrence, reading "Expected <what>, got <actual>", as does every message
+in ``errors`` (pydantic's own are reworded from their ``type`` and ``ctx``).
+Each type has one status and one title, ``PROBLEM_TYPES``; raise
+``ProblemError.of(TYPE, detail)`` and they follow.
 
 ==========================================================  ======  =========================================
 ``type``                                                    status  when
@@ -20,7 +23,10 @@ occurrence, reading "Expected <what>, got <actual>".
 ``urn:rotation-service:problem:validation-error``           422     body, path or query fails the schema
 ``urn:rotation-service:problem:invalid-rotation``           422     values are no valid rotation (the core's
                                                                     ``RotationError`` family)
-``urn:rotation-service:problem:batch-too-large``            413     a batch dimension over ``MAX_BATCH``, or
+``urn:rotation-service:problem:invalid-interpolation``      422     keyframes or times admit no interpolation
+                                                                    (the core's ``InterpolationError``)
+``urn:rotation-service:problem:batch-too-large``            413     a batch dimension over ``MAX_BATCH``,
+                                                                    bezier work over 20 x ``MAX_BATCH``, or
                                                                     work beyond the worker's memory ceiling
 ``urn:rotation-service:problem:busy``                       503     the worker's pool is full; retry after
                                                                     ``Retry-After`` seconds
@@ -32,7 +38,9 @@ occurrence, reading "Expected <what>, got <actual>".
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from http import HTTPStatus
 from typing import Any
 
@@ -43,7 +51,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.responses import Response
 
-from core import RotationError
+from core import InterpolationError, RotationError
 from service.models import public_loc
 
 PROBLEM_MEDIA_TYPE = "application/problem+json"
@@ -57,28 +65,46 @@ CONTENT_TOO_LARGE = _URN + "content-too-large"
 UNSUPPORTED_MEDIA_TYPE = _URN + "unsupported-media-type"
 VALIDATION_ERROR = _URN + "validation-error"
 INVALID_ROTATION = _URN + "invalid-rotation"
+INVALID_INTERPOLATION = _URN + "invalid-interpolation"
 BATCH_TOO_LARGE = _URN + "batch-too-large"
 BUSY = _URN + "busy"
 INTERNAL_ERROR = _URN + "internal-error"
+#: RFC 9457's type for a problem with no type of its own: its title is the status phrase.
+ABOUT_BLANK = "about:blank"
 
-# Status -> (type, title) for errors raised without a type of their own.
-_BY_STATUS: dict[int, tuple[str, str]] = {
-    404: (NOT_FOUND, "Not Found"),
-    405: (METHOD_NOT_ALLOWED, "Method Not Allowed"),
-    408: (REQUEST_TIMEOUT, "Request Timeout"),
-    413: (CONTENT_TOO_LARGE, "Content Too Large"),
-    415: (UNSUPPORTED_MEDIA_TYPE, "Unsupported Media Type"),
-    422: (VALIDATION_ERROR, "Invalid request"),
-    500: (INTERNAL_ERROR, "Internal Server Error"),
-    503: (BUSY, "Server busy"),
+
+@dataclass(frozen=True)
+class ProblemType:
+    """The fixed status and title of one problem type."""
+
+    status: int
+    title: str
+
+
+#: Every problem type of the API (the table above, bar ``about:blank``).
+PROBLEM_TYPES: dict[str, ProblemType] = {
+    MALFORMED_JSON: ProblemType(400, "Malformed JSON"),
+    NOT_FOUND: ProblemType(404, "Not Found"),
+    METHOD_NOT_ALLOWED: ProblemType(405, "Method Not Allowed"),
+    REQUEST_TIMEOUT: ProblemType(408, "Request Timeout"),
+    CONTENT_TOO_LARGE: ProblemType(413, "Content Too Large"),
+    UNSUPPORTED_MEDIA_TYPE: ProblemType(415, "Unsupported Media Type"),
+    VALIDATION_ERROR: ProblemType(422, "Invalid request"),
+    INVALID_ROTATION: ProblemType(422, "Invalid rotation"),
+    INVALID_INTERPOLATION: ProblemType(422, "Invalid interpolation"),
+    BATCH_TOO_LARGE: ProblemType(413, "Batch too large"),
+    BUSY: ProblemType(503, "Server busy"),
+    INTERNAL_ERROR: ProblemType(500, "Internal Server Error"),
 }
+
+# The type of an error that has only a status: Starlette's 404 and 405, and ProblemErrors raised the old way.
+_BY_STATUS: dict[int, str] = {404: NOT_FOUND, 405: METHOD_NOT_ALLOWED, 408: REQUEST_TIMEOUT, 413: CONTENT_TOO_LARGE,
+                              415: UNSUPPORTED_MEDIA_TYPE, 422: VALIDATION_ERROR, 500: INTERNAL_ERROR, 503: BUSY}
+# A status and title name their type, for ProblemErrors raised the old way.
+_BY_TITLE: dict[tuple[int, str], str] = {(p.status, p.title): t for t, p in PROBLEM_TYPES.items()}
 
 #: Offending inputs listed in a validation problem; the detail counts the rest.
 MAX_ERRORS = 20
-
-# Pydantic error types whose ``input`` is not the offending value itself.
-_NO_INPUT_SUFFIX = frozenset({"missing", "extra_forbidden", "json_invalid", "missing_argument"})
-_MAX_INPUT_CHARS = 40
 
 
 def _status_phrase(status: int) -> str:
@@ -88,13 +114,17 @@ def _status_phrase(status: int) -> str:
         return "Error"
 
 
-def status_title(status: int) -> str:
-    """The fixed title of the problems of ``status`` raised without a type of their own."""
-    return _BY_STATUS.get(status, ("", _status_phrase(status)))[1]
-
-
-class ProblemError(Exception):
+class ProblemError(StarletteHTTPException):
     """An error that the service reports as one problem+json response.
+
+    Raise ``ProblemError.of(TYPE, detail)``: the type's status and title come
+    from ``PROBLEM_TYPES``; ``ProblemError.untyped(status, detail)`` is an
+    ``about:blank`` problem. ``ProblemError(status, title, detail, type=...)``
+    is the older form, kept until every call site names its type: a status
+    and title of the table name that type, else ``type``, else the status's.
+
+    It is a Starlette ``HTTPException``, so that one raised while FastAPI
+    reads a body (the body guards) reaches its handler as it is.
 
     Parameters
     ----------
@@ -107,8 +137,9 @@ class ProblemError(Exception):
     errors : list of dict, optional
         Offending inputs, each ``{"loc": [...], "message": str}``.
     type : str, optional
-        Problem type URI. Defaults to the type this module gives ``status``
-        (see the table above), else ``about:blank``.
+        Problem type URI, when the status and title name none of the table.
+    headers : mapping, optional
+        Response headers, such as ``Retry-After``.
     """
 
     def __init__(
@@ -121,16 +152,61 @@ class ProblemError(Exception):
         type: str | None = None,  # noqa: A002 - the RFC 9457 member name
         headers: Mapping[str, str] | None = None,
     ) -> None:
-        super().__init__(detail)
+        super().__init__(status, detail, dict(headers) if headers is not None else None)
         self.status = status
         self.title = title
-        self.detail = detail
         self.errors = errors
-        self.headers = headers
-        self.type = type if type is not None else _BY_STATUS.get(status, ("about:blank",))[0]
+        self.type = _BY_TITLE.get((status, title)) or type or _BY_STATUS.get(status, ABOUT_BLANK)
+
+    @classmethod
+    def of(cls, type: str, detail: str, *, errors: list[dict] | None = None,  # noqa: A002
+           headers: Mapping[str, str] | None = None) -> ProblemError:
+        """The problem of ``type`` (a key of ``PROBLEM_TYPES``), with its status and title."""
+        kind = PROBLEM_TYPES[type]
+        error = cls(kind.status, kind.title, detail, errors=errors, headers=headers)
+        error.type = type
+        return error
+
+    @classmethod
+    def untyped(cls, status: int, detail: str, *, headers: Mapping[str, str] | None = None) -> ProblemError:
+        """An ``about:blank`` problem: its title is the status phrase."""
+        error = cls(status, _status_phrase(status), detail, headers=headers)
+        error.type = ABOUT_BLANK
+        return error
+
+    def __str__(self) -> str:
+        return self.detail
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(status={self.status!r}, title={self.title!r}, detail={self.detail!r})"
+
+
+def problem_of(error: StarletteHTTPException) -> ProblemError:
+    """``error`` as a problem: a ProblemError as it is, any other HTTP error by its status."""
+    if isinstance(error, ProblemError):
+        return error
+    detail = error.detail if isinstance(error.detail, str) else str(error.detail)
+    type_ = _BY_STATUS.get(error.status_code)
+    if type_ is not None:
+        return ProblemError.of(type_, detail, headers=error.headers)
+    return ProblemError.untyped(error.status_code, detail, headers=error.headers)
+
+
+def rotation_problem(error: RotationError, loc: Sequence[str | int] | None = None) -> ProblemError:
+    """The 422 problem of a core error found at ``loc`` (by default ``body``, its field and its index).
+
+    This is the one mapping from the core's errors to problems: an ``InterpolationError`` is an
+    invalid interpolation, any other ``RotationError`` an invalid rotation.
+    """
+    if loc is None:
+        loc = ["body"] + ([error.field] if error.field else []) + ([error.index] if error.index is not None else [])
+    return invalid_problem([*loc], error.message, interpolation=isinstance(error, InterpolationError))
+
+
+def invalid_problem(loc: Sequence[str | int], message: str, *, interpolation: bool = False) -> ProblemError:
+    """A 422 problem for an invalid rotation (or interpolation) at ``loc``."""
+    return ProblemError.of(INVALID_INTERPOLATION if interpolation else INVALID_ROTATION, message,
+                           errors=[{"loc": [*loc], "message": message}])
 
 
 class ProblemLocation(BaseModel):
@@ -153,11 +229,11 @@ class Problem(BaseModel):
                     "type": VALIDATION_ERROR,
                     "title": "Invalid request",
                     "status": 422,
-                    "detail": "Invalid body.rotation.unit: Input should be 'rad' or 'deg', got 'grad'",
+                    "detail": "Expected one of 'rad', 'deg' at `body.rotation.unit`, got 'grad'",
                     "instance": "/v1/convert",
                     "request_id": "4bf92f3577b34da6a3ce929d0e0e4736",
                     "errors": [
-                        {"loc": ["body", "rotation", "unit"], "message": "Input should be 'rad' or 'deg', got 'grad'"}
+                        {"loc": ["body", "rotation", "unit"], "message": "Expected one of 'rad', 'deg', got 'grad'"}
                     ],
                 }
             ]
@@ -169,8 +245,10 @@ class Problem(BaseModel):
     status: int = Field(description="The HTTP status code.")
     detail: str = Field(description='This occurrence, as "Expected <what>, got <actual>".')
     instance: str = Field(description="The request path.")
-    request_id: str | None = Field(default=None, description="The request's X-Request-ID.")
-    errors: list[ProblemLocation] | None = Field(default=None, description="Each offending input, when known.")
+    # Absent rather than null when unknown: optional, not nullable.
+    request_id: str = Field(default=None, description="The request's X-Request-ID; absent when it has none.")  # type: ignore[assignment]
+    errors: list[ProblemLocation] = Field(default=None,  # type: ignore[assignment]
+                                          description="Each offending input, when known; absent otherwise.")
 
 
 def add_problem_schema(document: dict[str, Any]) -> None:
@@ -200,45 +278,26 @@ class ProblemResponse(Response):
         return orjson.dumps(content)
 
 
-def problem_body(
-    instance: str,
-    request_id: str | None,
-    status: int,
-    title: str,
-    detail: str,
-    *,
-    type: str | None = None,  # noqa: A002
-    errors: Sequence[Mapping[str, Any]] | None = None,
-) -> dict[str, Any]:
-    """The problem details object, for ``instance`` (the request path)."""
+def problem_body(instance: str, request_id: str | None, problem: ProblemError) -> dict[str, Any]:
+    """The problem details object of ``problem``, for ``instance`` (the request path)."""
     body: dict[str, Any] = {
-        "type": type if type is not None else _BY_STATUS.get(status, ("about:blank",))[0],
-        "title": title,
-        "status": status,
-        "detail": detail,
+        "type": problem.type,
+        "title": problem.title,
+        "status": problem.status,
+        "detail": problem.detail,
         "instance": instance,
     }
     if request_id is not None:
         body["request_id"] = request_id
-    if errors:
-        body["errors"] = [{"loc": list(e["loc"]), "message": e["message"]} for e in errors]
+    if problem.errors:
+        body["errors"] = [{"loc": list(e["loc"]), "message": e["message"]} for e in problem.errors]
     return body
 
 
-def problem_response(
-    scope: Mapping[str, Any],
-    status: int,
-    title: str,
-    detail: str,
-    *,
-    type: str | None = None,  # noqa: A002
-    errors: Sequence[Mapping[str, Any]] | None = None,
-    headers: Mapping[str, str] | None = None,
-) -> ProblemResponse:
-    """Build the problem+json response for the request described by ``scope``."""
-    body = problem_body(scope.get("path", ""), scope.get("state", {}).get("request_id"), status, title, detail,
-                        type=type, errors=errors)
-    return ProblemResponse(body, status_code=status, headers=headers)
+def problem_response(scope: Mapping[str, Any], problem: ProblemError) -> ProblemResponse:
+    """Build the problem+json response of ``problem`` for the request described by ``scope``."""
+    body = problem_body(scope.get("path", ""), scope.get("state", {}).get("request_id"), problem)
+    return ProblemResponse(body, status_code=problem.status, headers=problem.headers)
 
 
 def _format_loc(loc: Sequence[Any]) -> str:
@@ -249,28 +308,170 @@ def _format_loc(loc: Sequence[Any]) -> str:
     return text
 
 
-def _short_input(value: Any) -> str | None:
-    """The input as a client wrote it, or None when it is too long to quote."""
+#: Inputs up to this many characters are quoted in a message; longer ones are described.
+_MAX_INPUT_CHARS = 40
+#: The message of a request without a body.
+NO_BODY_MESSAGE = "Expected a JSON request body, got none"
+
+
+def _plural(count: int, noun: str) -> str:
+    return f"{count} {noun}" if count == 1 else f"{count} {noun}s"
+
+
+def _got(value: Any) -> str:
+    """The input as a client wrote it in JSON, or its JSON type and size when that is too long to quote."""
     if isinstance(value, str):
         text = repr(value)
+    elif isinstance(value, float) and not math.isfinite(value):
+        text = "NaN" if math.isnan(value) else "Infinity" if value > 0 else "-Infinity"  # orjson would write null
     else:
         try:
-            text = orjson.dumps(value).decode()
-        except TypeError:
-            return None
-    return text if len(text) <= _MAX_INPUT_CHARS else None
+            text = orjson.dumps(value, option=orjson.OPT_SERIALIZE_NUMPY).decode()
+        except TypeError:  # an integer beyond 64 bits
+            text = str(value) if isinstance(value, int) else ""
+    if text and len(text) <= _MAX_INPUT_CHARS:
+        return text
+    if isinstance(value, str):
+        return f"a string of {_plural(len(value), 'character')}"
+    if isinstance(value, Mapping):
+        return f"an object with {_plural(len(value), 'field')}"
+    if isinstance(value, Sequence) or hasattr(value, "__len__"):
+        return f"a list of {_plural(len(value), 'item')}"
+    return "a value"
 
 
-def _error_message(error: Mapping[str, Any]) -> str:
-    """Pydantic's message, naming the offending input when that is short."""
-    message = str(error.get("msg", "Invalid value"))
-    kind = error.get("type", "")
-    if kind == "value_error":
-        message = message.removeprefix("Value error, ")
-    if kind in _NO_INPUT_SUFFIX or "input" not in error or ", got " in message:
+def _name(field: Any) -> str:
+    """A field name for a message, cut short: a client may send any key."""
+    text = str(field)
+    return f"`{text}`" if len(text) <= _MAX_INPUT_CHARS else f"`{text[:_MAX_INPUT_CHARS]}...`"
+
+
+#: What a value of each pydantic type error should have been.
+_EXPECTED_TYPES = {
+    "float_type": "a number", "float_parsing": "a number", "int_type": "an integer", "int_parsing": "an integer",
+    "int_from_float": "an integer", "bool_type": "a boolean", "bool_parsing": "a boolean",
+    "string_type": "a string", "list_type": "a list", "tuple_type": "a list", "set_type": "a list",
+    "dict_type": "an object", "model_type": "an object", "model_attributes_type": "an object",
+    "dataclass_type": "an object", "finite_number": "a finite number", "none_required": "null",
+}
+#: Pydantic's number bounds, as comparisons.
+_BOUNDS = {"greater_than": ("gt", ">"), "greater_than_equal": ("ge", ">="), "less_than": ("lt", "<"),
+           "less_than_equal": ("le", "<=")}
+#: Pydantic's prefixes of a validator's own message.
+_RAISED = ("Value error, ", "Assertion failed, ")
+
+
+def _schema_at(schema: Mapping[str, Any], loc: Sequence[Any]) -> Mapping[str, Any] | None:
+    """The pydantic-core schema that validated ``loc`` (a raw error location, union tags included)."""
+    definitions: dict[str, Any] = {}
+
+    def unwrap(node: Mapping[str, Any]) -> Mapping[str, Any]:
+        while True:
+            kind = node.get("type")
+            if kind == "definitions":
+                definitions.update({d["ref"]: d for d in node["definitions"]})
+                node = node["schema"]
+            elif kind == "definition-ref":
+                node = definitions[node["schema_ref"]]
+            elif kind not in ("model-fields", "tagged-union", "list") and "schema" in node:
+                node = node["schema"]  # models, fields, defaults, nullables, validator functions
+            else:
+                return node
+
+    try:
+        node = unwrap(schema)
+        for part in loc:
+            kind = node.get("type")
+            if kind == "model-fields":
+                node = node["fields"][part]
+            elif kind == "tagged-union":
+                node = node["choices"][part]
+            elif kind == "list" and isinstance(part, int):
+                node = node["items_schema"]
+            else:
+                return None
+            node = unwrap(node)
+    except (KeyError, TypeError):
+        return None
+    return node
+
+
+def _length_message(error: Mapping[str, Any], model: type[BaseModel] | None) -> str:
+    """"Expected exactly 4 items, got 3": a list of one fixed length (``Len(n, n)``) says so."""
+    ctx = error.get("ctx") or {}
+    noun = "character" if isinstance(error.get("input"), str) else "item"
+    low, high = ctx.get("min_length"), ctx.get("max_length")
+    schema = _schema_at(model.__pydantic_core_schema__, error.get("loc", ())) if model is not None else None
+    if schema is not None:
+        low, high = schema.get("min_length", low), schema.get("max_length", high)
+    actual = ctx.get("actual_length")
+    got = str(actual) if actual is not None else "more"
+    if low is not None and low == high:
+        return f"Expected exactly {_plural(low, noun)}, got {got}"
+    if error.get("type") == "too_short":
+        return f"Expected at least {_plural(low, noun)}, got {got}"
+    return f"Expected at most {_plural(high, noun)}, got {got}"
+
+
+def _one_of(expected: str) -> str:
+    """Pydantic's ``'a', 'b' or 'c'`` (its ctx, not its message) as ``one of 'a', 'b', 'c'``."""
+    head, sep, last = expected.rpartition(" or ")
+    return f"one of {head}, {last}" if sep else expected
+
+
+def _error_message(error: Mapping[str, Any], loc: Sequence[Any], model: type[BaseModel] | None = None) -> str:
+    """An "Expected <what>, got <actual>" message for one of pydantic's errors, from its type, ctx and input.
+
+    ``loc`` is the error's public location (``body`` first), ``model`` the
+    request model, whose schema says when a list has one fixed length.
+    """
+    kind = str(error.get("type", ""))
+    message = str(error.get("msg", ""))
+    ctx = error.get("ctx") or {}
+    has_input = "input" in error
+    value = error.get("input")
+    got = _got(value) if has_input else "an invalid value"
+    for prefix in _RAISED:
+        message = message.removeprefix(prefix)
+    if message.startswith("Expected ") and ", got " in message:
+        return message  # the service's own validators, and their custom errors, already read so
+    if kind == "missing":
+        names = [part for part in loc[1:] if isinstance(part, str)]
+        return f"Expected the field {_name(names[-1])}, got none" if names else NO_BODY_MESSAGE
+    if kind == "extra_forbidden":
+        return f"Expected no field {_name(loc[-1])}, got {got}" if len(loc) > 1 else f"Expected no field, got {got}"
+    if kind in ("union_tag_invalid", "union_tag_not_found"):
+        field = str(ctx.get("discriminator", "'format'")).strip("'")
+        if kind == "union_tag_not_found":
+            return f"Expected the field {_name(field)}, got none"
+        tag = _got(value[field]) if isinstance(value, Mapping) and field in value else repr(ctx.get("tag"))
+        return f"Expected {_name(field)} to be one of {ctx.get('expected_tags', '...')}, got {tag}"
+    if kind in ("literal_error", "enum"):
+        return f"Expected {_one_of(str(ctx.get('expected', '')))}, got {got}"
+    if kind in ("too_short", "too_long"):
+        return _length_message(error, model)
+    if kind in _BOUNDS:
+        key, sign = _BOUNDS[kind]
+        return f"Expected a number {sign} {ctx.get(key)}, got {got}"
+    if kind == "multiple_of":
+        return f"Expected a multiple of {ctx.get('multiple_of')}, got {got}"
+    if kind in _EXPECTED_TYPES:
+        return f"Expected {_EXPECTED_TYPES[kind]}, got {got}"
+    # A type this API does not produce today: pydantic's words, in the same form.
+    if message.startswith("Input should be "):
+        return f"Expected {message.removeprefix('Input should be ')}, got {got}"
+    if not message:
+        return f"Expected a valid value, got {got}"
+    return f"Expected a valid value ({message[:1].lower()}{message[1:]}), got {got}"
+
+
+def _detail(message: str, loc: Sequence[Any]) -> str:
+    """A message with its place: "Expected X at `body.a.b`, got Y"."""
+    where = _format_loc(loc)
+    expected, sep, got = message.partition(", got ")
+    if where in ("", "body") or not sep:
         return message
-    shown = _short_input(error["input"])
-    return f"{message}, got {shown}" if shown is not None else message
+    return f"{expected} at `{where}`, got {got}"
 
 
 def malformed_json_message(position: int | None, reason: str, body: Any) -> str:
@@ -287,8 +488,7 @@ def malformed_json_message(position: int | None, reason: str, body: Any) -> str:
 
 async def _handle_problem_error(request: Request, exc: Exception) -> Response:
     assert isinstance(exc, ProblemError)
-    return problem_response(request.scope, exc.status, exc.title, exc.detail, type=exc.type, errors=exc.errors,
-                            headers=exc.headers)
+    return problem_response(request.scope, exc)
 
 
 #: Pydantic's errors for a missing or unknown discriminator: they concern the `format` field.
@@ -296,23 +496,27 @@ _TAG_ERRORS = frozenset({"union_tag_invalid", "union_tag_not_found"})
 
 
 def validation_problem(raw: Sequence[Mapping[str, Any]], total: int | None = None,
-                       prefix: Sequence[str | int] = ()) -> tuple[str, list[dict[str, Any]]]:
-    """The detail and the located errors (at most ``MAX_ERRORS``) of a validation failure.
+                       prefix: Sequence[str | int] = (), model: type[BaseModel] | None = None) -> ProblemError:
+    """The 422 problem of a validation failure: a detail and the located errors (at most ``MAX_ERRORS``).
 
     ``raw`` are pydantic's error dicts, ``total`` how many there were in all
-    (``len(raw)`` by default), ``prefix`` the location they are relative to.
+    (``len(raw)`` by default), ``prefix`` the location they are relative to,
+    ``model`` the model that raised them (for the lengths of its lists).
     """
     total = len(raw) if total is None else total
     if not raw:
-        raw, total = [{"type": "value_error", "loc": (), "msg": "Invalid request"}], 1
-    errors = [{"loc": [*prefix, *public_loc(e.get("loc", ()))] + (["format"] if e.get("type") in _TAG_ERRORS else []),
-               "message": _error_message(e)} for e in raw[:MAX_ERRORS]]
-    first = errors[0]
-    detail = f"Invalid {_format_loc(first['loc']) or 'request'}: {first['message']}"
+        raw, total = [{"type": "missing", "loc": ()}], 1
+    errors = []
+    for error in raw[:MAX_ERRORS]:
+        loc = [*prefix, *public_loc(error.get("loc", ()))]
+        if error.get("type") in _TAG_ERRORS:
+            loc.append(str((error.get("ctx") or {}).get("discriminator", "'format'")).strip("'"))
+        errors.append({"loc": loc, "message": _error_message(error, loc, model)})
+    detail = _detail(errors[0]["message"], errors[0]["loc"])
     if total > 1:
         detail += f" (and {total - 1} more {'error' if total == 2 else 'errors'}"
         detail += f"; the first {len(errors)} are listed)" if total > len(errors) else ")"
-    return detail, errors
+    return ProblemError.of(VALIDATION_ERROR, detail, errors=errors)
 
 
 async def _handle_validation_error(request: Request, exc: Exception) -> Response:
@@ -322,66 +526,39 @@ async def _handle_validation_error(request: Request, exc: Exception) -> Response
         loc = list(raw[0].get("loc", ("body",)))
         position = loc[-1] if loc and isinstance(loc[-1], int) else None
         message = malformed_json_message(position, (raw[0].get("ctx") or {}).get("error", "a decode error"), exc.body)
-        return problem_response(
-            request.scope,
-            400,
-            "Malformed JSON",
-            message,
-            type=MALFORMED_JSON,
-            errors=[{"loc": loc, "message": message}],
-        )
-    detail, errors = validation_problem(raw)
-    return problem_response(request.scope, 422, "Invalid request", detail, type=VALIDATION_ERROR, errors=errors)
+        return problem_response(request.scope, ProblemError.of(MALFORMED_JSON, message,
+                                                               errors=[{"loc": loc, "message": message}]))
+    return problem_response(request.scope, validation_problem(raw))
 
 
 async def _handle_rotation_error(request: Request, exc: Exception) -> Response:
-    """A core error that no route turned into a located problem: still a 422, never a 500."""
     assert isinstance(exc, RotationError)
-    loc: list[Any] = ["body"]
-    if exc.field is not None:
-        loc.append(exc.field)
-    if exc.index is not None:
-        loc.append(exc.index)
-    return problem_response(
-        request.scope,
-        422,
-        "Invalid rotation",
-        exc.message,
-        type=INVALID_ROTATION,
-        errors=[{"loc": loc, "message": exc.message}],
-    )
+    return problem_response(request.scope, rotation_problem(exc))
 
 
 async def _handle_http_exception(request: Request, exc: Exception) -> Response:
     assert isinstance(exc, StarletteHTTPException)
     status = exc.status_code
-    headers = dict(exc.headers) if exc.headers else None
     if status in (204, 304) or status < 400:
-        return Response(status_code=status, headers=headers)
-    type_, title = _BY_STATUS.get(status, ("about:blank", _status_phrase(status)))
-    detail = exc.detail if isinstance(exc.detail, str) else str(exc.detail)
-    if detail == _status_phrase(status):
+        return Response(status_code=status, headers=dict(exc.headers) if exc.headers else None)
+    problem = problem_of(exc)
+    if problem is not exc and problem.detail == _status_phrase(status):
         # Starlette's default detail only repeats the title; say what was wrong.
         path = request.scope.get("path", "")
         if status == 404:
-            detail = f"Expected a path of this API (see /docs), got {path!r}"
-        elif status == 405 and headers and "Allow" in headers:
-            detail = f"Expected one of {headers['Allow']} for {path!r}, got {request.method}"
-    return problem_response(request.scope, status, title, detail, type=type_, headers=headers)
+            problem.detail = f"Expected a path of this API (see /docs), got {path!r}"
+        elif status == 405 and problem.headers and "Allow" in problem.headers:
+            problem.detail = f"Expected one of {problem.headers['Allow']} for {path!r}, got {request.method}"
+    return problem_response(request.scope, problem)
 
 
 async def _handle_unexpected(request: Request, exc: Exception) -> Response:
     # ServerErrorMiddleware re-raises after sending this, so the server logs the traceback.
     # It sends outside the user middleware, so the request id header is set here.
     request_id = request.scope.get("state", {}).get("request_id")
-    return problem_response(
-        request.scope,
-        500,
-        "Internal Server Error",
-        "The server failed to handle this request; the error has been logged.",
-        type=INTERNAL_ERROR,
-        headers={"X-Request-ID": request_id} if request_id is not None else None,
-    )
+    return problem_response(request.scope, ProblemError.of(
+        INTERNAL_ERROR, "The server failed to handle this request; the error has been logged.",
+        headers={"X-Request-ID": request_id} if request_id is not None else None))
 
 
 def add_problem_handlers(app: FastAPI) -> None:

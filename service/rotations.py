@@ -11,7 +11,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 import core
-from service.problems import INVALID_ROTATION, ProblemError
+from service.problems import ProblemError, invalid_problem, rotation_problem
 from service.settings import Settings
 
 #: Warnings listed one by one per code; beyond this a single `more_warnings` entry counts the rest.
@@ -34,14 +34,13 @@ def locate(loc: Loc, error: core.RotationError, *, single: bool = False,
 
 
 def problem_of(error: core.RotationError, loc: Loc) -> ProblemError:
-    """The 422 problem of a core error found at ``loc``: the one mapping from the core's errors to problems."""
-    return invalid(loc, error.message, interpolation=isinstance(error, core.InterpolationError))
+    """The 422 problem of a core error found at ``loc`` (see ``service.problems.rotation_problem``)."""
+    return rotation_problem(error, loc)
 
 
 def invalid(loc: Loc, message: str, *, interpolation: bool = False) -> ProblemError:
     """A 422 problem for an invalid rotation (or interpolation) at ``loc``."""
-    return ProblemError(422, "Invalid interpolation" if interpolation else "Invalid rotation", message,
-                        errors=[{"loc": [*loc], "message": message}], type=INVALID_ROTATION)
+    return invalid_problem(loc, message, interpolation=interpolation)
 
 
 def decode(rotation: Any, loc: Loc, settings: Settings) -> core.Decoded:
@@ -198,7 +197,8 @@ def decode_keyframes(rotations: Sequence[Any], where: Callable[[int], list[str |
     groups: dict[tuple[Any, ...], list[int]] = {}
     for i, rotation in enumerate(rotations):
         if rotation.is_batch():
-            raise invalid(where(i), f"Expected one rotation per keyframe, got a batch of {rotation.count()}")
+            raise invalid(where(i), f"Expected one rotation per keyframe, got a batch of {rotation.count()}",
+                          interpolation=True)
         groups.setdefault((rotation.spec(), rotation.normalize), []).append(i)
     count = len(rotations)
     parts: list[tuple[list[int], core.Decoded]] = []
@@ -215,7 +215,7 @@ def decode_keyframes(rotations: Sequence[Any], where: Callable[[int], list[str |
     if other:
         i = min(other)
         raise invalid(where(i), f"Expected every keyframe to have dimension {dimension}, got dimension "
-                                f"{core.FORMATS[rotations[i].format].dimension}")
+                                f"{core.FORMATS[rotations[i].format].dimension}", interpolation=True)
     hub = np.empty((count, parts[0][1].hub.shape[1]))
     defect = np.zeros(count)
     degrees = np.zeros(count, dtype=bool)

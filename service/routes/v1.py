@@ -230,7 +230,7 @@ def interpolate(body: InterpolateRequest, settings: Settings) -> dict[str, Any]:
             if rotation.spec() != first.spec():
                 raise glue.invalid(where(i), "Expected every keyframe in the first one's format and conventions "
                                              f"for lerp ({first.format} {first.conventions()}), got "
-                                             f"{rotation.format} {rotation.conventions()}")
+                                             f"{rotation.format} {rotation.conventions()}", interpolation=True)
         hub = core.lerp_keyframes(first.spec(), [r.values() for r in rotations], None, times, samples,
                                   path=body.path)
     else:
@@ -256,8 +256,7 @@ def _check_bezier_work(samples: int, keyframes: int, settings: Settings) -> None
     if slerps > BEZIER_WORK_PER_BATCH * settings.max_batch:
         message = (f"Expected at most {BEZIER_WORK_PER_BATCH} x MAX_BATCH slerps for bezier (samples x K (K - 1) "
                    f"/ 2 with K keyframes), got {slerps}: use fewer samples or keyframes")
-        raise ProblemError(413, "Batch too large", message, type=BATCH_TOO_LARGE,
-                           errors=[{"loc": ["body", "keyframes"], "message": message}])
+        raise ProblemError.of(BATCH_TOO_LARGE, message, errors=[{"loc": ["body", "keyframes"], "message": message}])
 
 
 def _documented(op: Operation) -> None:
