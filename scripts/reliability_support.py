@@ -27,6 +27,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator
 
+from core import FORMATS
+
 ROOT = Path(__file__).resolve().parents[1]
 #: The committed document; ``RELIABILITY_OPENAPI`` points elsewhere (e.g. a freshly generated copy).
 OPENAPI_PATH = Path(os.environ.get("RELIABILITY_OPENAPI") or ROOT / "openapi" / "openapi.json")
@@ -34,15 +36,10 @@ LOOPBACK = "127.0.0.1"
 #: Exit codes of a graceful stop: uvicorn finishes its requests, then re-raises the SIGTERM it caught.
 GRACEFUL_EXIT_CODES = (0, -signal.SIGTERM)
 
-#: Value fields of each format, as listed by GET /v1/formats (kept here so no server is needed).
-#: A format missing from this table is left single by ``batch_body``.
-VALUE_FIELDS = {
-    "angle_2d": ("angle",), "complex_2d": ("complex",), "spinor_2d": ("spinor",), "matrix_2d": ("matrix",),
-    "quaternion": ("quaternion",), "matrix": ("matrix",), "euler": ("angles",), "axis_angle": ("axis", "angle"),
-    "rotation_vector": ("rotation_vector",), "mrp": ("mrp",),
-}
-#: Nesting depth of one rotation's value, per value field (0: a number, 1: a vector, 2: a matrix).
-VALUE_RANK = {"angle": 0, "matrix": 2}
+#: Value fields of each format, from the format table.
+VALUE_FIELDS = {name: fmt.field_names for name, fmt in FORMATS.items()}
+#: Nesting depth of one rotation's value, per format and value field (0: a number, 1: a vector, 2: a matrix).
+VALUE_RANK = {(name, f.name): f.rank for name, fmt in FORMATS.items() for f in fmt.fields}
 
 
 def free_port() -> int:
@@ -351,7 +348,7 @@ def batch_body(body: Any, n: int) -> Any | None:
     for rotation in _rotations(body):
         for name in VALUE_FIELDS[rotation["format"]]:
             if name in rotation:
-                rotation[name] = _tile(rotation[name], VALUE_RANK.get(name, 1), n)
+                rotation[name] = _tile(rotation[name], VALUE_RANK[rotation["format"], name], n)
                 changed = True
     for name, rank in (("vectors", 1), ("source", 1), ("target", 1), ("weights", 0)):
         if name in body and isinstance(body[name], list):

@@ -80,3 +80,19 @@ def test_every_listed_format_converts(api: Api, catalogue: dict[str, Any]) -> No
 
 def test_formats_is_get_only(api: Api) -> None:
     assert api.post("/v1/formats", {}).status_code == 405
+
+
+def test_the_shared_test_specs_cover_every_format_and_convention_value() -> None:
+    """The per-format test helpers (v1_helpers) know every format of the table: a new format cannot go untested."""
+    from v1_helpers import CONVENTIONS, SPECS_2D, SPECS_3D, VALUE_FIELDS
+
+    specs = SPECS_2D + SPECS_3D
+    assert {s["format"] for s in specs} == set(core.FORMATS)
+    assert set(CONVENTIONS) == set(VALUE_FIELDS) == set(core.FORMATS)
+    for name, fmt in core.FORMATS.items():
+        assert VALUE_FIELDS[name] == set(fmt.field_names) and CONVENTIONS[name] == {c.name for c in fmt.conventions}
+        for c in fmt.conventions:
+            given = {s[c.name].upper() if c.kind == "EulerSequence" else s[c.name]
+                     for s in specs if s["format"] == name and c.name in s}
+            if c.kind != "EulerSequence":  # the 12 sequences are covered by their own tests
+                assert given == set(c.values), (name, c.name)
