@@ -97,11 +97,9 @@ PROBLEM_TYPES: dict[str, ProblemType] = {
     INTERNAL_ERROR: ProblemType(500, "Internal Server Error"),
 }
 
-# The type of an error that has only a status: Starlette's 404 and 405, and ProblemErrors raised the old way.
+# The type of an error that has only a status: Starlette's own HTTP errors.
 _BY_STATUS: dict[int, str] = {404: NOT_FOUND, 405: METHOD_NOT_ALLOWED, 408: REQUEST_TIMEOUT, 413: CONTENT_TOO_LARGE,
                               415: UNSUPPORTED_MEDIA_TYPE, 422: VALIDATION_ERROR, 500: INTERNAL_ERROR, 503: BUSY}
-# A status and title name their type, for ProblemErrors raised the old way.
-_BY_TITLE: dict[tuple[int, str], str] = {(p.status, p.title): t for t, p in PROBLEM_TYPES.items()}
 
 #: Offending inputs listed in a validation problem; the detail counts the rest.
 MAX_ERRORS = 20
@@ -118,61 +116,44 @@ class ProblemError(StarletteHTTPException):
     """An error that the service reports as one problem+json response.
 
     Raise ``ProblemError.of(TYPE, detail)``: the type's status and title come
-    from ``PROBLEM_TYPES``; ``ProblemError.untyped(status, detail)`` is an
-    ``about:blank`` problem. ``ProblemError(status, title, detail, type=...)``
-    is the older form, kept until every call site names its type: a status
-    and title of the table name that type, else ``type``, else the status's.
+    from ``PROBLEM_TYPES``, so no call site writes them. ``ProblemError.untyped(status, detail)``
+    is an ``about:blank`` problem, titled by the status phrase.
 
     It is a Starlette ``HTTPException``, so that one raised while FastAPI
     reads a body (the body guards) reaches its handler as it is.
 
-    Parameters
+    Attributes
     ----------
-    status : int
-        HTTP status code, 4xx or 5xx.
-    title : str
-        Short, fixed summary of the problem type.
+    type, status, title : str, int, str
+        The problem type URI and, from the table, its status and title.
     detail : str
         This occurrence, "Expected <what>, got <actual>".
-    errors : list of dict, optional
+    errors : list of dict or None
         Offending inputs, each ``{"loc": [...], "message": str}``.
-    type : str, optional
-        Problem type URI, when the status and title name none of the table.
-    headers : mapping, optional
+    headers : mapping or None
         Response headers, such as ``Retry-After``.
     """
 
-    def __init__(
-        self,
-        status: int,
-        title: str,
-        detail: str,
-        *,
-        errors: list[dict] | None = None,
-        type: str | None = None,  # noqa: A002 - the RFC 9457 member name
-        headers: Mapping[str, str] | None = None,
-    ) -> None:
+    def __init__(self, problem_type: str, status: int, title: str, detail: str, *,
+                 errors: list[dict[str, Any]] | None = None, headers: Mapping[str, str] | None = None) -> None:
         super().__init__(status, detail, dict(headers) if headers is not None else None)
+        self.type = problem_type
         self.status = status
         self.title = title
         self.errors = errors
-        self.type = _BY_TITLE.get((status, title)) or type or _BY_STATUS.get(status, ABOUT_BLANK)
 
     @classmethod
-    def of(cls, type: str, detail: str, *, errors: list[dict] | None = None,  # noqa: A002
+    def of(cls, problem_type: str, detail: str, *, errors: list[dict[str, Any]] | None = None,
            headers: Mapping[str, str] | None = None) -> ProblemError:
-        """The problem of ``type`` (a key of ``PROBLEM_TYPES``), with its status and title."""
-        kind = PROBLEM_TYPES[type]
-        error = cls(kind.status, kind.title, detail, errors=errors, headers=headers)
-        error.type = type
-        return error
+        """The problem of ``problem_type`` (a key of ``PROBLEM_TYPES``), with its status and title."""
+        kind = PROBLEM_TYPES[problem_type]
+        return cls(problem_type, kind.status, kind.title, detail, errors=errors, headers=headers)
 
     @classmethod
-    def untyped(cls, status: int, detail: str, *, headers: Mapping[str, str] | None = None) -> ProblemError:
+    def untyped(cls, status: int, detail: str, *, errors: list[dict[str, Any]] | None = None,
+                headers: Mapping[str, str] | None = None) -> ProblemError:
         """An ``about:blank`` problem: its title is the status phrase."""
-        error = cls(status, _status_phrase(status), detail, headers=headers)
-        error.type = ABOUT_BLANK
-        return error
+        return cls(ABOUT_BLANK, status, _status_phrase(status), detail, errors=errors, headers=headers)
 
     def __str__(self) -> str:
         return self.detail

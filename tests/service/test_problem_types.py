@@ -181,10 +181,3 @@ def test_a_type_names_one_status_and_title() -> None:
         503, "Server busy", problems.BUSY, {"retry-after": "1"})
 
 
-def test_the_old_signature_still_names_the_type() -> None:
-    # service.rotations and service.routes.v1 still raise these until they move to ProblemError.of.
-    old = problems.ProblemError(422, "Invalid interpolation", "Expected a, got b", type=problems.INVALID_ROTATION)
-    assert old.type == problems.INVALID_INTERPOLATION
-    assert problems.ProblemError(413, "Batch too large", "x", type=problems.BATCH_TOO_LARGE).type == \
-        problems.BATCH_TOO_LARGE
-    assert problems.ProblemError(409, "Conflict", "x").type == ABOUT_BLANK

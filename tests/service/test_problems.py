@@ -43,9 +43,8 @@ def app() -> FastAPI:
 
     @router.post("/problem")
     async def problem() -> None:
-        raise ProblemError(
-            409, "Conflict", "Expected no conflict, got one", errors=[{"loc": ["body", "x"], "message": "clash"}]
-        )
+        raise ProblemError.untyped(409, "Expected no conflict, got one",
+                                   errors=[{"loc": ["body", "x"], "message": "clash"}])
 
     @router.post("/core-error")
     async def core_error() -> None:
@@ -275,10 +274,12 @@ def test_problem_error_from_a_route(client: PortalClient) -> None:
     }
 
 
-def test_problem_error_defaults_type_from_status() -> None:
-    assert ProblemError(404, "Not Found", "gone").type == "urn:rotation-service:problem:not-found"
-    assert ProblemError(422, "Invalid", "bad", type="urn:x").type == "urn:x"
-    assert "status=404" in repr(ProblemError(404, "Not Found", "gone"))
+def test_a_problem_error_takes_status_and_title_from_its_type() -> None:
+    error = ProblemError.of("urn:rotation-service:problem:not-found", "gone")
+    assert (error.status, error.title) == (404, "Not Found")
+    assert "status=404" in repr(error)
+    blank = ProblemError.untyped(409, "Expected no clash, got one")
+    assert (blank.type, blank.status, blank.title) == ("about:blank", 409, "Conflict")
 
 
 def test_core_error_that_escapes_a_route_is_422(client: PortalClient) -> None:
