@@ -17,6 +17,9 @@ DEFAULT_TOLERANCE = 1e-6
 
 UNITS = ("rad", "deg")
 
+#: Below this many rows numpy's fixed cost per call outweighs its cost per element: the fewest calls win.
+SMALL_BATCH = 64
+
 
 def _shape_text(shape: tuple[int, ...]) -> str:
     return "(" + ", ".join(str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
@@ -71,7 +74,7 @@ def sum_squares(rows: np.ndarray) -> np.ndarray:
     faster than ``einsum("ij,ij->i")``, whose inner loop runs over k columns;
     for a few rows the single einsum call is the cheaper.
     """
-    if rows.shape[0] < 64:
+    if rows.shape[0] < SMALL_BATCH:
         return np.einsum("ij,ij->i", rows, rows)
     with np.errstate(over="ignore"):  # as silent as einsum: callers check for inf
         return np.square(rows) @ _ONES[rows.shape[1]]
@@ -198,7 +201,7 @@ def cos_sin(angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     against 14 and 17 ms for a million), and the results agree with them to a
     few ulps at every angle, with ``cos^2 + sin^2 = 1`` to a few ulps.
     """
-    if angles.size < 64:  # a few angles: two calls beat seven
+    if angles.size < SMALL_BATCH:  # a few angles: two calls beat seven
         return np.cos(angles), np.sin(angles)
     t = np.tan(angles * 0.5)
     t2 = t * t
@@ -216,7 +219,7 @@ def scale_columns(rows: np.ndarray, scale: np.ndarray, out: np.ndarray) -> np.nd
     inner loop runs over the 3 or 4 columns of each row; for a few rows the
     single broadcast call is the cheaper.
     """
-    if rows.shape[0] < 64:
+    if rows.shape[0] < SMALL_BATCH:
         return np.multiply(rows, scale[:, None], out=out)
     for k in range(rows.shape[1]):  # a loop over the columns, not over rotations
         np.multiply(rows[:, k], scale, out=out[:, k])

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._arrays import DEFAULT_TOLERANCE, as_batch, first_index, row_blocks, scale_columns, sum_squares
+from ._arrays import DEFAULT_TOLERANCE, SMALL_BATCH, as_batch, first_index, row_blocks, scale_columns, sum_squares
 from ._errors import ConventionError, InvalidRotationError
 
 MATRIX_CONVENTIONS = ("column_vectors", "row_vectors")
@@ -187,12 +187,12 @@ def quaternion_from_matrix(matrix, *, convention: str = "column_vectors", tolera
     q = np.empty((n, 4))
     det = np.empty(n)
     defect = np.empty(n)
-    if n < 64:  # a few matrices: the fewest calls
+    if n < SMALL_BATCH:  # a few matrices: the fewest calls
         column = flat[:, layout].reshape(n, 3, 3)
         det[:] = _det3(column)
         defect[:] = orthogonality_defect(column)
         q[:] = _shepperd_block(column.reshape(n, 9))
-    for rows in row_blocks(n) if n >= 64 else ():
+    for rows in row_blocks(n) if n >= SMALL_BATCH else ():
         f = flat[rows]
         if convention == "row_vectors":
             f = f[:, layout]
@@ -238,7 +238,7 @@ def quaternion_from_matrix(matrix, *, convention: str = "column_vectors", tolera
     return q, defect, single
 
 
-_FEW_ROWS = np.arange(64)[:, None]  # row indices for the gather of a few rows (cheaper than take_along_axis)
+_FEW_ROWS = np.arange(SMALL_BATCH)[:, None]  # row indices for the gather of a few rows (cheaper than take_along_axis)
 
 
 def _shepperd_block(f: np.ndarray) -> np.ndarray:
@@ -250,7 +250,7 @@ def _shepperd_block(f: np.ndarray) -> np.ndarray:
     """
     symbols = f @ _SYMBOLS_LINEAR
     symbols += _SYMBOLS_CONSTANT
-    if f.shape[0] < 64:  # a few rows: argmax and one gather are the fewest calls
+    if f.shape[0] < SMALL_BATCH:  # a few rows: argmax and one gather are the fewest calls
         q = symbols[_FEW_ROWS[:f.shape[0]], _SHEPPERD[np.argmax(symbols[:, :4], axis=1)]]
         return q / np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
     s0, s1, s2, s3 = symbols[:, 0], symbols[:, 1], symbols[:, 2], symbols[:, 3]

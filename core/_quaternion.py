@@ -20,8 +20,8 @@ import math
 
 import numpy as np
 
-from ._arrays import (BLOCK_ROWS, DEFAULT_TOLERANCE, STREAM_BLOCK_ROWS, as_batch, first_index, row_blocks,
-                      scale_columns, sum_squares, unit_rows)
+from ._arrays import (BLOCK_ROWS, DEFAULT_TOLERANCE, SMALL_BATCH, STREAM_BLOCK_ROWS, as_batch, first_index,
+                      row_blocks, scale_columns, sum_squares, unit_rows)
 from ._errors import ConventionError, InvalidRotationError
 from ._matrix import check_convention
 
@@ -102,7 +102,7 @@ def normalize_rows(values: np.ndarray, *, name: str, what: str, tolerance: float
     :func:`unit_rows`' rescaled path, so no norm overflows or underflows.
     """
     n = values.shape[0]
-    if n < 64 and tolerance < 1:  # a few rows: the fewest calls
+    if n < SMALL_BATCH and tolerance < 1:  # a few rows: the fewest calls
         norm = np.sqrt(np.einsum("ij,ij->i", values, values))
         defect = np.abs(norm - 1.0)
         if defect.max() <= tolerance:
@@ -220,7 +220,7 @@ def canonical_sign(q: np.ndarray) -> np.ndarray:
 
 
 def _canonical_into(q: np.ndarray, out: np.ndarray, columns: np.ndarray | None) -> None:
-    if q.shape[0] < 64:  # a few rows: one call
+    if q.shape[0] < SMALL_BATCH:  # a few rows: one call
         np.multiply(q if columns is None else q[:, columns], canonical_sign(q)[:, None], out=out)
         w = out[:, 0 if columns is None else 3]
         if not np.all(w):
