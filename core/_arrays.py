@@ -80,13 +80,21 @@ def sum_squares(rows: np.ndarray) -> np.ndarray:
         return np.square(rows) @ _ONES[rows.shape[1]]
 
 
-def row_norms(rows: np.ndarray) -> np.ndarray:
-    """Euclidean norm of each row (N, k), without overflow or underflow for finite input.
+def row_norms(rows: np.ndarray, *, rescale: bool = True) -> np.ndarray:
+    """Euclidean norm of each row of ``rows`` (N, ...), over all its other axes.
 
     The plain ``sqrt(sum(x^2))`` overflows above about 1e154 and underflows
-    below 1e-154; such rows are rescaled by their largest component first.
+    below 1e-154; with ``rescale`` such rows are rescaled by their largest
+    component first, so finite input never overflows or underflows. Without
+    it the norm is the plain one, for rows known to be of moderate size (unit
+    quaternions, normalised vectors) or whose extremes the caller handles: it
+    saves the two reductions that look for extremes.
     """
+    if rows.ndim != 2:
+        rows = rows.reshape(rows.shape[0], -1)
     norm = np.sqrt(np.einsum("ij,ij->i", rows, rows))
+    if not rescale:
+        return norm
     if norm.max() < 1e150 and norm.min() >= 1e-150:  # the common case: two reductions, no temporaries
         return norm
     extreme = ~(norm < 1e150) | (norm < 1e-150)
@@ -96,7 +104,7 @@ def row_norms(rows: np.ndarray) -> np.ndarray:
         safe = np.where(scale > 0, scale, 1.0)
         scaled = sub / safe[:, None]
         with np.errstate(over="ignore"):  # a norm beyond the float range is inf, for the caller to refuse
-            norm[extreme] = scale * np.sqrt(np.einsum("ij,ij->i", scaled, scaled))
+            norm[extreme] = scale * row_norms(scaled, rescale=False)
     return norm
 
 
@@ -106,14 +114,14 @@ def unit_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     Rows of extreme norm are scaled by their largest component first, so even
     a norm beyond the float range (reported as inf) leaves a finite direction.
     """
-    norm = np.sqrt(np.einsum("ij,ij->i", rows, rows))
+    norm = row_norms(rows, rescale=False)
     extreme = ~(norm < 1e150) | (norm < 1e-150)
     if not extreme.any():
         return rows / norm[:, None], norm
     norm = row_norms(rows)
     scale = np.abs(rows).max(axis=1)
     scaled = rows / np.where(scale > 0, scale, 1.0)[:, None]
-    scaled_norm = np.sqrt(np.einsum("ij,ij->i", scaled, scaled))
+    scaled_norm = row_norms(scaled, rescale=False)
     return scaled / np.where(scaled_norm > 0, scaled_norm, 1.0)[:, None], norm
 
 

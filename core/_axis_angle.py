@@ -40,7 +40,7 @@ def axis_angle_from_quaternion(q: np.ndarray):
     """
     sign = canonical_sign(q)
     v = q[:, 1:]
-    norm = np.sqrt(np.einsum("ij,ij->i", v, v))
+    norm = row_norms(v, rescale=False)  # a norm below 1e-150 takes unit_rows below
     angle = np.arctan2(norm, np.abs(q[:, 0]))
     angle *= 2
     if norm.min() >= 1e-150:

@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._arrays import DEFAULT_TOLERANCE, SMALL_BATCH, as_batch, first_index, row_blocks, scale_columns, sum_squares
+from ._arrays import (DEFAULT_TOLERANCE, SMALL_BATCH, as_batch, first_index, row_blocks, row_norms, scale_columns,
+                      sum_squares)
 from ._errors import ConventionError, InvalidRotationError
 
 MATRIX_CONVENTIONS = ("column_vectors", "row_vectors")
@@ -63,7 +64,7 @@ def orthogonality_defect(m: np.ndarray) -> np.ndarray:
     """Frobenius norm of ``M^T M - I`` for matrices of shape (N, d, d)."""
     gram = np.matmul(m.transpose(0, 2, 1), m)
     gram -= np.eye(m.shape[1])
-    return np.sqrt(np.einsum("nij,nij->n", gram, gram))
+    return row_norms(gram, rescale=False)
 
 
 # The six terms of the Leibniz formula, as flat indices 3 r + c of their three factors, and their signs.
@@ -252,7 +253,7 @@ def _shepperd_block(f: np.ndarray) -> np.ndarray:
     symbols += _SYMBOLS_CONSTANT
     if f.shape[0] < SMALL_BATCH:  # a few rows: argmax and one gather are the fewest calls
         q = symbols[_FEW_ROWS[:f.shape[0]], _SHEPPERD[np.argmax(symbols[:, :4], axis=1)]]
-        return q / np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
+        return q / row_norms(q, rescale=False)[:, None]
     s0, s1, s2, s3 = symbols[:, 0], symbols[:, 1], symbols[:, 2], symbols[:, 3]
     low = np.maximum(s0, s1)
     high = np.maximum(s2, s3)
@@ -286,7 +287,7 @@ def _refine_to_polar(f: np.ndarray, q: np.ndarray) -> np.ndarray:
     s = symbols[:, _SHEPPERD]
     for _ in range(2):  # two steps of power iteration, each on the whole batch
         q = np.einsum("nij,nj->ni", s, q)
-        q /= np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
+        q /= row_norms(q, rescale=False)[:, None]
     return q
 
 

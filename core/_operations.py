@@ -143,7 +143,7 @@ def _perpendicular(u: np.ndarray) -> np.ndarray:
     with ``e_k`` the coordinate axis of the smallest ``|u_k|`` (the first, on ties)."""
     basis = np.eye(3)[np.argmin(np.abs(u), axis=1)]
     p = np.cross(u, basis)
-    return p / np.sqrt(np.einsum("ij,ij->i", p, p))[:, None]
+    return p / row_norms(p, rescale=False)[:, None]
 
 
 def from_two_vectors(source: np.ndarray, target: np.ndarray) -> np.ndarray:
@@ -185,7 +185,7 @@ def from_two_vectors(source: np.ndarray, target: np.ndarray) -> np.ndarray:
     q = np.empty((u.shape[0], 4))
     q[:, 0] = 0.5 * np.maximum(hh - along, 0.0)
     q[:, 1:] = np.cross(u, h)
-    norm = np.sqrt(np.einsum("ij,ij->i", q, q))
+    norm = row_norms(q, rescale=False)
     # antiparallel up to rounding: h lies along d (or is zero, or subnormal), so
     # u x h vanishes or underflows and nothing defines the axis; w alone would
     # read as the identity. Below 1e-150 the documented axis is as good as any.

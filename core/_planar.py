@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._arrays import DEFAULT_TOLERANCE, as_batch, first_index, wrap_angle
+from ._arrays import DEFAULT_TOLERANCE, as_batch, first_index, row_norms, wrap_angle
 from ._errors import DimensionError, InvalidRotationError
 from ._matrix import check_convention, check_rotation_matrices
 from ._quaternion import MEAN_RESOLUTION, normalize_rows, scaled_weights
@@ -86,7 +86,7 @@ def complex_from_matrix_2d(matrix, *, convention: str = "column_vectors", tolera
         m = m.transpose(0, 2, 1)
     m, defect = check_rotation_matrices(m, name=name, tolerance=tolerance, normalize=normalize)
     z = np.stack([m[:, 0, 0] + m[:, 1, 1], m[:, 1, 0] - m[:, 0, 1]], axis=1)
-    z /= np.sqrt(np.einsum("ij,ij->i", z, z))[:, None]
+    z /= row_norms(z, rescale=False)[:, None]
     return z, defect, single
 
 
@@ -167,7 +167,7 @@ def complex_from_two_vectors(source: np.ndarray, target: np.ndarray) -> np.ndarr
     dot = np.einsum("ij,ij->i", source, target)
     cross = source[:, 0] * target[:, 1] - source[:, 1] * target[:, 0]
     z = np.stack([dot, cross], axis=1)
-    return z / np.sqrt(np.einsum("ij,ij->i", z, z))[:, None]
+    return z / row_norms(z, rescale=False)[:, None]
 
 
 def quaternion_from_complex(z: np.ndarray) -> np.ndarray:
@@ -202,4 +202,4 @@ def complex_from_quaternion(q: np.ndarray, *, tolerance: float = DEFAULT_TOLERAN
     w, z = q[:, 0], q[:, 3]
     n2 = w * w + z * z
     out = np.stack([(w * w - z * z) / n2, 2 * w * z / n2], axis=1)
-    return out / np.sqrt(np.einsum("ij,ij->i", out, out))[:, None]
+    return out / row_norms(out, rescale=False)[:, None]

@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from ._arrays import (BLOCK_ROWS, DEFAULT_TOLERANCE, SMALL_BATCH, STREAM_BLOCK_ROWS, as_batch, first_index,
-                      row_blocks, scale_columns, sum_squares, unit_rows)
+                      row_blocks, row_norms, scale_columns, sum_squares, unit_rows)
 from ._errors import ConventionError, InvalidRotationError
 from ._matrix import check_convention
 
@@ -103,7 +103,7 @@ def normalize_rows(values: np.ndarray, *, name: str, what: str, tolerance: float
     """
     n = values.shape[0]
     if n < SMALL_BATCH and tolerance < 1:  # a few rows: the fewest calls
-        norm = np.sqrt(np.einsum("ij,ij->i", values, values))
+        norm = row_norms(values, rescale=False)  # an extreme norm fails the check and takes the careful path
         defect = np.abs(norm - 1.0)
         if defect.max() <= tolerance:
             return (values if columns is None else values[:, columns]) / norm[:, None], defect
@@ -342,7 +342,7 @@ def quaternion_angle(q: np.ndarray) -> np.ndarray:
     ``2 atan2(|v|, |w|)`` is accurate at every angle, unlike ``2 acos(w)``
     which loses half the digits near the identity.
     """
-    return 2 * np.arctan2(np.sqrt(np.einsum("ij,ij->i", q[:, 1:], q[:, 1:])), np.abs(q[:, 0]))
+    return 2 * np.arctan2(row_norms(q[:, 1:], rescale=False), np.abs(q[:, 0]))
 
 
 def quaternion_distance(p: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -358,10 +358,10 @@ def random_quaternions(count: int, seed: int | None) -> np.ndarray:
     """
     rng = np.random.default_rng(seed)
     q = rng.standard_normal((count, 4))
-    norm = np.sqrt(np.einsum("ij,ij->i", q, q))
+    norm = row_norms(q, rescale=False)
     while (norm == 0).any():  # probability zero; keeps the promise of unit output
         q[norm == 0] = rng.standard_normal(((norm == 0).sum(), 4))
-        norm = np.sqrt(np.einsum("ij,ij->i", q, q))
+        norm = row_norms(q, rescale=False)
     return q / norm[:, None]
 
 
