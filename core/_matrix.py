@@ -61,25 +61,67 @@ def check_convention(convention: str) -> str:
 
 
 def orthogonality_defect(m: np.ndarray) -> np.ndarray:
-    """Frobenius norm of ``M^T M - I`` for matrices of shape (N, d, d)."""
-    gram = np.matmul(m.transpose(0, 2, 1), m)
-    gram -= np.eye(m.shape[1])
-    return row_norms(gram, rescale=False)
+    """Frobenius norm of ``M^T M - I`` for matrices of shape (N, d, d).
+
+    A few matrices take one stacked product for the Gram matrix ``M^T M``; more
+    take its distinct entries as dot products of columns, as numpy loops slowly
+    over many tiny matrix products.
+    """
+    if m.shape[0] < SMALL_BATCH:
+        gram = np.matmul(m.transpose(0, 2, 1), m)
+        gram -= np.eye(m.shape[1])
+        return row_norms(gram, rescale=False)
+    columns = [m[:, :, k] for k in range(m.shape[1])]  # (N, d) views
+    diagonal = np.zeros(m.shape[0])
+    for c in columns:  # (c_k . c_k - 1)^2
+        e = np.einsum("ij,ij->i", c, c) - 1
+        e *= e
+        diagonal += e
+    total = diagonal.copy()
+    for k, a in enumerate(columns):  # 2 (c_k . c_l)^2 for each entry above the diagonal
+        for b in columns[k + 1:]:
+            e = np.einsum("ij,ij->i", a, b)
+            e *= e
+            e += e
+            total += e
+    # products beyond the float range can make an entry inf - inf = NaN; the diagonal then is inf, as is the norm
+    np.fmax(total, diagonal, out=total)
+    return np.sqrt(total, out=total)
 
 
-# The six terms of the Leibniz formula, as flat indices 3 r + c of their three factors, and their signs.
-_DET_FACTORS = np.array([[0, 4, 8], [1, 5, 6], [2, 3, 7], [2, 4, 6], [1, 3, 8], [0, 5, 7]]).T
+# The six terms of the Leibniz formula: flat indices 3 r + c of their first, second and third
+# factors (six of each, in that order), and their signs.
+_DET_FACTORS = np.array([[0, 4, 8], [1, 5, 6], [2, 3, 7], [2, 4, 6], [1, 3, 8], [0, 5, 7]]).T.ravel()
 _DET_SIGNS = np.array([1.0, 1.0, 1.0, -1.0, -1.0, -1.0])
 
 
 def _det3(m: np.ndarray) -> np.ndarray:
-    """Determinants of matrices (N, 3, 3) by the Leibniz formula: four calls, cheaper than np.cross alone."""
+    """Determinants of matrices (N, 3, 3).
+
+    A few matrices take the Leibniz formula: one gather of its 18 factors, two
+    products and one matrix-vector product, the fewest calls. More take the
+    cofactor expansion along the first column on views of the entries, which
+    skips the gather's copy.
+    """
     f = m.reshape(-1, 9)
-    a, b, c = _DET_FACTORS
-    terms = f[:, a]
-    terms *= f[:, b]
-    terms *= f[:, c]
-    return terms @ _DET_SIGNS
+    if f.shape[0] < SMALL_BATCH:
+        factors = f[:, _DET_FACTORS]
+        terms = factors[:, :6] * factors[:, 6:12]
+        terms *= factors[:, 12:]
+        return terms @ _DET_SIGNS
+    m00, m01, m02, m10, m11, m12, m20, m21, m22 = f.T  # (N,) views
+    det = m11 * m22
+    det -= m21 * m12
+    det *= m00
+    t = m21 * m02
+    t -= m01 * m22
+    t *= m10
+    det += t
+    np.multiply(m01, m12, out=t)
+    t -= m11 * m02
+    t *= m20
+    det += t
+    return det
 
 
 def project_to_rotation(m: np.ndarray) -> np.ndarray:
@@ -184,49 +226,7 @@ def quaternion_from_matrix(matrix, *, convention: str = "column_vectors", tolera
     m, extreme, true_defect = _rescale_extreme(m)
     layout = _LAYOUT[check_convention(convention)]
     flat = m.reshape(-1, 9)
-    n = flat.shape[0]
-    q = np.empty((n, 4))
-    det = np.empty(n)
-    defect = np.empty(n)
-    if n < SMALL_BATCH:  # a few matrices: the fewest calls
-        column = flat[:, layout].reshape(n, 3, 3)
-        det[:] = _det3(column)
-        defect[:] = orthogonality_defect(column)
-        q[:] = _shepperd_block(column.reshape(n, 9))
-    for rows in row_blocks(n) if n >= SMALL_BATCH else ():
-        f = flat[rows]
-        if convention == "row_vectors":
-            f = f[:, layout]
-        # columns c0, c1, c2 of M as (B, 3) views; det = c0 . (c1 x c2)
-        c0, c1, c2 = f[:, 0::3], f[:, 1::3], f[:, 2::3]
-        m00, m10, m20 = c0[:, 0], c0[:, 1], c0[:, 2]
-        m01, m11, m21 = c1[:, 0], c1[:, 1], c1[:, 2]
-        m02, m12, m22 = c2[:, 0], c2[:, 1], c2[:, 2]
-        d = m11 * m22
-        d -= m21 * m12
-        d *= m00
-        t = m21 * m02
-        t -= m01 * m22
-        t *= m10
-        d += t
-        np.multiply(m01, m12, out=t)
-        t -= m11 * m02
-        t *= m20
-        np.add(d, t, out=det[rows])
-        # |M^T M - I|_F from the 6 distinct entries of the Gram matrix
-        g = np.einsum("ij,ij->i", c0, c0) - 1
-        g *= g
-        for a, b in ((c1, c1), (c2, c2)):
-            e = np.einsum("ij,ij->i", a, b) - 1
-            e *= e
-            g += e
-        for a, b in ((c0, c1), (c0, c2), (c1, c2)):
-            e = np.einsum("ij,ij->i", a, b)
-            e *= e
-            e += e
-            g += e
-        np.sqrt(g, out=defect[rows])
-        q[rows] = _shepperd_block(f)
+    q, det, defect = _shepperd_with_checks(flat, layout)
     if true_defect is not None:
         defect[extreme] = true_defect
     beyond = _refuse_invalid(det, defect, name=name, tolerance=tolerance, normalize=normalize)
@@ -237,6 +237,26 @@ def quaternion_from_matrix(matrix, *, convention: str = "column_vectors", tolera
     if rough.any():
         q[rough] = _refine_to_polar(flat[rough][:, layout], q[rough])
     return q, defect, single
+
+
+def _shepperd_with_checks(flat: np.ndarray, layout: np.ndarray):
+    """Shepperd's quaternions (N, 4), determinants (N,) and orthogonality defects (N,) of flat matrices (N, 9).
+
+    ``layout`` gathers the entries of column-vector matrices from each row.
+    All three are computed block by block, on the block's gathered copy (in
+    either layout: later passes run faster on it than on a view of the input).
+    """
+    n = flat.shape[0]
+    q = np.empty((n, 4))
+    det = np.empty(n)
+    defect = np.empty(n)
+    for rows in row_blocks(n):
+        f = flat[rows][:, layout]
+        column = f.reshape(-1, 3, 3)
+        det[rows] = _det3(column)
+        defect[rows] = orthogonality_defect(column)
+        q[rows] = _shepperd_block(f)
+    return q, det, defect
 
 
 _FEW_ROWS = np.arange(SMALL_BATCH)[:, None]  # row indices for the gather of a few rows (cheaper than take_along_axis)
