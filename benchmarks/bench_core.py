@@ -13,7 +13,8 @@ ours and scipy interleaved (ours, scipy, ours, scipy, ...):
   summarised as the worst and the median ratio, with the full list at the
   largest N;
 * compose, inverse and apply (1 with N, N with N);
-* the raw module functions (no codec, no validation), where they differ.
+* the raw module functions (no codec), where they differ; those from quaternions
+  and from matrices validate their input as the public path does.
 
 ``ratio`` is scipy's time over ours: above 1 we are faster. At the largest N it
 also measures the memory-bandwidth floor (a plain ``np.copyto`` and a fresh
@@ -119,7 +120,7 @@ def build_rows(n: int, seed: int = 0) -> list[Row]:
             lambda: r.as_quat(canonical=True, scalar_first=True),
             lambda: _quaternion.components_from_quaternion(q), "as"),
         Row("from matrix", lambda: core.decode("matrix", {"matrix": matrix}), lambda: Rotation.from_matrix(matrix),
-            lambda: _matrix.quaternion_from_rotation_matrix(matrix), "from"),
+            lambda: _matrix.quaternion_from_matrix(matrix), "from"),
         Row("as matrix", lambda: core.encode(q, 3, "matrix"), lambda: r.as_matrix(),
             lambda: _quaternion.matrix_from_quaternion(q), "as"),
         Row("from rotation_vector", lambda: core.decode("rotation_vector", {"rotation_vector": rotvec}),

@@ -15,7 +15,7 @@ Conventions (each module's docstring has the details):
 * every error is a :class:`RotationError` whose message reads "Expected ..., got ...".
 """
 
-from ._arrays import DEFAULT_TOLERANCE, UNITS, as_batch, from_radians, restore, to_radians, wrap_angle
+from ._arrays import DEFAULT_TOLERANCE, UNITS, as_batch, from_radians, to_radians, wrap_angle
 from ._axis_angle import (axis_angle_from_quaternion, mrp_from_quaternion, quaternion_from_axis_angle,
                           quaternion_from_mrp, quaternion_from_rotation_vector, rotation_vector_from_quaternion)
 from ._codec import (FORMATS, Convention, Decoded, Encoded, Format, convert, decode, encode, get_format, lerp_keyframes,

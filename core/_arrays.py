@@ -130,11 +130,6 @@ def first_index(mask: np.ndarray) -> int:
     return int(np.argmax(mask))
 
 
-def restore(arr: np.ndarray, single: bool) -> np.ndarray:
-    """Undo :func:`as_batch`: drop the batch axis of a single rotation."""
-    return arr[0] if single else arr
-
-
 def check_unit(unit: str) -> str:
     if unit not in UNITS:
         raise ConventionError(f"Expected `unit` to be one of 'rad', 'deg', got {unit!r}", field="unit")

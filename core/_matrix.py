@@ -311,20 +311,5 @@ def _refine_to_polar(f: np.ndarray, q: np.ndarray) -> np.ndarray:
     return q
 
 
-def quaternion_from_rotation_matrix(m: np.ndarray) -> np.ndarray:
-    """Shepperd's conversion of column-vector rotation matrices (N, 3, 3), assumed valid.
-
-    Of the four algebraically equal formulas, each row uses the one with the
-    largest pivot. The result is normalised, so a matrix within tolerance of
-    orthogonal gives an exact unit quaternion, within about the defect of its
-    nearest rotation (:func:`quaternion_from_matrix` also refines that away).
-    """
-    flat = m.reshape(-1, 9)
-    q = np.empty((flat.shape[0], 4))
-    for rows in row_blocks(flat.shape[0]):
-        q[rows] = _shepperd_block(flat[rows])
-    return q
-
-
 __all__ = ["MATRIX_CONVENTIONS", "check_convention", "orthogonality_defect", "project_to_rotation",
-           "quaternion_from_matrix", "quaternion_from_rotation_matrix", "check_rotation_matrices"]
+           "quaternion_from_matrix", "check_rotation_matrices"]
