@@ -23,7 +23,7 @@ also measures the memory-bandwidth floor (a plain ``np.copyto`` and a fresh
 allocations to ``tracemalloc``).
 
 Run: ``.venv/bin/python benchmarks/bench_core.py [--sizes 1,1000,1000000] [--repeat 5] [--only TEXT]``.
-Expect about two to three minutes on two cores, most of it scipy's 1M ``from_euler``.
+It takes a few minutes, most of them in scipy's 1M ``from_euler``.
 """
 
 from __future__ import annotations

@@ -70,9 +70,9 @@ _ONES = {k: np.ones(k) for k in (2, 3, 4)}
 def sum_squares(rows: np.ndarray) -> np.ndarray:
     """Sum of the squares of each row (N, k), k from 2 to 4; inf where it overflows.
 
-    On a block, one square and one BLAS matrix-vector product run three times
-    faster than ``einsum("ij,ij->i")``, whose inner loop runs over k columns;
-    for a few rows the single einsum call is the cheaper.
+    On a block, one square and one BLAS matrix-vector product beat
+    ``einsum("ij,ij->i")``, whose inner loop runs over only k columns; for a
+    few rows the single einsum call is the cheaper.
     """
     if rows.shape[0] < SMALL_BATCH:
         return np.einsum("ij,ij->i", rows, rows)
@@ -174,14 +174,13 @@ def same_length(name_a: str, a: np.ndarray, name_b: str, b: np.ndarray) -> None:
 #: temporaries (a few dozen arrays of 2,048 floats) stay in the L2 cache, so a
 #: batch of a million costs one pass over memory instead of one per operation.
 #: It also keeps each block's small matrix products (2048 x 10 x 10) below
-#: OpenBLAS's threading threshold (M N K <= 262,144): threaded, they ran 2.5x
-#: slower on this 2-core machine.
+#: OpenBLAS's threading threshold (M N K <= 262,144): products that small run
+#: slower threaded than on one thread.
 BLOCK_ROWS = 2048
 #: Rows per block of the kernels that hold few temporaries and make at most tiny
 #: matrix products (4 x 4 by 4 x B, far below the threading threshold): norms,
 #: scaling, signs, Euler angles. Larger blocks still fit the cache and cut the
-#: per-block call overhead by four (at a million rotations the quaternion,
-#: rotation-vector and MRP conversions ran 25-35% faster than at 2,048).
+#: per-block call overhead by four.
 STREAM_BLOCK_ROWS = 8192
 
 
@@ -200,9 +199,9 @@ def cos_sin(angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Cosine and sine of ``angles`` from one tangent of the half angle.
 
     With ``t = tan(a/2)``: ``cos a = (1 - t^2) / (1 + t^2)``, ``sin a = 2 t / (1 + t^2)``.
-    NumPy's tangent is vectorised and its cosine and sine are not (here 2.6 ms
-    against 14 and 17 ms for a million), and the results agree with them to a
-    few ulps at every angle, with ``cos^2 + sin^2 = 1`` to a few ulps.
+    NumPy's tangent is vectorised and its cosine and sine are not (figures in
+    docs/benchmarks.md), and the results agree with them to a few ulps at every
+    angle, with ``cos^2 + sin^2 = 1`` to a few ulps.
     """
     if angles.size < SMALL_BATCH:  # a few angles: two calls beat seven
         return np.cos(angles), np.sin(angles)

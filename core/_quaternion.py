@@ -184,7 +184,7 @@ def _unit_of_one(components, order: str, tolerance: float) -> tuple[np.ndarray, 
 
     Returns ``(unit, defect)`` as :func:`normalize_rows` would, or None for anything else (a batch, an
     array, a bool, a non-finite or extreme value, a norm beyond the tolerance), which the array path then
-    checks and refuses or projects. A dozen numpy calls on one row cost about 12 us, this 2 us.
+    checks and refuses or projects. It spares one quaternion the dozen numpy calls of the array path.
     """
     if type(components) is not list or len(components) != 4:
         return None
@@ -304,7 +304,7 @@ def matrix_from_quaternion(q: np.ndarray, *, convention: str = "column_vectors")
         np.matmul(pairs[:, :10] * pairs[:, 10:], table, out=out)
         return out.reshape(n, 3, 3)
     # many blocks: the 10 products as rows of a contiguous (10, B) buffer, which
-    # BLAS reads transposed (fewer bytes moved than the gather, ~20% faster)
+    # BLAS reads transposed (fewer bytes moved than the gather)
     products = np.empty((10, BLOCK_ROWS))
     for rows in row_blocks(n):
         block = q[rows]
@@ -323,7 +323,7 @@ def rotate_vectors(q: np.ndarray, vectors: np.ndarray) -> np.ndarray:
     matrices, which then meet the vectors.
     """
     if q.shape[0] == 1:
-        # (3, 3) @ (3, N): BLAS runs this layout ~40x faster than (N, 3) @ (3, 3)
+        # (3, 3) @ (3, N): BLAS runs this layout far faster than (N, 3) @ (3, 3)
         return (matrix_from_quaternion(q)[0] @ vectors.T).T
     n = max(q.shape[0], vectors.shape[0])
     out = np.empty((n, 3))
