@@ -138,7 +138,7 @@ def _unit_vectors(vectors: np.ndarray, name: str) -> np.ndarray:
     return unit
 
 
-def _perpendicular(u: np.ndarray) -> np.ndarray:
+def _perpendicular_unit_vector(u: np.ndarray) -> np.ndarray:
     """A unit vector perpendicular to each unit ``u`` (N, 3): ``u x e_k`` normalised,
     with ``e_k`` the coordinate axis of the smallest ``|u_k|`` (the first, on ties)."""
     basis = np.eye(3)[np.argmin(np.abs(u), axis=1)]
@@ -192,6 +192,6 @@ def from_two_vectors(source: np.ndarray, target: np.ndarray) -> np.ndarray:
     opposite = past_right_angle & (np.einsum("ij,ij->i", q[:, 1:], q[:, 1:]) < 1e-300)
     if opposite.any():
         q[opposite, 0] = 0.0
-        q[opposite, 1:] = _perpendicular(u[opposite])
+        q[opposite, 1:] = _perpendicular_unit_vector(u[opposite])
         norm[opposite] = 1.0
     return q / norm[:, None]
