@@ -97,20 +97,19 @@ def best_of(row: Row, n: int, repeat: int) -> tuple[float, float, float | None]:
 
 
 def build_rows(n: int, seed: int = 0) -> list[Row]:
-    rng = np.random.default_rng(seed)
+    """Every row at size ``n``: conversions, then operations, then the 24 Euler conventions."""
     q = core.random(n, 3, seed=seed)
     r = Rotation.from_quat(q, scalar_first=True)
-    other = Rotation.from_quat(core.random(n, 3, seed=seed + 1), scalar_first=True)
-    q_other = other.as_quat(scalar_first=True)
+    return conversion_rows(q, r) + operation_rows(q, r, n, seed) + euler_rows(q, r)
+
+
+def conversion_rows(q: np.ndarray, r: Rotation) -> list[Row]:
+    """from / as each format but Euler angles, and the whole conversions through the quaternion."""
     q_xyzw = r.as_quat()
     matrix = r.as_matrix()
     rotvec = r.as_rotvec()
     mrp = r.as_mrp()
-    vectors = rng.standard_normal((n, 3))
-    vector = rng.standard_normal((1, 3))
-    r0, q0 = r[:1], q[:1]
-
-    rows = [
+    return [
         Row("from quaternion (wxyz)", lambda: core.decode("quaternion", {"quaternion": q}),
             lambda: Rotation.from_quat(q, scalar_first=True),
             lambda: _quaternion.quaternion_from_components(q), "from"),
@@ -146,6 +145,18 @@ def build_rows(n: int, seed: int = 0) -> list[Row]:
             lambda: Rotation.from_mrp(mrp).as_quat(canonical=True, scalar_first=True), None, "convert"),
         Row("quaternion -> mrp", lambda: core.convert("quaternion", {"quaternion": q}, "mrp"),
             lambda: Rotation.from_quat(q, scalar_first=True).as_mrp(), None, "convert"),
+    ]
+
+
+def operation_rows(q: np.ndarray, r: Rotation, n: int, seed: int) -> list[Row]:
+    """compose, inverse and apply, with one or N rotations and vectors."""
+    rng = np.random.default_rng(seed)
+    other = Rotation.from_quat(core.random(n, 3, seed=seed + 1), scalar_first=True)
+    q_other = other.as_quat(scalar_first=True)
+    vectors = rng.standard_normal((n, 3))
+    vector = rng.standard_normal((1, 3))
+    r0, q0 = r[:1], q[:1]
+    return [
         Row("compose (N with N)", lambda: core.compose([q, q_other], 3), lambda: other * r,
             lambda: _quaternion.quaternion_multiply(q_other, q), "op"),
         Row("compose (1 with N)", lambda: core.compose([q0, q_other], 3), lambda: other * r0, None, "op"),
@@ -154,6 +165,11 @@ def build_rows(n: int, seed: int = 0) -> list[Row]:
         Row("apply (1 with N)", lambda: core.apply(q0, vectors, 3), lambda: r0.apply(vectors), None, "op"),
         Row("apply (N with 1)", lambda: core.apply(q, vector, 3), lambda: r.apply(vector[0]), None, "op"),
     ]
+
+
+def euler_rows(q: np.ndarray, r: Rotation) -> list[Row]:
+    """from, as and both whole conversions for each of the 24 Euler conventions."""
+    rows = []
     for seq, frame in EULER:
         conv = {"sequence": seq, "frame": frame}
         s = scipy_sequence(seq, frame)
