@@ -9,6 +9,7 @@ from scipy.spatial.transform import Rotation
 
 import core
 from core import orthogonality_defect, project_to_rotation, quaternion_from_matrix
+from core._matrix import _det3
 
 
 def test_half_turns_about_every_axis_are_exact(rng):
@@ -37,11 +38,36 @@ def test_agrees_with_scipy_on_random_matrices(random_q):
                                atol=5e-16)
 
 
-def test_orthogonality_defect_is_the_frobenius_norm(rng):
-    m = rng.standard_normal((50, 3, 3))
-    expected = np.linalg.norm(np.swapaxes(m, 1, 2) @ m - np.eye(3), axis=(1, 2))
+@pytest.mark.parametrize("n", [50, 5000])  # a few matrices and a batch take different evaluation orders
+@pytest.mark.parametrize("d", [2, 3])
+def test_orthogonality_defect_is_the_frobenius_norm(n, d, rng):
+    m = rng.standard_normal((n, d, d))
+    expected = np.linalg.norm(np.swapaxes(m, 1, 2) @ m - np.eye(d), axis=(1, 2))
     np.testing.assert_allclose(orthogonality_defect(m), expected, rtol=1e-13)
-    assert orthogonality_defect(to_scipy(np.eye(4)[:1]).as_matrix()).max() == 0
+    assert orthogonality_defect(np.broadcast_to(np.eye(d), (n, d, d))).max() == 0
+
+
+@pytest.mark.parametrize("n", [50, 5000])
+def test_determinants_agree_with_numpy(n, rng):
+    m = rng.standard_normal((n, 3, 3))
+    np.testing.assert_allclose(_det3(m), np.linalg.det(m), rtol=0, atol=1e-14 * np.abs(m).max() ** 3)
+
+
+@pytest.mark.parametrize("n", [1, 100])
+def test_matrices_whose_gram_matrix_overflows_are_refused_or_projected(n, rng):
+    """Entries of 1e200 overflow M^T M: the defect is inf (not NaN) for a few matrices and for a batch."""
+    r = Rotation.random(n, rng=rng).as_matrix()
+    with np.errstate(over="ignore"):
+        assert np.isposinf(orthogonality_defect(r * 1e200)).all()
+    with pytest.raises(core.InvalidRotationError, match=r"got \|M\^T M - I\| = inf$") as info:
+        quaternion_from_matrix(r * 1e200)
+    assert info.value.index == 0
+    q, defect, _ = quaternion_from_matrix(r * 1e200, normalize=True)
+    assert np.isposinf(defect).all()
+    assert quaternion_angle_between(q, Rotation.from_matrix(r).as_quat(scalar_first=True)).max() <= 1e-14
+    z = core.complex_from_angle(rng.uniform(-np.pi, np.pi, n))
+    with pytest.raises(core.InvalidRotationError, match=r"got \|M\^T M - I\| = inf$"):
+        core.decode("matrix_2d", {"matrix": core.matrix_2d_from_complex(z) * 1e200})
 
 
 def test_projection_is_the_svd_polar_factor(rng):
