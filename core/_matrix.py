@@ -11,6 +11,8 @@ Conventions
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 from ._arrays import (DEFAULT_TOLERANCE, SMALL_BATCH, as_batch, first_index, row_blocks, row_norms, scale_columns,
@@ -72,17 +74,20 @@ def orthogonality_defect(m: np.ndarray) -> np.ndarray:
         gram -= np.eye(m.shape[1])
         return row_norms(gram, rescale=False)
     columns = [m[:, :, k] for k in range(m.shape[1])]  # (N, d) views
-    diagonal = np.zeros(m.shape[0])
-    for c in columns:  # (c_k . c_k - 1)^2
+    diagonal = np.einsum("ij,ij->i", columns[0], columns[0]) - 1
+    diagonal *= diagonal
+    for c in columns[1:]:  # (c_k . c_k - 1)^2
         e = np.einsum("ij,ij->i", c, c) - 1
         e *= e
         diagonal += e
-    total = diagonal.copy()
-    for k, a in enumerate(columns):  # 2 (c_k . c_l)^2 for each entry above the diagonal
-        for b in columns[k + 1:]:
-            e = np.einsum("ij,ij->i", a, b)
-            e *= e
-            e += e
+    total = None
+    for a, b in itertools.combinations(columns, 2):  # 2 (c_k . c_l)^2 for each entry above the diagonal
+        e = np.einsum("ij,ij->i", a, b)
+        e *= e
+        e += e
+        if total is None:
+            total = diagonal + e
+        else:
             total += e
     # products beyond the float range can make an entry inf - inf = NaN; the diagonal then is inf, as is the norm
     np.fmax(total, diagonal, out=total)
