@@ -17,6 +17,9 @@ DEFAULT_TOLERANCE = 1e-6
 
 UNITS = ("rad", "deg")
 
+#: Below this many rows numpy's fixed cost per call outweighs its cost per element: the fewest calls win.
+SMALL_BATCH = 64
+
 
 def _shape_text(shape: tuple[int, ...]) -> str:
     return "(" + ", ".join(str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
@@ -67,23 +70,31 @@ _ONES = {k: np.ones(k) for k in (2, 3, 4)}
 def sum_squares(rows: np.ndarray) -> np.ndarray:
     """Sum of the squares of each row (N, k), k from 2 to 4; inf where it overflows.
 
-    On a block, one square and one BLAS matrix-vector product run three times
-    faster than ``einsum("ij,ij->i")``, whose inner loop runs over k columns;
-    for a few rows the single einsum call is the cheaper.
+    On a block, one square and one BLAS matrix-vector product beat
+    ``einsum("ij,ij->i")``, whose inner loop runs over only k columns; for a
+    few rows the single einsum call is the cheaper.
     """
-    if rows.shape[0] < 64:
+    if rows.shape[0] < SMALL_BATCH:
         return np.einsum("ij,ij->i", rows, rows)
     with np.errstate(over="ignore"):  # as silent as einsum: callers check for inf
         return np.square(rows) @ _ONES[rows.shape[1]]
 
 
-def row_norms(rows: np.ndarray) -> np.ndarray:
-    """Euclidean norm of each row (N, k), without overflow or underflow for finite input.
+def row_norms(rows: np.ndarray, *, rescale: bool = True) -> np.ndarray:
+    """Euclidean norm of each row of ``rows`` (N, ...), over all its other axes.
 
     The plain ``sqrt(sum(x^2))`` overflows above about 1e154 and underflows
-    below 1e-154; such rows are rescaled by their largest component first.
+    below 1e-154; with ``rescale`` such rows are rescaled by their largest
+    component first, so finite input never overflows or underflows. Without
+    it the norm is the plain one, for rows known to be of moderate size (unit
+    quaternions, normalised vectors) or whose extremes the caller handles: it
+    saves the two reductions that look for extremes.
     """
+    if rows.ndim != 2:
+        rows = rows.reshape(rows.shape[0], -1)
     norm = np.sqrt(np.einsum("ij,ij->i", rows, rows))
+    if not rescale:
+        return norm
     if norm.max() < 1e150 and norm.min() >= 1e-150:  # the common case: two reductions, no temporaries
         return norm
     extreme = ~(norm < 1e150) | (norm < 1e-150)
@@ -93,7 +104,7 @@ def row_norms(rows: np.ndarray) -> np.ndarray:
         safe = np.where(scale > 0, scale, 1.0)
         scaled = sub / safe[:, None]
         with np.errstate(over="ignore"):  # a norm beyond the float range is inf, for the caller to refuse
-            norm[extreme] = scale * np.sqrt(np.einsum("ij,ij->i", scaled, scaled))
+            norm[extreme] = scale * row_norms(scaled, rescale=False)
     return norm
 
 
@@ -103,25 +114,20 @@ def unit_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     Rows of extreme norm are scaled by their largest component first, so even
     a norm beyond the float range (reported as inf) leaves a finite direction.
     """
-    norm = np.sqrt(np.einsum("ij,ij->i", rows, rows))
+    norm = row_norms(rows, rescale=False)
     extreme = ~(norm < 1e150) | (norm < 1e-150)
     if not extreme.any():
         return rows / norm[:, None], norm
     norm = row_norms(rows)
     scale = np.abs(rows).max(axis=1)
     scaled = rows / np.where(scale > 0, scale, 1.0)[:, None]
-    scaled_norm = np.sqrt(np.einsum("ij,ij->i", scaled, scaled))
+    scaled_norm = row_norms(scaled, rescale=False)
     return scaled / np.where(scaled_norm > 0, scaled_norm, 1.0)[:, None], norm
 
 
 def first_index(mask: np.ndarray) -> int:
     """Index of the first True entry of a boolean mask (which must have one)."""
     return int(np.argmax(mask))
-
-
-def restore(arr: np.ndarray, single: bool) -> np.ndarray:
-    """Undo :func:`as_batch`: drop the batch axis of a single rotation."""
-    return arr[0] if single else arr
 
 
 def check_unit(unit: str) -> str:
@@ -168,14 +174,13 @@ def same_length(name_a: str, a: np.ndarray, name_b: str, b: np.ndarray) -> None:
 #: temporaries (a few dozen arrays of 2,048 floats) stay in the L2 cache, so a
 #: batch of a million costs one pass over memory instead of one per operation.
 #: It also keeps each block's small matrix products (2048 x 10 x 10) below
-#: OpenBLAS's threading threshold (M N K <= 262,144): threaded, they ran 2.5x
-#: slower on this 2-core machine.
+#: OpenBLAS's threading threshold (M N K <= 262,144): products that small run
+#: slower threaded than on one thread.
 BLOCK_ROWS = 2048
 #: Rows per block of the kernels that hold few temporaries and make at most tiny
 #: matrix products (4 x 4 by 4 x B, far below the threading threshold): norms,
 #: scaling, signs, Euler angles. Larger blocks still fit the cache and cut the
-#: per-block call overhead by four (at a million rotations the quaternion,
-#: rotation-vector and MRP conversions ran 25-35% faster than at 2,048).
+#: per-block call overhead by four.
 STREAM_BLOCK_ROWS = 8192
 
 
@@ -194,11 +199,11 @@ def cos_sin(angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Cosine and sine of ``angles`` from one tangent of the half angle.
 
     With ``t = tan(a/2)``: ``cos a = (1 - t^2) / (1 + t^2)``, ``sin a = 2 t / (1 + t^2)``.
-    NumPy's tangent is vectorised and its cosine and sine are not (here 2.6 ms
-    against 14 and 17 ms for a million), and the results agree with them to a
-    few ulps at every angle, with ``cos^2 + sin^2 = 1`` to a few ulps.
+    NumPy's tangent is vectorised and its cosine and sine are not (figures in
+    docs/benchmarks.md), and the results agree with them to a few ulps at every
+    angle, with ``cos^2 + sin^2 = 1`` to a few ulps.
     """
-    if angles.size < 64:  # a few angles: two calls beat seven
+    if angles.size < SMALL_BATCH:  # a few angles: two calls beat seven
         return np.cos(angles), np.sin(angles)
     t = np.tan(angles * 0.5)
     t2 = t * t
@@ -216,7 +221,7 @@ def scale_columns(rows: np.ndarray, scale: np.ndarray, out: np.ndarray) -> np.nd
     inner loop runs over the 3 or 4 columns of each row; for a few rows the
     single broadcast call is the cheaper.
     """
-    if rows.shape[0] < 64:
+    if rows.shape[0] < SMALL_BATCH:
         return np.multiply(rows, scale[:, None], out=out)
     for k in range(rows.shape[1]):  # a loop over the columns, not over rotations
         np.multiply(rows[:, k], scale, out=out[:, k])

@@ -11,9 +11,12 @@ Conventions
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
-from ._arrays import DEFAULT_TOLERANCE, as_batch, first_index, row_blocks, scale_columns, sum_squares
+from ._arrays import (DEFAULT_TOLERANCE, SMALL_BATCH, as_batch, first_index, row_blocks, row_norms, scale_columns,
+                      sum_squares)
 from ._errors import ConventionError, InvalidRotationError
 
 MATRIX_CONVENTIONS = ("column_vectors", "row_vectors")
@@ -60,25 +63,70 @@ def check_convention(convention: str) -> str:
 
 
 def orthogonality_defect(m: np.ndarray) -> np.ndarray:
-    """Frobenius norm of ``M^T M - I`` for matrices of shape (N, d, d)."""
-    gram = np.matmul(m.transpose(0, 2, 1), m)
-    gram -= np.eye(m.shape[1])
-    return np.sqrt(np.einsum("nij,nij->n", gram, gram))
+    """Frobenius norm of ``M^T M - I`` for matrices of shape (N, d, d).
+
+    A few matrices take one stacked product for the Gram matrix ``M^T M``; more
+    take its distinct entries as dot products of columns, as numpy loops slowly
+    over many tiny matrix products.
+    """
+    if m.shape[0] < SMALL_BATCH:
+        gram = np.matmul(m.transpose(0, 2, 1), m)
+        gram -= np.eye(m.shape[1])
+        return row_norms(gram, rescale=False)
+    columns = [m[:, :, k] for k in range(m.shape[1])]  # (N, d) views
+    diagonal = np.einsum("ij,ij->i", columns[0], columns[0]) - 1
+    diagonal *= diagonal
+    for c in columns[1:]:  # (c_k . c_k - 1)^2
+        e = np.einsum("ij,ij->i", c, c) - 1
+        e *= e
+        diagonal += e
+    total = None
+    for a, b in itertools.combinations(columns, 2):  # 2 (c_k . c_l)^2 for each entry above the diagonal
+        e = np.einsum("ij,ij->i", a, b)
+        e *= e
+        e += e
+        if total is None:
+            total = diagonal + e
+        else:
+            total += e
+    # products beyond the float range can make an entry inf - inf = NaN; the diagonal then is inf, as is the norm
+    np.fmax(total, diagonal, out=total)
+    return np.sqrt(total, out=total)
 
 
-# The six terms of the Leibniz formula, as flat indices 3 r + c of their three factors, and their signs.
-_DET_FACTORS = np.array([[0, 4, 8], [1, 5, 6], [2, 3, 7], [2, 4, 6], [1, 3, 8], [0, 5, 7]]).T
+# The six terms of the Leibniz formula: flat indices 3 r + c of their first, second and third
+# factors (six of each, in that order), and their signs.
+_DET_FACTORS = np.array([[0, 4, 8], [1, 5, 6], [2, 3, 7], [2, 4, 6], [1, 3, 8], [0, 5, 7]]).T.ravel()
 _DET_SIGNS = np.array([1.0, 1.0, 1.0, -1.0, -1.0, -1.0])
 
 
 def _det3(m: np.ndarray) -> np.ndarray:
-    """Determinants of matrices (N, 3, 3) by the Leibniz formula: four calls, cheaper than np.cross alone."""
+    """Determinants of matrices (N, 3, 3).
+
+    A few matrices take the Leibniz formula: one gather of its 18 factors, two
+    products and one matrix-vector product, the fewest calls. More take the
+    cofactor expansion along the first column on views of the entries, which
+    skips the gather's copy.
+    """
     f = m.reshape(-1, 9)
-    a, b, c = _DET_FACTORS
-    terms = f[:, a]
-    terms *= f[:, b]
-    terms *= f[:, c]
-    return terms @ _DET_SIGNS
+    if f.shape[0] < SMALL_BATCH:
+        factors = f[:, _DET_FACTORS]
+        terms = factors[:, :6] * factors[:, 6:12]
+        terms *= factors[:, 12:]
+        return terms @ _DET_SIGNS
+    m00, m01, m02, m10, m11, m12, m20, m21, m22 = f.T  # (N,) views
+    det = m11 * m22
+    det -= m21 * m12
+    det *= m00
+    t = m21 * m02
+    t -= m01 * m22
+    t *= m10
+    det += t
+    np.multiply(m01, m12, out=t)
+    t -= m11 * m02
+    t *= m20
+    det += t
+    return det
 
 
 def project_to_rotation(m: np.ndarray) -> np.ndarray:
@@ -183,49 +231,7 @@ def quaternion_from_matrix(matrix, *, convention: str = "column_vectors", tolera
     m, extreme, true_defect = _rescale_extreme(m)
     layout = _LAYOUT[check_convention(convention)]
     flat = m.reshape(-1, 9)
-    n = flat.shape[0]
-    q = np.empty((n, 4))
-    det = np.empty(n)
-    defect = np.empty(n)
-    if n < 64:  # a few matrices: the fewest calls
-        column = flat[:, layout].reshape(n, 3, 3)
-        det[:] = _det3(column)
-        defect[:] = orthogonality_defect(column)
-        q[:] = _shepperd_block(column.reshape(n, 9))
-    for rows in row_blocks(n) if n >= 64 else ():
-        f = flat[rows]
-        if convention == "row_vectors":
-            f = f[:, layout]
-        # columns c0, c1, c2 of M as (B, 3) views; det = c0 . (c1 x c2)
-        c0, c1, c2 = f[:, 0::3], f[:, 1::3], f[:, 2::3]
-        m00, m10, m20 = c0[:, 0], c0[:, 1], c0[:, 2]
-        m01, m11, m21 = c1[:, 0], c1[:, 1], c1[:, 2]
-        m02, m12, m22 = c2[:, 0], c2[:, 1], c2[:, 2]
-        d = m11 * m22
-        d -= m21 * m12
-        d *= m00
-        t = m21 * m02
-        t -= m01 * m22
-        t *= m10
-        d += t
-        np.multiply(m01, m12, out=t)
-        t -= m11 * m02
-        t *= m20
-        np.add(d, t, out=det[rows])
-        # |M^T M - I|_F from the 6 distinct entries of the Gram matrix
-        g = np.einsum("ij,ij->i", c0, c0) - 1
-        g *= g
-        for a, b in ((c1, c1), (c2, c2)):
-            e = np.einsum("ij,ij->i", a, b) - 1
-            e *= e
-            g += e
-        for a, b in ((c0, c1), (c0, c2), (c1, c2)):
-            e = np.einsum("ij,ij->i", a, b)
-            e *= e
-            e += e
-            g += e
-        np.sqrt(g, out=defect[rows])
-        q[rows] = _shepperd_block(f)
+    q, det, defect = _shepperd_with_checks(flat, layout)
     if true_defect is not None:
         defect[extreme] = true_defect
     beyond = _refuse_invalid(det, defect, name=name, tolerance=tolerance, normalize=normalize)
@@ -238,7 +244,27 @@ def quaternion_from_matrix(matrix, *, convention: str = "column_vectors", tolera
     return q, defect, single
 
 
-_FEW_ROWS = np.arange(64)[:, None]  # row indices for the gather of a few rows (cheaper than take_along_axis)
+def _shepperd_with_checks(flat: np.ndarray, layout: np.ndarray):
+    """Shepperd's quaternions (N, 4), determinants (N,) and orthogonality defects (N,) of flat matrices (N, 9).
+
+    ``layout`` gathers the entries of column-vector matrices from each row.
+    All three are computed block by block, on the block's gathered copy (in
+    either layout: later passes run faster on it than on a view of the input).
+    """
+    n = flat.shape[0]
+    q = np.empty((n, 4))
+    det = np.empty(n)
+    defect = np.empty(n)
+    for rows in row_blocks(n):
+        f = flat[rows][:, layout]
+        column = f.reshape(-1, 3, 3)
+        det[rows] = _det3(column)
+        defect[rows] = orthogonality_defect(column)
+        q[rows] = _shepperd_block(f)
+    return q, det, defect
+
+
+_FEW_ROWS = np.arange(SMALL_BATCH)[:, None]  # row indices for the gather of a few rows (cheaper than take_along_axis)
 
 
 def _shepperd_block(f: np.ndarray) -> np.ndarray:
@@ -250,9 +276,9 @@ def _shepperd_block(f: np.ndarray) -> np.ndarray:
     """
     symbols = f @ _SYMBOLS_LINEAR
     symbols += _SYMBOLS_CONSTANT
-    if f.shape[0] < 64:  # a few rows: argmax and one gather are the fewest calls
+    if f.shape[0] < SMALL_BATCH:  # a few rows: argmax and one gather are the fewest calls
         q = symbols[_FEW_ROWS[:f.shape[0]], _SHEPPERD[np.argmax(symbols[:, :4], axis=1)]]
-        return q / np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
+        return q / row_norms(q, rescale=False)[:, None]
     s0, s1, s2, s3 = symbols[:, 0], symbols[:, 1], symbols[:, 2], symbols[:, 3]
     low = np.maximum(s0, s1)
     high = np.maximum(s2, s3)
@@ -286,24 +312,9 @@ def _refine_to_polar(f: np.ndarray, q: np.ndarray) -> np.ndarray:
     s = symbols[:, _SHEPPERD]
     for _ in range(2):  # two steps of power iteration, each on the whole batch
         q = np.einsum("nij,nj->ni", s, q)
-        q /= np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
-    return q
-
-
-def quaternion_from_rotation_matrix(m: np.ndarray) -> np.ndarray:
-    """Shepperd's conversion of column-vector rotation matrices (N, 3, 3), assumed valid.
-
-    Of the four algebraically equal formulas, each row uses the one with the
-    largest pivot. The result is normalised, so a matrix within tolerance of
-    orthogonal gives an exact unit quaternion, within about the defect of its
-    nearest rotation (:func:`quaternion_from_matrix` also refines that away).
-    """
-    flat = m.reshape(-1, 9)
-    q = np.empty((flat.shape[0], 4))
-    for rows in row_blocks(flat.shape[0]):
-        q[rows] = _shepperd_block(flat[rows])
+        q /= row_norms(q, rescale=False)[:, None]
     return q
 
 
 __all__ = ["MATRIX_CONVENTIONS", "check_convention", "orthogonality_defect", "project_to_rotation",
-           "quaternion_from_matrix", "quaternion_from_rotation_matrix", "check_rotation_matrices"]
+           "quaternion_from_matrix", "check_rotation_matrices"]

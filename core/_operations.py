@@ -138,12 +138,12 @@ def _unit_vectors(vectors: np.ndarray, name: str) -> np.ndarray:
     return unit
 
 
-def _perpendicular(u: np.ndarray) -> np.ndarray:
+def _perpendicular_unit_vector(u: np.ndarray) -> np.ndarray:
     """A unit vector perpendicular to each unit ``u`` (N, 3): ``u x e_k`` normalised,
     with ``e_k`` the coordinate axis of the smallest ``|u_k|`` (the first, on ties)."""
     basis = np.eye(3)[np.argmin(np.abs(u), axis=1)]
     p = np.cross(u, basis)
-    return p / np.sqrt(np.einsum("ij,ij->i", p, p))[:, None]
+    return p / row_norms(p, rescale=False)[:, None]
 
 
 def from_two_vectors(source: np.ndarray, target: np.ndarray) -> np.ndarray:
@@ -185,13 +185,13 @@ def from_two_vectors(source: np.ndarray, target: np.ndarray) -> np.ndarray:
     q = np.empty((u.shape[0], 4))
     q[:, 0] = 0.5 * np.maximum(hh - along, 0.0)
     q[:, 1:] = np.cross(u, h)
-    norm = np.sqrt(np.einsum("ij,ij->i", q, q))
+    norm = row_norms(q, rescale=False)
     # antiparallel up to rounding: h lies along d (or is zero, or subnormal), so
     # u x h vanishes or underflows and nothing defines the axis; w alone would
     # read as the identity. Below 1e-150 the documented axis is as good as any.
     opposite = past_right_angle & (np.einsum("ij,ij->i", q[:, 1:], q[:, 1:]) < 1e-300)
     if opposite.any():
         q[opposite, 0] = 0.0
-        q[opposite, 1:] = _perpendicular(u[opposite])
+        q[opposite, 1:] = _perpendicular_unit_vector(u[opposite])
         norm[opposite] = 1.0
     return q / norm[:, None]

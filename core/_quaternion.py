@@ -20,8 +20,8 @@ import math
 
 import numpy as np
 
-from ._arrays import (BLOCK_ROWS, DEFAULT_TOLERANCE, STREAM_BLOCK_ROWS, as_batch, first_index, row_blocks,
-                      scale_columns, sum_squares, unit_rows)
+from ._arrays import (BLOCK_ROWS, DEFAULT_TOLERANCE, SMALL_BATCH, STREAM_BLOCK_ROWS, as_batch, first_index,
+                      row_blocks, row_norms, scale_columns, sum_squares, unit_rows)
 from ._errors import ConventionError, InvalidRotationError
 from ._matrix import check_convention
 
@@ -102,8 +102,8 @@ def normalize_rows(values: np.ndarray, *, name: str, what: str, tolerance: float
     :func:`unit_rows`' rescaled path, so no norm overflows or underflows.
     """
     n = values.shape[0]
-    if n < 64 and tolerance < 1:  # a few rows: the fewest calls
-        norm = np.sqrt(np.einsum("ij,ij->i", values, values))
+    if n < SMALL_BATCH and tolerance < 1:  # a few rows: the fewest calls
+        norm = row_norms(values, rescale=False)  # an extreme norm fails the check and takes the careful path
         defect = np.abs(norm - 1.0)
         if defect.max() <= tolerance:
             return (values if columns is None else values[:, columns]) / norm[:, None], defect
@@ -184,7 +184,7 @@ def _unit_of_one(components, order: str, tolerance: float) -> tuple[np.ndarray, 
 
     Returns ``(unit, defect)`` as :func:`normalize_rows` would, or None for anything else (a batch, an
     array, a bool, a non-finite or extreme value, a norm beyond the tolerance), which the array path then
-    checks and refuses or projects. A dozen numpy calls on one row cost about 12 us, this 2 us.
+    checks and refuses or projects. It spares one quaternion the dozen numpy calls of the array path.
     """
     if type(components) is not list or len(components) != 4:
         return None
@@ -220,7 +220,7 @@ def canonical_sign(q: np.ndarray) -> np.ndarray:
 
 
 def _canonical_into(q: np.ndarray, out: np.ndarray, columns: np.ndarray | None) -> None:
-    if q.shape[0] < 64:  # a few rows: one call
+    if q.shape[0] < SMALL_BATCH:  # a few rows: one call
         np.multiply(q if columns is None else q[:, columns], canonical_sign(q)[:, None], out=out)
         w = out[:, 0 if columns is None else 3]
         if not np.all(w):
@@ -304,7 +304,7 @@ def matrix_from_quaternion(q: np.ndarray, *, convention: str = "column_vectors")
         np.matmul(pairs[:, :10] * pairs[:, 10:], table, out=out)
         return out.reshape(n, 3, 3)
     # many blocks: the 10 products as rows of a contiguous (10, B) buffer, which
-    # BLAS reads transposed (fewer bytes moved than the gather, ~20% faster)
+    # BLAS reads transposed (fewer bytes moved than the gather)
     products = np.empty((10, BLOCK_ROWS))
     for rows in row_blocks(n):
         block = q[rows]
@@ -323,7 +323,7 @@ def rotate_vectors(q: np.ndarray, vectors: np.ndarray) -> np.ndarray:
     matrices, which then meet the vectors.
     """
     if q.shape[0] == 1:
-        # (3, 3) @ (3, N): BLAS runs this layout ~40x faster than (N, 3) @ (3, 3)
+        # (3, 3) @ (3, N): BLAS runs this layout far faster than (N, 3) @ (3, 3)
         return (matrix_from_quaternion(q)[0] @ vectors.T).T
     n = max(q.shape[0], vectors.shape[0])
     out = np.empty((n, 3))
@@ -342,7 +342,7 @@ def quaternion_angle(q: np.ndarray) -> np.ndarray:
     ``2 atan2(|v|, |w|)`` is accurate at every angle, unlike ``2 acos(w)``
     which loses half the digits near the identity.
     """
-    return 2 * np.arctan2(np.sqrt(np.einsum("ij,ij->i", q[:, 1:], q[:, 1:])), np.abs(q[:, 0]))
+    return 2 * np.arctan2(row_norms(q[:, 1:], rescale=False), np.abs(q[:, 0]))
 
 
 def quaternion_distance(p: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -358,10 +358,10 @@ def random_quaternions(count: int, seed: int | None) -> np.ndarray:
     """
     rng = np.random.default_rng(seed)
     q = rng.standard_normal((count, 4))
-    norm = np.sqrt(np.einsum("ij,ij->i", q, q))
+    norm = row_norms(q, rescale=False)
     while (norm == 0).any():  # probability zero; keeps the promise of unit output
         q[norm == 0] = rng.standard_normal(((norm == 0).sum(), 4))
-        norm = np.sqrt(np.einsum("ij,ij->i", q, q))
+        norm = row_norms(q, rescale=False)
     return q / norm[:, None]
 
 
