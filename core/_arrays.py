@@ -93,7 +93,7 @@ def row_norms(rows: np.ndarray, *, rescale: bool = True) -> np.ndarray:
     if rows.ndim != 2:
         rows = rows.reshape(rows.shape[0], -1)
     norm = np.sqrt(np.einsum("ij,ij->i", rows, rows))
-    if not rescale:
+    if not rescale or norm.size == 0:
         return norm
     if norm.max() < 1e150 and norm.min() >= 1e-150:  # the common case: two reductions, no temporaries
         return norm

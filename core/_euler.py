@@ -205,8 +205,8 @@ def euler_of_spec(q: np.ndarray, sequence: str, frame: str) -> tuple[np.ndarray,
     linear_t, outer_t = linear.T, outer.T
     for rows in row_blocks(n, STREAM_BLOCK_ROWS):
         bdac = linear_t @ q[rows].T
-        # sqrt of the sum of squares, not np.hypot (10x slower, unvectorised): the
-        # values are at most sqrt(2), and squares below 1e-308 are far inside the lock
+        # sqrt of the sum of squares, not np.hypot (much slower): the values are at
+        # most sqrt(2), and squares below 1e-308 are far inside the lock
         norms = np.sqrt(_PAIR_SUMS_T @ np.square(bdac))
         middle = np.arctan2(norms[1], norms[0])
         middle *= 2
@@ -242,9 +242,10 @@ def _euler_of_one(q: list[float], linear: np.ndarray, outer: np.ndarray, proper:
                   third_sign: float) -> tuple[np.ndarray, np.ndarray]:
     """:func:`euler_from_quaternion`'s steps for one quaternion, in Python floats.
 
-    A dozen numpy calls on arrays of one row cost about 15 us, the same
-    arithmetic on floats 2 us. The tables' entries are 0 and +-1, so the sums
-    are exact either way; only ``atan2`` may round its last bit differently.
+    A dozen numpy calls on arrays of one row cost several times the same
+    arithmetic on floats (see docs/benchmarks.md, N = 1). The tables' entries
+    are 0 and +-1, so the sums are exact either way; only ``atan2`` may round
+    its last bit differently.
     """
     b, d, a, c = (sum(coefficient * value for coefficient, value in zip(column, q) if coefficient)
                   for column in _columns(linear))
@@ -289,7 +290,7 @@ def _wrap_once(angles: np.ndarray) -> np.ndarray:
 
     The subtraction of 2 pi is exact (Sterbenz), so a value just above pi
     lands just above -pi, never on it; exactly -pi becomes pi. Branch-free: the
-    masked ``where=`` form runs three times slower on mixed masks, and adding or
+    masked ``where=`` form is slower on mixed masks, and adding or
     subtracting 0.0 leaves every other value as it is (a -0.0 becomes +0.0).
     """
     angles -= (angles > np.pi) * (2 * np.pi)

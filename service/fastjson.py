@@ -17,7 +17,7 @@ is several times slower than orjson at both ends.
   ``default_response_class``: FastAPI 0.168 serializes a route with a return
   type or ``response_model`` straight to bytes with pydantic, but only while
   no response class is set, and any app-wide class disables that path
-  (measured 3x slower on a 200,000-rotation response).
+  (the reply then goes through ``jsonable_encoder``, several times slower on big batches).
 """
 
 from __future__ import annotations

@@ -20,7 +20,7 @@ from service.problems import CONTENT_TOO_LARGE, REQUEST_TIMEOUT, UNSUPPORTED_MED
 
 UNMATCHED_ROUTE = "<unmatched>"
 
-# Seconds; from a bare health check (~0.2 ms) to a million-rotation batch.
+# Seconds; from a bare health check to a million-rotation batch.
 LATENCY_BUCKETS = (0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0, 10.0, 30.0)
 
 

@@ -15,18 +15,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._arrays import row_norms
 from ._base import Interpolator, _locate, _take
 
 
+# Rows here are of unit scale (chords and logarithms of unit vectors): the plain norm cannot overflow,
+# what underflows is zero for every purpose, and exact zero rows (equal keys, held poses) are common.
 def _unit_scale_norms(rows: np.ndarray) -> np.ndarray:
-    """Norms of rows of unit scale (chords and logarithms of unit vectors), shape (N, D) -> (N,).
-
-    Not ``row_norms``: at this scale the plain sum of squares cannot overflow
-    and what underflows is zero for every purpose here, while exact zero rows
-    (equal keys, held poses) are common, and ``row_norms`` takes those for
-    underflow and rescales them on its slow path.
-    """
-    return np.sqrt(np.einsum("ij,ij->i", rows, rows))
+    return row_norms(rows, rescale=False)
 
 
 def quaternion_log(q: np.ndarray) -> np.ndarray:
