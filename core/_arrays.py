@@ -132,7 +132,7 @@ def first_index(mask: np.ndarray) -> int:
 
 def check_unit(unit: str) -> str:
     if unit not in UNITS:
-        raise ConventionError(f"Expected `unit` to be one of 'rad', 'deg', got {unit!r}", field="unit")
+        raise ConventionError(f"Expected `unit` to be one of {', '.join(map(repr, UNITS))}, got {unit!r}", field="unit")
     return unit
 
 

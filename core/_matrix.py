@@ -56,7 +56,7 @@ _LAYOUT = {"column_vectors": np.arange(9), "row_vectors": np.array([0, 3, 6, 1, 
 def check_convention(convention: str) -> str:
     if convention not in MATRIX_CONVENTIONS:
         raise ConventionError(
-            f"Expected `convention` to be one of 'column_vectors', 'row_vectors', got {convention!r}",
+            f"Expected `convention` to be one of {', '.join(map(repr, MATRIX_CONVENTIONS))}, got {convention!r}",
             field="convention",
         )
     return convention

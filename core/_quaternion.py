@@ -85,7 +85,7 @@ for _a, _b, _out, _sign in [
 
 def check_order(order: str) -> str:
     if order not in QUATERNION_ORDERS:
-        raise ConventionError(f"Expected `order` to be one of 'wxyz', 'xyzw', got {order!r}", field="order")
+        raise ConventionError(f"Expected `order` to be one of {', '.join(map(repr, QUATERNION_ORDERS))}, got {order!r}", field="order")
     return order
 
 

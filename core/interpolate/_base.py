@@ -111,7 +111,7 @@ def _check_values(values, trailing: tuple[int, ...], count: int, what: str) -> n
 
 def _check_path(path: str) -> str:
     if path not in PATHS:
-        raise InterpolationError(f"Expected `path` to be one of 'shortest', 'direct', got {path!r}", field="path")
+        raise InterpolationError(f"Expected `path` to be one of {', '.join(map(repr, PATHS))}, got {path!r}", field="path")
     return path
 
 
