@@ -110,41 +110,111 @@ def conversion_rows(q: np.ndarray, r: Rotation) -> list[Row]:
     rotvec = r.as_rotvec()
     mrp = r.as_mrp()
     return [
-        Row("from quaternion (wxyz)", lambda: core.decode("quaternion", {"quaternion": q}),
+        Row(
+            "from quaternion (wxyz)",
+            lambda: core.decode("quaternion", {"quaternion": q}),
             lambda: Rotation.from_quat(q, scalar_first=True),
-            lambda: _quaternion.quaternion_from_components(q), "from"),
-        Row("from quaternion (xyzw)", lambda: core.decode("quaternion", {"quaternion": q_xyzw}, {"order": "xyzw"}),
-            lambda: Rotation.from_quat(q_xyzw), None, "from"),
-        Row("as quaternion (wxyz)", lambda: core.encode(q, 3, "quaternion"),
+            lambda: _quaternion.quaternion_from_components(q),
+            "from",
+        ),
+        Row(
+            "from quaternion (xyzw)",
+            lambda: core.decode("quaternion", {"quaternion": q_xyzw}, {"order": "xyzw"}),
+            lambda: Rotation.from_quat(q_xyzw),
+            None,
+            "from",
+        ),
+        Row(
+            "as quaternion (wxyz)",
+            lambda: core.encode(q, 3, "quaternion"),
             lambda: r.as_quat(canonical=True, scalar_first=True),
-            lambda: _quaternion.components_from_quaternion(q), "as"),
-        Row("from matrix", lambda: core.decode("matrix", {"matrix": matrix}), lambda: Rotation.from_matrix(matrix),
-            lambda: _matrix.quaternion_from_matrix(matrix), "from"),
-        Row("as matrix", lambda: core.encode(q, 3, "matrix"), lambda: r.as_matrix(),
-            lambda: _quaternion.matrix_from_quaternion(q), "as"),
-        Row("from rotation_vector", lambda: core.decode("rotation_vector", {"rotation_vector": rotvec}),
-            lambda: Rotation.from_rotvec(rotvec), lambda: _axis_angle.quaternion_from_rotation_vector(rotvec),
-            "from"),
-        Row("as rotation_vector", lambda: core.encode(q, 3, "rotation_vector"), lambda: r.as_rotvec(),
-            lambda: _axis_angle.rotation_vector_from_quaternion(q), "as"),
-        Row("from mrp", lambda: core.decode("mrp", {"mrp": mrp}), lambda: Rotation.from_mrp(mrp),
-            lambda: _axis_angle.quaternion_from_mrp(mrp), "from"),
-        Row("as mrp", lambda: core.encode(q, 3, "mrp"), lambda: r.as_mrp(),
-            lambda: _axis_angle.mrp_from_quaternion(q), "as"),
-        Row("matrix -> quaternion", lambda: core.convert("matrix", {"matrix": matrix}, "quaternion"),
-            lambda: Rotation.from_matrix(matrix).as_quat(canonical=True, scalar_first=True), None, "convert"),
-        Row("quaternion -> matrix", lambda: core.convert("quaternion", {"quaternion": q}, "matrix"),
-            lambda: Rotation.from_quat(q, scalar_first=True).as_matrix(), None, "convert"),
-        Row("rotation_vector -> quaternion",
+            lambda: _quaternion.components_from_quaternion(q),
+            "as",
+        ),
+        Row(
+            "from matrix",
+            lambda: core.decode("matrix", {"matrix": matrix}),
+            lambda: Rotation.from_matrix(matrix),
+            lambda: _matrix.quaternion_from_matrix(matrix),
+            "from",
+        ),
+        Row(
+            "as matrix",
+            lambda: core.encode(q, 3, "matrix"),
+            lambda: r.as_matrix(),
+            lambda: _quaternion.matrix_from_quaternion(q),
+            "as",
+        ),
+        Row(
+            "from rotation_vector",
+            lambda: core.decode("rotation_vector", {"rotation_vector": rotvec}),
+            lambda: Rotation.from_rotvec(rotvec),
+            lambda: _axis_angle.quaternion_from_rotation_vector(rotvec),
+            "from",
+        ),
+        Row(
+            "as rotation_vector",
+            lambda: core.encode(q, 3, "rotation_vector"),
+            lambda: r.as_rotvec(),
+            lambda: _axis_angle.rotation_vector_from_quaternion(q),
+            "as",
+        ),
+        Row(
+            "from mrp",
+            lambda: core.decode("mrp", {"mrp": mrp}),
+            lambda: Rotation.from_mrp(mrp),
+            lambda: _axis_angle.quaternion_from_mrp(mrp),
+            "from",
+        ),
+        Row(
+            "as mrp",
+            lambda: core.encode(q, 3, "mrp"),
+            lambda: r.as_mrp(),
+            lambda: _axis_angle.mrp_from_quaternion(q),
+            "as",
+        ),
+        Row(
+            "matrix -> quaternion",
+            lambda: core.convert("matrix", {"matrix": matrix}, "quaternion"),
+            lambda: Rotation.from_matrix(matrix).as_quat(canonical=True, scalar_first=True),
+            None,
+            "convert",
+        ),
+        Row(
+            "quaternion -> matrix",
+            lambda: core.convert("quaternion", {"quaternion": q}, "matrix"),
+            lambda: Rotation.from_quat(q, scalar_first=True).as_matrix(),
+            None,
+            "convert",
+        ),
+        Row(
+            "rotation_vector -> quaternion",
             lambda: core.convert("rotation_vector", {"rotation_vector": rotvec}, "quaternion"),
-            lambda: Rotation.from_rotvec(rotvec).as_quat(canonical=True, scalar_first=True), None, "convert"),
-        Row("quaternion -> rotation_vector",
+            lambda: Rotation.from_rotvec(rotvec).as_quat(canonical=True, scalar_first=True),
+            None,
+            "convert",
+        ),
+        Row(
+            "quaternion -> rotation_vector",
             lambda: core.convert("quaternion", {"quaternion": q}, "rotation_vector"),
-            lambda: Rotation.from_quat(q, scalar_first=True).as_rotvec(), None, "convert"),
-        Row("mrp -> quaternion", lambda: core.convert("mrp", {"mrp": mrp}, "quaternion"),
-            lambda: Rotation.from_mrp(mrp).as_quat(canonical=True, scalar_first=True), None, "convert"),
-        Row("quaternion -> mrp", lambda: core.convert("quaternion", {"quaternion": q}, "mrp"),
-            lambda: Rotation.from_quat(q, scalar_first=True).as_mrp(), None, "convert"),
+            lambda: Rotation.from_quat(q, scalar_first=True).as_rotvec(),
+            None,
+            "convert",
+        ),
+        Row(
+            "mrp -> quaternion",
+            lambda: core.convert("mrp", {"mrp": mrp}, "quaternion"),
+            lambda: Rotation.from_mrp(mrp).as_quat(canonical=True, scalar_first=True),
+            None,
+            "convert",
+        ),
+        Row(
+            "quaternion -> mrp",
+            lambda: core.convert("quaternion", {"quaternion": q}, "mrp"),
+            lambda: Rotation.from_quat(q, scalar_first=True).as_mrp(),
+            None,
+            "convert",
+        ),
     ]
 
 
@@ -157,8 +227,13 @@ def operation_rows(q: np.ndarray, r: Rotation, n: int, seed: int) -> list[Row]:
     vector = rng.standard_normal((1, 3))
     r0, q0 = r[:1], q[:1]
     return [
-        Row("compose (N with N)", lambda: core.compose([q, q_other], 3), lambda: other * r,
-            lambda: _quaternion.quaternion_multiply(q_other, q), "op"),
+        Row(
+            "compose (N with N)",
+            lambda: core.compose([q, q_other], 3),
+            lambda: other * r,
+            lambda: _quaternion.quaternion_multiply(q_other, q),
+            "op",
+        ),
         Row("compose (1 with N)", lambda: core.compose([q0, q_other], 3), lambda: other * r0, None, "op"),
         Row("inverse", lambda: core.inverse(q, 3), lambda: r.inv(), None, "op"),
         Row("apply (N with N)", lambda: core.apply(q, vectors, 3), lambda: r.apply(vectors), None, "op"),
@@ -174,22 +249,42 @@ def euler_rows(q: np.ndarray, r: Rotation) -> list[Row]:
         conv = {"sequence": seq, "frame": frame}
         s = scipy_sequence(seq, frame)
         angles = r.as_euler(s)
-        rows.append(Row(f"from euler {s}", (lambda a=angles, c=conv: core.decode("euler", {"angles": a}, c)),
-                        (lambda a=angles, s=s: Rotation.from_euler(s, a)),
-                        (lambda a=angles, c=conv: _euler.quaternion_from_euler(a, c["sequence"], c["frame"])),
-                        "euler-from"))
-        rows.append(Row(f"as euler {s}", (lambda c=conv: core.encode(q, 3, "euler", c)),
-                        (lambda s=s: r.as_euler(s)),
-                        (lambda c=conv: _euler.euler_from_quaternion(q, c["sequence"], c["frame"])),
-                        "euler-as"))
-        rows.append(Row(f"euler {s} -> quaternion",
-                        (lambda a=angles, c=conv: core.convert("euler", {"angles": a}, "quaternion", conventions=c)),
-                        (lambda a=angles, s=s: Rotation.from_euler(s, a).as_quat(canonical=True, scalar_first=True)),
-                        None, "euler-convert-from"))
-        rows.append(Row(f"quaternion -> euler {s}",
-                        (lambda c=conv: core.convert("quaternion", {"quaternion": q}, "euler", to_conventions=c)),
-                        (lambda s=s: Rotation.from_quat(q, scalar_first=True).as_euler(s)),
-                        None, "euler-convert-to"))
+        rows.append(
+            Row(
+                f"from euler {s}",
+                (lambda a=angles, c=conv: core.decode("euler", {"angles": a}, c)),
+                (lambda a=angles, s=s: Rotation.from_euler(s, a)),
+                (lambda a=angles, c=conv: _euler.quaternion_from_euler(a, c["sequence"], c["frame"])),
+                "euler-from",
+            )
+        )
+        rows.append(
+            Row(
+                f"as euler {s}",
+                (lambda c=conv: core.encode(q, 3, "euler", c)),
+                (lambda s=s: r.as_euler(s)),
+                (lambda c=conv: _euler.euler_from_quaternion(q, c["sequence"], c["frame"])),
+                "euler-as",
+            )
+        )
+        rows.append(
+            Row(
+                f"euler {s} -> quaternion",
+                (lambda a=angles, c=conv: core.convert("euler", {"angles": a}, "quaternion", conventions=c)),
+                (lambda a=angles, s=s: Rotation.from_euler(s, a).as_quat(canonical=True, scalar_first=True)),
+                None,
+                "euler-convert-from",
+            )
+        )
+        rows.append(
+            Row(
+                f"quaternion -> euler {s}",
+                (lambda c=conv: core.convert("quaternion", {"quaternion": q}, "euler", to_conventions=c)),
+                (lambda s=s: Rotation.from_quat(q, scalar_first=True).as_euler(s)),
+                None,
+                "euler-convert-to",
+            )
+        )
     return rows
 
 
@@ -201,8 +296,10 @@ def fmt_time(seconds: float) -> str:
 
 def environment() -> None:
     print("# Environment")
-    print(f"python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
-          f"{platform.machine()}, {os.cpu_count()} cpus")
+    print(
+        f"python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
+        f"{platform.machine()}, {os.cpu_count()} cpus"
+    )
     for var in ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE", "OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):
         print(f"{var}={os.environ.get(var, '(unset)')}")
     try:
@@ -212,8 +309,10 @@ def environment() -> None:
         print(f"BLAS (numpy build): {blas.get('name')} {blas.get('version')} (install threadpoolctl for the kernel)")
     else:
         for info in threadpool_info():
-            print(f"BLAS: {info.get('internal_api')} {info.get('version')} kernel={info.get('architecture')} "
-                  f"threads={info.get('num_threads')} ({Path(info.get('filepath', '')).name})")
+            print(
+                f"BLAS: {info.get('internal_api')} {info.get('version')} kernel={info.get('architecture')} "
+                f"threads={info.get('num_threads')} ({Path(info.get('filepath', '')).name})"
+            )
     print()
 
 
@@ -233,8 +332,10 @@ def euler_summary(results: list[tuple[Row, float, float, float | None]]) -> None
         if not ratios:
             continue
         worst = min(ratios)
-        print(f"{group:34s} {worst[0]:7.2f} {worst[1]:>22s} {statistics.median(r for r, _ in ratios):7.2f} "
-              f"{max(ratios)[0]:7.2f}")
+        print(
+            f"{group:34s} {worst[0]:7.2f} {worst[1]:>22s} {statistics.median(r for r, _ in ratios):7.2f} "
+            f"{max(ratios)[0]:7.2f}"
+        )
     print()
 
 
@@ -252,10 +353,14 @@ def floors(n: int, repeat: int, results) -> None:
     copy = best_seconds(lambda: np.copyto(dst, src), repeat)
     fresh = best_seconds(lambda: np.empty((n, 9)).fill(0.0), repeat)
     megabytes = src.nbytes / 1e6
-    print(f"np.copyto of {megabytes:.0f} MB into a touched buffer: {fmt_time(copy)} "
-          f"({2 * src.nbytes / copy / 1e9:.1f} GB/s read+write)")
-    print(f"write of {megabytes:.0f} MB into a fresh array:         {fmt_time(fresh)} "
-          f"({src.nbytes / fresh / 1e9:.1f} GB/s)")
+    print(
+        f"np.copyto of {megabytes:.0f} MB into a touched buffer: {fmt_time(copy)} "
+        f"({2 * src.nbytes / copy / 1e9:.1f} GB/s read+write)"
+    )
+    print(
+        f"write of {megabytes:.0f} MB into a fresh array:         {fmt_time(fresh)} "
+        f"({src.nbytes / fresh / 1e9:.1f} GB/s)"
+    )
     by_name = {row.name: (ours, raw) for row, ours, _, raw in results}
     for name in ("as matrix", "quaternion -> matrix"):
         if name in by_name:
@@ -277,8 +382,13 @@ def memory(n: int) -> None:
         "matrix": ({"matrix": r.as_matrix()}, {}),
         "rotation_vector": ({"rotation_vector": r.as_rotvec()}, {}),
         "mrp": ({"mrp": r.as_mrp()}, {}),
-        "axis_angle": ({"axis": r.as_rotvec() / np.linalg.norm(r.as_rotvec(), axis=1)[:, None],
-                        "angle": np.linalg.norm(r.as_rotvec(), axis=1)}, {}),
+        "axis_angle": (
+            {
+                "axis": r.as_rotvec() / np.linalg.norm(r.as_rotvec(), axis=1)[:, None],
+                "angle": np.linalg.norm(r.as_rotvec(), axis=1),
+            },
+            {},
+        ),
         "euler": ({"angles": r.as_euler("ZYX")}, {"sequence": "ZYX", "frame": "intrinsic"}),
     }
     worst = 0.0

@@ -56,19 +56,32 @@ def main() -> None:
         interpolator = make_interpolator(method, times, keys, dimension=3)
         deviation = float(quaternion_distance(interpolator(t), reference).max())
         rows.append((f"ours {method}", best_of(lambda: interpolator(t)), deviation))
-    rows.append(("scipy RotationSpline", best_of(lambda: scipy_spline(t)), float(quaternion_distance(
-        scipy_spline(t).as_quat(scalar_first=True), reference).max())))
+    rows.append(
+        (
+            "scipy RotationSpline",
+            best_of(lambda: scipy_spline(t)),
+            float(quaternion_distance(scipy_spline(t).as_quat(scalar_first=True), reference).max()),
+        )
+    )
 
     try:
         from threadpoolctl import threadpool_info
-        blas = ", ".join(f"{p.get('internal_api')} {p.get('version')} {p.get('architecture')}" for p in
-                         threadpool_info() if p.get("user_api") == "blas")
+
+        blas = ", ".join(
+            f"{p.get('internal_api')} {p.get('version')} {p.get('architecture')}"
+            for p in threadpool_info()
+            if p.get("user_api") == "blas"
+        )
     except ImportError:
         blas = "threadpoolctl not installed"
-    print(f"python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
-          f"{os.cpu_count()} cores, BLAS: {blas}, OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', 'unset')}")
-    print(f"{SAMPLES:,} samples between two keys {np.rad2deg(quaternion_distance(keys[:1], keys[1:])[0]):.1f} deg "
-          f"apart, best of {REPEATS}")
+    print(
+        f"python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
+        f"{os.cpu_count()} cores, BLAS: {blas}, OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', 'unset')}"
+    )
+    print(
+        f"{SAMPLES:,} samples between two keys {np.rad2deg(quaternion_distance(keys[:1], keys[1:])[0]):.1f} deg "
+        f"apart, best of {REPEATS}"
+    )
     print()
     print("| interpolator | time (s) | scipy Slerp / this | max angle to scipy slerp (rad) |")
     print("|---|---:|---:|---:|")

@@ -39,8 +39,11 @@ def _dumps(document: Any) -> bytes:
 
 
 def bad_values() -> tuple[str, bytes]:
-    body = b'{"rotation": {"format": "angle_2d", "angle": [' + b",".join([b'""'] * 400_000) + \
-        b']}, "to": {"format": "angle_2d"}}'
+    body = (
+        b'{"rotation": {"format": "angle_2d", "angle": ['
+        + b",".join([b'""'] * 400_000)
+        + b']}, "to": {"format": "angle_2d"}}'
+    )
     return "/v1/convert", body
 
 
@@ -76,8 +79,9 @@ def apply_maximal() -> tuple[str, bytes]:
 
 
 def convert_maximal() -> tuple[str, bytes]:
-    return "/v1/convert", _dumps({"rotation": {"format": "quaternion", "quaternion": [[1, 0, 0, 0]] * 1_000_000},
-                                  "to": {"format": "matrix"}})
+    return "/v1/convert", _dumps(
+        {"rotation": {"format": "quaternion", "quaternion": [[1, 0, 0, 0]] * 1_000_000}, "to": {"format": "matrix"}}
+    )
 
 
 SCENARIOS: dict[str, Callable[[], tuple[str, bytes]]] = {
@@ -125,8 +129,12 @@ class HealthProbe:
 
     def summary(self) -> dict[str, float]:
         ordered = sorted(self.latencies)
-        return {"probes": len(ordered), "max_ms": round(ordered[-1] * 1000, 1),
-                "p99_ms": round(ordered[int(0.99 * (len(ordered) - 1))] * 1000, 1), "failures": self.failures}
+        return {
+            "probes": len(ordered),
+            "max_ms": round(ordered[-1] * 1000, 1),
+            "p99_ms": round(ordered[int(0.99 * (len(ordered) - 1))] * 1000, 1),
+            "failures": self.failures,
+        }
 
 
 def _post(base_url: str, path: str, body: bytes) -> tuple[int, float, int]:
@@ -137,16 +145,24 @@ def _post(base_url: str, path: str, body: bytes) -> tuple[int, float, int]:
 
 
 def run(server: ServerProcess, name: str, path: str, body: bytes, copies: int) -> dict[str, Any]:
-    with HealthProbe(server.base_url) as probe, TreePeakSampler(server.pid, interval=0.02, key="VmRSS") as peak, \
-            ThreadPoolExecutor(max_workers=copies) as pool:
+    with (
+        HealthProbe(server.base_url) as probe,
+        TreePeakSampler(server.pid, interval=0.02, key="VmRSS") as peak,
+        ThreadPoolExecutor(max_workers=copies) as pool,
+    ):
         time.sleep(0.2)
         results = list(pool.map(lambda _: _post(server.base_url, path, body), range(copies)))
         time.sleep(0.2)
-    return {"scenario": name, "copies": copies, "body_mib": round(len(body) / 2**20, 2),
-            "statuses": dict(Counter(status for status, _, _ in results)),
-            "seconds_max": round(max(seconds for _, seconds, _ in results), 2),
-            "reply_bytes_max": max(size for _, _, size in results), "healthz": probe.summary(),
-            "peak_tree_mib": round(peak.peak_kib / 1024)}
+    return {
+        "scenario": name,
+        "copies": copies,
+        "body_mib": round(len(body) / 2**20, 2),
+        "statuses": dict(Counter(status for status, _, _ in results)),
+        "seconds_max": round(max(seconds for _, seconds, _ in results), 2),
+        "reply_bytes_max": max(size for _, _, size in results),
+        "healthz": probe.summary(),
+        "peak_tree_mib": round(peak.peak_kib / 1024),
+    }
 
 
 def main() -> None:
@@ -167,9 +183,12 @@ def main() -> None:
                 row = run(server, name, path, body, copies)
                 rows.append(row)
                 health = row["healthz"]
-                print(f"{name:38} x{copies}  {str(row['statuses']):22} {row['seconds_max']:6.2f} s   /healthz max "
-                      f"{health['max_ms']:6.1f} ms, p99 {health['p99_ms']:5.1f} ms, failed {health['failures']}   "
-                      f"peak {row['peak_tree_mib']:5d} MiB", flush=True)
+                print(
+                    f"{name:38} x{copies}  {str(row['statuses']):22} {row['seconds_max']:6.2f} s   /healthz max "
+                    f"{health['max_ms']:6.1f} ms, p99 {health['p99_ms']:5.1f} ms, failed {health['failures']}   "
+                    f"peak {row['peak_tree_mib']:5d} MiB",
+                    flush=True,
+                )
             del body
         time.sleep(3.0)  # pool processes that grew are replaced after their request
         idle_end = tree_rss_kib(server.pid)
@@ -178,8 +197,13 @@ def main() -> None:
         worst_p99 = max(row["healthz"]["p99_ms"] for row in rows)
         print(f"/healthz worst max {worst} ms (target <= 250), worst p99 {worst_p99} ms (target <= 50)")
         if args.json:
-            args.json.write_text(json.dumps({"rows": rows, "idle_start_mib": round(idle_start / 1024),
-                                             "idle_end_mib": round(idle_end / 1024)}, indent=2) + "\n")
+            args.json.write_text(
+                json.dumps(
+                    {"rows": rows, "idle_start_mib": round(idle_start / 1024), "idle_end_mib": round(idle_end / 1024)},
+                    indent=2,
+                )
+                + "\n"
+            )
     finally:
         server.stop()
 

@@ -43,10 +43,27 @@ def free_port() -> int:
 
 def start_server(port: int, bare: bool = False) -> subprocess.Popen:
     """The service on one worker, or with ``bare`` the framework-only app, uvicorn's defaults otherwise."""
-    env = {**os.environ, "ROTATION_SERVICE_PORT": str(port), "ROTATION_SERVICE_LOG_LEVEL": "warning",
-           "ROTATION_SERVICE_WORKERS": "1"}
-    command = ([sys.executable, "-m", "uvicorn", "benchmarks.bare_app:app", "--port", str(port), "--log-level",
-                "warning", "--no-access-log"] if bare else [sys.executable, "-m", "service"])
+    env = {
+        **os.environ,
+        "ROTATION_SERVICE_PORT": str(port),
+        "ROTATION_SERVICE_LOG_LEVEL": "warning",
+        "ROTATION_SERVICE_WORKERS": "1",
+    }
+    command = (
+        [
+            sys.executable,
+            "-m",
+            "uvicorn",
+            "benchmarks.bare_app:app",
+            "--port",
+            str(port),
+            "--log-level",
+            "warning",
+            "--no-access-log",
+        ]
+        if bare
+        else [sys.executable, "-m", "service"]
+    )
     proc = subprocess.Popen(command, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline:
@@ -77,10 +94,13 @@ def batch_convert(base: str, repeat: int) -> None:
         parsed = orjson.loads(body)
         decoded = core.decode("quaternion", parsed["rotation"], {})
         encoded = core.encode(decoded.hub, 3, "matrix")
-        return orjson.dumps({"rotation": {"format": "matrix", **encoded.values, **encoded.conventions},
-                             "warnings": []}, option=orjson.OPT_SERIALIZE_NUMPY)
+        return orjson.dumps(
+            {"rotation": {"format": "matrix", **encoded.values, **encoded.conventions}, "warnings": []},
+            option=orjson.OPT_SERIALIZE_NUMPY,
+        )
 
     with httpx.Client(timeout=60) as client:
+
         def over_http() -> bytes:
             response = client.post(f"{base}/v1/convert", content=body, headers={"content-type": "application/json"})
             response.raise_for_status()
@@ -115,12 +135,16 @@ def single_rps(base: str, bare_base: str, seconds: int, rounds: int) -> None:
     if not shutil.which("wrk"):
         print("wrk not found: skipping the requests-per-second comparison")
         return
-    body = orjson.dumps({"rotation": {"format": "quaternion", "quaternion": [0.7071067811865476, 0, 0,
-                                                                           0.7071067811865476]},
-                         "to": {"format": "euler", "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"}})
+    body = orjson.dumps(
+        {
+            "rotation": {"format": "quaternion", "quaternion": [0.7071067811865476, 0, 0, 0.7071067811865476]},
+            "to": {"format": "euler", "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"},
+        }
+    )
     with tempfile.NamedTemporaryFile("w", suffix=".lua", delete=False) as lua:
-        lua.write('wrk.method = "POST"\nwrk.headers["Content-Type"] = "application/json"\n'
-                  f"wrk.body = [[{body.decode()}]]\n")
+        lua.write(
+            f'wrk.method = "POST"\nwrk.headers["Content-Type"] = "application/json"\nwrk.body = [[{body.decode()}]]\n'
+        )
     try:
         # Rounds interleave the four measurements, so that the machine's noise hits each alike.
         runs: dict[str, list[float]] = {"healthz": [], "convert": [], "bare_healthz": [], "bare_convert": []}
@@ -138,13 +162,19 @@ def single_rps(base: str, bare_base: str, seconds: int, rounds: int) -> None:
         "FastAPI alone against its /healthz": [c / h for c, h in zip(runs["bare_convert"], runs["bare_healthz"])],
     }
     print(f"wrk -t2 -c64 -d{seconds}s, one uvicorn worker, {rounds} interleaved rounds (medians; runs in brackets)")
-    for name, title in (("healthz", "the service, GET /healthz"), ("convert", "the service, POST /v1/convert (single)"),
-                        ("bare_healthz", "FastAPI alone, GET /healthz"),
-                        ("bare_convert", "FastAPI alone, POST /v1/convert (single)")):
+    for name, title in (
+        ("healthz", "the service, GET /healthz"),
+        ("convert", "the service, POST /v1/convert (single)"),
+        ("bare_healthz", "FastAPI alone, GET /healthz"),
+        ("bare_convert", "FastAPI alone, POST /v1/convert (single)"),
+    ):
         shown = ", ".join(f"{value:.0f}" for value in runs[name])
         print(f"  {title:42} {median[name]:7.0f} req/s  ({shown})")
-    targets = {"against /healthz": "target >= 0.6x", "against FastAPI alone": "target >= 0.8x",
-               "FastAPI alone against its /healthz": "the framework's floor"}
+    targets = {
+        "against /healthz": "target >= 0.6x",
+        "against FastAPI alone": "target >= 0.8x",
+        "FastAPI alone against its /healthz": "the framework's floor",
+    }
     for name, ratios in per_round.items():
         shown = ", ".join(f"{ratio:.2f}" for ratio in ratios)
         print(f"  single convert {name:36} {statistics.median(ratios):5.2f}x  ({shown})   ({targets[name]})")

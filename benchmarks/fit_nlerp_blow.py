@@ -47,8 +47,9 @@ def errors(alpha: np.ndarray, k: np.ndarray) -> np.ndarray:
 
 
 def best_k(alpha: float) -> float:
-    return minimize_scalar(lambda k: errors([alpha], [k])[0], bounds=(-0.5, 2.5), method="bounded",
-                           options={"xatol": 1e-13}).x
+    return minimize_scalar(
+        lambda k: errors([alpha], [k])[0], bounds=(-0.5, 2.5), method="bounded", options={"xatol": 1e-13}
+    ).x
 
 
 def ours(u: np.ndarray, b1: float, b2: float) -> np.ndarray:
@@ -69,12 +70,11 @@ def fit() -> tuple[float, float]:
     def worst_ratio(p):
         return np.max(errors(alpha, ours(u, *p)) / optimum)
 
-    start = np.linalg.lstsq(np.stack([u, u * u], 1), np.array([best_k(a) for a in alpha]) / u - 1 / 3,
-                            rcond=None)[0]
-    result = minimize(worst_ratio, start, method="Nelder-Mead",
-                      options={"xatol": 1e-10, "fatol": 1e-12, "maxiter": 20000})
-    print(f"fitted B1 = {result.x[0]:.8f}, B2 = {result.x[1]:.8f}; worst error / per-angle optimum = "
-          f"{result.fun:.4f}")
+    start = np.linalg.lstsq(np.stack([u, u * u], 1), np.array([best_k(a) for a in alpha]) / u - 1 / 3, rcond=None)[0]
+    result = minimize(
+        worst_ratio, start, method="Nelder-Mead", options={"xatol": 1e-10, "fatol": 1e-12, "maxiter": 20000}
+    )
+    print(f"fitted B1 = {result.x[0]:.8f}, B2 = {result.x[1]:.8f}; worst error / per-angle optimum = {result.fun:.4f}")
     print(f"module B1 = {BLOW_B1}, B2 = {BLOW_B2}; worst ratio = {worst_ratio((BLOW_B1, BLOW_B2)):.4f}")
     return result.x[0], result.x[1]
 
@@ -104,21 +104,27 @@ def table() -> None:
         if abs(model - mine) > 1e-3 * mine + 1e-12:
             raise SystemExit(f"analytic and measured errors disagree at {degrees} deg: {model} vs {mine}")
         best = errors([alpha], [best_k(alpha)])[0]
-        print(f"| {degrees} deg | {plain:.2e} | {errors([alpha], blow(np.array([alpha])))[0]:.2e} | {mine:.2e} "
-              f"| {best:.2e} | {mine / best:.3f} |")
+        print(
+            f"| {degrees} deg | {plain:.2e} | {errors([alpha], blow(np.array([alpha])))[0]:.2e} | {mine:.2e} "
+            f"| {best:.2e} | {mine / best:.3f} |"
+        )
     dense = np.linspace(0.5, 180, 360)
     worst = {limit: max(measured(d, "nlerp_blow", samples) for d in dense if d <= limit) for limit in (30, 90, 180)}
     never_worse = all(measured(d, "nlerp_blow", samples) <= measured(d, "nlerp", samples) for d in dense)
     print()
-    print(f"worst over 0.5..30 deg: {worst[30]:.3e} rad; 0.5..90 deg: {worst[90]:.3e} rad; "
-          f"0.5..180 deg: {worst[180]:.3e} rad; never worse than nlerp on the 0.5-deg grid: {never_worse}")
+    print(
+        f"worst over 0.5..30 deg: {worst[30]:.3e} rad; 0.5..90 deg: {worst[90]:.3e} rad; "
+        f"0.5..180 deg: {worst[180]:.3e} rad; never worse than nlerp on the 0.5-deg grid: {never_worse}"
+    )
     # alpha beyond 90 degrees: 2D keys more than 90 degrees apart (complex numbers: alpha is the whole
     # angle), or 3D keys more than 180 degrees apart with path='direct'
     alpha = np.deg2rad(np.linspace(90.5, 179.5, 179))
     mine = errors(alpha, blow_coefficient(1 - np.cos(alpha)))
     plain = errors(alpha, np.zeros_like(alpha))
-    print(f"alpha in 90.5..179.5 deg (2D keys over 90 deg apart, or 3D path='direct' over 180 deg): "
-          f"worst ratio ours / nlerp = {np.max(mine / plain):.3f}")
+    print(
+        f"alpha in 90.5..179.5 deg (2D keys over 90 deg apart, or 3D path='direct' over 180 deg): "
+        f"worst ratio ours / nlerp = {np.max(mine / plain):.3f}"
+    )
 
 
 if __name__ == "__main__":

@@ -19,25 +19,78 @@ Conventions (each module's docstring has the details):
 """
 
 from ._arrays import DEFAULT_TOLERANCE, UNITS, as_batch, from_radians, to_radians, wrap_angle
-from ._axis_angle import (axis_angle_from_quaternion, mrp_from_quaternion, quaternion_from_axis_angle,
-                          quaternion_from_mrp, quaternion_from_rotation_vector, rotation_vector_from_quaternion)
+from ._axis_angle import (
+    axis_angle_from_quaternion,
+    mrp_from_quaternion,
+    quaternion_from_axis_angle,
+    quaternion_from_mrp,
+    quaternion_from_rotation_vector,
+    rotation_vector_from_quaternion,
+)
 from ._codec import FORMATS, convert, decode, encode, get_format, lerp_keyframes, spec, to_dimension
-from ._errors import (ConventionError, DimensionError, InterpolationError, InvalidRotationError, NonFiniteError,
-                      RotationError, ShapeError)
-from ._euler import (FRAMES, GIMBAL_LOCK_TOLERANCE, PROPER_EULER, SEQUENCES, TAIT_BRYAN, euler_from_quaternion,
-                     quaternion_from_euler)
+from ._errors import (
+    ConventionError,
+    DimensionError,
+    InterpolationError,
+    InvalidRotationError,
+    NonFiniteError,
+    RotationError,
+    ShapeError,
+)
+from ._euler import (
+    FRAMES,
+    GIMBAL_LOCK_TOLERANCE,
+    PROPER_EULER,
+    SEQUENCES,
+    TAIT_BRYAN,
+    euler_from_quaternion,
+    quaternion_from_euler,
+)
 from .interpolate import METHODS as INTERPOLATION_METHODS
 from .interpolate import PATHS, Interpolator, make_interpolator
 from ._matrix import MATRIX_CONVENTIONS, orthogonality_defect, project_to_rotation, quaternion_from_matrix
-from ._operations import (DIMENSIONS, apply, check_vectors, compose, distance, equal, from_two_vectors, hub_width,
-                          inverse, mean, random)
-from ._planar import (angle_from_complex, complex_conjugate, complex_from_angle, complex_from_components,
-                      complex_from_matrix_2d, complex_from_quaternion, complex_from_spinor, complex_multiply,
-                      matrix_2d_from_complex, quaternion_from_complex, spinor_from_complex, tilt_of_quaternion)
+from ._operations import (
+    DIMENSIONS,
+    apply,
+    check_vectors,
+    compose,
+    distance,
+    equal,
+    from_two_vectors,
+    hub_width,
+    inverse,
+    mean,
+    random,
+)
+from ._planar import (
+    angle_from_complex,
+    complex_conjugate,
+    complex_from_angle,
+    complex_from_components,
+    complex_from_matrix_2d,
+    complex_from_quaternion,
+    complex_from_spinor,
+    complex_multiply,
+    matrix_2d_from_complex,
+    quaternion_from_complex,
+    spinor_from_complex,
+    tilt_of_quaternion,
+)
 from ._table import Convention, Decoded, Encoded, Format, LerpRule, Spec, ValueField
-from ._quaternion import (QUATERNION_ORDERS, canonical, components_from_quaternion, matrix_from_quaternion,
-                          quaternion_angle, quaternion_conjugate, quaternion_distance, quaternion_from_components,
-                          quaternion_mean, quaternion_multiply, quaternions_equal, random_quaternions,
-                          rotate_vectors)
+from ._quaternion import (
+    QUATERNION_ORDERS,
+    canonical,
+    components_from_quaternion,
+    matrix_from_quaternion,
+    quaternion_angle,
+    quaternion_conjugate,
+    quaternion_distance,
+    quaternion_from_components,
+    quaternion_mean,
+    quaternion_multiply,
+    quaternions_equal,
+    random_quaternions,
+    rotate_vectors,
+)
 
 __all__ = [name for name in dir() if not name.startswith("_")]

@@ -142,5 +142,11 @@ def mrp_from_quaternion(q: np.ndarray) -> np.ndarray:
     return mrp
 
 
-__all__ = ["axis_angle_from_quaternion", "mrp_from_quaternion", "quaternion_from_axis_angle",
-           "quaternion_from_mrp", "quaternion_from_rotation_vector", "rotation_vector_from_quaternion"]
+__all__ = [
+    "axis_angle_from_quaternion",
+    "mrp_from_quaternion",
+    "quaternion_from_axis_angle",
+    "quaternion_from_mrp",
+    "quaternion_from_rotation_vector",
+    "rotation_vector_from_quaternion",
+]

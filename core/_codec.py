@@ -16,16 +16,35 @@ from typing import Any, Mapping
 import numpy as np
 
 from ._arrays import DEFAULT_TOLERANCE, UNITS, as_batch, from_radians, row_norms, to_radians
-from ._axis_angle import (axis_angle_from_quaternion, mrp_from_quaternion, quaternion_from_axis_angle,
-                          quaternion_from_mrp, quaternion_from_rotation_vector, rotation_vector_from_quaternion)
+from ._axis_angle import (
+    axis_angle_from_quaternion,
+    mrp_from_quaternion,
+    quaternion_from_axis_angle,
+    quaternion_from_mrp,
+    quaternion_from_rotation_vector,
+    rotation_vector_from_quaternion,
+)
 from ._errors import ConventionError, InterpolationError, InvalidRotationError, ShapeError
 from ._euler import FRAMES, SEQUENCES, euler_of_spec, quaternion_of_spec
 from ._matrix import MATRIX_CONVENTIONS, quaternion_from_matrix
-from ._planar import (angle_from_complex, complex_from_angle, complex_from_components, complex_from_matrix_2d,
-                      complex_from_quaternion, complex_from_spinor, matrix_2d_from_complex, quaternion_from_complex,
-                      spinor_from_complex)
-from ._quaternion import (QUATERNION_ORDERS, components_from_quaternion, matrix_from_quaternion, normalize_rows,
-                          quaternion_from_components)
+from ._planar import (
+    angle_from_complex,
+    complex_from_angle,
+    complex_from_components,
+    complex_from_matrix_2d,
+    complex_from_quaternion,
+    complex_from_spinor,
+    matrix_2d_from_complex,
+    quaternion_from_complex,
+    spinor_from_complex,
+)
+from ._quaternion import (
+    QUATERNION_ORDERS,
+    components_from_quaternion,
+    matrix_from_quaternion,
+    normalize_rows,
+    quaternion_from_components,
+)
 from ._table import Convention, Decoded, Encoded, Format, LerpRule, Spec, ValueField
 from .interpolate._base import _check_keyframe_times, _check_path, _check_values
 from .interpolate.own_format import gram_schmidt, lerp_rows, unit_axis, unit_rows
@@ -39,6 +58,7 @@ def _degrees_hint(angles: np.ndarray, unit: str) -> np.ndarray | None:
 
 
 # Decoders (core._table.Decoder): (values, spec, tolerance, normalize) -> (hub, single, defect, degrees hint)
+
 
 def _decode_angle_2d(values, spec, tolerance, normalize):
     angle, single = as_batch(values["angle"], (), "angle")
@@ -58,20 +78,23 @@ def _decode_spinor_2d(values, spec, tolerance, normalize):
 
 
 def _decode_matrix_2d(values, spec, tolerance, normalize):
-    z, defect, single = complex_from_matrix_2d(values["matrix"], convention=spec["convention"],
-                                               tolerance=tolerance, normalize=normalize)
+    z, defect, single = complex_from_matrix_2d(
+        values["matrix"], convention=spec["convention"], tolerance=tolerance, normalize=normalize
+    )
     return z, single, defect, None
 
 
 def _decode_quaternion(values, spec, tolerance, normalize):
-    q, defect, single = quaternion_from_components(values["quaternion"], order=spec["order"],
-                                                   tolerance=tolerance, normalize=normalize)
+    q, defect, single = quaternion_from_components(
+        values["quaternion"], order=spec["order"], tolerance=tolerance, normalize=normalize
+    )
     return q, single, defect, None
 
 
 def _decode_matrix(values, spec, tolerance, normalize):
-    q, defect, single = quaternion_from_matrix(values["matrix"], convention=spec["convention"],
-                                               tolerance=tolerance, normalize=normalize)
+    q, defect, single = quaternion_from_matrix(
+        values["matrix"], convention=spec["convention"], tolerance=tolerance, normalize=normalize
+    )
     return q, single, defect, None
 
 
@@ -105,8 +128,11 @@ def _decode_rotation_vector(values, spec, tolerance, normalize):
     overflow = ~np.isfinite(angle)
     if overflow.any():
         i = int(np.argmax(overflow))
-        raise InvalidRotationError("Expected a rotation vector whose norm (the angle) fits a 64-bit float, got "
-                                   "an overflow", field="rotation_vector", index=i)
+        raise InvalidRotationError(
+            "Expected a rotation vector whose norm (the angle) fits a 64-bit float, got an overflow",
+            field="rotation_vector",
+            index=i,
+        )
     return q, single, None, _degrees_hint(angle, unit)
 
 
@@ -116,6 +142,7 @@ def _decode_mrp(values, spec, tolerance, normalize):
 
 
 # Encoders (core._table.Encoder): (hub, spec) -> (values, gimbal_locked)
+
 
 def _encode_angle_2d(z, spec):
     return {"angle": from_radians(angle_from_complex(z), spec["unit"])}, None
@@ -159,30 +186,41 @@ def _encode_mrp(q, spec):
     return {"mrp": mrp_from_quaternion(q)}, None
 
 
-
-
 # Conventions, shared by the formats that have them
 
 _UNIT = Convention("unit", "AngleUnit", UNITS, "rad", "Unit of every angle of this rotation: radians or degrees.")
 _MATRIX_CONVENTION = Convention(
-    "convention", "MatrixConvention", MATRIX_CONVENTIONS, "column_vectors",
+    "convention",
+    "MatrixConvention",
+    MATRIX_CONVENTIONS,
+    "column_vectors",
     "column_vectors: v' = M v. row_vectors: v' = v M, the transpose (as in the source talk).",
 )
-_ORDER = Convention("order", "QuaternionOrder", QUATERNION_ORDERS, "wxyz",
-                    "Component order: wxyz (scalar first) or xyzw (scalar last).")
+_ORDER = Convention(
+    "order", "QuaternionOrder", QUATERNION_ORDERS, "wxyz", "Component order: wxyz (scalar first) or xyzw (scalar last)."
+)
 _SEQUENCE = Convention(
-    "sequence", "EulerSequence", SEQUENCES, None,
+    "sequence",
+    "EulerSequence",
+    SEQUENCES,
+    None,
     "The three axes in order, any case (case carries no meaning); angles[i] is about sequence[i]. "
     "Tait-Bryan: XYZ XZY YXZ YZX ZXY ZYX. Proper Euler: XYX XZX YXY YZY ZXZ ZYZ.",
 )
-_FRAME = Convention("frame", "EulerFrame", FRAMES, None,
-                    "intrinsic: turns about the rotating body's axes (R = Ra Rb Rc). extrinsic: about the fixed world "
-                    "axes (R = Rc Rb Ra).")
+_FRAME = Convention(
+    "frame",
+    "EulerFrame",
+    FRAMES,
+    None,
+    "intrinsic: turns about the rotating body's axes (R = Ra Rb Rc). extrinsic: about the fixed world "
+    "axes (R = Rc Rb Ra).",
+)
 
 _HALF_OPEN = "(-180, 180] deg / (-pi, pi] rad"
 
 
 # Lerp rules: the raw rows (angles in radians, matrices for column vectors, quaternions wxyz) of each format
+
 
 def _raw_fields(values: Mapping[str, np.ndarray], spec: Spec) -> np.ndarray:
     """The value fields side by side, one row per keyframe, angular ones in radians."""
@@ -212,83 +250,161 @@ def _raw_axis_angle(values: Mapping[str, np.ndarray], spec: Spec) -> np.ndarray:
     return rows
 
 
-FORMATS: dict[str, Format] = {f.name: f for f in [
-    Format(
-        "angle_2d", "Angle2D", 2, "A 2D rotation by a counter-clockwise angle.",
-        (ValueField("angle", (), "number, or (N,) numbers", angular=True, wraps=True),),
-        (_UNIT,), {"angle": _HALF_OPEN}, None,
-        LerpRule(raw={"unit": "rad"}), {"angle": 30, "unit": "deg"},
-        _decode_angle_2d, _encode_angle_2d),
-    Format(
-        "complex_2d", "Complex2D", 2,
-        "A 2D rotation as the unit complex number [cos t, sin t]; multiplication composes and rotates.",
-        (ValueField("complex", (2,), "(2,) or (N, 2): [re, im] = [cos t, sin t]"),),
-        (), {"complex": "unit norm"}, "| |z| - 1 |",
-        LerpRule(before=_raw_unit, hub=2), {"complex": [0.8660254037844387, 0.5]},
-        _decode_complex_2d, _encode_complex_2d),
-    Format(
-        "spinor_2d", "Spinor2D", 2,
-        "A 2D rotation as the half-angle complex number s = [cos t/2, sin t/2], rotating p as s p s*; s and -s "
-        "are the same rotation.",
-        (ValueField("spinor", (2,), "(2,) or (N, 2): [cos t/2, sin t/2]"),),
-        (), {"spinor": "unit norm; re > 0, or re = 0 and im > 0"}, "| |s| - 1 |",
-        LerpRule(before=_raw_unit, project=unit_rows, double_cover=True), {"spinor": [0.9659258262890683, 0.25881904510252074]},
-        _decode_spinor_2d, _encode_spinor_2d),
-    Format(
-        "matrix_2d", "Matrix2D", 2, "A 2x2 rotation matrix as a list of rows: [[c, -s], [s, c]] for column vectors.",
-        (ValueField("matrix", (2, 2), "(2, 2) or (N, 2, 2)"),),
-        (_MATRIX_CONVENTION,), {"matrix": "orthogonal, det = +1"}, "|M^T M - I|",
-        LerpRule(before=_raw_matrix, project=gram_schmidt, raw={"convention": "column_vectors"}),
-        {"matrix": [[0.8660254037844387, -0.5], [0.5, 0.8660254037844387]], "convention": "column_vectors"},
-        _decode_matrix_2d, _encode_matrix_2d),
-    Format(
-        "quaternion", "Quaternion", 3,
-        "A unit Hamilton quaternion (cos t/2, sin t/2 axis), components in `order`; q and -q are the same rotation.",
-        (ValueField("quaternion", (4,), "(4,) or (N, 4), components in `order`"),),
-        (_ORDER,), {"quaternion": "unit norm; w > 0, or w = 0 and the first non-zero of x, y, z positive"},
-        "| |q| - 1 |",
-        LerpRule(before=_raw_quaternion, hub=3, double_cover=True),
-        {"quaternion": [0.7071067811865476, 0, 0, 0.7071067811865476], "order": "wxyz"},
-        _decode_quaternion, _encode_quaternion),
-    Format(
-        "matrix", "Matrix", 3, "A 3x3 rotation matrix as a list of rows (orthogonal, det = +1).",
-        (ValueField("matrix", (3, 3), "(3, 3) or (N, 3, 3)"),),
-        (_MATRIX_CONVENTION,), {"matrix": "orthogonal, det = +1"}, "|M^T M - I|",
-        LerpRule(before=_raw_matrix, project=gram_schmidt, raw={"convention": "column_vectors"}),
-        {"matrix": [[0, -1, 0], [1, 0, 0], [0, 0, 1]], "convention": "column_vectors"},
-        _decode_matrix, _encode_matrix),
-    Format(
-        "euler", "Euler", 3,
-        "Euler angles: three turns about coordinate axes, angles[i] about sequence[i], applied first to last; all "
-        "12 sequences, intrinsic or extrinsic. At gimbal lock angles[2] is set to 0 and a `gimbal_lock` warning "
-        "says so.",
-        (ValueField("angles", (3,), "(3,) or (N, 3); angles[i] is about sequence[i]", angular=True, wraps=True),),
-        (_SEQUENCE, _FRAME, _UNIT),
-        {"angles[0]": _HALF_OPEN, "angles[2]": _HALF_OPEN,
-         "angles[1]": "[-90, 90] deg for Tait-Bryan sequences, [0, 180] deg for proper Euler ones"}, None,
-        LerpRule(raw={"unit": "rad"}),
-        {"angles": [90, 0, 0], "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"},
-        _decode_euler, _encode_euler),
-    Format(
-        "axis_angle", "AxisAngle", 3, "A unit axis and a right-handed angle about it.",
-        (ValueField("axis", (3,), "(3,) or (N, 3), unit"),
-         ValueField("angle", (), "number, or (N,) numbers", angular=True, wraps=True)),
-        (_UNIT,), {"angle": "[0, 180] deg / [0, pi] rad", "axis": "unit; +x for the identity"}, "| |axis| - 1 |",
-        LerpRule(before=_raw_axis_angle, project=unit_axis, raw={"unit": "rad"}), {"axis": [0, 0, 1], "angle": 90, "unit": "deg"},
-        _decode_axis_angle, _encode_axis_angle),
-    Format(
-        "rotation_vector", "RotationVector", 3, "The unit axis times the angle.",
-        (ValueField("rotation_vector", (3,), "(3,) or (N, 3): axis times angle", angular=True),),
-        (_UNIT,), {"rotation_vector": "norm <= 180 deg / pi rad"}, None,
-        LerpRule(raw={"unit": "rad"}), {"rotation_vector": [0, 0, 1.5707963267948966], "unit": "rad"},
-        _decode_rotation_vector, _encode_rotation_vector),
-    Format(
-        "mrp", "Mrp", 3, "Modified Rodrigues parameters: the unit axis times tan(angle/4).",
-        (ValueField("mrp", (3,), "(3,) or (N, 3): axis times tan(angle/4)"),),
-        (), {"mrp": "norm <= 1"}, None,
-        LerpRule(), {"mrp": [0, 0, 0.41421356237309503]},
-        _decode_mrp, _encode_mrp),
-]}
+FORMATS: dict[str, Format] = {
+    f.name: f
+    for f in [
+        Format(
+            "angle_2d",
+            "Angle2D",
+            2,
+            "A 2D rotation by a counter-clockwise angle.",
+            (ValueField("angle", (), "number, or (N,) numbers", angular=True, wraps=True),),
+            (_UNIT,),
+            {"angle": _HALF_OPEN},
+            None,
+            LerpRule(raw={"unit": "rad"}),
+            {"angle": 30, "unit": "deg"},
+            _decode_angle_2d,
+            _encode_angle_2d,
+        ),
+        Format(
+            "complex_2d",
+            "Complex2D",
+            2,
+            "A 2D rotation as the unit complex number [cos t, sin t]; multiplication composes and rotates.",
+            (ValueField("complex", (2,), "(2,) or (N, 2): [re, im] = [cos t, sin t]"),),
+            (),
+            {"complex": "unit norm"},
+            "| |z| - 1 |",
+            LerpRule(before=_raw_unit, hub=2),
+            {"complex": [0.8660254037844387, 0.5]},
+            _decode_complex_2d,
+            _encode_complex_2d,
+        ),
+        Format(
+            "spinor_2d",
+            "Spinor2D",
+            2,
+            "A 2D rotation as the half-angle complex number s = [cos t/2, sin t/2], rotating p as s p s*; s and -s "
+            "are the same rotation.",
+            (ValueField("spinor", (2,), "(2,) or (N, 2): [cos t/2, sin t/2]"),),
+            (),
+            {"spinor": "unit norm; re > 0, or re = 0 and im > 0"},
+            "| |s| - 1 |",
+            LerpRule(before=_raw_unit, project=unit_rows, double_cover=True),
+            {"spinor": [0.9659258262890683, 0.25881904510252074]},
+            _decode_spinor_2d,
+            _encode_spinor_2d,
+        ),
+        Format(
+            "matrix_2d",
+            "Matrix2D",
+            2,
+            "A 2x2 rotation matrix as a list of rows: [[c, -s], [s, c]] for column vectors.",
+            (ValueField("matrix", (2, 2), "(2, 2) or (N, 2, 2)"),),
+            (_MATRIX_CONVENTION,),
+            {"matrix": "orthogonal, det = +1"},
+            "|M^T M - I|",
+            LerpRule(before=_raw_matrix, project=gram_schmidt, raw={"convention": "column_vectors"}),
+            {"matrix": [[0.8660254037844387, -0.5], [0.5, 0.8660254037844387]], "convention": "column_vectors"},
+            _decode_matrix_2d,
+            _encode_matrix_2d,
+        ),
+        Format(
+            "quaternion",
+            "Quaternion",
+            3,
+            "A unit Hamilton quaternion (cos t/2, sin t/2 axis), components in `order`; q and -q are the same rotation.",
+            (ValueField("quaternion", (4,), "(4,) or (N, 4), components in `order`"),),
+            (_ORDER,),
+            {"quaternion": "unit norm; w > 0, or w = 0 and the first non-zero of x, y, z positive"},
+            "| |q| - 1 |",
+            LerpRule(before=_raw_quaternion, hub=3, double_cover=True),
+            {"quaternion": [0.7071067811865476, 0, 0, 0.7071067811865476], "order": "wxyz"},
+            _decode_quaternion,
+            _encode_quaternion,
+        ),
+        Format(
+            "matrix",
+            "Matrix",
+            3,
+            "A 3x3 rotation matrix as a list of rows (orthogonal, det = +1).",
+            (ValueField("matrix", (3, 3), "(3, 3) or (N, 3, 3)"),),
+            (_MATRIX_CONVENTION,),
+            {"matrix": "orthogonal, det = +1"},
+            "|M^T M - I|",
+            LerpRule(before=_raw_matrix, project=gram_schmidt, raw={"convention": "column_vectors"}),
+            {"matrix": [[0, -1, 0], [1, 0, 0], [0, 0, 1]], "convention": "column_vectors"},
+            _decode_matrix,
+            _encode_matrix,
+        ),
+        Format(
+            "euler",
+            "Euler",
+            3,
+            "Euler angles: three turns about coordinate axes, angles[i] about sequence[i], applied first to last; all "
+            "12 sequences, intrinsic or extrinsic. At gimbal lock angles[2] is set to 0 and a `gimbal_lock` warning "
+            "says so.",
+            (ValueField("angles", (3,), "(3,) or (N, 3); angles[i] is about sequence[i]", angular=True, wraps=True),),
+            (_SEQUENCE, _FRAME, _UNIT),
+            {
+                "angles[0]": _HALF_OPEN,
+                "angles[2]": _HALF_OPEN,
+                "angles[1]": "[-90, 90] deg for Tait-Bryan sequences, [0, 180] deg for proper Euler ones",
+            },
+            None,
+            LerpRule(raw={"unit": "rad"}),
+            {"angles": [90, 0, 0], "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"},
+            _decode_euler,
+            _encode_euler,
+        ),
+        Format(
+            "axis_angle",
+            "AxisAngle",
+            3,
+            "A unit axis and a right-handed angle about it.",
+            (
+                ValueField("axis", (3,), "(3,) or (N, 3), unit"),
+                ValueField("angle", (), "number, or (N,) numbers", angular=True, wraps=True),
+            ),
+            (_UNIT,),
+            {"angle": "[0, 180] deg / [0, pi] rad", "axis": "unit; +x for the identity"},
+            "| |axis| - 1 |",
+            LerpRule(before=_raw_axis_angle, project=unit_axis, raw={"unit": "rad"}),
+            {"axis": [0, 0, 1], "angle": 90, "unit": "deg"},
+            _decode_axis_angle,
+            _encode_axis_angle,
+        ),
+        Format(
+            "rotation_vector",
+            "RotationVector",
+            3,
+            "The unit axis times the angle.",
+            (ValueField("rotation_vector", (3,), "(3,) or (N, 3): axis times angle", angular=True),),
+            (_UNIT,),
+            {"rotation_vector": "norm <= 180 deg / pi rad"},
+            None,
+            LerpRule(raw={"unit": "rad"}),
+            {"rotation_vector": [0, 0, 1.5707963267948966], "unit": "rad"},
+            _decode_rotation_vector,
+            _encode_rotation_vector,
+        ),
+        Format(
+            "mrp",
+            "Mrp",
+            3,
+            "Modified Rodrigues parameters: the unit axis times tan(angle/4).",
+            (ValueField("mrp", (3,), "(3,) or (N, 3): axis times tan(angle/4)"),),
+            (),
+            {"mrp": "norm <= 1"},
+            None,
+            LerpRule(),
+            {"mrp": [0, 0, 0.41421356237309503]},
+            _decode_mrp,
+            _encode_mrp,
+        ),
+    ]
+}
 
 
 def get_format(name: str) -> Format:
@@ -309,8 +425,10 @@ def spec(format: str | Spec, conventions: Mapping[str, Any] | None = None) -> Sp
     """
     if isinstance(format, Spec):
         if conventions:
-            raise ConventionError(f"Expected no conventions beside a resolved spec, got {dict(conventions)!r}",
-                                  field=next(iter(conventions)))
+            raise ConventionError(
+                f"Expected no conventions beside a resolved spec, got {dict(conventions)!r}",
+                field=next(iter(conventions)),
+            )
         return format
     try:
         return _spec_cached(format, tuple(sorted((conventions or {}).items())))
@@ -336,14 +454,21 @@ def _resolve(fmt: Format, conventions: Mapping[str, Any]) -> Spec:
             raise ConventionError(f"Expected `{c.name}` for format {fmt.name!r}, got none", field=c.name)
         canonical = value.upper() if c.kind == "EulerSequence" and isinstance(value, str) else value
         if canonical not in c.values:
-            raise ConventionError(f"Expected `{c.name}` to be one of {', '.join(map(repr, c.values))}, got {value!r}",
-                                  field=c.name)
+            raise ConventionError(
+                f"Expected `{c.name}` to be one of {', '.join(map(repr, c.values))}, got {value!r}", field=c.name
+            )
         resolved[c.name] = canonical
     return Spec(fmt, resolved)
 
 
-def decode(format: str | Spec, values: Mapping[str, Any], conventions: Mapping[str, Any] | None = None, *,  # noqa: A002
-           tolerance: float = DEFAULT_TOLERANCE, normalize: bool = False) -> Decoded:
+def decode(
+    format: str | Spec,
+    values: Mapping[str, Any],
+    conventions: Mapping[str, Any] | None = None,
+    *,  # noqa: A002
+    tolerance: float = DEFAULT_TOLERANCE,
+    normalize: bool = False,
+) -> Decoded:
     """Validate rotations given in ``format`` and take them to the hub.
 
     Parameters
@@ -379,8 +504,15 @@ def to_dimension(hub: np.ndarray, source: int, target: int, *, tolerance: float 
     return complex_from_quaternion(hub, tolerance=tolerance)
 
 
-def encode(hub: np.ndarray, dimension: int, format: str | Spec, conventions: Mapping[str, Any] | None = None, *,  # noqa: A002
-           single: bool = False, tolerance: float = DEFAULT_TOLERANCE) -> Encoded:
+def encode(
+    hub: np.ndarray,
+    dimension: int,
+    format: str | Spec,
+    conventions: Mapping[str, Any] | None = None,
+    *,  # noqa: A002
+    single: bool = False,
+    tolerance: float = DEFAULT_TOLERANCE,
+) -> Encoded:
     """Express hub rotations of ``dimension`` in ``format`` (a name with ``conventions``, or a :class:`Spec`).
 
     The dimension is converted if needed; ``single`` drops the batch axis from every value (for one rotation).
@@ -394,9 +526,16 @@ def encode(hub: np.ndarray, dimension: int, format: str | Spec, conventions: Map
     return Encoded(fmt.name, values, dict(resolved.conventions), locked)
 
 
-def convert(format: str | Spec, values: Mapping[str, Any], to: str | Spec, *,  # noqa: A002
-            conventions: Mapping[str, Any] | None = None, to_conventions: Mapping[str, Any] | None = None,
-            tolerance: float = DEFAULT_TOLERANCE, normalize: bool = False) -> Encoded:
+def convert(
+    format: str | Spec,
+    values: Mapping[str, Any],
+    to: str | Spec,
+    *,  # noqa: A002
+    conventions: Mapping[str, Any] | None = None,
+    to_conventions: Mapping[str, Any] | None = None,
+    tolerance: float = DEFAULT_TOLERANCE,
+    normalize: bool = False,
+) -> Encoded:
     """Convert rotations from one format to another: :func:`decode` then :func:`encode`."""
     decoded = decode(format, values, conventions, tolerance=tolerance, normalize=normalize)
     return encode(decoded.hub, decoded.dimension, to, to_conventions, single=decoded.single, tolerance=tolerance)
@@ -404,11 +543,15 @@ def convert(format: str | Spec, values: Mapping[str, Any], to: str | Spec, *,  #
 
 # lerp in the keyframes' own format: raw rows by the row's LerpRule, lerped, then decoded as usual.
 
+
 def _stack(values: list[Mapping[str, Any]], field: ValueField) -> np.ndarray:
     rows = [as_batch(v[field.name], field.shape, field.name) for v in values]
     if any(not single for _, single in rows):
-        raise ShapeError(f"Expected one rotation per keyframe, got a batch in `{field.name}`", field="keyframes",
-                         index=next(i for i, (_, single) in enumerate(rows) if not single))
+        raise ShapeError(
+            f"Expected one rotation per keyframe, got a batch in `{field.name}`",
+            field="keyframes",
+            index=next(i for i, (_, single) in enumerate(rows) if not single),
+        )
     return np.concatenate([r for r, _ in rows])
 
 
@@ -416,13 +559,20 @@ def _split(fmt: Format, rows: np.ndarray) -> dict[str, np.ndarray]:
     """Raw rows (M, width) back into the value fields, each (M, *shape)."""
     out, start = {}, 0
     for f in fmt.fields:
-        out[f.name] = rows[:, start:start + f.width].reshape(rows.shape[0], *f.shape)
+        out[f.name] = rows[:, start : start + f.width].reshape(rows.shape[0], *f.shape)
         start += f.width
     return out
 
 
-def lerp_keyframes(format: str | Spec, values: list[Mapping[str, Any]], conventions: Mapping[str, Any] | None,  # noqa: A002
-                   times: Any, t: Any, *, path: str = "shortest") -> np.ndarray:
+def lerp_keyframes(
+    format: str | Spec,
+    values: list[Mapping[str, Any]],
+    conventions: Mapping[str, Any] | None,  # noqa: A002
+    times: Any,
+    t: Any,
+    *,
+    path: str = "shortest",
+) -> np.ndarray:
     """Lerp keyframes component-wise in their own format, as the source talk does, and return hub rotations.
 
     Parameters
@@ -444,8 +594,15 @@ def lerp_keyframes(format: str | Spec, values: list[Mapping[str, Any]], conventi
     resolved = spec(format, conventions)
     fmt, rule = resolved.format, resolved.format.lerp
     stacked = {f.name: _stack(values, f) for f in fmt.fields}
-    rows = lerp_rows(rule, (rule.before or _raw_fields)(stacked, resolved), _angle_columns(fmt), times, t,
-                     path=path, what=f"{fmt.name} values")
+    rows = lerp_rows(
+        rule,
+        (rule.before or _raw_fields)(stacked, resolved),
+        _angle_columns(fmt),
+        times,
+        t,
+        path=path,
+        what=f"{fmt.name} values",
+    )
     if rule.hub is not None:
         return rows  # the raw rows are the hub: lerp_rows gave nlerp
     canonical = spec(fmt.name, {**resolved.conventions, **rule.raw})
@@ -472,15 +629,34 @@ def lerp_values(format_name: str, values: Any, times: Any, t: Any, *, path: str 
     fmt = FORMATS.get(format_name) if isinstance(format_name, str) else None
     if fmt is None:
         raise InterpolationError(
-            f"Expected a format to lerp, one of {', '.join(map(repr, FORMATS))}, got {format_name!r}", field="format")
+            f"Expected a format to lerp, one of {', '.join(map(repr, FORMATS))}, got {format_name!r}", field="format"
+        )
     shape = raw_shape(fmt)
     _check_path(path)
     array = _check_values(values, shape, _check_keyframe_times(times).shape[0], f"{fmt.name} values")
-    rows = lerp_rows(fmt.lerp, array.reshape(array.shape[0], -1), _angle_columns(fmt), times, t, path=path,
-                     what=f"{fmt.name} values")
+    rows = lerp_rows(
+        fmt.lerp, array.reshape(array.shape[0], -1), _angle_columns(fmt), times, t, path=path, what=f"{fmt.name} values"
+    )
     return rows.reshape(rows.shape[0], *shape)
 
 
-__all__ = ["DEGREES_HINT", "FORMATS", "Convention", "Decoded", "Encoded", "Format", "LerpRule", "Spec", "ValueField",
-           "convert", "decode", "encode", "get_format", "lerp_keyframes", "lerp_values", "raw_shape",
-           "spec", "to_dimension"]
+__all__ = [
+    "DEGREES_HINT",
+    "FORMATS",
+    "Convention",
+    "Decoded",
+    "Encoded",
+    "Format",
+    "LerpRule",
+    "Spec",
+    "ValueField",
+    "convert",
+    "decode",
+    "encode",
+    "get_format",
+    "lerp_keyframes",
+    "lerp_values",
+    "raw_shape",
+    "spec",
+    "to_dimension",
+]

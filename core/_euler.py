@@ -57,15 +57,17 @@ def check_sequence(sequence: str) -> str:
     """``sequence`` in its canonical upper case, after checking it is one of the 12 (in any case)."""
     seq = sequence.upper() if isinstance(sequence, str) else sequence
     if seq not in SEQUENCES:
-        raise ConventionError(f"Expected `sequence` to be one of {', '.join(map(repr, SEQUENCES))}, got {sequence!r}",
-                              field="sequence")
+        raise ConventionError(
+            f"Expected `sequence` to be one of {', '.join(map(repr, SEQUENCES))}, got {sequence!r}", field="sequence"
+        )
     return seq
 
 
 def check_frame(frame: str) -> str:
     if frame not in FRAMES:
-        raise ConventionError(f"Expected `frame` to be one of {', '.join(map(repr, FRAMES))}, got {frame!r}",
-                              field="frame")
+        raise ConventionError(
+            f"Expected `frame` to be one of {', '.join(map(repr, FRAMES))}, got {frame!r}", field="frame"
+        )
     return frame
 
 
@@ -101,8 +103,7 @@ def _product_table(sequence: str, frame: str) -> np.ndarray:
 
 _TABLES: dict[tuple[str, str], np.ndarray] = {}
 # columns of [cos h0, cos h1, cos h2, sin h0, sin h1, sin h2] that make up t
-_TRIG_COLUMNS = [np.array([3 * choice[k] + k for choice in itertools.product(range(2), repeat=3)])
-                 for k in range(3)]
+_TRIG_COLUMNS = [np.array([3 * choice[k] + k for choice in itertools.product(range(2), repeat=3)]) for k in range(3)]
 
 
 def quaternion_from_euler(angles: np.ndarray, sequence: str, frame: str) -> np.ndarray:
@@ -224,8 +225,9 @@ def euler_of_spec(q: np.ndarray, sequence: str, frame: str) -> tuple[np.ndarray,
             if extrinsic:
                 first[...] = np.where(at_zero, 2 * half_sum, np.where(at_pi, -2 * half_diff, first))
             else:
-                first[...] = np.where(at_zero, 2 * third_sign * half_sum,
-                                      np.where(at_pi, 2 * third_sign * half_diff, first))
+                first[...] = np.where(
+                    at_zero, 2 * third_sign * half_sum, np.where(at_pi, 2 * third_sign * half_diff, first)
+                )
             third[lock] = 0.0  # +0.0
         _wrap_once(first_third)
         out = angles[rows]
@@ -238,8 +240,9 @@ def euler_of_spec(q: np.ndarray, sequence: str, frame: str) -> tuple[np.ndarray,
     return angles, locked
 
 
-def _euler_of_one(q: list[float], linear: np.ndarray, outer: np.ndarray, proper: bool, extrinsic: bool,
-                  third_sign: float) -> tuple[np.ndarray, np.ndarray]:
+def _euler_of_one(
+    q: list[float], linear: np.ndarray, outer: np.ndarray, proper: bool, extrinsic: bool, third_sign: float
+) -> tuple[np.ndarray, np.ndarray]:
     """:func:`euler_from_quaternion`'s steps for one quaternion, in Python floats.
 
     A dozen numpy calls on arrays of one row cost several times the same
@@ -247,8 +250,9 @@ def _euler_of_one(q: list[float], linear: np.ndarray, outer: np.ndarray, proper:
     are 0 and +-1, so the sums are exact either way; only ``atan2`` may round
     its last bit differently.
     """
-    b, d, a, c = (sum(coefficient * value for coefficient, value in zip(column, q) if coefficient)
-                  for column in _columns(linear))
+    b, d, a, c = (
+        sum(coefficient * value for coefficient, value in zip(column, q) if coefficient) for column in _columns(linear)
+    )
     middle = 2.0 * math.atan2(math.sqrt(d * d + c * c), math.sqrt(b * b + a * a))
     half_sum, half_diff = math.atan2(b, a), math.atan2(d, c)
     first = outer[0, 0] * half_sum + outer[1, 0] * half_diff
@@ -298,5 +302,16 @@ def _wrap_once(angles: np.ndarray) -> np.ndarray:
     return angles
 
 
-__all__ = ["FRAMES", "GIMBAL_LOCK_TOLERANCE", "PROPER_EULER", "SEQUENCES", "TAIT_BRYAN", "check_frame",
-           "check_sequence", "euler_from_quaternion", "euler_of_spec", "quaternion_from_euler", "quaternion_of_spec"]
+__all__ = [
+    "FRAMES",
+    "GIMBAL_LOCK_TOLERANCE",
+    "PROPER_EULER",
+    "SEQUENCES",
+    "TAIT_BRYAN",
+    "check_frame",
+    "check_sequence",
+    "euler_from_quaternion",
+    "euler_of_spec",
+    "quaternion_from_euler",
+    "quaternion_of_spec",
+]

@@ -15,8 +15,16 @@ import itertools
 
 import numpy as np
 
-from ._arrays import (DEFAULT_TOLERANCE, SMALL_BATCH, as_batch, first_index, row_blocks, row_norms, scale_columns,
-                      sum_squares)
+from ._arrays import (
+    DEFAULT_TOLERANCE,
+    SMALL_BATCH,
+    as_batch,
+    first_index,
+    row_blocks,
+    row_norms,
+    scale_columns,
+    sum_squares,
+)
 from ._errors import ConventionError, InvalidRotationError
 
 MATRIX_CONVENTIONS = ("column_vectors", "row_vectors")
@@ -31,22 +39,33 @@ _REFINE_DEFECT = 1e-14
 # small number. Symbols: 0-3 the pivots for w, x, y, z; 4-6 antisymmetric
 # differences; 7-9 symmetric sums. Row k of the table lists, for pivot k,
 # which symbol gives w, x, y, z (each is 4 q_k times the component).
-_SHEPPERD = np.array([
-    [0, 4, 5, 6],
-    [4, 1, 7, 8],
-    [5, 7, 2, 9],
-    [6, 8, 9, 3],
-])
+_SHEPPERD = np.array(
+    [
+        [0, 4, 5, 6],
+        [4, 1, 7, 8],
+        [5, 7, 2, 9],
+        [6, 8, 9, 3],
+    ]
+)
 
 # Shepperd's 10 symbols are affine in the 9 entries (flat index 3 r + c of a
 # column-vector matrix): one (9, 10) product and a constant per block.
 _SYMBOLS_LINEAR = np.zeros((9, 10))
 _SYMBOLS_CONSTANT = np.array([1.0, 1, 1, 1, 0, 0, 0, 0, 0, 0])
-for _symbol, _terms in enumerate([
-    {0: 1, 4: 1, 8: 1}, {0: 1, 4: -1, 8: -1}, {0: -1, 4: 1, 8: -1}, {0: -1, 4: -1, 8: 1},  # 1 + trace, 1 + 2 m_kk - trace
-    {7: 1, 5: -1}, {2: 1, 6: -1}, {3: 1, 1: -1},  # m21 - m12, m02 - m20, m10 - m01
-    {1: 1, 3: 1}, {2: 1, 6: 1}, {5: 1, 7: 1},  # m01 + m10, m02 + m20, m12 + m21
-]):
+for _symbol, _terms in enumerate(
+    [
+        {0: 1, 4: 1, 8: 1},
+        {0: 1, 4: -1, 8: -1},
+        {0: -1, 4: 1, 8: -1},
+        {0: -1, 4: -1, 8: 1},  # 1 + trace, 1 + 2 m_kk - trace
+        {7: 1, 5: -1},
+        {2: 1, 6: -1},
+        {3: 1, 1: -1},  # m21 - m12, m02 - m20, m10 - m01
+        {1: 1, 3: 1},
+        {2: 1, 6: 1},
+        {5: 1, 7: 1},  # m01 + m10, m02 + m20, m12 + m21
+    ]
+):
     for _entry, _coefficient in _terms.items():
         _SYMBOLS_LINEAR[_entry, _symbol] = _coefficient
 # flat index of entry 3 r + c of the column-vector matrix, for each input convention
@@ -199,8 +218,14 @@ def _refuse_invalid(det: np.ndarray, defect: np.ndarray, *, name: str, tolerance
     return beyond
 
 
-def quaternion_from_matrix(matrix, *, convention: str = "column_vectors", tolerance: float = DEFAULT_TOLERANCE,
-                           normalize: bool = False, name: str = "matrix"):
+def quaternion_from_matrix(
+    matrix,
+    *,
+    convention: str = "column_vectors",
+    tolerance: float = DEFAULT_TOLERANCE,
+    normalize: bool = False,
+    name: str = "matrix",
+):
     """Unit quaternions ``(w, x, y, z)`` of 3x3 rotation matrices.
 
     Parameters
@@ -277,7 +302,7 @@ def _shepperd_block(f: np.ndarray) -> np.ndarray:
     symbols = f @ _SYMBOLS_LINEAR
     symbols += _SYMBOLS_CONSTANT
     if f.shape[0] < SMALL_BATCH:  # a few rows: argmax and one gather are the fewest calls
-        q = symbols[_FEW_ROWS[:f.shape[0]], _SHEPPERD[np.argmax(symbols[:, :4], axis=1)]]
+        q = symbols[_FEW_ROWS[: f.shape[0]], _SHEPPERD[np.argmax(symbols[:, :4], axis=1)]]
         return q / row_norms(q, rescale=False)[:, None]
     s0, s1, s2, s3 = symbols[:, 0], symbols[:, 1], symbols[:, 2], symbols[:, 3]
     low = np.maximum(s0, s1)
@@ -316,5 +341,11 @@ def _refine_to_polar(f: np.ndarray, q: np.ndarray) -> np.ndarray:
     return q
 
 
-__all__ = ["MATRIX_CONVENTIONS", "check_convention", "orthogonality_defect", "project_to_rotation",
-           "quaternion_from_matrix", "check_rotation_matrices"]
+__all__ = [
+    "MATRIX_CONVENTIONS",
+    "check_convention",
+    "orthogonality_defect",
+    "project_to_rotation",
+    "quaternion_from_matrix",
+    "check_rotation_matrices",
+]

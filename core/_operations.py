@@ -11,10 +11,24 @@ import numpy as np
 
 from ._arrays import as_batch, first_index, row_norms, same_length, unit_rows
 from ._errors import DimensionError, InvalidRotationError, ShapeError
-from ._planar import (complex_conjugate, complex_distance, complex_from_two_vectors, complex_mean, complex_multiply,
-                      random_complex, rotate_points)
-from ._quaternion import (quaternion_conjugate, quaternion_distance, quaternion_mean, quaternion_multiply,
-                          quaternions_equal, random_quaternions, rotate_vectors)
+from ._planar import (
+    complex_conjugate,
+    complex_distance,
+    complex_from_two_vectors,
+    complex_mean,
+    complex_multiply,
+    random_complex,
+    rotate_points,
+)
+from ._quaternion import (
+    quaternion_conjugate,
+    quaternion_distance,
+    quaternion_mean,
+    quaternion_multiply,
+    quaternions_equal,
+    random_quaternions,
+    rotate_vectors,
+)
 
 DIMENSIONS = (2, 3)
 

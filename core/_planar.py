@@ -35,8 +35,9 @@ def angle_from_complex(z: np.ndarray) -> np.ndarray:
     return wrap_angle(np.arctan2(z[:, 1], z[:, 0]))
 
 
-def complex_from_components(components, *, tolerance: float = DEFAULT_TOLERANCE, normalize: bool = False,
-                            name: str = "complex"):
+def complex_from_components(
+    components, *, tolerance: float = DEFAULT_TOLERANCE, normalize: bool = False, name: str = "complex"
+):
     """Validate ``(re, im)`` rows; return ``(unit complex (N, 2), defect (N,), single)``."""
     z, single = as_batch(components, (2,), name)
     unit, defect = normalize_rows(z, name=name, what="complex number", tolerance=tolerance, normalize=normalize)
@@ -71,8 +72,14 @@ def spinor_from_complex(z: np.ndarray) -> np.ndarray:
     return np.stack([re, im], axis=1)
 
 
-def complex_from_matrix_2d(matrix, *, convention: str = "column_vectors", tolerance: float = DEFAULT_TOLERANCE,
-                           normalize: bool = False, name: str = "matrix"):
+def complex_from_matrix_2d(
+    matrix,
+    *,
+    convention: str = "column_vectors",
+    tolerance: float = DEFAULT_TOLERANCE,
+    normalize: bool = False,
+    name: str = "matrix",
+):
     """Unit complex numbers of 2x2 rotation matrices.
 
     ``(m00 + m11, m10 - m01) / 2`` normalised is exactly the polar projection

@@ -20,8 +20,19 @@ import math
 
 import numpy as np
 
-from ._arrays import (BLOCK_ROWS, DEFAULT_TOLERANCE, SMALL_BATCH, STREAM_BLOCK_ROWS, as_batch, first_index,
-                      row_blocks, row_norms, scale_columns, sum_squares, unit_rows)
+from ._arrays import (
+    BLOCK_ROWS,
+    DEFAULT_TOLERANCE,
+    SMALL_BATCH,
+    STREAM_BLOCK_ROWS,
+    as_batch,
+    first_index,
+    row_blocks,
+    row_norms,
+    scale_columns,
+    sum_squares,
+    unit_rows,
+)
 from ._errors import ConventionError, InvalidRotationError
 from ._matrix import check_convention
 
@@ -75,22 +86,37 @@ _RIGHT = np.tile(np.arange(4), 4)
 # Hamilton product p q = (p outer q).reshape(16) @ _PRODUCT_FROM_OUTER
 _PRODUCT_FROM_OUTER = np.zeros((16, 4))
 for _a, _b, _out, _sign in [
-    (0, 0, 0, 1), (1, 1, 0, -1), (2, 2, 0, -1), (3, 3, 0, -1),
-    (0, 1, 1, 1), (1, 0, 1, 1), (2, 3, 1, 1), (3, 2, 1, -1),
-    (0, 2, 2, 1), (2, 0, 2, 1), (3, 1, 2, 1), (1, 3, 2, -1),
-    (0, 3, 3, 1), (3, 0, 3, 1), (1, 2, 3, 1), (2, 1, 3, -1),
+    (0, 0, 0, 1),
+    (1, 1, 0, -1),
+    (2, 2, 0, -1),
+    (3, 3, 0, -1),
+    (0, 1, 1, 1),
+    (1, 0, 1, 1),
+    (2, 3, 1, 1),
+    (3, 2, 1, -1),
+    (0, 2, 2, 1),
+    (2, 0, 2, 1),
+    (3, 1, 2, 1),
+    (1, 3, 2, -1),
+    (0, 3, 3, 1),
+    (3, 0, 3, 1),
+    (1, 2, 3, 1),
+    (2, 1, 3, -1),
 ]:
     _PRODUCT_FROM_OUTER[4 * _a + _b, _out] = _sign
 
 
 def check_order(order: str) -> str:
     if order not in QUATERNION_ORDERS:
-        raise ConventionError(f"Expected `order` to be one of {', '.join(map(repr, QUATERNION_ORDERS))}, got {order!r}", field="order")
+        raise ConventionError(
+            f"Expected `order` to be one of {', '.join(map(repr, QUATERNION_ORDERS))}, got {order!r}", field="order"
+        )
     return order
 
 
-def normalize_rows(values: np.ndarray, *, name: str, what: str, tolerance: float, normalize: bool,
-                   columns: np.ndarray | None = None):
+def normalize_rows(
+    values: np.ndarray, *, name: str, what: str, tolerance: float, normalize: bool, columns: np.ndarray | None = None
+):
     """Divide each row by its norm, after checking the norm.
 
     Returns ``(unit_rows, defect)`` where ``defect = | |v| - 1 |`` per row.
@@ -145,8 +171,14 @@ def normalize_rows(values: np.ndarray, *, name: str, what: str, tolerance: float
     return unit, defect
 
 
-def quaternion_from_components(components, *, order: str = "wxyz", tolerance: float = DEFAULT_TOLERANCE,
-                               normalize: bool = False, name: str = "quaternion"):
+def quaternion_from_components(
+    components,
+    *,
+    order: str = "wxyz",
+    tolerance: float = DEFAULT_TOLERANCE,
+    normalize: bool = False,
+    name: str = "quaternion",
+):
     """Validate quaternion components and return unit ``(w, x, y, z)`` rows.
 
     Parameters
@@ -174,8 +206,14 @@ def quaternion_from_components(components, *, order: str = "wxyz", tolerance: fl
     if one is not None:
         return one[0], one[1], True
     q, single = as_batch(components, (4,), name)
-    unit, defect = normalize_rows(q, name=name, what="quaternion", tolerance=tolerance, normalize=normalize,
-                                  columns=_WXYZ if order == "xyzw" else None)
+    unit, defect = normalize_rows(
+        q,
+        name=name,
+        what="quaternion",
+        tolerance=tolerance,
+        normalize=normalize,
+        columns=_WXYZ if order == "xyzw" else None,
+    )
     return unit, defect, single
 
 
@@ -433,8 +471,21 @@ def quaternion_mean(q: np.ndarray, weights: np.ndarray | None = None) -> np.ndar
 
 
 __all__ = [
-    "QUATERNION_ORDERS", "canonical", "canonical_sign", "check_order", "components_from_quaternion", "matrix_from_quaternion",
-    "normalize_rows", "quaternion_angle", "quaternion_conjugate", "quaternion_distance",
-    "quaternion_from_components", "quaternion_mean", "quaternion_multiply", "quaternions_equal",
-    "random_quaternions", "rotate_vectors", "scaled_weights",
+    "QUATERNION_ORDERS",
+    "canonical",
+    "canonical_sign",
+    "check_order",
+    "components_from_quaternion",
+    "matrix_from_quaternion",
+    "normalize_rows",
+    "quaternion_angle",
+    "quaternion_conjugate",
+    "quaternion_distance",
+    "quaternion_from_components",
+    "quaternion_mean",
+    "quaternion_multiply",
+    "quaternions_equal",
+    "random_quaternions",
+    "rotate_vectors",
+    "scaled_weights",
 ]

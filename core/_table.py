@@ -82,8 +82,9 @@ class LerpRule:
 
 
 #: A decoder: (values, spec, tolerance, normalize) -> (hub, single, defect, radians that look like degrees).
-Decoder = Callable[[Mapping[str, Any], "Spec", float, bool],
-                   tuple[np.ndarray, bool, "np.ndarray | None", "np.ndarray | None"]]
+Decoder = Callable[
+    [Mapping[str, Any], "Spec", float, bool], tuple[np.ndarray, bool, "np.ndarray | None", "np.ndarray | None"]
+]
 #: An encoder: (hub, spec) -> (values, gimbal-locked flags or None).
 Encoder = Callable[[np.ndarray, "Spec"], tuple[dict[str, np.ndarray], "np.ndarray | None"]]
 

@@ -34,7 +34,15 @@ import httpx
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from reliability_support import (  # noqa: E402
-    GRACEFUL_EXIT_CODES, OPENAPI_PATH, RssSampler, ServerProcess, batch_body, example_body, load_openapi, operations, rss_kib,
+    GRACEFUL_EXIT_CODES,
+    OPENAPI_PATH,
+    RssSampler,
+    ServerProcess,
+    batch_body,
+    example_body,
+    load_openapi,
+    operations,
+    rss_kib,
 )
 
 MARK = "RELIABILITY_JSON "
@@ -116,12 +124,26 @@ def build_mix(batch: int) -> list[dict[str, Any]]:
     mix: list[dict[str, Any]] = []
     for operation in operations(document):
         body = example_body(document, operation)
-        mix.append({"label": operation.label, "method": operation.method, "path": operation.path, "body": body,
-                    "kind": "single"})
+        mix.append(
+            {
+                "label": operation.label,
+                "method": operation.method,
+                "path": operation.path,
+                "body": body,
+                "kind": "single",
+            }
+        )
         batched = batch_body(body, batch) if body is not None else None
         if batched is not None:
-            mix.append({"label": operation.label, "method": operation.method, "path": operation.path,
-                        "body": batched, "kind": f"batch of {batch}"})
+            mix.append(
+                {
+                    "label": operation.label,
+                    "method": operation.method,
+                    "path": operation.path,
+                    "body": batched,
+                    "kind": f"batch of {batch}",
+                }
+            )
     return mix
 
 
@@ -149,14 +171,25 @@ def write_lua(mix: list[dict[str, Any]], directory: Path) -> Path:
 
 
 def run_wrk(wrk: str, script: Path, base_url: str, duration: int, connections: int, threads: int) -> dict[str, Any]:
-    command = [wrk, f"-t{threads}", f"-c{connections}", f"-d{duration}s", "--timeout", "10s", "-s", str(script),
-               base_url]
+    command = [
+        wrk,
+        f"-t{threads}",
+        f"-c{connections}",
+        f"-d{duration}s",
+        "--timeout",
+        "10s",
+        "-s",
+        str(script),
+        base_url,
+    ]
     completed = subprocess.run(command, capture_output=True, text=True, timeout=duration + 60, check=False)
     for line in completed.stdout.splitlines():
         if line.startswith(MARK):
-            return json.loads(line[len(MARK):])
-    raise RuntimeError(f"Expected wrk to print its {MARK.strip()} line, got exit {completed.returncode}:\n"
-                       f"{completed.stdout[-2000:]}\n{completed.stderr[-2000:]}")
+            return json.loads(line[len(MARK) :])
+    raise RuntimeError(
+        f"Expected wrk to print its {MARK.strip()} line, got exit {completed.returncode}:\n"
+        f"{completed.stdout[-2000:]}\n{completed.stderr[-2000:]}"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -167,9 +200,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--batch", type=int, default=100, help="rotations in each batch request (default 100)")
     parser.add_argument("--warmup", type=int, default=3, help="seconds of unmeasured load first (default 3)")
     parser.add_argument("--max-growth", type=float, default=10.0, help="largest RSS growth in percent (default 10)")
-    parser.add_argument("--log-level", default="info",
-                        help="the server's ROTATION_SERVICE_LOG_LEVEL (default info, as deployed: an access log line "
-                             "per request)")
+    parser.add_argument(
+        "--log-level",
+        default="info",
+        help="the server's ROTATION_SERVICE_LOG_LEVEL (default info, as deployed: an access log line per request)",
+    )
     parser.add_argument("--json", type=Path, help="write the figures to this file")
     args = parser.parse_args(argv)
 
@@ -178,12 +213,15 @@ def main(argv: list[str] | None = None) -> int:
         print("load_test: wrk is not installed (scripts/install_system_deps.sh installs it)", file=sys.stderr)
         return 2
     mix = build_mix(args.batch)
-    with tempfile.TemporaryDirectory(prefix="load-test-") as tmp, \
-            ServerProcess({"LOG_LEVEL": args.log_level}, log_path=Path(tmp) / "server.log") as server:
+    with (
+        tempfile.TemporaryDirectory(prefix="load-test-") as tmp,
+        ServerProcess({"LOG_LEVEL": args.log_level}, log_path=Path(tmp) / "server.log") as server,
+    ):
         problems = preflight(server.base_url, mix)
         if problems:
-            print("load_test: the mix has requests that do not answer 2xx:\n  " + "\n  ".join(problems),
-                  file=sys.stderr)
+            print(
+                "load_test: the mix has requests that do not answer 2xx:\n  " + "\n  ".join(problems), file=sys.stderr
+            )
             return 1
         script = write_lua(mix, Path(tmp))
         if args.warmup:
@@ -195,8 +233,11 @@ def main(argv: list[str] | None = None) -> int:
         alive = server.process is not None and server.process.poll() is None
         exit_code = server.stop()
         log = server.log_text()
-        log_errors = [line for line in log.splitlines()
-                      if any(mark in line for mark in ('"level":"error"', '"level":"critical"', "Traceback"))]
+        log_errors = [
+            line
+            for line in log.splitlines()
+            if any(mark in line for mark in ('"level":"error"', '"level":"critical"', "Traceback"))
+        ]
 
     seconds = result["duration_us"] / 1e6
     errors = result["errors"]
@@ -217,15 +258,26 @@ def main(argv: list[str] | None = None) -> int:
         "non_2xx": non_2xx,
         "non_2xx_by_path": result["failures"],
         "socket_errors": errors,
-        "rss_kib": {"start": rss_before, "first_quarter_mean": round(first), "last_quarter_mean": round(last),
-                    "max": max(kib for _, kib in sampler.samples), "samples": len(sampler.samples)},
+        "rss_kib": {
+            "start": rss_before,
+            "first_quarter_mean": round(first),
+            "last_quarter_mean": round(last),
+            "max": max(kib for _, kib in sampler.samples),
+            "samples": len(sampler.samples),
+        },
         "rss_growth_percent": round(growth, 2),
         "server_alive_at_end": alive,
         "server_exit_code": exit_code,
         "server_log_errors": len(log_errors),
     }
-    ok = (socket_errors == 0 and non_2xx == 0 and growth < args.max_growth and alive
-          and exit_code in GRACEFUL_EXIT_CODES and not log_errors)
+    ok = (
+        socket_errors == 0
+        and non_2xx == 0
+        and growth < args.max_growth
+        and alive
+        and exit_code in GRACEFUL_EXIT_CODES
+        and not log_errors
+    )
     figures["passed"] = ok
     text = json.dumps(figures, indent=2)
     print(text)

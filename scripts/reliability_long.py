@@ -33,8 +33,12 @@ SELECTIONS = {
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--only", choices=sorted(SELECTIONS), action="append",
-                        help="run only this gate (repeatable); default: every gate")
+    parser.add_argument(
+        "--only",
+        choices=sorted(SELECTIONS),
+        action="append",
+        help="run only this gate (repeatable); default: every gate",
+    )
     args, pytest_args = parser.parse_known_args()
     chosen = args.only or list(SELECTIONS)
     paths = [path for name in chosen for path in SELECTIONS[name]]

@@ -187,8 +187,13 @@ class ServerProcess:
     def __init__(self, settings: dict[str, str] | None = None, log_path: Path | None = None) -> None:
         self.port = free_port()
         self.base_url = f"http://{LOOPBACK}:{self.port}"
-        self.settings = {"HOST": LOOPBACK, "PORT": str(self.port), "WORKERS": "1", "LOG_LEVEL": "warning",
-                         **(settings or {})}
+        self.settings = {
+            "HOST": LOOPBACK,
+            "PORT": str(self.port),
+            "WORKERS": "1",
+            "LOG_LEVEL": "warning",
+            **(settings or {}),
+        }
         if log_path is None:
             import tempfile
 
@@ -208,13 +213,21 @@ class ServerProcess:
         env = {**os.environ, **{f"ROTATION_SERVICE_{k}": v for k, v in self.settings.items()}}
         env.pop("PYTHONDONTWRITEBYTECODE", None)
         with open(self.log_path, "wb") as log:
-            self.process = subprocess.Popen([sys.executable, "-m", "service"], cwd=ROOT, env=env,
-                                            stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+            self.process = subprocess.Popen(
+                [sys.executable, "-m", "service"],
+                cwd=ROOT,
+                env=env,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                stdin=subprocess.DEVNULL,
+            )
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             if self.process.poll() is not None:
-                raise RuntimeError(f"Expected the server to start, got exit code {self.process.returncode}:\n"
-                                   + self.log_text()[-2000:])
+                raise RuntimeError(
+                    f"Expected the server to start, got exit code {self.process.returncode}:\n"
+                    + self.log_text()[-2000:]
+                )
             try:
                 with socket.create_connection((LOOPBACK, self.port), timeout=1) as sock:
                     sock.sendall(b"GET /healthz HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n")
@@ -254,6 +267,7 @@ class ServerProcess:
 
 # The OpenAPI document: every operation, and the examples Swagger UI prefills.
 
+
 @dataclass(frozen=True)
 class Operation:
     method: str
@@ -281,8 +295,9 @@ def operations(document: dict[str, Any] | None = None) -> list[Operation]:
                 continue
             content = (operation.get("requestBody") or {}).get("content", {})
             schema = (content.get("application/json") or {}).get("schema")
-            found.append(Operation(method.upper(), path, operation["operationId"], tuple(operation.get("tags", ())),
-                                   schema))
+            found.append(
+                Operation(method.upper(), path, operation["operationId"], tuple(operation.get("tags", ())), schema)
+            )
     return found
 
 

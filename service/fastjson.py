@@ -80,7 +80,7 @@ def dumps_chunks(value: Any) -> list[bytes]:
         elif isinstance(item, np.ndarray) and item.ndim and len(item) > CHUNK_ROWS:
             pieces.append(b"[")
             for start in range(0, len(item), CHUNK_ROWS):
-                block = dumps(np.ascontiguousarray(item[start:start + CHUNK_ROWS]))
+                block = dumps(np.ascontiguousarray(item[start : start + CHUNK_ROWS]))
                 pieces.append((b"," if start else b"") + block[1:-1])
             pieces.append(b"]")
         else:

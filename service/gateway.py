@@ -61,8 +61,15 @@ class GatewayMiddleware:
     access log.
     """
 
-    def __init__(self, app: ASGIApp, settings: Settings, metrics: HttpMetrics, pool: WorkerPool,
-                 logger: logging.Logger | None = None, guard: BodyGuard | None = None) -> None:
+    def __init__(
+        self,
+        app: ASGIApp,
+        settings: Settings,
+        metrics: HttpMetrics,
+        pool: WorkerPool,
+        logger: logging.Logger | None = None,
+        guard: BodyGuard | None = None,
+    ) -> None:
         self.app = app
         self.settings = settings
         self.metrics = metrics
@@ -102,7 +109,7 @@ class GatewayMiddleware:
         outer_root_path = scope.get("root_path", "")
         path = scope["path"]
         if outer_root_path and path.startswith(outer_root_path):
-            path = path[len(outer_root_path):]
+            path = path[len(outer_root_path) :]
         op = OPERATIONS.get(path) if method == "POST" else None
         inner = scope
         try:
@@ -125,8 +132,7 @@ class GatewayMiddleware:
             if self.logger.isEnabledFor(logging.INFO):
                 self._log(scope, route, status, seconds, request_id)
 
-    async def _serve(self, op: pipeline.Operation, scope: Scope, receive: Receive, send: Send,
-                     request_id: str) -> int:
+    async def _serve(self, op: pipeline.Operation, scope: Scope, receive: Receive, send: Send, request_id: str) -> int:
         """Serve one v1 operation; returns the status sent."""
         settings = self.settings
         headers = read_body_headers(scope["headers"], self.guard.max_body_bytes)
@@ -200,8 +206,10 @@ async def _send(send: Send, reply: Reply, *, close: bool = False, pieces: list[b
         return reply.status
     if pieces is None:
         pieces = [reply.body]
-    headers = [(b"content-type", reply.media_type.encode("latin-1")),
-               (b"content-length", str(sum(map(len, pieces))).encode("latin-1"))]
+    headers = [
+        (b"content-type", reply.media_type.encode("latin-1")),
+        (b"content-length", str(sum(map(len, pieces))).encode("latin-1")),
+    ]
     headers += [(name.encode("latin-1"), value.encode("latin-1")) for name, value in reply.headers]
     if close and not any(name == "connection" for name, _ in reply.headers):
         headers.append((b"connection", b"close"))

@@ -105,8 +105,10 @@ def logging_config(level: str) -> dict[str, Any]:
     return {
         "version": 1,
         "disable_existing_loggers": False,
-        "handlers": {"stderr": {"()": f"{__name__}.JsonLineHandler"},
-                     "access": {"()": f"{__name__}.QueuedLineHandler"}},
+        "handlers": {
+            "stderr": {"()": f"{__name__}.JsonLineHandler"},
+            "access": {"()": f"{__name__}.QueuedLineHandler"},
+        },
         "loggers": {
             LOGGER_NAME: {"handlers": ["stderr"], "level": number, "propagate": False},
             ACCESS_LOGGER_NAME: {"handlers": ["access"], "level": number, "propagate": False},

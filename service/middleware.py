@@ -95,25 +95,30 @@ def read_body_headers(headers: list[tuple[bytes, bytes]], max_body_bytes: int) -
     elif len(content_types) > 1:
         shown = ", ".join(repr(t.decode("latin-1")) for t in content_types)
         rejection = ProblemError.of(
-            UNSUPPORTED_MEDIA_TYPE, f"Expected one Content-Type header, got {len(content_types)}: {shown}",
-            headers=_CLOSE)
+            UNSUPPORTED_MEDIA_TYPE,
+            f"Expected one Content-Type header, got {len(content_types)}: {shown}",
+            headers=_CLOSE,
+        )
     elif encoding is not None and encoding.strip().lower() != b"identity":
         shown = encoding.decode("latin-1")
         rejection = ProblemError.of(
             UNSUPPORTED_MEDIA_TYPE,
             f"Expected an uncompressed request body (Content-Encoding: identity), got Content-Encoding {shown!r}",
-            headers=_CLOSE)
+            headers=_CLOSE,
+        )
     elif has_body and content_type is not None and not is_json_media_type(content_type):
         shown = content_type.decode("latin-1")
         rejection = ProblemError.of(
             UNSUPPORTED_MEDIA_TYPE,
             f"Expected a JSON request body, got Content-Type {shown!r}. Send Content-Type: application/json",
-            headers=_CLOSE)
+            headers=_CLOSE,
+        )
     elif content_length is not None and content_length > max_body_bytes:
         rejection = ProblemError.of(
             CONTENT_TOO_LARGE,
             f"Expected a request body of at most {max_body_bytes} bytes, got Content-Length {content_length}",
-            headers=_CLOSE)
+            headers=_CLOSE,
+        )
     return BodyHeaders(content_length, content_type, chunked, rejection)
 
 
@@ -127,8 +132,12 @@ class BodyGuard:
     received, counted from the first read.
     """
 
-    def __init__(self, max_body_bytes: int, grace_seconds: float = BODY_GRACE_SECONDS,
-                 min_bytes_per_second: float = BODY_MIN_BYTES_PER_SECOND) -> None:
+    def __init__(
+        self,
+        max_body_bytes: int,
+        grace_seconds: float = BODY_GRACE_SECONDS,
+        min_bytes_per_second: float = BODY_MIN_BYTES_PER_SECOND,
+    ) -> None:
         self.max_body_bytes = max_body_bytes
         self.grace_seconds = grace_seconds
         self.min_bytes_per_second = min_bytes_per_second
@@ -211,7 +220,7 @@ class GzipIfAcceptedMiddleware:
         self.gzip = GZipMiddleware(app, minimum_size=minimum_size, compresslevel=compresslevel)
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        if scope["type"] == "http" and not scope["path"][len(scope.get("root_path", "")):].startswith("/v1/"):
+        if scope["type"] == "http" and not scope["path"][len(scope.get("root_path", "")) :].startswith("/v1/"):
             for name, value in scope["headers"]:
                 if name == b"accept-encoding":
                     if b"gzip" in value:

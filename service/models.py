@@ -23,8 +23,20 @@ from typing import Annotated, Any, ClassVar, Literal, Union
 
 from annotated_types import Len
 import numpy as np
-from pydantic import (BaseModel, BeforeValidator, ConfigDict, Discriminator, FailFast, Field, Tag, ValidationInfo,
-                      ValidatorFunctionWrapHandler, WithJsonSchema, WrapValidator, model_validator)
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Discriminator,
+    FailFast,
+    Field,
+    Tag,
+    ValidationInfo,
+    ValidatorFunctionWrapHandler,
+    WithJsonSchema,
+    WrapValidator,
+    model_validator,
+)
 from pydantic_core import PydanticCustomError
 
 import core
@@ -46,7 +58,9 @@ def value_set(kind: str, values: tuple[str, ...], description: str) -> type[StrE
 
 
 def _convention_enum(convention: core.Convention) -> type[StrEnum]:
-    return value_set(convention.kind, convention.values, _KIND_DESCRIPTIONS.get(convention.kind, convention.description))
+    return value_set(
+        convention.kind, convention.values, _KIND_DESCRIPTIONS.get(convention.kind, convention.description)
+    )
 
 
 _KIND_DESCRIPTIONS = {
@@ -54,7 +68,7 @@ _KIND_DESCRIPTIONS = {
     "MatrixConvention": "column_vectors: v' = M v. row_vectors: v' = v M, the transpose.",
     "QuaternionOrder": "Quaternion component order: wxyz (scalar first) or xyzw (scalar last).",
     "EulerSequence": "The three axes of Euler angles, in order. Tait-Bryan: XYZ XZY YXZ YZX ZXY ZYX. Proper Euler: "
-                     "XYX XZX YXY YZY ZXZ ZYZ. Requests may use any case.",
+    "XYX XZX YXY YZY ZXZ ZYZ. Requests may use any case.",
     "EulerFrame": "intrinsic: turns about the rotating body's axes. extrinsic: about the fixed world axes.",
 }
 
@@ -112,8 +126,14 @@ def numpy_batch(item_shape: tuple[int, ...]) -> WrapValidator:
     return WrapValidator(validate)
 
 
-def one_or_batch(single: Any, rank: int, description: str, item_shape: tuple[int, ...] = (), *,
-                 titles: tuple[str, str] = ("One value", "Batch")) -> Any:
+def one_or_batch(
+    single: Any,
+    rank: int,
+    description: str,
+    item_shape: tuple[int, ...] = (),
+    *,
+    titles: tuple[str, str] = ("One value", "Batch"),
+) -> Any:
     """A value of one rotation (nesting ``rank``, numpy shape ``item_shape``) or a non-empty batch of them.
 
     The branch is chosen by nesting depth, so an error names one shape only. ``titles`` name the two branches
@@ -121,14 +141,17 @@ def one_or_batch(single: Any, rank: int, description: str, item_shape: tuple[int
     """
     batch = Annotated[list[single], Len(1, None), FAIL_FAST, numpy_batch(item_shape)]
     return Annotated[
-        Union[Annotated[single, Tag("single"), Field(title=titles[0])],
-              Annotated[batch, Tag("batch"), Field(title=titles[1])]],
+        Union[
+            Annotated[single, Tag("single"), Field(title=titles[0])],
+            Annotated[batch, Tag("batch"), Field(title=titles[1])],
+        ],
         Discriminator(lambda v: "batch" if _depth(v) > rank else "single"),
         Field(description=description),
     ]
 
 
 # Fixed-length lists need no FAIL_FAST: pydantic checks their length before their items.
+
 
 def vector(n: int) -> Any:
     return Annotated[list[Finite], Len(n, n)]
@@ -162,10 +185,16 @@ Vectors = Annotated[
     Union[
         Annotated[vector(2), Tag("2d"), Field(title="2D vector")],
         Annotated[vector(3), Tag("3d"), Field(title="3D vector")],
-        Annotated[Annotated[list[vector(2)], Len(1, None), FAIL_FAST, numpy_batch((2,))], Tag("2d_batch"),
-                  Field(title="2D vector batch")],
-        Annotated[Annotated[list[vector(3)], Len(1, None), FAIL_FAST, numpy_batch((3,))], Tag("3d_batch"),
-                  Field(title="3D vector batch")],
+        Annotated[
+            Annotated[list[vector(2)], Len(1, None), FAIL_FAST, numpy_batch((2,))],
+            Tag("2d_batch"),
+            Field(title="2D vector batch"),
+        ],
+        Annotated[
+            Annotated[list[vector(3)], Len(1, None), FAIL_FAST, numpy_batch((3,))],
+            Tag("3d_batch"),
+            Field(title="3D vector batch"),
+        ],
     ],
     Discriminator(_vectors_tag),
     Field(description="[x, y] or [x, y, z], or a list of them (a batch)."),
@@ -179,8 +208,9 @@ MAX_UNKNOWN_FIELDS = 20
 class _Model(BaseModel):
     # Reply schemas require every field the server always sends (OpenAPI gets separate input and output
     # schemas); enums are stored as their plain strings.
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, use_enum_values=True,
-                              json_schema_serialization_defaults_required=True)
+    model_config = ConfigDict(
+        extra="forbid", allow_inf_nan=False, use_enum_values=True, json_schema_serialization_defaults_required=True
+    )
 
     @model_validator(mode="before")
     @classmethod
@@ -193,12 +223,14 @@ class _Model(BaseModel):
                 raise PydanticCustomError(
                     "extra_forbidden",
                     "Expected only the fields {fields}, got {count} unknown fields ({shown}, ...)",
-                    {"fields": ", ".join(cls.model_fields), "count": len(unknown), "shown": shown})
+                    {"fields": ", ".join(cls.model_fields), "count": len(unknown), "shown": shown},
+                )
         return data
 
 
 # Rotations and targets, one of each per row of the format table (core.FORMATS). A target is a format and
 # its conventions; a rotation model extends its target with the value fields and `normalize`.
+
 
 class _Target(_Model):
     #: The row this model was made from.
@@ -214,9 +246,10 @@ class _Target(_Model):
 
 
 _NORMALIZE = Field(
-    False, exclude=True,
+    False,
+    exclude=True,
     description="Project values beyond the tolerance onto a rotation instead of refusing them (the measured defect "
-                "comes back as a `normalized` warning). No effect for formats whose every value is a rotation.",
+    "comes back as a `normalized` warning). No effect for formats whose every value is a rotation.",
 )
 
 
@@ -247,27 +280,45 @@ def _item(shape: tuple[int, ...]) -> Any:
 
 def _value_type(fmt: core.Format, field: core.ValueField) -> Any:
     name = fmt.title if len(fmt.fields) == 1 else f"{fmt.title} {field.name}"
-    value = one_or_batch(_item(field.shape), field.rank, field.description, field.shape,
-                         titles=(name, f"{name} batch"))
+    value = one_or_batch(_item(field.shape), field.rank, field.description, field.shape, titles=(name, f"{name} batch"))
     if field.rank == 2:
         # A oneOf of two nested lists (one matrix, or a batch) makes generated clients that fail mypy --strict
         # (openapi-python-client 0.29); the schema states the choice one level down instead. The server still
         # refuses a matrix of the wrong size and a mix of rows and matrices.
         n = field.shape[0]
         row = {"type": "array", "items": {"type": "number"}, "minItems": n, "maxItems": n}
-        value = Annotated[value, WithJsonSchema({
-            "type": "array", "minItems": 1,
-            "items": {"oneOf": [{**row, "title": f"{name} row"},
-                                {"type": "array", "items": row, "minItems": n, "maxItems": n,
-                                 "title": f"{name} in a batch"}]}})]
+        value = Annotated[
+            value,
+            WithJsonSchema(
+                {
+                    "type": "array",
+                    "minItems": 1,
+                    "items": {
+                        "oneOf": [
+                            {**row, "title": f"{name} row"},
+                            {
+                                "type": "array",
+                                "items": row,
+                                "minItems": n,
+                                "maxItems": n,
+                                "title": f"{name} in a batch",
+                            },
+                        ]
+                    },
+                }
+            ),
+        ]
     return value
 
 
 def _convention_field(convention: core.Convention) -> tuple[Any, Any]:
     enum = _convention_enum(convention)
     # Any case is accepted; a value that is no sequence in any case is reported as sent.
-    validators = [BeforeValidator(lambda v: v.upper() if isinstance(v, str) and v.upper() in convention.values
-                                  else v)] if convention.kind == "EulerSequence" else []
+    validators = (
+        [BeforeValidator(lambda v: v.upper() if isinstance(v, str) and v.upper() in convention.values else v)]
+        if convention.kind == "EulerSequence"
+        else []
+    )
     annotation = Annotated[enum, *validators, Field(description=convention.description)]  # type: ignore[valid-type]
     return annotation, (... if convention.default is None else convention.default)
 
@@ -277,11 +328,17 @@ def _docstring(fmt: core.Format) -> str:
     return f"{fmt.description}\n\nOutput: {ranges}."
 
 
-def _model(name: str, bases: tuple[type, ...], fields: dict[str, tuple[Any, Any]], doc: str,
-           row: core.Format, **config: Any) -> type[BaseModel]:
-    namespace: dict[str, Any] = {"__module__": __name__, "__qualname__": name, "__doc__": doc,
-                                 "__annotations__": {k: t for k, (t, _) in fields.items()}, "row": row,
-                                 **{k: d for k, (_, d) in fields.items() if d is not ...}}
+def _model(
+    name: str, bases: tuple[type, ...], fields: dict[str, tuple[Any, Any]], doc: str, row: core.Format, **config: Any
+) -> type[BaseModel]:
+    namespace: dict[str, Any] = {
+        "__module__": __name__,
+        "__qualname__": name,
+        "__doc__": doc,
+        "__annotations__": {k: t for k, (t, _) in fields.items()},
+        "row": row,
+        **{k: d for k, (_, d) in fields.items() if d is not ...},
+    }
     if config:
         namespace["model_config"] = ConfigDict(**config)  # type: ignore[typeddict-item]
     return type(name, bases, namespace)
@@ -290,11 +347,22 @@ def _model(name: str, bases: tuple[type, ...], fields: dict[str, tuple[Any, Any]
 def _models_of(fmt: core.Format) -> tuple[type[BaseModel], type[BaseModel]]:
     """The target and rotation models of one format row."""
     conventions = {c.name: _convention_field(c) for c in fmt.conventions}
-    target = _model(f"{fmt.title}Target", (_Target,), {"format": (Literal[fmt.name], ...), **conventions},
-                    f"The {fmt.name} format and its conventions, without values: a target.", fmt)
+    target = _model(
+        f"{fmt.title}Target",
+        (_Target,),
+        {"format": (Literal[fmt.name], ...), **conventions},
+        f"The {fmt.name} format and its conventions, without values: a target.",
+        fmt,
+    )
     values = {f.name: (_value_type(fmt, f), ...) for f in fmt.fields}
-    rotation = _model(fmt.title, (target, _Rotation), values, _docstring(fmt), fmt,
-                      json_schema_extra={"examples": [{"format": fmt.name, **fmt.example}]})
+    rotation = _model(
+        fmt.title,
+        (target, _Rotation),
+        values,
+        _docstring(fmt),
+        fmt,
+        json_schema_extra={"examples": [{"format": fmt.name, **fmt.example}]},
+    )
     return target, rotation
 
 
@@ -304,91 +372,157 @@ TARGETS: dict[str, type[BaseModel]] = {name: pair[0] for name, pair in _MODELS.i
 #: The rotation model of each format, by format name.
 ROTATIONS: dict[str, type[BaseModel]] = {name: pair[1] for name, pair in _MODELS.items()}
 
-Rotation = Annotated[Union[tuple(ROTATIONS.values())],  # type: ignore[valid-type]
-                     Field(discriminator="format", title="Rotation")]
-Target = Annotated[Union[tuple(TARGETS.values())],  # type: ignore[valid-type]
-                   Field(discriminator="format", title="Target")]
+Rotation = Annotated[
+    Union[tuple(ROTATIONS.values())],  # type: ignore[valid-type]
+    Field(discriminator="format", title="Rotation"),
+]
+Target = Annotated[
+    Union[tuple(TARGETS.values())],  # type: ignore[valid-type]
+    Field(discriminator="format", title="Target"),
+]
 
 
 # Requests
 
+
 class ConvertRequest(_Model):
     rotation: Rotation
     to: Target = Field(description="Target format and conventions.")
-    model_config = ConfigDict(json_schema_extra={"examples": [{
-        "rotation": {"format": "quaternion", "quaternion": [0.7071067811865476, 0, 0, 0.7071067811865476]},
-        "to": {"format": "euler", "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"},
-    }]})
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "rotation": {"format": "quaternion", "quaternion": [0.7071067811865476, 0, 0, 0.7071067811865476]},
+                    "to": {"format": "euler", "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"},
+                }
+            ]
+        }
+    )
 
 
 class ComposeRequest(_Model):
     rotations: Annotated[list[Rotation], Len(1, None), FAIL_FAST] = Field(
         description="Applied in list order: rotations[0] first. Each holds one rotation or a batch of one common N; "
-                    "single ones broadcast. All of one dimension.")
+        "single ones broadcast. All of one dimension."
+    )
     to: Target | None = Field(None, description="Defaults to the first rotation's format and conventions.")
-    model_config = ConfigDict(json_schema_extra={"examples": [{
-        "rotations": [{"format": "axis_angle", "axis": [0, 0, 1], "angle": 90, "unit": "deg"},
-                      {"format": "axis_angle", "axis": [1, 0, 0], "angle": 90, "unit": "deg"}],
-        "to": {"format": "quaternion", "order": "wxyz"},
-    }]})
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "rotations": [
+                        {"format": "axis_angle", "axis": [0, 0, 1], "angle": 90, "unit": "deg"},
+                        {"format": "axis_angle", "axis": [1, 0, 0], "angle": 90, "unit": "deg"},
+                    ],
+                    "to": {"format": "quaternion", "order": "wxyz"},
+                }
+            ]
+        }
+    )
 
 
 class InverseRequest(_Model):
     rotation: Rotation
     to: Target | None = Field(None, description="Defaults to the rotation's format and conventions.")
-    model_config = ConfigDict(json_schema_extra={"examples": [{
-        "rotation": {"format": "euler", "angles": [30, 20, 10], "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"},
-    }]})
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "rotation": {
+                        "format": "euler",
+                        "angles": [30, 20, 10],
+                        "sequence": "ZYX",
+                        "frame": "intrinsic",
+                        "unit": "deg",
+                    },
+                }
+            ]
+        }
+    )
 
 
 class ApplyRequest(_Model):
     rotation: Rotation
     vectors: Vectors
-    model_config = ConfigDict(json_schema_extra={"examples": [{
-        "rotation": {"format": "axis_angle", "axis": [0, 0, 1], "angle": 90, "unit": "deg"},
-        "vectors": [[1, 0, 0], [0, 1, 0]],
-    }]})
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "rotation": {"format": "axis_angle", "axis": [0, 0, 1], "angle": 90, "unit": "deg"},
+                    "vectors": [[1, 0, 0], [0, 1, 0]],
+                }
+            ]
+        }
+    )
 
 
 class DistanceRequest(_Model):
     a: Rotation
     b: Rotation
     unit: Unit = "rad"
-    model_config = ConfigDict(json_schema_extra={"examples": [{
-        "a": {"format": "quaternion", "quaternion": [1, 0, 0, 0]},
-        "b": {"format": "axis_angle", "axis": [0, 1, 0], "angle": 45, "unit": "deg"},
-        "unit": "deg",
-    }]})
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "a": {"format": "quaternion", "quaternion": [1, 0, 0, 0]},
+                    "b": {"format": "axis_angle", "axis": [0, 1, 0], "angle": 45, "unit": "deg"},
+                    "unit": "deg",
+                }
+            ]
+        }
+    )
 
 
 class FromVectorsRequest(_Model):
     source: Vectors = Field(description="Direction(s) to rotate from; non-zero.")
     target: Vectors = Field(description="Direction(s) to rotate onto; non-zero, same dimension as source.")
     to: Target | None = Field(None, description="Defaults to a wxyz quaternion (a 2D complex number for 2D vectors).")
-    model_config = ConfigDict(json_schema_extra={"examples": [{
-        "source": [1, 0, 0], "target": [0, 1, 0], "to": {"format": "axis_angle", "unit": "deg"},
-    }]})
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "source": [1, 0, 0],
+                    "target": [0, 1, 0],
+                    "to": {"format": "axis_angle", "unit": "deg"},
+                }
+            ]
+        }
+    )
 
 
 class MeanRequest(_Model):
     rotation: Rotation = Field(description="The rotations to average, usually a batch.")
     weights: Annotated[list[Finite], Len(1, None), FAIL_FAST, numpy_batch(())] | None = Field(
-        None, description="One non-negative weight per rotation; equal weights by default.")
+        None, description="One non-negative weight per rotation; equal weights by default."
+    )
     to: Target | None = Field(None, description="Defaults to the rotation's format and conventions.")
-    model_config = ConfigDict(json_schema_extra={"examples": [{
-        "rotation": {"format": "euler", "angles": [[10, 0, 0], [20, 0, 0], [30, 5, 0]], "sequence": "ZYX",
-                     "frame": "intrinsic", "unit": "deg"},
-        "weights": [1, 1, 2],
-    }]})
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "rotation": {
+                        "format": "euler",
+                        "angles": [[10, 0, 0], [20, 0, 0], [30, 5, 0]],
+                        "sequence": "ZYX",
+                        "frame": "intrinsic",
+                        "unit": "deg",
+                    },
+                    "weights": [1, 1, 2],
+                }
+            ]
+        }
+    )
 
 
 # Responses
 
 WarningCode = value_set(
-    "WarningCode", ("gimbal_lock", "normalized", "angle_looks_like_degrees", "more_warnings"),
+    "WarningCode",
+    ("gimbal_lock", "normalized", "angle_looks_like_degrees", "more_warnings"),
     "gimbal_lock: an Euler output lost a degree of freedom and angles[2] was set to 0. normalized: the input was "
     "projected onto a rotation (the defect is in the message). angle_looks_like_degrees: a radian input above 2 pi. "
-    "more_warnings: the list was cut short.")
+    "more_warnings: the list was cut short.",
+)
 
 
 class ReplyWarning(_Model):
@@ -437,16 +571,19 @@ class FormatsResponse(_Model):
 # Interpolation
 
 InterpolationMethod = value_set(
-    "InterpolationMethod", core.INTERPOLATION_METHODS,
+    "InterpolationMethod",
+    core.INTERPOLATION_METHODS,
     "slerp: piecewise geodesic at constant speed. nlerp: normalized linear, piecewise. nlerp_blow: nlerp with "
     "Blow's correction of t, nearly constant speed. lerp: component-wise in the keyframes' own format, then "
     "projected (as the source talk shows the pitfalls). squad: Shoemake's spherical quadrangle, C1 even for uneven "
     "times. spline: C2 cubic rotation spline (scipy's RotationSpline in 3D). bezier: De Casteljau with slerp, "
-    "keyframes as control points.")
+    "keyframes as control points.",
+)
 InterpolationPath = value_set(
-    "InterpolationPath", core.PATHS,
-    "shortest: flip each quaternion (or spinor) into the hemisphere of the one before. direct: use the signs as "
-    "given.")
+    "InterpolationPath",
+    core.PATHS,
+    "shortest: flip each quaternion (or spinor) into the hemisphere of the one before. direct: use the signs as given.",
+)
 
 
 class Keyframe(_Model):
@@ -456,23 +593,51 @@ class Keyframe(_Model):
 
 class InterpolateRequest(_Model):
     keyframes: Annotated[list[Keyframe], Len(2, None), FAIL_FAST] | None = Field(
-        None, description="At least two keyframes with strictly increasing times. Or give `start` and `end`.")
+        None, description="At least two keyframes with strictly increasing times. Or give `start` and `end`."
+    )
     start: Rotation | None = Field(None, description="With `end`, instead of keyframes: times 0 and 1.")
     end: Rotation | None = None
     method: InterpolationMethod = Field("slerp", description="The interpolation method (see each value).")
     samples: Annotated[int, Field(strict=True, ge=2)] | None = Field(
-        None, description="Number of evenly spaced times over [first, last] time, endpoints included.")
+        None, description="Number of evenly spaced times over [first, last] time, endpoints included."
+    )
     times: Annotated[list[Finite], Len(1, None), FAIL_FAST, numpy_batch(())] | None = Field(
-        None, description="Explicit sample times, each within [first, last] keyframe time.")
+        None, description="Explicit sample times, each within [first, last] keyframe time."
+    )
     path: InterpolationPath = Field("shortest", description="Quaternion and spinor sign handling.")
     to: Target | None = Field(None, description="Defaults to the first keyframe's format and conventions.")
-    model_config = ConfigDict(json_schema_extra={"examples": [{
-        "keyframes": [{"time": 0, "rotation": {"format": "euler", "angles": [0, 90, 0], "sequence": "ZYX",
-                                               "frame": "intrinsic", "unit": "deg"}},
-                      {"time": 1, "rotation": {"format": "euler", "angles": [90, 45, 90], "sequence": "ZYX",
-                                               "frame": "intrinsic", "unit": "deg"}}],
-        "method": "slerp", "samples": 5,
-    }]})
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "keyframes": [
+                        {
+                            "time": 0,
+                            "rotation": {
+                                "format": "euler",
+                                "angles": [0, 90, 0],
+                                "sequence": "ZYX",
+                                "frame": "intrinsic",
+                                "unit": "deg",
+                            },
+                        },
+                        {
+                            "time": 1,
+                            "rotation": {
+                                "format": "euler",
+                                "angles": [90, 45, 90],
+                                "sequence": "ZYX",
+                                "frame": "intrinsic",
+                                "unit": "deg",
+                            },
+                        },
+                    ],
+                    "method": "slerp",
+                    "samples": 5,
+                }
+            ]
+        }
+    )
 
     @model_validator(mode="after")
     def _one_of_each(self) -> InterpolateRequest:
@@ -483,8 +648,10 @@ class InterpolateRequest(_Model):
             got = "`start` without `end`" if has_start else "`end` without `start`" if has_end else "neither"
             raise ValueError(f"Expected either `keyframes` or both `start` and `end`, got {got}")
         if (self.samples is None) == (self.times is None):
-            raise ValueError("Expected exactly one of `samples` and `times`, got "
-                             + ("both" if self.samples is not None else "neither"))
+            raise ValueError(
+                "Expected exactly one of `samples` and `times`, got "
+                + ("both" if self.samples is not None else "neither")
+            )
         return self
 
 

@@ -25,8 +25,17 @@ from pydantic import BaseModel, ValidationError
 import core
 from service.fastjson import dumps
 from service.models import FAST_ARRAY_MIN, FAST_ARRAYS
-from service.problems import (BATCH_TOO_LARGE, MALFORMED_JSON, MAX_ERRORS, PROBLEM_MEDIA_TYPE, ProblemError,
-                              malformed_json_message, problem_body, rotation_problem, validation_problem)
+from service.problems import (
+    BATCH_TOO_LARGE,
+    MALFORMED_JSON,
+    MAX_ERRORS,
+    PROBLEM_MEDIA_TYPE,
+    ProblemError,
+    malformed_json_message,
+    problem_body,
+    rotation_problem,
+    validation_problem,
+)
 from service.rotations import locate
 from service.settings import Settings
 
@@ -67,14 +76,22 @@ def _blame_body(body: Any, error: core.RotationError) -> list[str | int]:
     return locate(["body"], error)
 
 
-def operation(path: str, request: type[BaseModel], response: type[BaseModel], *, sizes: Callable[[Any], Any],
-              summary: str, tags: tuple[str, ...],
-              blame: Callable[[Any, core.RotationError], list[str | int]] = _blame_body
-              ) -> Callable[[Callable], Callable]:
+def operation(
+    path: str,
+    request: type[BaseModel],
+    response: type[BaseModel],
+    *,
+    sizes: Callable[[Any], Any],
+    summary: str,
+    tags: tuple[str, ...],
+    blame: Callable[[Any, core.RotationError], list[str | int]] = _blame_body,
+) -> Callable[[Callable], Callable]:
     """Register ``run`` as the operation at ``path`` (``/v1/convert``); its docstring documents it."""
+
     def register(run: Callable[[Any, Settings], dict[str, Any]]) -> Callable[[Any, Settings], dict[str, Any]]:
-        OPERATIONS[path] = Operation(run.__name__, path, request, response, sizes, run, summary, tags, blame,
-                                     inspect.cleandoc(run.__doc__ or ""))
+        OPERATIONS[path] = Operation(
+            run.__name__, path, request, response, sizes, run, summary, tags, blame, inspect.cleandoc(run.__doc__ or "")
+        )
         return run
 
     return register
@@ -125,8 +142,9 @@ def parse(op: Operation, body: bytes, settings: Settings, *, request_id: str | N
     except ValidationError as error:
         count = error.error_count()
         raw = error.errors(include_url=False, include_context=True)[:MAX_ERRORS]
-        return problem_reply(validation_problem(raw, count, prefix=("body",), model=op.request), instance=op.path,
-                             request_id=request_id)
+        return problem_reply(
+            validation_problem(raw, count, prefix=("body",), model=op.request), instance=op.path, request_id=request_id
+        )
     try:
         return Parsed(model, check_sizes(op, model, settings))
     except ProblemError as error:
@@ -173,20 +191,23 @@ def run(op: Operation, parsed: Parsed, settings: Settings, *, request_id: str | 
     return document if isinstance(document, Reply) else Reply(200, dumps(document))
 
 
-def compute(op: Operation, parsed: Parsed, settings: Settings, *, request_id: str | None = None
-            ) -> dict[str, Any] | Reply:
+def compute(
+    op: Operation, parsed: Parsed, settings: Settings, *, request_id: str | None = None
+) -> dict[str, Any] | Reply:
     """The JSON document of a parsed request, or the problem reply of its failure."""
     try:
         return op.run(parsed.model, settings)
     except ProblemError as error:
         return problem_reply(error, instance=op.path, request_id=request_id)
     except core.RotationError as error:
-        return problem_reply(rotation_problem(error, op.blame(parsed.model, error)), instance=op.path,
-                             request_id=request_id)
+        return problem_reply(
+            rotation_problem(error, op.blame(parsed.model, error)), instance=op.path, request_id=request_id
+        )
 
 
-def execute_document(path: str, body: bytes, settings: Settings, request_id: str | None = None
-                     ) -> dict[str, Any] | Reply:
+def execute_document(
+    path: str, body: bytes, settings: Settings, request_id: str | None = None
+) -> dict[str, Any] | Reply:
     """The whole request, whatever its size: its JSON document, or a problem reply (what a pool process runs)."""
     op = OPERATIONS[path]
     parsed = parse(op, body, settings, request_id=request_id)

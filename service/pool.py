@@ -88,8 +88,10 @@ def trim_heap(collect: bool = True) -> None:
 
 
 def _memory_reply(path: str, request_id: str | None, settings: Settings) -> Reply:
-    message = (f"Expected a request whose work fits this worker's memory ceiling (MEMORY_LIMIT_MIB = "
-               f"{settings.memory_limit_mib}), got one that needs more: send a smaller batch")
+    message = (
+        f"Expected a request whose work fits this worker's memory ceiling (MEMORY_LIMIT_MIB = "
+        f"{settings.memory_limit_mib}), got one that needs more: send a smaller batch"
+    )
     problem = ProblemError.of(BATCH_TOO_LARGE, message, errors=[{"loc": ["body"], "message": message}])
     return problem_reply(problem, instance=path, request_id=request_id)
 
@@ -166,8 +168,9 @@ class _Worker:
         self.conn, child = context.Pipe(duplex=True)
         # spawn, not fork: the event loop's process has threads. Unlike forkserver it needs no
         # socket file, so a read-only root file system is enough.
-        self.process = context.Process(target=_serve_requests, args=(child, address_space_bytes),
-                                       name="rotation-service-pool", daemon=True)
+        self.process = context.Process(
+            target=_serve_requests, args=(child, address_space_bytes), name="rotation-service-pool", daemon=True
+        )
         self.process.start()
         child.close()
 
@@ -176,8 +179,9 @@ class _Worker:
             raise RuntimeError(f"Expected a pool process to start within {START_TIMEOUT_SECONDS} s, got none")
         self.conn.recv()
 
-    def exchange(self, path: str, body: bytes, settings: Settings, request_id: str | None
-                 ) -> tuple[Reply, list[bytes], int | None]:
+    def exchange(
+        self, path: str, body: bytes, settings: Settings, request_id: str | None
+    ) -> tuple[Reply, list[bytes], int | None]:
         """Send one request and receive its reply (blocking: run in a thread)."""
         self.conn.send((path, settings, request_id))
         self.conn.send_bytes(body)
@@ -255,9 +259,11 @@ class WorkerPool:
     def reserve(self, cost: int) -> str | None:
         """Reserve ``cost`` bytes of the budget; None when done, else why not (the 503's detail)."""
         if self.in_flight and self.in_flight + cost > self.budget:
-            return (f"Expected at most {self.budget // MIB} MiB of big requests at once in this worker "
-                    f"(POOL_BUDGET_MIB), got {self.in_flight / MIB:.1f} MiB in progress and {cost / MIB:.1f} MiB more; "
-                    f"retry after {RETRY_AFTER_SECONDS} s")
+            return (
+                f"Expected at most {self.budget // MIB} MiB of big requests at once in this worker "
+                f"(POOL_BUDGET_MIB), got {self.in_flight / MIB:.1f} MiB in progress and {cost / MIB:.1f} MiB more; "
+                f"retry after {RETRY_AFTER_SECONDS} s"
+            )
         self.in_flight += cost
         return None
 
@@ -267,8 +273,9 @@ class WorkerPool:
             # The last big body and reply are gone from this process too: a millisecond, once per burst.
             trim_heap(collect=False)
 
-    async def execute(self, path: str, body: bytes, settings: Settings, request_id: str | None
-                      ) -> tuple[Reply, list[bytes]]:
+    async def execute(
+        self, path: str, body: bytes, settings: Settings, request_id: str | None
+    ) -> tuple[Reply, list[bytes]]:
         """Run one reserved request in a pool process: the reply's head and its body in pieces."""
         idle = await self._idle_workers()
         worker = await idle.get()
@@ -284,8 +291,12 @@ class WorkerPool:
             if status in _OUT_OF_MEMORY:
                 reply = _memory_reply(path, request_id, settings)
             else:
-                reply = busy_reply(path, request_id, f"Expected the pool process to answer, got its exit "
-                                                     f"(status {status}); it is replaced, retry the request")
+                reply = busy_reply(
+                    path,
+                    request_id,
+                    f"Expected the pool process to answer, got its exit "
+                    f"(status {status}); it is replaced, retry the request",
+                )
             return reply, [reply.body]
         if grown is not None and grown > RECYCLE_ABOVE_MIB * MIB:
             worker.stop()

@@ -98,8 +98,16 @@ PROBLEM_TYPES: dict[str, ProblemType] = {
 }
 
 # The type of an error that has only a status: Starlette's own HTTP errors.
-_BY_STATUS: dict[int, str] = {404: NOT_FOUND, 405: METHOD_NOT_ALLOWED, 408: REQUEST_TIMEOUT, 413: CONTENT_TOO_LARGE,
-                              415: UNSUPPORTED_MEDIA_TYPE, 422: VALIDATION_ERROR, 500: INTERNAL_ERROR, 503: BUSY}
+_BY_STATUS: dict[int, str] = {
+    404: NOT_FOUND,
+    405: METHOD_NOT_ALLOWED,
+    408: REQUEST_TIMEOUT,
+    413: CONTENT_TOO_LARGE,
+    415: UNSUPPORTED_MEDIA_TYPE,
+    422: VALIDATION_ERROR,
+    500: INTERNAL_ERROR,
+    503: BUSY,
+}
 
 #: Offending inputs listed in a validation problem; the detail counts the rest.
 MAX_ERRORS = 20
@@ -134,8 +142,16 @@ class ProblemError(StarletteHTTPException):
         Response headers, such as ``Retry-After``.
     """
 
-    def __init__(self, problem_type: str, status: int, title: str, detail: str, *,
-                 errors: list[dict[str, Any]] | None = None, headers: Mapping[str, str] | None = None) -> None:
+    def __init__(
+        self,
+        problem_type: str,
+        status: int,
+        title: str,
+        detail: str,
+        *,
+        errors: list[dict[str, Any]] | None = None,
+        headers: Mapping[str, str] | None = None,
+    ) -> None:
         super().__init__(status, detail, dict(headers) if headers is not None else None)
         self.type = problem_type
         self.status = status
@@ -143,15 +159,27 @@ class ProblemError(StarletteHTTPException):
         self.errors = errors
 
     @classmethod
-    def of(cls, problem_type: str, detail: str, *, errors: list[dict[str, Any]] | None = None,
-           headers: Mapping[str, str] | None = None) -> ProblemError:
+    def of(
+        cls,
+        problem_type: str,
+        detail: str,
+        *,
+        errors: list[dict[str, Any]] | None = None,
+        headers: Mapping[str, str] | None = None,
+    ) -> ProblemError:
         """The problem of ``problem_type`` (a key of ``PROBLEM_TYPES``), with its status and title."""
         kind = PROBLEM_TYPES[problem_type]
         return cls(problem_type, kind.status, kind.title, detail, errors=errors, headers=headers)
 
     @classmethod
-    def untyped(cls, status: int, detail: str, *, errors: list[dict[str, Any]] | None = None,
-                headers: Mapping[str, str] | None = None) -> ProblemError:
+    def untyped(
+        cls,
+        status: int,
+        detail: str,
+        *,
+        errors: list[dict[str, Any]] | None = None,
+        headers: Mapping[str, str] | None = None,
+    ) -> ProblemError:
         """An ``about:blank`` problem: its title is the status phrase."""
         return cls(ABOUT_BLANK, status, _status_phrase(status), detail, errors=errors, headers=headers)
 
@@ -186,8 +214,11 @@ def rotation_problem(error: RotationError, loc: Sequence[str | int] | None = Non
 
 def invalid_problem(loc: Sequence[str | int], message: str, *, interpolation: bool = False) -> ProblemError:
     """A 422 problem for an invalid rotation (or interpolation) at ``loc``."""
-    return ProblemError.of(INVALID_INTERPOLATION if interpolation else INVALID_ROTATION, message,
-                           errors=[{"loc": [*loc], "message": message}])
+    return ProblemError.of(
+        INVALID_INTERPOLATION if interpolation else INVALID_ROTATION,
+        message,
+        errors=[{"loc": [*loc], "message": message}],
+    )
 
 
 class ProblemLocation(BaseModel):
@@ -218,7 +249,7 @@ class Problem(BaseModel):
                     ],
                 }
             ]
-        }
+        },
     )
 
     type: str = Field(description="Stable URI of the problem type; branch on this.")
@@ -228,8 +259,10 @@ class Problem(BaseModel):
     instance: str = Field(description="The request path.")
     # Absent rather than null when unknown: optional, not nullable.
     request_id: str = Field(default=None, description="The request's X-Request-ID; absent when it has none.")  # type: ignore[assignment]
-    errors: list[ProblemLocation] = Field(default=None,  # type: ignore[assignment]
-                                          description="Each offending input, when known; absent otherwise.")
+    errors: list[ProblemLocation] = Field(
+        default=None,  # type: ignore[assignment]
+        description="Each offending input, when known; absent otherwise.",
+    )
 
 
 def add_problem_schema(document: dict[str, Any]) -> None:
@@ -329,15 +362,31 @@ def _name(field: Any) -> str:
 
 #: What a value of each pydantic type error should have been.
 _EXPECTED_TYPES = {
-    "float_type": "a number", "float_parsing": "a number", "int_type": "an integer", "int_parsing": "an integer",
-    "int_from_float": "an integer", "bool_type": "a boolean", "bool_parsing": "a boolean",
-    "string_type": "a string", "list_type": "a list", "tuple_type": "a list", "set_type": "a list",
-    "dict_type": "an object", "model_type": "an object", "model_attributes_type": "an object",
-    "dataclass_type": "an object", "finite_number": "a finite number", "none_required": "null",
+    "float_type": "a number",
+    "float_parsing": "a number",
+    "int_type": "an integer",
+    "int_parsing": "an integer",
+    "int_from_float": "an integer",
+    "bool_type": "a boolean",
+    "bool_parsing": "a boolean",
+    "string_type": "a string",
+    "list_type": "a list",
+    "tuple_type": "a list",
+    "set_type": "a list",
+    "dict_type": "an object",
+    "model_type": "an object",
+    "model_attributes_type": "an object",
+    "dataclass_type": "an object",
+    "finite_number": "a finite number",
+    "none_required": "null",
 }
 #: Pydantic's number bounds, as comparisons.
-_BOUNDS = {"greater_than": ("gt", ">"), "greater_than_equal": ("ge", ">="), "less_than": ("lt", "<"),
-           "less_than_equal": ("le", "<=")}
+_BOUNDS = {
+    "greater_than": ("gt", ">"),
+    "greater_than_equal": ("ge", ">="),
+    "less_than": ("lt", "<"),
+    "less_than_equal": ("le", "<="),
+}
 #: Pydantic's prefixes of a validator's own message.
 _RAISED = ("Value error, ", "Assertion failed, ")
 
@@ -378,7 +427,7 @@ def _schema_at(schema: Mapping[str, Any], loc: Sequence[Any]) -> Mapping[str, An
 
 
 def _length_message(error: Mapping[str, Any], model: type[BaseModel] | None) -> str:
-    """"Expected exactly 4 items, got 3": a list of one fixed length (``Len(n, n)``) says so."""
+    """ "Expected exactly 4 items, got 3": a list of one fixed length (``Len(n, n)``) says so."""
     ctx = error.get("ctx") or {}
     noun = "character" if isinstance(error.get("input"), str) else "item"
     low, high = ctx.get("min_length"), ctx.get("max_length")
@@ -456,7 +505,7 @@ def _detail(message: str, loc: Sequence[Any]) -> str:
 
 
 def malformed_json_message(position: int | None, reason: str, body: Any) -> str:
-    """"Expected valid JSON, got a syntax error at position ..." with a hint for NaN, Infinity and 1e400."""
+    """ "Expected valid JSON, got a syntax error at position ..." with a hint for NaN, Infinity and 1e400."""
     where = f" at position {position}" if position is not None else ""
     message = f"Expected valid JSON, got a syntax error{where} ({reason})"
     if isinstance(body, (str, bytes)) and position is not None:
@@ -476,8 +525,12 @@ async def _handle_problem_error(request: Request, exc: Exception) -> Response:
 _TAG_ERRORS = frozenset({"union_tag_invalid", "union_tag_not_found"})
 
 
-def validation_problem(raw: Sequence[Mapping[str, Any]], total: int | None = None,
-                       prefix: Sequence[str | int] = (), model: type[BaseModel] | None = None) -> ProblemError:
+def validation_problem(
+    raw: Sequence[Mapping[str, Any]],
+    total: int | None = None,
+    prefix: Sequence[str | int] = (),
+    model: type[BaseModel] | None = None,
+) -> ProblemError:
     """The 422 problem of a validation failure: a detail and the located errors (at most ``MAX_ERRORS``).
 
     ``raw`` are pydantic's error dicts, ``total`` how many there were in all
@@ -507,8 +560,9 @@ async def _handle_validation_error(request: Request, exc: Exception) -> Response
         loc = list(raw[0].get("loc", ("body",)))
         position = loc[-1] if loc and isinstance(loc[-1], int) else None
         message = malformed_json_message(position, (raw[0].get("ctx") or {}).get("error", "a decode error"), exc.body)
-        return problem_response(request.scope, ProblemError.of(MALFORMED_JSON, message,
-                                                               errors=[{"loc": loc, "message": message}]))
+        return problem_response(
+            request.scope, ProblemError.of(MALFORMED_JSON, message, errors=[{"loc": loc, "message": message}])
+        )
     return problem_response(request.scope, validation_problem(raw))
 
 
@@ -537,9 +591,14 @@ async def _handle_unexpected(request: Request, exc: Exception) -> Response:
     # ServerErrorMiddleware re-raises after sending this, so the server logs the traceback.
     # It sends outside the user middleware, so the request id header is set here.
     request_id = request.scope.get("state", {}).get("request_id")
-    return problem_response(request.scope, ProblemError.of(
-        INTERNAL_ERROR, "The server failed to handle this request; the error has been logged.",
-        headers={"X-Request-ID": request_id} if request_id is not None else None))
+    return problem_response(
+        request.scope,
+        ProblemError.of(
+            INTERNAL_ERROR,
+            "The server failed to handle this request; the error has been logged.",
+            headers={"X-Request-ID": request_id} if request_id is not None else None,
+        ),
+    )
 
 
 def add_problem_handlers(app: FastAPI) -> None:

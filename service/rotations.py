@@ -19,8 +19,10 @@ MAX_WARNINGS_PER_CODE = 20
 
 Loc = Sequence[str | int]
 
-def locate(loc: Loc, error: core.RotationError, *, single: bool = False,
-           rename: dict[str, str] | None = None) -> list[str | int]:
+
+def locate(
+    loc: Loc, error: core.RotationError, *, single: bool = False, rename: dict[str, str] | None = None
+) -> list[str | int]:
     """Where in the request a core error lies: ``loc``, then the error's field (renamed to the request field
     that carried it) and its batch index (none for a ``single`` input)."""
     where = [*loc]
@@ -46,8 +48,9 @@ def invalid(loc: Loc, message: str, *, interpolation: bool = False) -> ProblemEr
 def decode(rotation: Any, loc: Loc, settings: Settings) -> core.Decoded:
     """Validate a rotation model with the core and take it to its hub; errors name the field at ``loc``."""
     try:
-        return core.decode(rotation.spec(), rotation.values(), tolerance=settings.tolerance,
-                           normalize=rotation.normalize)
+        return core.decode(
+            rotation.spec(), rotation.values(), tolerance=settings.tolerance, normalize=rotation.normalize
+        )
     except core.RotationError as error:
         raise problem_of(error, locate(loc, error, single=not rotation.is_batch())) from None
 
@@ -64,8 +67,9 @@ def spec_of(model: Any) -> core.Spec:
     return model.spec()
 
 
-def encode(hub: np.ndarray, dimension: int, spec: core.Spec, *, single: bool, loc: Loc,
-           settings: Settings) -> core.Encoded:
+def encode(
+    hub: np.ndarray, dimension: int, spec: core.Spec, *, single: bool, loc: Loc, settings: Settings
+) -> core.Encoded:
     try:
         return core.encode(hub, dimension, spec, single=single, tolerance=settings.tolerance)
     except core.RotationError as error:
@@ -104,8 +108,13 @@ def _listed(code: str, indices: np.ndarray, single: bool, message) -> list[dict[
 
 def _more(code: str, rest: int) -> dict[str, Any]:
     # "_of" and "_rest" let cap_warnings add up the counts; rotation_response drops them.
-    return {"code": "more_warnings", "index": None, "message": f"{rest} more `{code}` warnings are not listed",
-            "_of": code, "_rest": rest}
+    return {
+        "code": "more_warnings",
+        "index": None,
+        "message": f"{rest} more `{code}` warnings are not listed",
+        "_of": code,
+        "_rest": rest,
+    }
 
 
 def cap_warnings(warnings: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -129,25 +138,43 @@ def cap_warnings(warnings: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return shown
 
 
-def input_warnings(decoded: core.Decoded, format: str, settings: Settings, what: str = "rotation"
-                   ) -> list[dict[str, Any]]:
+def input_warnings(
+    decoded: core.Decoded, format: str, settings: Settings, what: str = "rotation"
+) -> list[dict[str, Any]]:
     """`normalized` and `angle_looks_like_degrees` warnings for one decoded input."""
-    return _input_warnings(decoded.defect, decoded.radians_look_like_degrees, decoded.single, settings,
-                           lambda i: what, lambda i: format)
+    return _input_warnings(
+        decoded.defect, decoded.radians_look_like_degrees, decoded.single, settings, lambda i: what, lambda i: format
+    )
 
 
-def _input_warnings(defect: np.ndarray | None, degrees: np.ndarray | None, single: bool, settings: Settings,
-                    what: Callable[[int], str], format: Callable[[int], str]) -> list[dict[str, Any]]:
+def _input_warnings(
+    defect: np.ndarray | None,
+    degrees: np.ndarray | None,
+    single: bool,
+    settings: Settings,
+    what: Callable[[int], str],
+    format: Callable[[int], str],
+) -> list[dict[str, Any]]:
     """The input warnings at each index: ``what(i)`` names the input, ``format(i)`` its format."""
     found: list[dict[str, Any]] = []
     beyond = None if defect is None else defect > settings.tolerance
     if beyond is not None and beyond.any():
-        found += _listed("normalized", np.flatnonzero(beyond), single, lambda i: (
-            f"The {what(i)} was normalized: {core.FORMATS[format(i)].defect or 'its defect'} = {defect[i]:.6g} exceeded the "
-            f"tolerance {settings.tolerance:g}"))
+        found += _listed(
+            "normalized",
+            np.flatnonzero(beyond),
+            single,
+            lambda i: (
+                f"The {what(i)} was normalized: {core.FORMATS[format(i)].defect or 'its defect'} = {defect[i]:.6g} exceeded the "
+                f"tolerance {settings.tolerance:g}"
+            ),
+        )
     if degrees is not None and degrees.any():
-        found += _listed("angle_looks_like_degrees", np.flatnonzero(degrees), single, lambda i: (
-            f"The {what(i)} has an angle above 2 pi in `unit: rad`; if it is in degrees, send `unit: deg`"))
+        found += _listed(
+            "angle_looks_like_degrees",
+            np.flatnonzero(degrees),
+            single,
+            lambda i: f"The {what(i)} has an angle above 2 pi in `unit: rad`; if it is in degrees, send `unit: deg`",
+        )
     return found
 
 
@@ -158,14 +185,24 @@ def output_warnings(encoded: core.Encoded, single: bool) -> list[dict[str, Any]]
     sequence = encoded.conventions.get("sequence", "")
     proper = sequence[0] == sequence[2] if sequence else False
     middle = "0 or 180 degrees" if proper else "+-90 degrees"
-    return _listed("gimbal_lock", locked, single, lambda i: (
-        f"Gimbal lock: the middle angle is {middle}, so only the sum or difference of angles[0] and angles[2] "
-        f"is defined; angles[2] (about {sequence[2] if sequence else '?'}) was set to 0"))
+    return _listed(
+        "gimbal_lock",
+        locked,
+        single,
+        lambda i: (
+            f"Gimbal lock: the middle angle is {middle}, so only the sum or difference of angles[0] and angles[2] "
+            f"is defined; angles[2] (about {sequence[2] if sequence else '?'}) was set to 0"
+        ),
+    )
 
 
-def rotation_response(encoded: core.Encoded, single: bool, warnings: list[dict[str, Any]],
-                      loc: Loc = ("body",)) -> dict[str, Any]:
-    return {"rotation": rotation_json(encoded, loc), "warnings": cap_warnings(warnings + output_warnings(encoded, single))}
+def rotation_response(
+    encoded: core.Encoded, single: bool, warnings: list[dict[str, Any]], loc: Loc = ("body",)
+) -> dict[str, Any]:
+    return {
+        "rotation": rotation_json(encoded, loc),
+        "warnings": cap_warnings(warnings + output_warnings(encoded, single)),
+    }
 
 
 @dataclass(frozen=True)
@@ -183,13 +220,16 @@ def check_keyframe_times(times: np.ndarray, keyframes: bool) -> None:
         span = times - times[0]
     if keyframes and not np.isfinite(span).all():
         i = int(np.argmin(np.isfinite(span)))
-        message = (f"Expected keyframe times whose span fits a 64-bit float, got {times[0]:g} to {times[i]:g}: "
-                   "shift or scale the times")
+        message = (
+            f"Expected keyframe times whose span fits a 64-bit float, got {times[0]:g} to {times[i]:g}: "
+            "shift or scale the times"
+        )
         raise invalid(["body", "keyframes", i, "time"], message, interpolation=True)
 
 
-def decode_keyframes(rotations: Sequence[Any], where: Callable[[int], list[str | int]],
-                     settings: Settings) -> Keyframes:
+def decode_keyframes(
+    rotations: Sequence[Any], where: Callable[[int], list[str | int]], settings: Settings
+) -> Keyframes:
     """Decode one rotation per keyframe, as one batch per format and conventions, into one hub array.
 
     ``where(i)`` locates keyframe ``i`` in the request. Errors and warnings name the keyframe.
@@ -197,8 +237,9 @@ def decode_keyframes(rotations: Sequence[Any], where: Callable[[int], list[str |
     groups: dict[tuple[Any, ...], list[int]] = {}
     for i, rotation in enumerate(rotations):
         if rotation.is_batch():
-            raise invalid(where(i), f"Expected one rotation per keyframe, got a batch of {rotation.count()}",
-                          interpolation=True)
+            raise invalid(
+                where(i), f"Expected one rotation per keyframe, got a batch of {rotation.count()}", interpolation=True
+            )
         groups.setdefault((rotation.spec(), rotation.normalize), []).append(i)
     count = len(rotations)
     parts: list[tuple[list[int], core.Decoded]] = []
@@ -214,8 +255,12 @@ def decode_keyframes(rotations: Sequence[Any], where: Callable[[int], list[str |
     other = [i for members, d in parts if d.dimension != dimension for i in members]
     if other:
         i = min(other)
-        raise invalid(where(i), f"Expected every keyframe to have dimension {dimension}, got dimension "
-                                f"{core.FORMATS[rotations[i].format].dimension}", interpolation=True)
+        raise invalid(
+            where(i),
+            f"Expected every keyframe to have dimension {dimension}, got dimension "
+            f"{core.FORMATS[rotations[i].format].dimension}",
+            interpolation=True,
+        )
     hub = np.empty((count, parts[0][1].hub.shape[1]))
     defect = np.zeros(count)
     degrees = np.zeros(count, dtype=bool)
@@ -225,10 +270,24 @@ def decode_keyframes(rotations: Sequence[Any], where: Callable[[int], list[str |
             defect[members] = decoded.defect
         if decoded.radians_look_like_degrees is not None:
             degrees[members] = decoded.radians_look_like_degrees
-    warnings = _input_warnings(defect, degrees, False, settings, lambda i: f"keyframe {i}",
-                               lambda i: rotations[i].format)
+    warnings = _input_warnings(
+        defect, degrees, False, settings, lambda i: f"keyframe {i}", lambda i: rotations[i].format
+    )
     return Keyframes(hub, dimension, warnings)
 
 
-__all__ = ["Keyframes", "cap_warnings", "check_keyframe_times", "decode", "decode_keyframes", "encode",
-           "input_warnings", "invalid", "locate", "problem_of", "rotation_response", "spec_of", "vectors"]
+__all__ = [
+    "Keyframes",
+    "cap_warnings",
+    "check_keyframe_times",
+    "decode",
+    "decode_keyframes",
+    "encode",
+    "input_warnings",
+    "invalid",
+    "locate",
+    "problem_of",
+    "rotation_response",
+    "spec_of",
+    "vectors",
+]

@@ -62,9 +62,11 @@ class Settings(BaseSettings):
 
         needed = LOOP_RESERVE_MIB + MIN_POOL_PROCESS_MIB * self.pool_workers
         if self.memory_limit_mib and self.memory_limit_mib < needed:
-            raise ValueError(f"Expected MEMORY_LIMIT_MIB of at least {needed} for {self.pool_workers} pool workers "
-                             f"({LOOP_RESERVE_MIB} for the event loop and {MIN_POOL_PROCESS_MIB} per pool process), "
-                             f"got {self.memory_limit_mib}; or 0 for no ceiling")
+            raise ValueError(
+                f"Expected MEMORY_LIMIT_MIB of at least {needed} for {self.pool_workers} pool workers "
+                f"({LOOP_RESERVE_MIB} for the event loop and {MIN_POOL_PROCESS_MIB} per pool process), "
+                f"got {self.memory_limit_mib}; or 0 for no ceiling"
+            )
         return self
 
     @field_validator("log_level", mode="before")

@@ -28,8 +28,11 @@ def test_the_scan_sees_the_sources() -> None:
 
 @pytest.mark.parametrize("path", SOURCES, ids=lambda p: str(p.relative_to(ROOT)))
 def test_no_function_is_longer_than_the_limit(path: Path) -> None:
-    long = [(f.name, f.end_lineno - f.lineno + 1) for f in _functions(path)
-            if f.end_lineno is not None and f.end_lineno - f.lineno + 1 > MAX_FUNCTION_LINES]
+    long = [
+        (f.name, f.end_lineno - f.lineno + 1)
+        for f in _functions(path)
+        if f.end_lineno is not None and f.end_lineno - f.lineno + 1 > MAX_FUNCTION_LINES
+    ]
     assert long == []
 
 
@@ -46,8 +49,11 @@ def test_no_code_compares_with_a_format_name(path: Path) -> None:
     found = []
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Compare):
-            constants = [c for c in [node.left, *node.comparators] for c in
-                         ([c] if not isinstance(c, (ast.Tuple, ast.List, ast.Set)) else c.elts)]
+            constants = [
+                c
+                for c in [node.left, *node.comparators]
+                for c in ([c] if not isinstance(c, (ast.Tuple, ast.List, ast.Set)) else c.elts)
+            ]
             if any(isinstance(c, ast.Constant) and c.value in names for c in constants):
                 found.append(node.lineno)
     assert found == []

@@ -110,14 +110,29 @@ def make_interpolator(method: str, times, keys, *, dimension: int, path: str = "
         if method == "lerp":
             raise InterpolationError(
                 "Expected a method that works on hub rotations, got 'lerp', which needs the keyframes' own format "
-                "(use lerp_keyframes)", field="method")
-        raise InterpolationError(f"Expected `method` to be one of {', '.join(map(repr, METHODS))}, got {method!r}",
-                                 field="method")
+                "(use lerp_keyframes)",
+                field="method",
+            )
+        raise InterpolationError(
+            f"Expected `method` to be one of {', '.join(map(repr, METHODS))}, got {method!r}", field="method"
+        )
     return cls(times, keys, dimension=dimension, path=path)
 
 
 __all__ = [
-    "BEZIER_MAX_KEYFRAMES", "BLOW_B1", "BLOW_B2", "BLOW_PUBLISHED", "DEGENERATE_TOLERANCE", "HUB_METHODS",
-    "Interpolator", "METHODS", "PATHS", "blow_coefficient", "lerp_rows",
-    "make_interpolator", "quaternion_exp", "quaternion_log", "slerp_rows",
+    "BEZIER_MAX_KEYFRAMES",
+    "BLOW_B1",
+    "BLOW_B2",
+    "BLOW_PUBLISHED",
+    "DEGENERATE_TOLERANCE",
+    "HUB_METHODS",
+    "Interpolator",
+    "METHODS",
+    "PATHS",
+    "blow_coefficient",
+    "lerp_rows",
+    "make_interpolator",
+    "quaternion_exp",
+    "quaternion_log",
+    "slerp_rows",
 ]

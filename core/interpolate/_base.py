@@ -33,12 +33,14 @@ def _number(x: float) -> str:
 # Validation
 # ---------------------------------------------------------------------------
 
+
 def _check_keyframe_times(times) -> np.ndarray:
     try:
         t = np.asarray(times, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise InterpolationError(f"Expected keyframe times to be numbers, got {type(times).__name__}",
-                                 field="keyframes") from exc
+        raise InterpolationError(
+            f"Expected keyframe times to be numbers, got {type(times).__name__}", field="keyframes"
+        ) from exc
     if t.ndim != 1:
         raise InterpolationError(f"Expected keyframe times of shape (K,), got shape {t.shape}", field="keyframes")
     if t.shape[0] < 2:
@@ -46,15 +48,16 @@ def _check_keyframe_times(times) -> np.ndarray:
     finite = np.isfinite(t)
     if not finite.all():
         i = int(np.argmax(~finite))
-        raise InterpolationError(f"Expected finite keyframe times, got {_number(t[i])} at index {i}",
-                                 field="keyframes", index=i)
+        raise InterpolationError(
+            f"Expected finite keyframe times, got {_number(t[i])} at index {i}", field="keyframes", index=i
+        )
     rising = t[1:] > t[:-1]
     if not rising.all():
         i = int(np.argmax(~rising)) + 1
         raise InterpolationError(
-            f"Expected strictly increasing keyframe times, got {_number(t[i])} after {_number(t[i - 1])} "
-            f"at index {i}",
-            field="keyframes", index=i,
+            f"Expected strictly increasing keyframe times, got {_number(t[i])} after {_number(t[i - 1])} at index {i}",
+            field="keyframes",
+            index=i,
         )
     return t
 
@@ -81,7 +84,8 @@ def _check_sample_times(t, first: float, last: float) -> np.ndarray:
     i = int(np.argmax(outside))
     raise InterpolationError(
         f"Expected every time in [{_number(first)}, {_number(last)}], got {_number(s[i])} at index {i}",
-        field="times", index=i,
+        field="times",
+        index=i,
     )
 
 
@@ -95,29 +99,35 @@ def _check_values(values, trailing: tuple[int, ...], count: int, what: str) -> n
     try:
         v = np.asarray(values, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise InterpolationError(f"Expected {what} to be numbers, got {type(values).__name__}",
-                                 field="keyframes") from exc
+        raise InterpolationError(
+            f"Expected {what} to be numbers, got {type(values).__name__}", field="keyframes"
+        ) from exc
     expected = (count, *trailing)
     if v.shape != expected:
-        raise InterpolationError(f"Expected {what} of shape {expected} (one per keyframe time), got {v.shape}",
-                                 field="keyframes")
+        raise InterpolationError(
+            f"Expected {what} of shape {expected} (one per keyframe time), got {v.shape}", field="keyframes"
+        )
     finite = np.isfinite(v.reshape(count, -1)).all(axis=1)
     if not finite.all():
         i = int(np.argmax(~finite))
-        raise InterpolationError(f"Expected finite {what}, got non-finite values at keyframe {i}",
-                                 field="keyframes", index=i)
+        raise InterpolationError(
+            f"Expected finite {what}, got non-finite values at keyframe {i}", field="keyframes", index=i
+        )
     return v
 
 
 def _check_path(path: str) -> str:
     if path not in PATHS:
-        raise InterpolationError(f"Expected `path` to be one of {', '.join(map(repr, PATHS))}, got {path!r}", field="path")
+        raise InterpolationError(
+            f"Expected `path` to be one of {', '.join(map(repr, PATHS))}, got {path!r}", field="path"
+        )
     return path
 
 
 # ---------------------------------------------------------------------------
 # Segments and signs
 # ---------------------------------------------------------------------------
+
 
 def _locate(times: np.ndarray, t: np.ndarray):
     """Segment index (or None when there is one segment) and fraction in [0, 1] of each sample time."""
@@ -153,7 +163,8 @@ def _refuse_opposite(keys: np.ndarray, times: np.ndarray, expected: str, got: st
         raise InterpolationError(
             f"Expected {expected}, got {got.format(i=i, j=i + 1)}: the lerp passes through zero at "
             f"t = {_number(middle)}",
-            field="keyframes", index=i + 1,
+            field="keyframes",
+            index=i + 1,
         )
 
 
@@ -165,7 +176,8 @@ def _normalise_lerp(rows: np.ndarray, t: np.ndarray, expected: str, got: str) ->
         i = int(np.argmax(bad))
         raise InterpolationError(
             f"Expected {expected}, got {got} of length {n[i]:.3g} at t = {_number(t[i])} (index {i})",
-            field="times", index=i,
+            field="times",
+            index=i,
         )
     return rows / n[:, None]
 
@@ -173,6 +185,7 @@ def _normalise_lerp(rows: np.ndarray, t: np.ndarray, expected: str, got: str) ->
 # ---------------------------------------------------------------------------
 # The base class
 # ---------------------------------------------------------------------------
+
 
 class Interpolator:
     """Validates keyframes and precomputes when built; samples rotations when called.
@@ -218,13 +231,15 @@ class Interpolator:
             return self._evaluate(t) if t.size else np.empty((0, self.keys.shape[1]))
         out = np.empty((t.shape[0], self.keys.shape[1]))
         for begin in range(0, t.shape[0], _CHUNK):  # blocks of samples: temporaries stay in cache, memory bounded
-            out[begin:begin + _CHUNK] = self._evaluate(t[begin:begin + _CHUNK])
+            out[begin : begin + _CHUNK] = self._evaluate(t[begin : begin + _CHUNK])
         return out
 
     def __repr__(self) -> str:
-        return (f"Interpolator(method={self.method!r}, dimension={self.dimension}, "
-                f"keyframes={self.times.shape[0]}, times=[{_number(self.times[0])}, {_number(self.times[-1])}], "
-                f"path={self.path!r})")
+        return (
+            f"Interpolator(method={self.method!r}, dimension={self.dimension}, "
+            f"keyframes={self.times.shape[0]}, times=[{_number(self.times[0])}, {_number(self.times[-1])}], "
+            f"path={self.path!r})"
+        )
 
     def _refuse_opposite_direct(self) -> None:
         """3D with path='direct': consecutive q, -q would be a full turn about an undefined axis."""
@@ -236,5 +251,6 @@ class Interpolator:
                 raise InterpolationError(
                     f"Expected consecutive keyframes whose quaternions are not opposite with path='direct', "
                     f"got q and -q at keyframes {i} and {i + 1} (a full turn about an undefined axis)",
-                    field="keyframes", index=i + 1,
+                    field="keyframes",
+                    index=i + 1,
                 )

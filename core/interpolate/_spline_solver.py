@@ -42,16 +42,51 @@ def _series_or_closed(n: np.ndarray, series: tuple[float, ...], closed) -> np.nd
 
 # Taylor coefficients (in n^2) of the spline's coefficient functions of the
 # rotation angle n, seven terms each (exact fractions from a series expansion).
-_K_RATE_TO_DOT = (1 / 12, 1 / 720, 1 / 30240, 1 / 1209600, 1 / 47900160, 691 / 1307674368000,
-                  1 / 74724249600)  # (1 - (n/2) cot(n/2)) / n^2
-_K1_DOT_TO_RATE = (1 / 2, -1 / 24, 1 / 720, -1 / 40320, 1 / 3628800, -1 / 479001600,
-                   1 / 87178291200)  # (1 - cos n) / n^2
-_K2_DOT_TO_RATE = (1 / 6, -1 / 120, 1 / 5040, -1 / 362880, 1 / 39916800, -1 / 6227020800,
-                   1 / 1307674368000)  # (n - sin n) / n^3
-_K1_ACCELERATION = (1 / 12, -1 / 180, 1 / 6720, -1 / 453600, 1 / 47900160, -1 / 7264857600,
-                    1 / 1494484992000)  # (2 (1 - cos n) - n sin n) / n^4
-_K2_ACCELERATION = (-1 / 60, 1 / 1260, -1 / 60480, 1 / 4989600, -1 / 622702080, 1 / 108972864000,
-                    -1 / 25406244864000)  # (3 sin n - n cos n - 2 n) / n^5
+_K_RATE_TO_DOT = (
+    1 / 12,
+    1 / 720,
+    1 / 30240,
+    1 / 1209600,
+    1 / 47900160,
+    691 / 1307674368000,
+    1 / 74724249600,
+)  # (1 - (n/2) cot(n/2)) / n^2
+_K1_DOT_TO_RATE = (
+    1 / 2,
+    -1 / 24,
+    1 / 720,
+    -1 / 40320,
+    1 / 3628800,
+    -1 / 479001600,
+    1 / 87178291200,
+)  # (1 - cos n) / n^2
+_K2_DOT_TO_RATE = (
+    1 / 6,
+    -1 / 120,
+    1 / 5040,
+    -1 / 362880,
+    1 / 39916800,
+    -1 / 6227020800,
+    1 / 1307674368000,
+)  # (n - sin n) / n^3
+_K1_ACCELERATION = (
+    1 / 12,
+    -1 / 180,
+    1 / 6720,
+    -1 / 453600,
+    1 / 47900160,
+    -1 / 7264857600,
+    1 / 1494484992000,
+)  # (2 (1 - cos n) - n sin n) / n^4
+_K2_ACCELERATION = (
+    -1 / 60,
+    1 / 1260,
+    -1 / 60480,
+    1 / 4989600,
+    -1 / 622702080,
+    1 / 108972864000,
+    -1 / 25406244864000,
+)  # (3 sin n - n cos n - 2 n) / n^5
 
 
 def _one_minus_cos(n):
@@ -68,7 +103,7 @@ def _skew(r: np.ndarray) -> np.ndarray:
 def _rate_to_rotvec_dot(r: np.ndarray) -> np.ndarray:
     """Matrices (N, 3, 3) mapping the body angular rate at ``exp(r)`` to the derivative of the rotation vector ``r``."""
     n = row_norms(r)
-    k = _series_or_closed(n, _K_RATE_TO_DOT, lambda m: (1 - 0.5 * m / np.tan(0.5 * m)) / m ** 2)
+    k = _series_or_closed(n, _K_RATE_TO_DOT, lambda m: (1 - 0.5 * m / np.tan(0.5 * m)) / m**2)
     s = _skew(r)
     return np.eye(3) + 0.5 * s + k[:, None, None] * (s @ s)
 
@@ -76,8 +111,8 @@ def _rate_to_rotvec_dot(r: np.ndarray) -> np.ndarray:
 def _rotvec_dot_to_rate(r: np.ndarray) -> np.ndarray:
     """The inverses of :func:`_rate_to_rotvec_dot`: rotation vector derivative to body angular rate."""
     n = row_norms(r)
-    k1 = _series_or_closed(n, _K1_DOT_TO_RATE, lambda m: _one_minus_cos(m) / m ** 2)
-    k2 = _series_or_closed(n, _K2_DOT_TO_RATE, lambda m: (m - np.sin(m)) / m ** 3)
+    k1 = _series_or_closed(n, _K1_DOT_TO_RATE, lambda m: _one_minus_cos(m) / m**2)
+    k2 = _series_or_closed(n, _K2_DOT_TO_RATE, lambda m: (m - np.sin(m)) / m**3)
     s = _skew(r)
     return np.eye(3) - k1[:, None, None] * s + k2[:, None, None] * (s @ s)
 
@@ -85,9 +120,9 @@ def _rotvec_dot_to_rate(r: np.ndarray) -> np.ndarray:
 def _acceleration_nonlinear_term(r: np.ndarray, r_dot: np.ndarray) -> np.ndarray:
     """The part of the angular acceleration quadratic in ``r_dot``: ``(d/dt of the rate matrix) r_dot``."""
     n = row_norms(r)
-    k1 = _series_or_closed(n, _K1_ACCELERATION, lambda m: (2 * _one_minus_cos(m) - m * np.sin(m)) / m ** 4)
-    k2 = _series_or_closed(n, _K2_ACCELERATION, lambda m: (3 * np.sin(m) - m * np.cos(m) - 2 * m) / m ** 5)
-    k3 = _series_or_closed(n, _K2_DOT_TO_RATE, lambda m: (m - np.sin(m)) / m ** 3)
+    k1 = _series_or_closed(n, _K1_ACCELERATION, lambda m: (2 * _one_minus_cos(m) - m * np.sin(m)) / m**4)
+    k2 = _series_or_closed(n, _K2_ACCELERATION, lambda m: (3 * np.sin(m) - m * np.cos(m) - 2 * m) / m**5)
+    k3 = _series_or_closed(n, _K2_DOT_TO_RATE, lambda m: (m - np.sin(m)) / m**3)
     dp = np.einsum("ij,ij->i", r, r_dot)[:, None]
     cp = np.cross(r, r_dot)
     return dp * (k1[:, None] * cp + k2[:, None] * np.cross(r, cp)) + k3[:, None] * np.cross(r_dot, cp)

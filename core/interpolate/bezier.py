@@ -38,15 +38,17 @@ class _Bezier(Interpolator):
             return
         self._refuse_opposite_direct()
         self._start, self._direction, self._angle = (
-            self.keys[:-1], *_orthogonal_direction(self.keys[:-1], self.keys[1:]))
+            self.keys[:-1],
+            *_orthogonal_direction(self.keys[:-1], self.keys[1:]),
+        )
 
     def _evaluate(self, t):
         fraction = (t - self.times[0]) / (self.times[-1] - self.times[0])
         out = np.empty((t.shape[0], self.keys.shape[1]))
         chunk = max(1, self._CHUNK_ROWS // self.times.shape[0])
         for begin in range(0, t.shape[0], chunk):  # blocks of samples, to bound the De Casteljau triangle's memory
-            f = fraction[begin:begin + chunk]
-            out[begin:begin + f.shape[0]] = self._de_casteljau(f)
+            f = fraction[begin : begin + chunk]
+            out[begin : begin + f.shape[0]] = self._de_casteljau(f)
         return out
 
     def _de_casteljau(self, f: np.ndarray) -> np.ndarray:
@@ -59,8 +61,12 @@ class _Bezier(Interpolator):
             start = self.keys[:1]
             return _arc(start, _quarter_turn(start), points[0], np.ones(m))
         # the first level from the precomputed arcs between control points, then slerps between rows
-        level = _arc(np.repeat(self._start, m, axis=0), np.repeat(self._direction, m, axis=0),
-                     np.repeat(self._angle, m), np.tile(f, count - 1))
+        level = _arc(
+            np.repeat(self._start, m, axis=0),
+            np.repeat(self._direction, m, axis=0),
+            np.repeat(self._angle, m),
+            np.tile(f, count - 1),
+        )
         for depth in range(count - 2, 0, -1):  # a loop over the control points
             rows = level.reshape(depth + 1, m, 4)
             level = slerp_rows(rows[:-1].reshape(-1, 4), rows[1:].reshape(-1, 4), np.tile(f, depth))

@@ -45,11 +45,19 @@ class _Nlerp(Interpolator):
 
     def _prepare(self) -> None:
         if self.dimension == 2:
-            _refuse_opposite(self.keys, self.times, "consecutive keyframes less than 180 degrees apart for nlerp in 2D",
-                             "keyframes {i} and {j} 180 degrees apart")
+            _refuse_opposite(
+                self.keys,
+                self.times,
+                "consecutive keyframes less than 180 degrees apart for nlerp in 2D",
+                "keyframes {i} and {j} 180 degrees apart",
+            )
         elif self.path == "direct":
-            _refuse_opposite(self.keys, self.times, "consecutive keyframes whose quaternions are not opposite for "
-                             "nlerp with path='direct'", "q and -q at keyframes {i} and {j}")
+            _refuse_opposite(
+                self.keys,
+                self.times,
+                "consecutive keyframes whose quaternions are not opposite for nlerp with path='direct'",
+                "q and -q at keyframes {i} and {j}",
+            )
         step = self.keys[1:] - self.keys[:-1]
         total = self.keys[1:] + self.keys[:-1]
         # 1 - cos(alpha) and 2 (1 + cos(alpha)) from the chords: exact at tiny and at near-opposite angles

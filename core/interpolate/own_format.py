@@ -23,14 +23,25 @@ import numpy as np
 from .._arrays import row_norms, wrap_angle
 from .._errors import InterpolationError
 from .._table import LerpRule
-from ._base import (_check_keyframe_times, _check_path, _check_sample_times, _check_values, _locate, _normalise_lerp,
-                    _number, _refuse_opposite, _shortest_signs, _take)
+from ._base import (
+    _check_keyframe_times,
+    _check_path,
+    _check_sample_times,
+    _check_values,
+    _locate,
+    _normalise_lerp,
+    _number,
+    _refuse_opposite,
+    _shortest_signs,
+    _take,
+)
 from .geodesic import _quarter_turn
 from .nlerp import _Nlerp
 
 
-def lerp_rows(rule: LerpRule, rows: np.ndarray, angles: np.ndarray, times, t, *, path: str = "shortest",
-              what: str = "lerp values") -> np.ndarray:
+def lerp_rows(
+    rule: LerpRule, rows: np.ndarray, angles: np.ndarray, times, t, *, path: str = "shortest", what: str = "lerp values"
+) -> np.ndarray:
     """Lerp raw keyframe rows component-wise, then project them back to rotations by ``rule``.
 
     Parameters
@@ -79,8 +90,12 @@ def _signed(rows: np.ndarray, key_times: np.ndarray, path: str, what: str) -> np
     """Rows flipped into the hemisphere of the one before (``shortest``), or checked not opposite (``direct``)."""
     if path == "shortest":
         return rows * _shortest_signs(rows)[:, None]
-    _refuse_opposite(rows, key_times, f"consecutive {what} that are not opposite with path='direct'",
-                     "v and -v at keyframes {i} and {j}")
+    _refuse_opposite(
+        rows,
+        key_times,
+        f"consecutive {what} that are not opposite with path='direct'",
+        "v and -v at keyframes {i} and {j}",
+    )
     return rows
 
 
@@ -99,11 +114,15 @@ def _lerp(rows: np.ndarray, angles: np.ndarray, key_times: np.ndarray, samples: 
         k = 0 if index is None else int(index[i])
         raise InterpolationError(
             f"Expected keyframe values whose lerp fits a 64-bit float, got an overflow between keyframes {k} and "
-            f"{k + 1} at t = {_number(samples[i])}", field="keyframes", index=k)
+            f"{k + 1} at t = {_number(samples[i])}",
+            field="keyframes",
+            index=k,
+        )
     return out
 
 
 # Projections: lerped rows (M, W) and their sample times -> rotations of the format.
+
 
 def unit_rows(rows: np.ndarray, samples: np.ndarray) -> np.ndarray:
     """Each row divided by its norm; never near zero for a double cover, whose opposite rows were flipped or refused."""

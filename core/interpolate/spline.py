@@ -39,8 +39,8 @@ class _Spline(Interpolator):
             steps = 2 * quaternion_log(quaternion_multiply(quaternion_conjugate(q[:-1]), q[1:]))
             rates, ends = self._rates(steps, h, _rate_to_rotvec_dot(steps))
         hh = h[:, None]
-        self._cubic = (-2 * steps + hh * rates + hh * ends) / hh ** 3
-        self._quadratic = (3 * steps - 2 * hh * rates - hh * ends) / hh ** 2
+        self._cubic = (-2 * steps + hh * rates + hh * ends) / hh**3
+        self._quadratic = (3 * steps - 2 * hh * rates - hh * ends) / hh**2
         self._linear = rates
 
     def _rates(self, steps: np.ndarray, h: np.ndarray, to_dot):

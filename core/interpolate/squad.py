@@ -18,8 +18,15 @@ import numpy as np
 
 from .._quaternion import quaternion_conjugate, quaternion_multiply
 from ._base import Interpolator, _locate, _take
-from .geodesic import (_arc, _orthogonal_direction, _quarter_turn, _wrapped_steps, quaternion_exp, quaternion_log,
-                       slerp_rows)
+from .geodesic import (
+    _arc,
+    _orthogonal_direction,
+    _quarter_turn,
+    _wrapped_steps,
+    quaternion_exp,
+    quaternion_log,
+    slerp_rows,
+)
 
 
 class _Squad(Interpolator):
@@ -39,7 +46,9 @@ class _Squad(Interpolator):
         controls = quaternion_multiply(q, quaternion_exp(tangents))
         self._start, self._direction, self._angle = q[:-1], *_orthogonal_direction(q[:-1], q[1:])
         self._control, self._control_direction, self._control_angle = (
-            controls[:-1], *_orthogonal_direction(controls[:-1], controls[1:]))
+            controls[:-1],
+            *_orthogonal_direction(controls[:-1], controls[1:]),
+        )
 
     @staticmethod
     def _inner_tangents(logs: np.ndarray, h: np.ndarray) -> np.ndarray:
@@ -59,10 +68,15 @@ class _Squad(Interpolator):
         if self.dimension == 2:
             i = 0 if index is None else index
             offset = fraction * self._steps[i] + blend * (
-                self._tangents[i] * (1 - fraction) + self._tangents[i + 1] * fraction)
+                self._tangents[i] * (1 - fraction) + self._tangents[i + 1] * fraction
+            )
             start = _take(self.keys[:-1], index)
             return _arc(start, _quarter_turn(start), offset, np.ones_like(offset))
         a = _arc(_take(self._start, index), _take(self._direction, index), _take(self._angle, index), fraction)
-        b = _arc(_take(self._control, index), _take(self._control_direction, index),
-                 _take(self._control_angle, index), fraction)
+        b = _arc(
+            _take(self._control, index),
+            _take(self._control_direction, index),
+            _take(self._control_angle, index),
+            fraction,
+        )
         return slerp_rows(a, b, blend)

@@ -18,10 +18,23 @@ from fastapi import APIRouter, Body, Request
 import core
 from service import rotations as glue
 from service.fastjson import OrjsonResponse
-from service.models import (ApplyRequest, ApplyResponse, ComposeRequest, ConvertRequest, DistanceRequest,
-                            DistanceResponse, FormatsResponse, FromVectorsRequest, InterpolateRequest,
-                            InterpolateResponse, InverseRequest, MeanRequest, RotationResponse, vector_count,
-                            vector_dimension)
+from service.models import (
+    ApplyRequest,
+    ApplyResponse,
+    ComposeRequest,
+    ConvertRequest,
+    DistanceRequest,
+    DistanceResponse,
+    FormatsResponse,
+    FromVectorsRequest,
+    InterpolateRequest,
+    InterpolateResponse,
+    InverseRequest,
+    MeanRequest,
+    RotationResponse,
+    vector_count,
+    vector_dimension,
+)
 from service.pipeline import OPERATIONS, Operation, check_sizes, operation
 from service.problems import BATCH_TOO_LARGE, ProblemError
 from service.settings import Settings
@@ -30,25 +43,41 @@ from service.settings import Settings
 BEZIER_WORK_PER_BATCH = 20
 
 _PROBLEMS = {
-    400: {"description": "Malformed JSON (NaN, Infinity and numbers beyond a double are not JSON).",
-          "content": {"application/problem+json": {}}},
-    413: {"description": "A batch above MAX_BATCH, a body above MAX_BODY_BYTES, or work beyond the worker's memory "
-                         "ceiling (MEMORY_LIMIT_MIB).",
-          "content": {"application/problem+json": {}}},
-    415: {"description": "A body whose Content-Type is not JSON, or that is compressed (Content-Encoding).",
-          "content": {"application/problem+json": {}}},
-    503: {"description": "The worker's budget for big requests is spent (POOL_BUDGET_MIB); retry after the "
-                         "Retry-After seconds.", "content": {"application/problem+json": {}}},
-    422: {"description": "An invalid rotation or field; `errors` names each offending field (at most 20).",
-          "content": {"application/problem+json": {}}},
+    400: {
+        "description": "Malformed JSON (NaN, Infinity and numbers beyond a double are not JSON).",
+        "content": {"application/problem+json": {}},
+    },
+    413: {
+        "description": "A batch above MAX_BATCH, a body above MAX_BODY_BYTES, or work beyond the worker's memory "
+        "ceiling (MEMORY_LIMIT_MIB).",
+        "content": {"application/problem+json": {}},
+    },
+    415: {
+        "description": "A body whose Content-Type is not JSON, or that is compressed (Content-Encoding).",
+        "content": {"application/problem+json": {}},
+    },
+    503: {
+        "description": "The worker's budget for big requests is spent (POOL_BUDGET_MIB); retry after the "
+        "Retry-After seconds.",
+        "content": {"application/problem+json": {}},
+    },
+    422: {
+        "description": "An invalid rotation or field; `errors` names each offending field (at most 20).",
+        "content": {"application/problem+json": {}},
+    },
 }
 
 router = APIRouter(prefix="/v1", responses=_PROBLEMS)
 
 
-@operation("/v1/convert", ConvertRequest, RotationResponse, tags=("rotations",),
-           summary="Convert rotations to another format or convention",
-           sizes=lambda b: [(("rotation",), b.rotation.count())])
+@operation(
+    "/v1/convert",
+    ConvertRequest,
+    RotationResponse,
+    tags=("rotations",),
+    summary="Convert rotations to another format or convention",
+    sizes=lambda b: [(("rotation",), b.rotation.count())],
+)
 def convert(body: ConvertRequest, settings: Settings) -> dict[str, Any]:
     """Convert one rotation or a batch to the `to` format and conventions.
 
@@ -56,17 +85,28 @@ def convert(body: ConvertRequest, settings: Settings) -> dict[str, Any]:
     is within the tolerance).
     """
     decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
-    encoded = glue.encode(decoded.hub, decoded.dimension, glue.spec_of(body.to), single=decoded.single,
-                          loc=["body", "rotation"], settings=settings)
-    return glue.rotation_response(encoded, decoded.single,
-                                  glue.input_warnings(decoded, body.rotation.format, settings),
-                                  loc=["body", "rotation"])
+    encoded = glue.encode(
+        decoded.hub,
+        decoded.dimension,
+        glue.spec_of(body.to),
+        single=decoded.single,
+        loc=["body", "rotation"],
+        settings=settings,
+    )
+    return glue.rotation_response(
+        encoded, decoded.single, glue.input_warnings(decoded, body.rotation.format, settings), loc=["body", "rotation"]
+    )
 
 
-@operation("/v1/compose", ComposeRequest, RotationResponse, tags=("rotations",),
-           summary="Compose rotations, the first applied first",
-           sizes=lambda b: [(("rotations", i), r.count()) for i, r in enumerate(b.rotations)],
-           blame=lambda b, e: glue.locate(["body", "rotations"], e))
+@operation(
+    "/v1/compose",
+    ComposeRequest,
+    RotationResponse,
+    tags=("rotations",),
+    summary="Compose rotations, the first applied first",
+    sizes=lambda b: [(("rotations", i), r.count()) for i, r in enumerate(b.rotations)],
+    blame=lambda b, e: glue.locate(["body", "rotations"], e),
+)
 def compose(body: ComposeRequest, settings: Settings) -> dict[str, Any]:
     """Compose `rotations` in list order: `rotations[0]` is applied first (in 3D the result is q_n ... q_1).
 
@@ -77,36 +117,58 @@ def compose(body: ComposeRequest, settings: Settings) -> dict[str, Any]:
     dimensions = {d.dimension for d in decoded}
     if len(dimensions) > 1:
         first_other = next(i for i, d in enumerate(decoded) if d.dimension != decoded[0].dimension)
-        message = (f"Expected every rotation to have dimension {decoded[0].dimension}, got dimension "
-                   f"{decoded[first_other].dimension} at rotations[{first_other}]")
+        message = (
+            f"Expected every rotation to have dimension {decoded[0].dimension}, got dimension "
+            f"{decoded[first_other].dimension} at rotations[{first_other}]"
+        )
         raise glue.invalid(["body", "rotations", first_other], message)
     dimension = decoded[0].dimension
     hub = core.compose([d.hub for d in decoded], dimension)
     single = all(d.single for d in decoded)
     spec = glue.spec_of(body.to or body.rotations[0])
     encoded = glue.encode(hub, dimension, spec, single=single, loc=["body", "to"], settings=settings)
-    warnings = [w for i, (d, r) in enumerate(zip(decoded, body.rotations)) for w in glue.input_warnings(d, r.format, settings, f"rotations[{i}]")]
+    warnings = [
+        w
+        for i, (d, r) in enumerate(zip(decoded, body.rotations))
+        for w in glue.input_warnings(d, r.format, settings, f"rotations[{i}]")
+    ]
     return glue.rotation_response(encoded, single, warnings)
 
 
-@operation("/v1/inverse", InverseRequest, RotationResponse, tags=("rotations",),
-           summary="Invert rotations",
-           sizes=lambda b: [(("rotation",), b.rotation.count())])
+@operation(
+    "/v1/inverse",
+    InverseRequest,
+    RotationResponse,
+    tags=("rotations",),
+    summary="Invert rotations",
+    sizes=lambda b: [(("rotation",), b.rotation.count())],
+)
 def inverse(body: InverseRequest, settings: Settings) -> dict[str, Any]:
     """The inverse of each rotation. `to` defaults to the rotation's format and conventions."""
     decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
     hub = core.inverse(decoded.hub, decoded.dimension)
-    encoded = glue.encode(hub, decoded.dimension, glue.spec_of(body.to or body.rotation),
-                          single=decoded.single, loc=["body", "rotation"], settings=settings)
-    return glue.rotation_response(encoded, decoded.single,
-                                  glue.input_warnings(decoded, body.rotation.format, settings),
-                                  loc=["body", "rotation"])
+    encoded = glue.encode(
+        hub,
+        decoded.dimension,
+        glue.spec_of(body.to or body.rotation),
+        single=decoded.single,
+        loc=["body", "rotation"],
+        settings=settings,
+    )
+    return glue.rotation_response(
+        encoded, decoded.single, glue.input_warnings(decoded, body.rotation.format, settings), loc=["body", "rotation"]
+    )
 
 
-@operation("/v1/apply", ApplyRequest, ApplyResponse, tags=("rotations",),
-           summary="Rotate vectors",
-           sizes=lambda b: [(("rotation",), b.rotation.count()), (("vectors",), vector_count(b.vectors))],
-           blame=lambda b, e: glue.locate(["body", "vectors"], e))
+@operation(
+    "/v1/apply",
+    ApplyRequest,
+    ApplyResponse,
+    tags=("rotations",),
+    summary="Rotate vectors",
+    sizes=lambda b: [(("rotation",), b.rotation.count()), (("vectors",), vector_count(b.vectors))],
+    blame=lambda b, e: glue.locate(["body", "vectors"], e),
+)
 def apply(body: ApplyRequest, settings: Settings) -> dict[str, Any]:
     """Rotate `vectors` by `rotation` (active rotation, v' = R v): one rotation with N vectors, N with N, or N
     with one. Vectors are [x, y] for 2D rotations and [x, y, z] for 3D ones.
@@ -118,10 +180,15 @@ def apply(body: ApplyRequest, settings: Settings) -> dict[str, Any]:
     return {"vectors": rotated[0] if single_vector and decoded.single else rotated}
 
 
-@operation("/v1/distance", DistanceRequest, DistanceResponse, tags=("rotations",),
-           summary="Angle between rotations",
-           sizes=lambda b: [(("a",), b.a.count()), (("b",), b.b.count())],
-           blame=lambda b, e: glue.locate(["body", "b"], e))
+@operation(
+    "/v1/distance",
+    DistanceRequest,
+    DistanceResponse,
+    tags=("rotations",),
+    summary="Angle between rotations",
+    sizes=lambda b: [(("a",), b.a.count()), (("b",), b.b.count())],
+    blame=lambda b, e: glue.locate(["body", "b"], e),
+)
 def distance(body: DistanceRequest, settings: Settings) -> dict[str, Any]:
     """The geodesic angle between `a` and `b`, in [0, pi] rad or [0, 180] deg. Batches pair up one to one; a
     single rotation broadcasts. Both must have one dimension.
@@ -135,11 +202,17 @@ def distance(body: DistanceRequest, settings: Settings) -> dict[str, Any]:
     return {"angle": float(angle[0]) if a.single and b.single else angle, "unit": body.unit}
 
 
-@operation("/v1/from-vectors", FromVectorsRequest, RotationResponse, tags=("rotations",),
-           summary="The smallest rotation taking one direction onto another",
-           sizes=lambda b: [(("source",), vector_count(b.source)), (("target",), vector_count(b.target))],
-           blame=lambda b, e: glue.locate(["body"], e, single=e.field in ("source", "target")
-                                          and vector_count(getattr(b, e.field)) == 1))
+@operation(
+    "/v1/from-vectors",
+    FromVectorsRequest,
+    RotationResponse,
+    tags=("rotations",),
+    summary="The smallest rotation taking one direction onto another",
+    sizes=lambda b: [(("source",), vector_count(b.source)), (("target",), vector_count(b.target))],
+    blame=lambda b, e: glue.locate(
+        ["body"], e, single=e.field in ("source", "target") and vector_count(getattr(b, e.field)) == 1
+    ),
+)
 def from_vectors(body: FromVectorsRequest, settings: Settings) -> dict[str, Any]:
     """The smallest rotation taking the direction of `source` onto that of `target` (Melax's method). Exactly
     opposite vectors give a half turn about `source x e_k` normalised, `e_k` the coordinate axis along which
@@ -157,9 +230,16 @@ def from_vectors(body: FromVectorsRequest, settings: Settings) -> dict[str, Any]
     return glue.rotation_response(encoded, single, [])
 
 
-@operation("/v1/mean", MeanRequest, RotationResponse, tags=("rotations",),
-           summary="The mean rotation of a batch",
-           sizes=lambda b: [(("rotation",), b.rotation.count())] + ([(("weights",), len(b.weights))] if b.weights is not None else []))
+@operation(
+    "/v1/mean",
+    MeanRequest,
+    RotationResponse,
+    tags=("rotations",),
+    summary="The mean rotation of a batch",
+    sizes=lambda b: (
+        [(("rotation",), b.rotation.count())] + ([(("weights",), len(b.weights))] if b.weights is not None else [])
+    ),
+)
 def mean(body: MeanRequest, settings: Settings) -> dict[str, Any]:
     """The chordal L2 mean of the rotations, optionally weighted: the rotation nearest (in the Frobenius norm of
     matrices) to the weighted mean of their matrices, as scipy's `Rotation.mean`. Never a mean of Euler angles.
@@ -167,14 +247,24 @@ def mean(body: MeanRequest, settings: Settings) -> dict[str, Any]:
     """
     decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
     hub = core.mean(decoded.hub, decoded.dimension, body.weights)
-    encoded = glue.encode(hub, decoded.dimension, glue.spec_of(body.to or body.rotation), single=True,
-                          loc=["body", "rotation"], settings=settings)
+    encoded = glue.encode(
+        hub,
+        decoded.dimension,
+        glue.spec_of(body.to or body.rotation),
+        single=True,
+        loc=["body", "rotation"],
+        settings=settings,
+    )
     return glue.rotation_response(encoded, True, glue.input_warnings(decoded, body.rotation.format, settings))
 
 
-
-@router.get("/formats", response_model=FormatsResponse, tags=["catalogue"], name="formats",
-            summary="The catalogue of formats, conventions and interpolation methods")
+@router.get(
+    "/formats",
+    response_model=FormatsResponse,
+    tags=["catalogue"],
+    name="formats",
+    summary="The catalogue of formats, conventions and interpolation methods",
+)
 async def formats() -> OrjsonResponse:
     """Every format with its dimension, value fields, conventions (values and default; null when required),
     output ranges, and the interpolation methods."""
@@ -184,13 +274,21 @@ async def formats() -> OrjsonResponse:
 def _catalogue() -> dict[str, Any]:
     methods = core.INTERPOLATION_METHODS
     return {
-        "formats": [{
-            "name": f.name, "dimension": f.dimension, "description": f.description,
-            "fields": {v.name: v.description for v in f.fields},
-            "conventions": {c.name: {"values": list(c.values), "default": c.default, "description": c.description}
-                            for c in f.conventions},
-            "output_ranges": f.output_ranges, "normalizable": f.normalizable,
-        } for f in core.FORMATS.values()],
+        "formats": [
+            {
+                "name": f.name,
+                "dimension": f.dimension,
+                "description": f.description,
+                "fields": {v.name: v.description for v in f.fields},
+                "conventions": {
+                    c.name: {"values": list(c.values), "default": c.default, "description": c.description}
+                    for c in f.conventions
+                },
+                "output_ranges": f.output_ranges,
+                "normalizable": f.normalizable,
+            }
+            for f in core.FORMATS.values()
+        ],
         "interpolation_methods": list(methods),
     }
 
@@ -207,9 +305,15 @@ def _interpolation_sizes(body: InterpolateRequest) -> list[tuple[tuple[str | int
     return [*sizes, samples]
 
 
-@operation("/v1/interpolate", InterpolateRequest, InterpolateResponse, tags=("interpolation",),
-           summary="Interpolate between keyframes, sampled at the times asked for", sizes=_interpolation_sizes,
-           blame=lambda b, e: glue.locate(["body"], e, rename={"times": "samples"} if b.samples is not None else {}))
+@operation(
+    "/v1/interpolate",
+    InterpolateRequest,
+    InterpolateResponse,
+    tags=("interpolation",),
+    summary="Interpolate between keyframes, sampled at the times asked for",
+    sizes=_interpolation_sizes,
+    blame=lambda b, e: glue.locate(["body"], e, rename={"times": "samples"} if b.samples is not None else {}),
+)
 def interpolate(body: InterpolateRequest, settings: Settings) -> dict[str, Any]:
     """Sample an interpolation through `keyframes` (or from `start` at time 0 to `end` at time 1) at `samples`
     evenly spaced times over [first, last] time, endpoints included, or at the given `times`.
@@ -228,25 +332,37 @@ def interpolate(body: InterpolateRequest, settings: Settings) -> dict[str, Any]:
     if body.method == "lerp":
         for i, rotation in enumerate(rotations):
             if rotation.spec() != first.spec():
-                raise glue.invalid(where(i), "Expected every keyframe in the first one's format and conventions "
-                                             f"for lerp ({first.format} {first.conventions()}), got "
-                                             f"{rotation.format} {rotation.conventions()}", interpolation=True)
-        hub = core.lerp_keyframes(first.spec(), [r.values() for r in rotations], None, times, samples,
-                                  path=body.path)
+                raise glue.invalid(
+                    where(i),
+                    "Expected every keyframe in the first one's format and conventions "
+                    f"for lerp ({first.format} {first.conventions()}), got "
+                    f"{rotation.format} {rotation.conventions()}",
+                    interpolation=True,
+                )
+        hub = core.lerp_keyframes(first.spec(), [r.values() for r in rotations], None, times, samples, path=body.path)
     else:
         hub = core.make_interpolator(body.method, times, keys.hub, dimension=keys.dimension, path=body.path)(samples)
-    encoded = glue.encode(hub, keys.dimension, glue.spec_of(body.to or first), single=False, loc=["body", "to"],
-                          settings=settings)
+    encoded = glue.encode(
+        hub, keys.dimension, glue.spec_of(body.to or first), single=False, loc=["body", "to"], settings=settings
+    )
     response = glue.rotation_response(encoded, False, keys.warnings)
-    return {"times": samples, "rotations": response["rotation"], "method": body.method,
-            "path": body.path, "warnings": response["warnings"]}
+    return {
+        "times": samples,
+        "rotations": response["rotation"],
+        "method": body.method,
+        "path": body.path,
+        "warnings": response["warnings"],
+    }
 
 
 def _keyframes(body: InterpolateRequest) -> tuple[list[Any], np.ndarray, Callable[[int], list[str | int]]]:
     """The keyframe rotations, their times, and where keyframe i sits in the request."""
     if body.keyframes is not None:
-        return ([k.rotation for k in body.keyframes], np.array([k.time for k in body.keyframes]),
-                lambda i: ["body", "keyframes", i, "rotation"])
+        return (
+            [k.rotation for k in body.keyframes],
+            np.array([k.time for k in body.keyframes]),
+            lambda i: ["body", "keyframes", i, "rotation"],
+        )
     return [body.start, body.end], np.array([0.0, 1.0]), lambda i: ["body", ("start", "end")[i]]
 
 
@@ -254,13 +370,16 @@ def _check_bezier_work(samples: int, keyframes: int, settings: Settings) -> None
     """Refuse bezier work beyond its budget: De Casteljau costs K (K - 1) / 2 slerps per sample."""
     slerps = samples * keyframes * (keyframes - 1) // 2
     if slerps > BEZIER_WORK_PER_BATCH * settings.max_batch:
-        message = (f"Expected at most {BEZIER_WORK_PER_BATCH} x MAX_BATCH slerps for bezier (samples x K (K - 1) "
-                   f"/ 2 with K keyframes), got {slerps}: use fewer samples or keyframes")
+        message = (
+            f"Expected at most {BEZIER_WORK_PER_BATCH} x MAX_BATCH slerps for bezier (samples x K (K - 1) "
+            f"/ 2 with K keyframes), got {slerps}: use fewer samples or keyframes"
+        )
         raise ProblemError.of(BATCH_TOO_LARGE, message, errors=[{"loc": ["body", "keyframes"], "message": message}])
 
 
 def _documented(op: Operation) -> None:
     """A FastAPI route for ``op``: its OpenAPI entry, and the endpoint when the app runs without the gateway."""
+
     async def endpoint(body: Any, request: Request) -> OrjsonResponse:
         settings = request.app.state.settings
         check_sizes(op, body, settings)
@@ -269,8 +388,16 @@ def _documented(op: Operation) -> None:
     # The row's model, as a real object: this module's annotations are strings.
     endpoint.__annotations__ = {"body": Annotated[op.request, Body()], "request": Request, "return": OrjsonResponse}
     endpoint.__doc__ = op.description
-    router.add_api_route(op.path.removeprefix("/v1"), endpoint, methods=["POST"], response_model=op.response,
-                         tags=list(op.tags), name=op.name, summary=op.summary, description=op.description)
+    router.add_api_route(
+        op.path.removeprefix("/v1"),
+        endpoint,
+        methods=["POST"],
+        response_model=op.response,
+        tags=list(op.tags),
+        name=op.name,
+        summary=op.summary,
+        description=op.description,
+    )
 
 
 for _op in OPERATIONS.values():

@@ -15,9 +15,11 @@ ROUND_TRIP = 1e-12
 #: Rotations compared with scipy: scipy's own rounding is a few ulps per step.
 AGAINST_SCIPY = 1e-12
 
-EULER_CONVENTIONS = [(seq, frame) for seq in ("xyz", "xzy", "yxz", "yzx", "zxy", "zyx",
-                                              "xyx", "xzx", "yxy", "yzy", "zxz", "zyz")
-                     for frame in ("intrinsic", "extrinsic")]
+EULER_CONVENTIONS = [
+    (seq, frame)
+    for seq in ("xyz", "xzy", "yxz", "yzx", "zxy", "zyx", "xyx", "xzx", "yxy", "yzy", "zxz", "zyz")
+    for frame in ("intrinsic", "extrinsic")
+]
 
 
 def scipy_sequence(sequence: str, frame: str) -> str:
@@ -102,9 +104,18 @@ def hard_quaternions(rng: np.random.Generator) -> np.ndarray:
     for angle in (0.5, 2.0, np.pi):
         rows.extend(np.c_[np.full(20, np.cos(angle / 2)), np.sin(angle / 2) * near])
     # w = 0 with the first non-zero component negative, and with leading zeros
-    rows.extend([[0.0, -1.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [0.0, 0.0, 0.0, -1.0],
-                 [0.0, 0.0, -0.6, 0.8], [0.0, -0.6, 0.8, 0.0], [0.0, 0.6, -0.8, 0.0],
-                 [-0.0, 0.0, 0.0, 1.0], [0.0, -0.0, -0.0, -1.0]])
+    rows.extend(
+        [
+            [0.0, -1.0, 0.0, 0.0],
+            [0.0, 0.0, -1.0, 0.0],
+            [0.0, 0.0, 0.0, -1.0],
+            [0.0, 0.0, -0.6, 0.8],
+            [0.0, -0.6, 0.8, 0.0],
+            [0.0, 0.6, -0.8, 0.0],
+            [-0.0, 0.0, 0.0, 1.0],
+            [0.0, -0.0, -0.0, -1.0],
+        ]
+    )
     return np.array(rows, dtype=float)
 
 

@@ -7,8 +7,14 @@ import pytest
 from core_helpers import ROUND_TRIP, quaternion_angle_between, random_unit_vectors, to_scipy
 from scipy.spatial.transform import Rotation
 
-from core import (axis_angle_from_quaternion, mrp_from_quaternion, quaternion_from_axis_angle, quaternion_from_mrp,
-                  quaternion_from_rotation_vector, rotation_vector_from_quaternion)
+from core import (
+    axis_angle_from_quaternion,
+    mrp_from_quaternion,
+    quaternion_from_axis_angle,
+    quaternion_from_mrp,
+    quaternion_from_rotation_vector,
+    rotation_vector_from_quaternion,
+)
 
 ANGLES = [0.0, 1e-300, 1e-15, 1e-9, 1e-4, 9.99e-4, 1e-3, 1.001e-3, 0.5, 2.0, np.pi - 1e-9, np.pi]
 

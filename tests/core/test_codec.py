@@ -12,8 +12,15 @@ import itertools
 
 import numpy as np
 import pytest
-from core_helpers import (AGAINST_SCIPY, EULER_CONVENTIONS, ROUND_TRIP, matrix_angle_between,
-                          quaternion_angle_between, scipy_sequence, to_scipy)
+from core_helpers import (
+    AGAINST_SCIPY,
+    EULER_CONVENTIONS,
+    ROUND_TRIP,
+    matrix_angle_between,
+    quaternion_angle_between,
+    scipy_sequence,
+    to_scipy,
+)
 from scipy.spatial.transform import Rotation
 
 import core
@@ -31,8 +38,9 @@ def scipy_values(r: Rotation, fmt: str, conv: dict) -> dict:
         m = r.as_matrix()
         return {"matrix": m if conv.get("convention", "column_vectors") == "column_vectors" else m.transpose(0, 2, 1)}
     if fmt == "euler":
-        return {"angles": r.as_euler(scipy_sequence(conv["sequence"], conv["frame"]), degrees=deg,
-                                     suppress_warnings=True)}
+        return {
+            "angles": r.as_euler(scipy_sequence(conv["sequence"], conv["frame"]), degrees=deg, suppress_warnings=True)
+        }
     if fmt == "rotation_vector":
         return {"rotation_vector": r.as_rotvec(degrees=deg)}
     if fmt == "axis_angle":
@@ -52,8 +60,9 @@ def scipy_from_values(fmt: str, values: dict, conv: dict) -> Rotation:
         return Rotation.from_quat(values["quaternion"], scalar_first=conv.get("order", "wxyz") == "wxyz")
     if fmt == "matrix":
         m = values["matrix"]
-        return Rotation.from_matrix(m if conv.get("convention", "column_vectors") == "column_vectors"
-                                    else np.swapaxes(m, -1, -2))
+        return Rotation.from_matrix(
+            m if conv.get("convention", "column_vectors") == "column_vectors" else np.swapaxes(m, -1, -2)
+        )
     if fmt == "euler":
         return Rotation.from_euler(scipy_sequence(conv["sequence"], conv["frame"]), values["angles"], degrees=deg)
     if fmt == "rotation_vector":
@@ -70,8 +79,9 @@ def format_cases():
     """(format, conventions) for every 3D format and every convention value."""
     cases = [("quaternion", {"order": order}) for order in core.QUATERNION_ORDERS]
     cases += [("matrix", {"convention": c}) for c in core.MATRIX_CONVENTIONS]
-    cases += [("euler", {"sequence": s, "frame": f, "unit": u}) for (s, f), u in
-              itertools.product(EULER_CONVENTIONS, UNITS)]
+    cases += [
+        ("euler", {"sequence": s, "frame": f, "unit": u}) for (s, f), u in itertools.product(EULER_CONVENTIONS, UNITS)
+    ]
     cases += [("rotation_vector", {"unit": u}) for u in UNITS]
     cases += [("axis_angle", {"unit": u}) for u in UNITS]
     cases += [("mrp", {})]
@@ -127,8 +137,9 @@ def test_round_trip_format_hub_format(fmt, conv, all_q):
     keep = np.abs(all_q[:, 0]) > 1e-9
     for name, value in encoded.values.items():
         if fmt != "euler":
-            np.testing.assert_allclose(again.values[name][keep], value[keep], rtol=0,
-                                       atol=1e-12 if conv.get("unit") != "deg" else 1e-10)
+            np.testing.assert_allclose(
+                again.values[name][keep], value[keep], rtol=0, atol=1e-12 if conv.get("unit") != "deg" else 1e-10
+            )
 
 
 def test_quaternion_output_equals_scipy_canonical_exactly(all_q):
@@ -190,7 +201,10 @@ def test_default_conventions_are_stated():
     assert core.encode(q[None], 3, "matrix").conventions == {"convention": "column_vectors"}
     assert core.encode(q[None], 3, "rotation_vector").conventions == {"unit": "rad"}
     assert core.encode(q[None], 3, "euler", {"sequence": "zyx", "frame": "intrinsic"}).conventions == {
-        "sequence": "ZYX", "frame": "intrinsic", "unit": "rad"}
+        "sequence": "ZYX",
+        "frame": "intrinsic",
+        "unit": "rad",
+    }
 
 
 def test_single_rotation_keeps_its_shape():
@@ -199,8 +213,9 @@ def test_single_rotation_keeps_its_shape():
     encoded = core.encode(decoded.hub, 3, "matrix", single=True)
     assert encoded.values["matrix"].shape == (3, 3)
     np.testing.assert_allclose(encoded.values["matrix"], np.diag([-1.0, -1.0, 1.0]), atol=1e-16)
-    euler = core.convert("matrix", {"matrix": np.eye(3)}, "euler", to_conventions={"sequence": "xyz",
-                                                                                    "frame": "extrinsic"})
+    euler = core.convert(
+        "matrix", {"matrix": np.eye(3)}, "euler", to_conventions={"sequence": "xyz", "frame": "extrinsic"}
+    )
     assert euler.values["angles"].shape == (3,)
     axis_angle = core.convert("quaternion", {"quaternion": [1.0, 0, 0, 0]}, "axis_angle")
     assert axis_angle.values["axis"].shape == (3,) and axis_angle.values["angle"].shape == ()
@@ -213,8 +228,11 @@ def test_batch_of_one_stays_a_batch():
 
 def test_convert_between_every_pair_of_3d_formats(random_q):
     sample = random_q[:500]
-    formats = [(fmt, conv) for fmt, conv in CASES if conv.get("unit", "rad") == "rad"
-               and (fmt != "euler" or conv["sequence"] in ("zyx", "zxz"))]
+    formats = [
+        (fmt, conv)
+        for fmt, conv in CASES
+        if conv.get("unit", "rad") == "rad" and (fmt != "euler" or conv["sequence"] in ("zyx", "zxz"))
+    ]
     for (source, source_conv), (target, target_conv) in itertools.product(formats, repeat=2):
         values = core.encode(sample, 3, source, source_conv).values
         converted = core.convert(source, values, target, conventions=source_conv, to_conventions=target_conv)
@@ -223,11 +241,13 @@ def test_convert_between_every_pair_of_3d_formats(random_q):
 
 
 def test_radians_that_look_like_degrees_are_flagged():
-    decoded = core.decode("euler", {"angles": [[10.0, 20.0, 30.0], [0.1, 0.2, 0.3]]},
-                          {"sequence": "xyz", "frame": "intrinsic"})
+    decoded = core.decode(
+        "euler", {"angles": [[10.0, 20.0, 30.0], [0.1, 0.2, 0.3]]}, {"sequence": "xyz", "frame": "intrinsic"}
+    )
     assert decoded.radians_look_like_degrees.tolist() == [True, False]
-    decoded = core.decode("euler", {"angles": [[10.0, 20.0, 30.0]]},
-                          {"sequence": "xyz", "frame": "intrinsic", "unit": "deg"})
+    decoded = core.decode(
+        "euler", {"angles": [[10.0, 20.0, 30.0]]}, {"sequence": "xyz", "frame": "intrinsic", "unit": "deg"}
+    )
     assert decoded.radians_look_like_degrees is None
     decoded = core.decode("rotation_vector", {"rotation_vector": [[0, 0, 7.0], [0, 0, 6.0]]})
     assert decoded.radians_look_like_degrees.tolist() == [True, False]
@@ -240,8 +260,10 @@ def test_rotation_vectors_of_extreme_norm():
     expected = np.array([[np.cos(half), np.sin(half), 0, 0], [np.cos(0.25), 0, 0, np.sin(0.25)]])
     assert core.equal(big.hub, expected, 3, atol=1e-9).all()
     assert big.radians_look_like_degrees.tolist() == [True, False]
-    with pytest.raises(core.InvalidRotationError, match="^Expected a rotation vector whose norm .* fits a 64-bit float, "
-                                                       "got an overflow") as caught:
+    with pytest.raises(
+        core.InvalidRotationError,
+        match="^Expected a rotation vector whose norm .* fits a 64-bit float, got an overflow",
+    ) as caught:
         core.decode("rotation_vector", {"rotation_vector": [[0, 0, 1.0], [1.5e308, 1.5e308, 0]]})
     assert caught.value.index == 1 and caught.value.field == "rotation_vector"
 
@@ -259,18 +281,22 @@ def test_matrix_hard_cases_against_scipy(hard_q):
     assert matrix_angle_between(ours, to_scipy(hard_q).as_matrix()).max() <= 1e-15
 
 
-@pytest.mark.parametrize(("fmt", "conv"), [case for case in CASES if case[1].get("unit", "rad") == "rad"],
-                         ids=[i for i, case in zip(CASE_IDS, CASES) if case[1].get("unit", "rad") == "rad"])
+@pytest.mark.parametrize(
+    ("fmt", "conv"),
+    [case for case in CASES if case[1].get("unit", "rad") == "rad"],
+    ids=[i for i, case in zip(CASE_IDS, CASES) if case[1].get("unit", "rad") == "rad"],
+)
 def test_few_rows_and_many_rows_take_the_same_values(fmt, conv, all_q):
     """Kernels use fewer numpy calls below 64 rows and blocks of rows above; both must agree."""
     sample = all_q[-300:]  # mostly the hard cases
     many = core.encode(sample, 3, fmt, conv).values
-    few = [core.encode(sample[i:i + 7], 3, fmt, conv).values for i in range(0, len(sample), 7)]
+    few = [core.encode(sample[i : i + 7], 3, fmt, conv).values for i in range(0, len(sample), 7)]
     for name, value in many.items():
         np.testing.assert_allclose(np.concatenate([part[name] for part in few]), value, rtol=0, atol=2e-15)
     back_many = core.decode(fmt, many, conv).hub
-    back_few = np.concatenate([core.decode(fmt, {k: v[i:i + 7] for k, v in many.items()}, conv).hub
-                               for i in range(0, len(sample), 7)])
+    back_few = np.concatenate(
+        [core.decode(fmt, {k: v[i : i + 7] for k, v in many.items()}, conv).hub for i in range(0, len(sample), 7)]
+    )
     assert quaternion_angle_between(back_many, back_few).max() <= 2e-15
 
 

@@ -4,8 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from core_helpers import (EULER_CONVENTIONS, ROUND_TRIP, gimbal_euler_angles, quaternion_angle_between,
-                          scipy_sequence, to_scipy)
+from core_helpers import (
+    EULER_CONVENTIONS,
+    ROUND_TRIP,
+    gimbal_euler_angles,
+    quaternion_angle_between,
+    scipy_sequence,
+    to_scipy,
+)
 from scipy.spatial.transform import Rotation
 
 import core
@@ -84,9 +90,13 @@ def test_near_the_lock_round_trips_stay_within_1e_12(sequence, frame, offset, rn
 
 def test_lock_flags_only_the_locked_rows(rng):
     angles = np.array([[0.3, np.pi / 2, 0.2], [0.3, 0.4, 0.2], [0.1, -np.pi / 2, -0.7], [0.3, np.pi / 2 - 1e-6, 0.1]])
-    encoded = core.convert("euler", {"angles": angles}, "euler",
-                           conventions={"sequence": "ZYX", "frame": "intrinsic"},
-                           to_conventions={"sequence": "ZYX", "frame": "intrinsic"})
+    encoded = core.convert(
+        "euler",
+        {"angles": angles},
+        "euler",
+        conventions={"sequence": "ZYX", "frame": "intrinsic"},
+        to_conventions={"sequence": "ZYX", "frame": "intrinsic"},
+    )
     assert encoded.gimbal_locked.tolist() == [True, False, True, False]
     np.testing.assert_allclose(encoded.values["angles"][1], angles[1], atol=1e-15)
     np.testing.assert_allclose(encoded.values["angles"][3], angles[3], atol=1e-9)
@@ -162,7 +172,9 @@ def test_constants_describe_the_24_conventions():
 
 
 @pytest.mark.parametrize("frame", ["intrinsic", "extrinsic"])
-@pytest.mark.parametrize("sequence", ["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX", "XYX", "XZX", "YXY", "YZY", "ZXZ", "ZYZ"])
+@pytest.mark.parametrize(
+    "sequence", ["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX", "XYX", "XZX", "YXY", "YZY", "ZXZ", "ZYZ"]
+)
 def test_one_quaternion_takes_the_float_path_to_the_angles_of_the_array_path(sequence: str, frame: str) -> None:
     rng = np.random.default_rng(7)
     q = rng.normal(size=(300, 4))
@@ -173,7 +185,7 @@ def test_one_quaternion_takes_the_float_path_to_the_angles_of_the_array_path(seq
     q = np.concatenate([q, quaternion_from_euler(locked[:50], sequence, frame)])
     batch_angles, batch_locked = euler_from_quaternion(q, sequence, frame)
     for i in range(q.shape[0]):
-        angles, lock = euler_from_quaternion(q[i:i + 1], sequence, frame)
+        angles, lock = euler_from_quaternion(q[i : i + 1], sequence, frame)
         assert angles.shape == (1, 3) and lock.shape == (1,)
         np.testing.assert_allclose(angles[0], batch_angles[i], rtol=0, atol=4e-16 * np.pi)
         assert lock[0] == batch_locked[i]

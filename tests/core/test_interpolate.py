@@ -14,14 +14,25 @@ from core._errors import InterpolationError, RotationError
 from core._planar import complex_distance, complex_from_angle, quaternion_from_complex
 from core._quaternion import quaternion_conjugate, quaternion_distance, quaternion_multiply, random_quaternions
 from core.interpolate import (
-    BEZIER_MAX_KEYFRAMES, BLOW_PUBLISHED, HUB_METHODS, METHODS, blow_coefficient, make_interpolator, quaternion_exp,
-    quaternion_log, slerp_rows,
+    BEZIER_MAX_KEYFRAMES,
+    BLOW_PUBLISHED,
+    HUB_METHODS,
+    METHODS,
+    blow_coefficient,
+    make_interpolator,
+    quaternion_exp,
+    quaternion_log,
+    slerp_rows,
 )
 from core._codec import FORMATS, lerp_values
 
 LERP_FORMATS = tuple(FORMATS)
-from core.interpolate._spline_solver import (_acceleration_nonlinear_term, _BlockTridiagonal, _rate_to_rotvec_dot,
-                                             _rotvec_dot_to_rate)
+from core.interpolate._spline_solver import (
+    _acceleration_nonlinear_term,
+    _BlockTridiagonal,
+    _rate_to_rotvec_dot,
+    _rotvec_dot_to_rate,
+)
 
 SEED = 20240613
 
@@ -58,6 +69,7 @@ def consistent_signs(keys: np.ndarray) -> np.ndarray:
 
 def angular_velocity(interpolator, t: float, side: int, dimension: int) -> np.ndarray:
     """One-sided body angular velocity at ``t`` (side -1: from before, +1: from after), Richardson-extrapolated."""
+
     def estimate(h):
         near, far = interpolator(np.array([t, t + side * h]))
         if dimension == 2:
@@ -65,10 +77,12 @@ def angular_velocity(interpolator, t: float, side: int, dimension: int) -> np.nd
         else:
             turn = 2 * quaternion_log(quaternion_multiply(quaternion_conjugate(near[None]), far[None]))[0]
         return turn / (side * h)
+
     return 2 * estimate(1e-5) - estimate(2e-5)
 
 
 # --- the catalogue --------------------------------------------------------------------------------------------
+
 
 def test_methods_list_every_method_of_the_issue():
     assert METHODS == ("slerp", "nlerp", "nlerp_blow", "lerp", "squad", "spline", "bezier")
@@ -76,6 +90,7 @@ def test_methods_list_every_method_of_the_issue():
 
 
 # --- properties shared by every method --------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("dimension", [2, 3])
 @pytest.mark.parametrize("method", HUB_METHODS)
@@ -116,8 +131,10 @@ def test_shortest_path_ignores_signs_and_direct_keeps_them(method):
 def test_2d_has_no_double_cover_so_both_paths_agree(method):
     times, keys = keyframes(5, SEED, dimension=2)
     t = samples_between(times, 100, SEED)
-    np.testing.assert_array_equal(make_interpolator(method, times, keys, dimension=2, path="direct")(t),
-                                  make_interpolator(method, times, keys, dimension=2, path="shortest")(t))
+    np.testing.assert_array_equal(
+        make_interpolator(method, times, keys, dimension=2, path="direct")(t),
+        make_interpolator(method, times, keys, dimension=2, path="shortest")(t),
+    )
 
 
 @pytest.mark.parametrize("method", ["slerp", "squad", "spline", "bezier"])
@@ -130,8 +147,12 @@ def test_2d_equals_3d_about_z(method):
 
 
 @settings(max_examples=25, deadline=None, derandomize=True)
-@given(count=st.integers(2, 9), seed=st.integers(0, 2 ** 32 - 1), dimension=st.sampled_from([2, 3]),
-       method=st.sampled_from(HUB_METHODS))
+@given(
+    count=st.integers(2, 9),
+    seed=st.integers(0, 2**32 - 1),
+    dimension=st.sampled_from([2, 3]),
+    method=st.sampled_from(HUB_METHODS),
+)
 def test_any_keys_give_finite_unit_rotations(count, seed, dimension, method):
     times, keys = keyframes(count, seed, dimension=dimension)  # 2D steps are below 3 rad: nlerp is defined
     out = make_interpolator(method, times, keys, dimension=dimension)(np.linspace(times[0], times[-1], 50))
@@ -148,6 +169,7 @@ def test_empty_and_scalar_sample_times():
 
 
 # --- slerp ------------------------------------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("count", [2, 3, 8, 40])
 def test_slerp_matches_scipy(count):
@@ -224,6 +246,7 @@ def test_primitives_take_zero_rows():
 
 # --- nlerp and nlerp_blow -----------------------------------------------------------------------------------------
 
+
 def test_nlerp_is_the_normalised_lerp():
     times, keys = keyframes(4, SEED)
     t = samples_between(times, 100, SEED)
@@ -237,9 +260,13 @@ def test_nlerp_is_the_normalised_lerp():
 
 def test_nlerp_2d_refuses_keys_180_degrees_apart_naming_the_time():
     keys = complex_from_angle(np.deg2rad([10.0, 100.0, 280.0]))
-    with pytest.raises(InterpolationError, match=re.escape(
+    with pytest.raises(
+        InterpolationError,
+        match=re.escape(
             "Expected consecutive keyframes less than 180 degrees apart for nlerp in 2D, got keyframes 1 and 2 "
-            "180 degrees apart: the lerp passes through zero at t = 3")) as caught:
+            "180 degrees apart: the lerp passes through zero at t = 3"
+        ),
+    ) as caught:
         make_interpolator("nlerp", [0, 2, 4], keys, dimension=2)
     assert (caught.value.field, caught.value.index) == ("keyframes", 2)
     with pytest.raises(InterpolationError, match="passes through zero at t = 0.5"):
@@ -290,8 +317,10 @@ def test_blows_published_constants_miss_the_targets_that_ours_meet():
     def error(degrees, k):
         alpha = np.deg2rad(degrees) / 2
         corrected = s + k * s * (s - 1) * (2 * s - 1)
-        return 2 * np.abs(np.arctan2(corrected * np.sin(alpha), 1 - corrected + corrected * np.cos(alpha))
-                          - s * alpha).max()
+        return (
+            2
+            * np.abs(np.arctan2(corrected * np.sin(alpha), 1 - corrected + corrected * np.cos(alpha)) - s * alpha).max()
+        )
 
     blow_10 = error(10.0, slope * (1 - attenuation * np.cos(np.deg2rad(5))) ** 2)
     assert blow_10 > error(10.0, 0.0) > 1e-6  # worse than nlerp at 10 degrees
@@ -305,6 +334,7 @@ def test_blow_coefficient_vanishes_like_one_third_of_one_minus_cos():
 
 
 # --- squad --------------------------------------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("dimension", [2, 3])
 def test_squad_is_c1_in_time_with_uneven_times(dimension):
@@ -330,11 +360,17 @@ def test_squad_velocity_at_a_key_is_the_total_turn_over_the_total_time():
 def test_squad_with_two_keys_is_slerp(dimension):
     times, keys = keyframes(2, SEED, dimension=dimension)
     t = samples_between(times, 100, SEED)
-    assert distance(make_interpolator("squad", times, keys, dimension=dimension)(t),
-                    make_interpolator("slerp", times, keys, dimension=dimension)(t)).max() < 1e-14
+    assert (
+        distance(
+            make_interpolator("squad", times, keys, dimension=dimension)(t),
+            make_interpolator("slerp", times, keys, dimension=dimension)(t),
+        ).max()
+        < 1e-14
+    )
 
 
 # --- spline -------------------------------------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("count, spread", [(2, 1.0), (3, 1.0), (4, 1.0), (11, 1.0), (33, 1.0), (12, 0.2), (7, 1e-4)])
 def test_spline_matches_scipy(count, spread):
@@ -354,7 +390,7 @@ def test_spline_2d_is_a_c2_cubic_in_the_unwrapped_angle_with_scipys_end_rates():
         z = spline(t + side * h * np.arange(4))
         angle = np.unwrap(np.arctan2(z[:, 1], z[:, 0]))
         first = side * (-11 * angle[0] + 18 * angle[1] - 9 * angle[2] + 2 * angle[3]) / (6 * h)
-        second = (2 * angle[0] - 5 * angle[1] + 4 * angle[2] - angle[3]) / h ** 2
+        second = (2 * angle[0] - 5 * angle[1] + 4 * angle[2] - angle[3]) / h**2
         return np.array([first, second])
 
     for t in times[1:-1]:
@@ -372,11 +408,11 @@ def test_block_cyclic_reduction_solves_like_a_dense_solve():
             diagonal = rng.normal(size=(n, m, m)) * 0.1 + 4 * m * np.eye(m)
             dense = np.zeros((n * m, n * m))
             for i in range(n):
-                dense[i * m:(i + 1) * m, i * m:(i + 1) * m] = diagonal[i]
+                dense[i * m : (i + 1) * m, i * m : (i + 1) * m] = diagonal[i]
                 if i:
-                    dense[i * m:(i + 1) * m, (i - 1) * m:i * m] = lower[i]
+                    dense[i * m : (i + 1) * m, (i - 1) * m : i * m] = lower[i]
                 if i < n - 1:
-                    dense[i * m:(i + 1) * m, (i + 1) * m:(i + 2) * m] = upper[i]
+                    dense[i * m : (i + 1) * m, (i + 1) * m : (i + 2) * m] = upper[i]
             rhs = rng.normal(size=(n, m))
             got = _BlockTridiagonal(lower, diagonal, upper).solve(rhs)
             np.testing.assert_allclose(got.ravel(), np.linalg.solve(dense, rhs.ravel()), atol=1e-12)
@@ -388,11 +424,13 @@ def test_spline_coefficient_functions_are_continuous_where_series_meet_closed_fo
     r_dot = np.array([[0.3, -0.2, 0.5]] * 2)
     for values in (_rate_to_rotvec_dot(r), _rotvec_dot_to_rate(r), _acceleration_nonlinear_term(r, r_dot)):
         np.testing.assert_allclose(values[0], values[1], atol=1e-8)
-    np.testing.assert_allclose(_rotvec_dot_to_rate(r) @ _rate_to_rotvec_dot(r), np.broadcast_to(np.eye(3), (2, 3, 3)),
-                               atol=1e-15)
+    np.testing.assert_allclose(
+        _rotvec_dot_to_rate(r) @ _rate_to_rotvec_dot(r), np.broadcast_to(np.eye(3), (2, 3, 3)), atol=1e-15
+    )
 
 
 # --- bezier -------------------------------------------------------------------------------------------------------
+
 
 def test_bezier_is_de_casteljau_with_slerp():
     times, keys = keyframes(4, SEED + 6, spread=0.5)
@@ -401,8 +439,10 @@ def test_bezier_is_de_casteljau_with_slerp():
     for s in (t - times[0]) / (times[-1] - times[0]):  # reference: scipy's Slerp, one sample at a time
         points = list(keys)
         while len(points) > 1:
-            points = [Slerp([0, 1], scipy_rotations(np.stack([a, b])))([s]).as_quat(scalar_first=True)[0]
-                      for a, b in zip(points[:-1], points[1:])]
+            points = [
+                Slerp([0, 1], scipy_rotations(np.stack([a, b])))([s]).as_quat(scalar_first=True)[0]
+                for a, b in zip(points[:-1], points[1:])
+            ]
         expected.append(points[0])
     got = make_interpolator("bezier", times, keys, dimension=3)(t)
     assert quaternion_distance(got, np.array(expected)).max() < 1e-12
@@ -411,14 +451,20 @@ def test_bezier_is_de_casteljau_with_slerp():
 def test_bezier_with_two_keys_is_slerp_and_refuses_too_many_keys():
     times, keys = keyframes(2, SEED)
     t = samples_between(times, 50, SEED)
-    assert quaternion_distance(make_interpolator("bezier", times, keys, dimension=3)(t),
-                               make_interpolator("slerp", times, keys, dimension=3)(t)).max() < 1e-14
+    assert (
+        quaternion_distance(
+            make_interpolator("bezier", times, keys, dimension=3)(t),
+            make_interpolator("slerp", times, keys, dimension=3)(t),
+        ).max()
+        < 1e-14
+    )
     times, keys = keyframes(BEZIER_MAX_KEYFRAMES + 1, SEED)
     with pytest.raises(InterpolationError, match=f"Expected at most {BEZIER_MAX_KEYFRAMES} keyframes for bezier"):
         make_interpolator("bezier", times, keys, dimension=3)
 
 
 # --- lerp in the keyframes' own formats: the source talk's examples -----------------------------------------------
+
 
 def test_euler_lerp_midpoint_is_the_talks_45_67_5_45_not_the_true_midpoint():
     keys = np.deg2rad([[0.0, 90.0, 0.0], [90.0, 45.0, 90.0]])
@@ -445,14 +491,20 @@ def test_angle_2d_lerp_from_30_to_390_degrees_does_not_spin():
 
 def test_matrix_2d_lerp_from_minus_90_to_90_refuses_the_zero_matrix_at_t_half():
     matrices = np.array([[[0.0, 1.0], [-1.0, 0.0]], [[0.0, -1.0], [1.0, 0.0]]])  # -90 and +90 degrees
-    with pytest.raises(InterpolationError, match=re.escape(
+    with pytest.raises(
+        InterpolationError,
+        match=re.escape(
             "Expected a lerped matrix that Gram-Schmidt can orthonormalise, got a first column of length 0 at t = 0.5 "
-            "(index 1)")) as caught:
+            "(index 1)"
+        ),
+    ) as caught:
         lerp_values("matrix_2d", matrices, [0, 1], [0.25, 0.5, 0.75])
     assert (caught.value.field, caught.value.index) == ("times", 1)
     from_angles = complex_from_angle(np.deg2rad([-90.0, 90.0]))  # cos(90 deg) is 6e-17, not 0: still refused
-    as_matrices = np.stack([np.stack([from_angles[:, 0], from_angles[:, 1]], 1),
-                            np.stack([-from_angles[:, 1], from_angles[:, 0]], 1)], axis=2)
+    as_matrices = np.stack(
+        [np.stack([from_angles[:, 0], from_angles[:, 1]], 1), np.stack([-from_angles[:, 1], from_angles[:, 0]], 1)],
+        axis=2,
+    )
     with pytest.raises(InterpolationError, match="at t = 0.5"):
         lerp_values("matrix_2d", as_matrices, [0, 1], [0.5])
     out = lerp_values("matrix_2d", matrices, [0, 1], [0.25, 0.75])  # either side: a jump from -90 to +90
@@ -489,11 +541,13 @@ def test_lerp_of_the_other_formats():
     direct = lerp_values("spinor_2d", spinors, times, t, path="direct")
     np.testing.assert_allclose(direct[0], [np.cos(-3 * np.pi / 8), np.sin(-3 * np.pi / 8)])
     quaternions = random_quaternions(3, SEED)
-    np.testing.assert_array_equal(lerp_values("quaternion", quaternions, times, t),
-                                  make_interpolator("nlerp", times, quaternions, dimension=3)(t))
+    np.testing.assert_array_equal(
+        lerp_values("quaternion", quaternions, times, t), make_interpolator("nlerp", times, quaternions, dimension=3)(t)
+    )
     complexes = complex_from_angle(np.array([0.0, 1.0, -2.0]))
-    np.testing.assert_array_equal(lerp_values("complex_2d", complexes, times, t),
-                                  make_interpolator("nlerp", times, complexes, dimension=2)(t))
+    np.testing.assert_array_equal(
+        lerp_values("complex_2d", complexes, times, t), make_interpolator("nlerp", times, complexes, dimension=2)(t)
+    )
 
 
 @pytest.mark.parametrize("format_name", LERP_FORMATS)
@@ -501,13 +555,18 @@ def test_lerp_passes_through_the_keys_of_every_format(format_name):
     times, keys = keyframes(3, SEED + 8, spread=0.5)
     rotation = scipy_rotations(keys)
     values = {
-        "angle_2d": np.array([0.3, -2.0, 2.5]), "complex_2d": complex_from_angle(np.array([0.3, -2.0, 2.5])),
-        "spinor_2d": complex_from_angle(np.array([0.15, -1.0, 1.25])), "matrix_2d": np.array(
-            [[[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]] for a in (0.3, -2.0, 2.5)]),
-        "quaternion": keys, "matrix": rotation.as_matrix(), "euler": rotation.as_euler("ZYX"),
-        "axis_angle": np.concatenate([rotation.as_rotvec() / rotation.magnitude()[:, None],
-                                      rotation.magnitude()[:, None]], axis=1),
-        "rotation_vector": rotation.as_rotvec(), "mrp": rotation.as_mrp(),
+        "angle_2d": np.array([0.3, -2.0, 2.5]),
+        "complex_2d": complex_from_angle(np.array([0.3, -2.0, 2.5])),
+        "spinor_2d": complex_from_angle(np.array([0.15, -1.0, 1.25])),
+        "matrix_2d": np.array([[[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]] for a in (0.3, -2.0, 2.5)]),
+        "quaternion": keys,
+        "matrix": rotation.as_matrix(),
+        "euler": rotation.as_euler("ZYX"),
+        "axis_angle": np.concatenate(
+            [rotation.as_rotvec() / rotation.magnitude()[:, None], rotation.magnitude()[:, None]], axis=1
+        ),
+        "rotation_vector": rotation.as_rotvec(),
+        "mrp": rotation.as_mrp(),
     }[format_name]
     out = lerp_values(format_name, values, times, times)
     if format_name in ("quaternion", "spinor_2d"):  # a double cover: compare up to sign
@@ -519,10 +578,12 @@ def test_lerp_passes_through_the_keys_of_every_format(format_name):
 
 # --- validation -----------------------------------------------------------------------------------------------------
 
+
 def test_sample_times_outside_the_range_are_refused_naming_the_range():
     interpolator = make_interpolator("slerp", [0.0, 1.0], random_quaternions(2, SEED), dimension=3)
-    with pytest.raises(InterpolationError, match=re.escape("Expected every time in [0, 1], got 1.5 at index 3")) \
-            as caught:
+    with pytest.raises(
+        InterpolationError, match=re.escape("Expected every time in [0, 1], got 1.5 at index 3")
+    ) as caught:
         interpolator([0.0, 0.5, 1.0, 1.5])
     assert isinstance(caught.value, RotationError)
     assert (caught.value.field, caught.value.index) == ("times", 3)
@@ -536,13 +597,16 @@ def test_sample_times_outside_the_range_are_refused_naming_the_range():
         interpolator(np.zeros((2, 2)))
 
 
-@pytest.mark.parametrize("times, message, index", [
-    ([0.0], "Expected at least 2 keyframes, got 1", None),
-    ([0.0, 1.0, 1.0, 2.0], "Expected strictly increasing keyframe times, got 1 after 1 at index 2", 2),
-    ([0.0, 2.0, 1.0], "Expected strictly increasing keyframe times, got 1 after 2 at index 2", 2),
-    ([0.0, np.inf], "Expected finite keyframe times, got inf at index 1", 1),
-    ([[0.0, 1.0]], "Expected keyframe times of shape (K,), got shape (1, 2)", None),
-])
+@pytest.mark.parametrize(
+    "times, message, index",
+    [
+        ([0.0], "Expected at least 2 keyframes, got 1", None),
+        ([0.0, 1.0, 1.0, 2.0], "Expected strictly increasing keyframe times, got 1 after 1 at index 2", 2),
+        ([0.0, 2.0, 1.0], "Expected strictly increasing keyframe times, got 1 after 2 at index 2", 2),
+        ([0.0, np.inf], "Expected finite keyframe times, got inf at index 1", 1),
+        ([[0.0, 1.0]], "Expected keyframe times of shape (K,), got shape (1, 2)", None),
+    ],
+)
 def test_bad_keyframe_times_are_refused(times, message, index):
     keys = random_quaternions(max(1, np.size(times)), SEED)
     with pytest.raises(InterpolationError, match=re.escape(message)) as caught:
@@ -554,8 +618,10 @@ def test_bad_keyframe_times_are_refused(times, message, index):
 
 def test_bad_keys_methods_and_paths_are_refused():
     times = [0.0, 1.0]
-    with pytest.raises(InterpolationError, match=re.escape(
-            "Expected quaternion keys (w, x, y, z) of shape (2, 4) (one per keyframe time), got (2, 2)")):
+    with pytest.raises(
+        InterpolationError,
+        match=re.escape("Expected quaternion keys (w, x, y, z) of shape (2, 4) (one per keyframe time), got (2, 2)"),
+    ):
         make_interpolator("slerp", times, np.zeros((2, 2)), dimension=3)
     with pytest.raises(InterpolationError, match="Expected complex keys"):
         make_interpolator("slerp", times, random_quaternions(3, SEED), dimension=2)

@@ -34,8 +34,9 @@ def test_every_angle_round_trips(angle, rng):
 def test_agrees_with_scipy_on_random_matrices(random_q):
     m = to_scipy(random_q).as_matrix()
     q, _, _ = quaternion_from_matrix(m)
-    np.testing.assert_allclose(core.canonical(q), Rotation.from_matrix(m).as_quat(canonical=True, scalar_first=True),
-                               atol=5e-16)
+    np.testing.assert_allclose(
+        core.canonical(q), Rotation.from_matrix(m).as_quat(canonical=True, scalar_first=True), atol=5e-16
+    )
 
 
 @pytest.mark.parametrize("n", [50, 5000])  # a few matrices and a batch take different evaluation orders
@@ -137,6 +138,8 @@ def test_errors_and_projection_across_blocks_and_conventions(random_q, rng):
     u, _, vt = np.linalg.svd(noisy[[5000, 7000]])
     expected = Rotation.from_matrix(u @ vt).as_quat(scalar_first=True)
     assert quaternion_angle_between(q[[5000, 7000]], expected).max() <= 1e-14
-    assert quaternion_angle_between(np.delete(q, [5000, 7000], axis=0),
-                                    np.delete(random_q, [5000, 7000], axis=0)).max() <= 1e-14
+    assert (
+        quaternion_angle_between(np.delete(q, [5000, 7000], axis=0), np.delete(random_q, [5000, 7000], axis=0)).max()
+        <= 1e-14
+    )
     np.testing.assert_allclose(defect, orthogonality_defect(noisy), rtol=1e-9, atol=1e-15)

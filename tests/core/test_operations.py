@@ -7,8 +7,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from core_helpers import (perpendicular_unit, quaternion_angle_between, random_quaternions, random_unit_vectors,
-                          rodrigues, to_scipy, unit_rows)
+from core_helpers import (
+    perpendicular_unit,
+    quaternion_angle_between,
+    random_quaternions,
+    random_unit_vectors,
+    rodrigues,
+    to_scipy,
+    unit_rows,
+)
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -26,7 +33,8 @@ quaternion_batches = (
     .map(unit_rows)
 )
 vectors = arrays(np.float64, (3,), elements=st.floats(-100, 100, allow_nan=False)).filter(
-    lambda v: np.linalg.norm(v) > 1e-3)
+    lambda v: np.linalg.norm(v) > 1e-3
+)
 
 
 def matrix(q):
@@ -34,6 +42,7 @@ def matrix(q):
 
 
 # --- hypothesis: the algebra --------------------------------------------------------------------
+
 
 @PROPERTY
 @given(quaternion_batches, quaternion_batches)
@@ -97,6 +106,7 @@ def test_from_two_vectors_maps_source_onto_target(u, v):
 
 # --- compose ------------------------------------------------------------------------------------
 
+
 def test_compose_applies_in_list_order_against_scipy(random_q):
     a, b, c = random_q[:1000], random_q[1000:2000], random_q[2000:3000]
     ours = core.compose([a, b, c], 3)
@@ -117,8 +127,11 @@ def test_compose_broadcasts_single_rotations(random_q):
 
 
 def test_compose_refuses_mismatched_lengths(random_q):
-    with pytest.raises(core.ShapeError, match=r"^Expected every member to hold one rotation or the same number N, "
-                                              r"got lengths \[3, 1, 4\]"):
+    with pytest.raises(
+        core.ShapeError,
+        match=r"^Expected every member to hold one rotation or the same number N, "
+        r"got lengths \[3, 1, 4\]",
+    ):
         core.compose([random_q[:3], random_q[:1], random_q[:4]], 3)
     with pytest.raises(core.ShapeError, match="^Expected at least one rotation"):
         core.compose([], 3)
@@ -132,6 +145,7 @@ def test_compose_2d_adds_angles():
 
 
 # --- inverse, apply -----------------------------------------------------------------------------
+
 
 def test_inverse_against_scipy(all_q):
     ours = core.inverse(all_q, 3)
@@ -190,6 +204,7 @@ def test_check_vectors_validates_shape_and_finiteness():
 
 # --- distance, equal ----------------------------------------------------------------------------
 
+
 def test_distance_against_scipy_and_axes_1e_9_apart(random_q, rng):
     a, b = random_q[:5000], random_q[5000:]
     theirs = (to_scipy(a).inv() * to_scipy(b)).magnitude()
@@ -221,6 +236,7 @@ def test_equal_tolerance(random_q):
 
 # --- mean ---------------------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("weighted", [False, True])
 def test_mean_against_scipy(weighted, rng):
     r = Rotation.from_rotvec(rng.normal(scale=0.8, size=(1000, 3))) * to_scipy(random_quaternions(rng, 1))
@@ -245,8 +261,9 @@ def test_mean_weights_validation(random_q):
         with pytest.raises(core.InvalidRotationError, match="^Expected non-negative weights, got -1$") as error:
             core.mean(hub, dimension, [1.0, -1.0, 2.0])
         assert (error.value.field, error.value.index) == ("weights", 1)
-        with pytest.raises(core.InvalidRotationError,
-                           match="^Expected at least one positive weight, got all zero$") as error:
+        with pytest.raises(
+            core.InvalidRotationError, match="^Expected at least one positive weight, got all zero$"
+        ) as error:
             core.mean(hub, dimension, [0.0, 0.0, 0.0])
         assert (error.value.field, error.value.index) == ("weights", None)
         for bad in (np.nan, np.inf, -np.inf):
@@ -361,8 +378,9 @@ def test_mean_of_uniformly_random_rotations_is_not_refused(seed):
         weights = rng.uniform(0, 1, n) if seed % 2 else None
         q = core.random(n, 3, seed=seed)
         ours = core.mean(q, 3, weights)
-        assert quaternion_angle_between(ours, to_scipy(q).mean(weights=weights).as_quat(scalar_first=True)).max() \
-            <= 1e-9
+        assert (
+            quaternion_angle_between(ours, to_scipy(q).mean(weights=weights).as_quat(scalar_first=True)).max() <= 1e-9
+        )
         core.mean(core.random(n, 2, seed=seed), 2, weights)
     core.mean(core.random(200_000, 3, seed=seed), 3)
 
@@ -372,8 +390,10 @@ NOT_UNIQUE_3D = {
     "identity and half turn about z": ([[1.0, 0, 0, 0], HALF_TURN_Z], None),
     "half turns about x and y": ([[0.0, 1, 0, 0], [0.0, 0, 1, 0]], [2.0, 2.0]),
     "identity and the three half turns": ([[1.0, 0, 0, 0], [0.0, 1, 0, 0], [0.0, 0, 1, 0], HALF_TURN_Z], None),
-    "a quarter turn each way about x": ([[np.cos(np.pi / 4), np.sin(np.pi / 4), 0, 0],
-                                         [np.cos(np.pi / 4), -np.sin(np.pi / 4), 0, 0]], [1.7e308, 1.7e308]),
+    "a quarter turn each way about x": (
+        [[np.cos(np.pi / 4), np.sin(np.pi / 4), 0, 0], [np.cos(np.pi / 4), -np.sin(np.pi / 4), 0, 0]],
+        [1.7e308, 1.7e308],
+    ),
     "identity and half turn, subnormal weights": ([[1.0, 0, 0, 0], HALF_TURN_Z], [5e-324, 5e-324]),
     "equal weights, repeated": ([[1.0, 0, 0, 0]] * 3 + [HALF_TURN_Z] * 3, [1.0, 2.0, 3.0, 3.0, 2.0, 1.0]),
 }
@@ -383,19 +403,25 @@ NOT_UNIQUE_3D = {
 def test_mean_that_is_not_unique_is_refused_in_3d(case):
     """Regression: the identity and a half turn about z answered an arbitrary rotation about z."""
     q, weights = np.array(case[0]), case[1]
-    with pytest.raises(core.InvalidRotationError, match=r"^Expected rotations with a unique mean, got the two largest "
-                                                        r"eigenvalues of sum w q q\^T \(.*\) equal within "
-                                                        r"[0-9.e-]+ \(MEAN_RESOLUTION \* N \* sum w\)$") as error:
+    with pytest.raises(
+        core.InvalidRotationError,
+        match=r"^Expected rotations with a unique mean, got the two largest "
+        r"eigenvalues of sum w q q\^T \(.*\) equal within "
+        r"[0-9.e-]+ \(MEAN_RESOLUTION \* N \* sum w\)$",
+    ) as error:
         core.mean(q * np.array([[1.0], [-1.0]] * (len(q) // 2)), 3, weights)  # signs must not matter
     assert (error.value.field, error.value.index) == ("rotation", None)
 
 
-@pytest.mark.parametrize("fmt, values, conventions", [
-    ("axis_angle", {"axis": [[0, 0, 1], [0, 0, 1]], "angle": [0, 180]}, {"unit": "deg"}),
-    ("rotation_vector", {"rotation_vector": [[0, 0, 0], [0, 0, np.pi]]}, {}),
-    ("matrix", {"matrix": [np.eye(3), np.diag([-1.0, -1.0, 1.0])]}, {}),
-    ("euler", {"angles": [[0, 0, 0], [180, 0, 0]]}, {"sequence": "ZYX", "frame": "intrinsic", "unit": "deg"}),
-])
+@pytest.mark.parametrize(
+    "fmt, values, conventions",
+    [
+        ("axis_angle", {"axis": [[0, 0, 1], [0, 0, 1]], "angle": [0, 180]}, {"unit": "deg"}),
+        ("rotation_vector", {"rotation_vector": [[0, 0, 0], [0, 0, np.pi]]}, {}),
+        ("matrix", {"matrix": [np.eye(3), np.diag([-1.0, -1.0, 1.0])]}, {}),
+        ("euler", {"angles": [[0, 0, 0], [180, 0, 0]]}, {"sequence": "ZYX", "frame": "intrinsic", "unit": "deg"}),
+    ],
+)
 def test_mean_of_decoded_half_turns_is_refused(fmt, values, conventions):
     """Decoded half turns carry cos(pi/2) = 6e-17: a tie up to rounding is a tie."""
     hub = core.decode(fmt, values, conventions).hub
@@ -416,10 +442,12 @@ NOT_UNIQUE_2D = {
 @pytest.mark.parametrize("case", NOT_UNIQUE_2D.values(), ids=NOT_UNIQUE_2D)
 def test_mean_that_is_not_unique_is_refused_in_2d(case):
     z = core.complex_from_angle(np.array(case[0]))
-    with pytest.raises(core.InvalidRotationError,
-                       match=r"^Expected rotations with a unique mean, got a weighted sum of complex numbers of length "
-                             r"[0-9.e-]+ \(weights scaled to a largest of 1, summing to [0-9.]+\), within [0-9.e-]+ "
-                             r"of zero \(MEAN_RESOLUTION \* N \* sum w\): they cancel out$") as error:
+    with pytest.raises(
+        core.InvalidRotationError,
+        match=r"^Expected rotations with a unique mean, got a weighted sum of complex numbers of length "
+        r"[0-9.e-]+ \(weights scaled to a largest of 1, summing to [0-9.]+\), within [0-9.e-]+ "
+        r"of zero \(MEAN_RESOLUTION \* N \* sum w\): they cancel out$",
+    ) as error:
         core.mean(z, 2, case[1])
     assert (error.value.field, error.value.index) == ("rotation", None)
 
@@ -431,12 +459,14 @@ def test_mean_next_to_a_tie_is_answered(tilt):
     np.testing.assert_allclose(core.mean(q, 3, [1.0, 1.0 + tilt]), [HALF_TURN_Z], atol=1e-15)
     np.testing.assert_allclose(core.mean(q, 3, [1.0 + tilt, 1.0]), [[1.0, 0, 0, 0]], atol=1e-15)
     z = core.complex_from_angle(np.array([0.3, 0.3 + np.pi]))
-    np.testing.assert_allclose(core.mean(z, 2, [1.0, 1.0 + tilt]), core.complex_from_angle(np.array([0.3 + np.pi])),
-                               atol=1e-15 / tilt)
+    np.testing.assert_allclose(
+        core.mean(z, 2, [1.0, 1.0 + tilt]), core.complex_from_angle(np.array([0.3 + np.pi])), atol=1e-15 / tilt
+    )
     np.testing.assert_allclose(core.mean(z, 2, [1.0 + tilt, 1.0]), z[:1], atol=1e-15 / tilt)
 
 
 # --- from_two_vectors ---------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("offset", [1.0, 1e-3, 1e-9, 1e-12, 1e-15, 0.0])
 @pytest.mark.parametrize("antiparallel", [False, True])
@@ -511,6 +541,7 @@ def test_from_two_vectors_refuses_zero_and_mixed_dimensions():
 
 # --- random -------------------------------------------------------------------------------------
 
+
 def test_random_is_seeded_and_unit():
     a = core.random(1000, 3, seed=5)
     np.testing.assert_array_equal(a, core.random(1000, 3, seed=5))
@@ -543,5 +574,6 @@ def test_batches_spanning_several_blocks_broadcast_like_single_blocks(rng):
     np.testing.assert_allclose(core.apply(q, vectors[:1], 3), r.apply(vectors[0]), atol=1e-14)
     np.testing.assert_array_equal(core.inverse(q, 3), q * [1.0, -1.0, -1.0, -1.0])
     np.testing.assert_allclose(core.matrix_from_quaternion(q), r.as_matrix(), atol=1e-15)
-    np.testing.assert_allclose(core.components_from_quaternion(q, order="xyzw"), r.as_quat(canonical=True),
-                               atol=4.5e-16)
+    np.testing.assert_allclose(
+        core.components_from_quaternion(q, order="xyzw"), r.as_quat(canonical=True), atol=4.5e-16
+    )

@@ -9,8 +9,12 @@ from scipy.spatial.transform import Rotation
 
 import core
 
-ANGLES = np.concatenate([np.linspace(-np.pi, np.pi, 1001), [0.0, -0.0, np.pi, -np.pi, 1e-12, np.pi - 1e-12,
-                                                          -np.pi + 1e-12, 3 * np.pi, -5.5, 100.0]])
+ANGLES = np.concatenate(
+    [
+        np.linspace(-np.pi, np.pi, 1001),
+        [0.0, -0.0, np.pi, -np.pi, 1e-12, np.pi - 1e-12, -np.pi + 1e-12, 3 * np.pi, -5.5, 100.0],
+    ]
+)
 
 
 def wrapped(theta):
@@ -22,8 +26,9 @@ def wrapped(theta):
 def test_angle_to_every_2d_format_is_the_closed_form():
     c, s = np.cos(ANGLES), np.sin(ANGLES)
     values = {"angle": ANGLES}
-    np.testing.assert_allclose(core.convert("angle_2d", values, "complex_2d").values["complex"], np.c_[c, s],
-                               atol=1e-15)
+    np.testing.assert_allclose(
+        core.convert("angle_2d", values, "complex_2d").values["complex"], np.c_[c, s], atol=1e-15
+    )
     m = core.convert("angle_2d", values, "matrix_2d").values["matrix"]
     np.testing.assert_allclose(m, np.stack([np.c_[c, -s], np.c_[s, c]], axis=1), atol=1e-15)
     rows = core.convert("angle_2d", values, "matrix_2d", to_conventions={"convention": "row_vectors"})
@@ -47,8 +52,13 @@ def test_angle_output_is_wrapped_half_open():
 
 
 def test_degrees():
-    out = core.convert("angle_2d", {"angle": [90.0, -180.0, 270.0]}, "angle_2d", conventions={"unit": "deg"},
-                       to_conventions={"unit": "deg"})
+    out = core.convert(
+        "angle_2d",
+        {"angle": [90.0, -180.0, 270.0]},
+        "angle_2d",
+        conventions={"unit": "deg"},
+        to_conventions={"unit": "deg"},
+    )
     np.testing.assert_allclose(out.values["angle"], [90.0, 180.0, -90.0], atol=1e-12)
     z = core.decode("angle_2d", {"angle": 90.0}, {"unit": "deg"}).hub
     np.testing.assert_allclose(z, [[0.0, 1.0]], atol=1e-16)
@@ -114,8 +124,9 @@ def test_3d_about_z_comes_back_to_2d():
     back = core.convert("quaternion", {"quaternion": q}, "angle_2d").values["angle"]
     np.testing.assert_allclose(back, theta, atol=1e-15)
     # -q is the same rotation
-    np.testing.assert_allclose(core.convert("quaternion", {"quaternion": -q}, "angle_2d").values["angle"], theta,
-                               atol=1e-15)
+    np.testing.assert_allclose(
+        core.convert("quaternion", {"quaternion": -q}, "angle_2d").values["angle"], theta, atol=1e-15
+    )
     # a tilt inside the tolerance is dropped
     tilted = Rotation.from_rotvec([[5e-7, 0, 0]]) * Rotation.from_rotvec([[0, 0, 0.4]])
     angle = core.convert("quaternion", {"quaternion": tilted.as_quat(scalar_first=True)}, "angle_2d")
@@ -124,8 +135,11 @@ def test_3d_about_z_comes_back_to_2d():
 
 def test_3d_off_axis_is_refused_with_the_tilt():
     q = np.array([[1.0, 0.0, 0.0, 0.0], Rotation.from_rotvec([0.0, 0.5, 0.0]).as_quat(scalar_first=True)])
-    with pytest.raises(core.DimensionError, match=r"^Expected a rotation about the z axis to convert to 2D "
-                                                  r"\(tilt <= 1e-06 rad\), got tilt = 0\.5 rad") as info:
+    with pytest.raises(
+        core.DimensionError,
+        match=r"^Expected a rotation about the z axis to convert to 2D "
+        r"\(tilt <= 1e-06 rad\), got tilt = 0\.5 rad",
+    ) as info:
         core.convert("quaternion", {"quaternion": q}, "complex_2d")
     assert info.value.index == 1 and info.value.field == "rotation"
     with pytest.raises(core.DimensionError, match=r"got tilt = 0\.001 rad"):
@@ -136,6 +150,7 @@ def test_3d_off_axis_is_refused_with_the_tilt():
 
 def test_2d_operations_use_complex_products():
     a = core.complex_from_angle(np.array([0.5, -1.0]))
-    np.testing.assert_allclose(core.complex_multiply(a, core.complex_conjugate(a)), [[1.0, 0.0], [1.0, 0.0]],
-                               atol=1e-16)
+    np.testing.assert_allclose(
+        core.complex_multiply(a, core.complex_conjugate(a)), [[1.0, 0.0], [1.0, 0.0]], atol=1e-16
+    )
     np.testing.assert_allclose(core.angle_from_complex(core.complex_multiply(a, a)), [1.0, -2.0], atol=1e-15)

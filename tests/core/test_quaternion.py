@@ -9,9 +9,19 @@ from scipy.spatial.transform import Rotation
 
 import core
 from core import RotationError
-from core import (canonical, components_from_quaternion, matrix_from_quaternion, quaternion_angle,
-                  quaternion_conjugate, quaternion_from_components, quaternion_mean, quaternion_multiply,
-                  quaternions_equal, random_quaternions as core_random, rotate_vectors)
+from core import (
+    canonical,
+    components_from_quaternion,
+    matrix_from_quaternion,
+    quaternion_angle,
+    quaternion_conjugate,
+    quaternion_from_components,
+    quaternion_mean,
+    quaternion_multiply,
+    quaternions_equal,
+    random_quaternions as core_random,
+    rotate_vectors,
+)
 
 
 def is_canonical(q: np.ndarray) -> np.ndarray:
@@ -29,15 +39,18 @@ def test_canonical_sign_including_w_zero(all_q):
     assert np.all((c == all_q).all(axis=1) | (c == -all_q).all(axis=1))
 
 
-@pytest.mark.parametrize(("q", "expected"), [
-    ([0.0, -1.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]),
-    ([0.0, 0.0, -1.0, 0.0], [0.0, 0.0, 1.0, 0.0]),
-    ([0.0, 0.0, 0.0, -1.0], [0.0, 0.0, 0.0, 1.0]),
-    ([0.0, 0.0, -0.6, 0.8], [0.0, 0.0, 0.6, -0.8]),
-    ([0.0, 0.6, -0.8, 0.0], [0.0, 0.6, -0.8, 0.0]),
-    ([-0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 1.0]),
-    ([-0.5, 0.5, -0.5, 0.5], [0.5, -0.5, 0.5, -0.5]),
-])
+@pytest.mark.parametrize(
+    ("q", "expected"),
+    [
+        ([0.0, -1.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]),
+        ([0.0, 0.0, -1.0, 0.0], [0.0, 0.0, 1.0, 0.0]),
+        ([0.0, 0.0, 0.0, -1.0], [0.0, 0.0, 0.0, 1.0]),
+        ([0.0, 0.0, -0.6, 0.8], [0.0, 0.0, 0.6, -0.8]),
+        ([0.0, 0.6, -0.8, 0.0], [0.0, 0.6, -0.8, 0.0]),
+        ([-0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 1.0]),
+        ([-0.5, 0.5, -0.5, 0.5], [0.5, -0.5, 0.5, -0.5]),
+    ],
+)
 def test_canonical_examples(q, expected):
     out = components_from_quaternion(np.array([q]))
     np.testing.assert_array_equal(out[0], expected)
@@ -55,18 +68,21 @@ def test_components_orders(random_q):
 def test_product_is_the_matrix_product_and_applies_q_first(random_q):
     p, q = random_q[:5000], random_q[5000:]
     pq = quaternion_multiply(p, q)
-    np.testing.assert_allclose(matrix_from_quaternion(pq), matrix_from_quaternion(p) @ matrix_from_quaternion(q),
-                               atol=2e-15)
+    np.testing.assert_allclose(
+        matrix_from_quaternion(pq), matrix_from_quaternion(p) @ matrix_from_quaternion(q), atol=2e-15
+    )
     expected = (to_scipy(p) * to_scipy(q)).as_quat(scalar_first=True)
     assert quaternion_angle_between(pq, expected).max() <= 1e-14
 
 
 def test_product_broadcasts_a_single_rotation(random_q):
     p = random_q[:1]
-    np.testing.assert_allclose(quaternion_multiply(p, random_q[1:50]),
-                               quaternion_multiply(np.repeat(p, 49, axis=0), random_q[1:50]), atol=0)
-    np.testing.assert_allclose(quaternion_multiply(random_q[1:50], p),
-                               quaternion_multiply(random_q[1:50], np.repeat(p, 49, axis=0)), atol=0)
+    np.testing.assert_allclose(
+        quaternion_multiply(p, random_q[1:50]), quaternion_multiply(np.repeat(p, 49, axis=0), random_q[1:50]), atol=0
+    )
+    np.testing.assert_allclose(
+        quaternion_multiply(random_q[1:50], p), quaternion_multiply(random_q[1:50], np.repeat(p, 49, axis=0)), atol=0
+    )
 
 
 def test_hamilton_units():
@@ -106,8 +122,7 @@ def test_rotate_vectors_broadcasting(random_q, rng):
     p = rng.standard_normal((100, 3))
     one = random_q[:1]
     np.testing.assert_allclose(rotate_vectors(one, p), to_scipy(one).apply(p), atol=1e-14)
-    np.testing.assert_allclose(rotate_vectors(random_q[:100], p[:1]), to_scipy(random_q[:100]).apply(p[0]),
-                               atol=1e-14)
+    np.testing.assert_allclose(rotate_vectors(random_q[:100], p[:1]), to_scipy(random_q[:100]).apply(p[0]), atol=1e-14)
 
 
 def test_angle_accurate_near_zero_and_pi():
@@ -163,8 +178,10 @@ def test_one_quaternion_as_a_list_takes_the_float_path_to_the_rows_of_the_array_
         np.testing.assert_allclose(one[0], many[0], rtol=0, atol=4.5e-16)
         np.testing.assert_allclose(defect[0], many_defect[0], rtol=0, atol=4.5e-16)
     # ints are numbers; anything else, or a norm beyond the tolerance, takes the checked array path
-    np.testing.assert_array_equal(quaternion_from_components([0, 0, 0, 1], order=order)[0],
-                                  quaternion_from_components(np.array([0.0, 0, 0, 1]), order=order)[0])
+    np.testing.assert_array_equal(
+        quaternion_from_components([0, 0, 0, 1], order=order)[0],
+        quaternion_from_components(np.array([0.0, 0, 0, 1]), order=order)[0],
+    )
     with pytest.raises(RotationError, match=r"Expected a unit quaternion"):
         quaternion_from_components([2, 0, 0, 0], order=order)
     with pytest.raises(RotationError, match=r"non-zero quaternion"):

@@ -46,9 +46,15 @@ def test_non_finite_values_are_refused_with_field_and_index(fmt, name, bad):
     assert info.value.field == name and info.value.index == 2
 
 
-@pytest.mark.parametrize(("fmt", "name", "what"), [("quaternion", "quaternion", "quaternion"),
-                                                   ("complex_2d", "complex", "complex number"),
-                                                   ("spinor_2d", "spinor", "spinor"), ("axis_angle", "axis", "axis")])
+@pytest.mark.parametrize(
+    ("fmt", "name", "what"),
+    [
+        ("quaternion", "quaternion", "quaternion"),
+        ("complex_2d", "complex", "complex number"),
+        ("spinor_2d", "spinor", "spinor"),
+        ("axis_angle", "axis", "axis"),
+    ],
+)
 @pytest.mark.parametrize("normalize", [False, True])
 def test_zero_norms_are_refused_even_when_normalizing(fmt, name, what, normalize):
     values, conv = GOOD[fmt]
@@ -60,8 +66,10 @@ def test_zero_norms_are_refused_even_when_normalizing(fmt, name, what, normalize
 
 
 def test_non_unit_quaternion_beyond_tolerance_is_refused_with_the_measured_norm():
-    with pytest.raises(InvalidRotationError,
-                       match=r"^Expected a unit quaternion \(\|quaternion\| = 1 ± 1e-06\), got \|quaternion\| = 2$"):
+    with pytest.raises(
+        InvalidRotationError,
+        match=r"^Expected a unit quaternion \(\|quaternion\| = 1 ± 1e-06\), got \|quaternion\| = 2$",
+    ):
         core.decode("quaternion", {"quaternion": [2.0, 0, 0, 0]})
     with pytest.raises(InvalidRotationError, match=r"got \|quaternion\| = 1.0000100000000001$") as info:
         core.decode("quaternion", {"quaternion": [[1.0, 0, 0, 0], [1.00001, 0, 0, 0]]})
@@ -95,8 +103,11 @@ def test_normalize_projects_and_returns_the_defect(order):
 def test_non_orthogonal_matrix_is_refused_with_the_defect():
     m = np.eye(3)
     m[0, 1] = 0.01
-    with pytest.raises(InvalidRotationError, match=r"^Expected an orthogonal matrix \(\|M\^T M - I\| <= 1e-06\), "
-                                                   r"got \|M\^T M - I\| = 0.01414") as info:
+    with pytest.raises(
+        InvalidRotationError,
+        match=r"^Expected an orthogonal matrix \(\|M\^T M - I\| <= 1e-06\), "
+        r"got \|M\^T M - I\| = 0.01414",
+    ) as info:
         core.decode("matrix", {"matrix": [np.eye(3), m]})
     assert info.value.field == "matrix" and info.value.index == 1
     with pytest.raises(InvalidRotationError, match=r"^Expected an orthogonal matrix"):
@@ -117,8 +128,9 @@ def test_non_orthogonal_matrix_is_projected_on_request(rng):
 @pytest.mark.parametrize("normalize", [False, True])
 def test_reflections_and_singular_matrices_are_always_refused(normalize):
     reflection = np.diag([1.0, 1.0, -1.0])
-    with pytest.raises(InvalidRotationError,
-                       match=r"^Expected a rotation matrix with det = \+1, got det = -1 \(a reflection\)") as info:
+    with pytest.raises(
+        InvalidRotationError, match=r"^Expected a rotation matrix with det = \+1, got det = -1 \(a reflection\)"
+    ) as info:
         core.decode("matrix", {"matrix": [np.eye(3), reflection]}, normalize=normalize)
     assert info.value.index == 1
     with pytest.raises(InvalidRotationError, match=r"got det = 0 \(a singular matrix\)"):
@@ -129,32 +141,55 @@ def test_reflections_and_singular_matrices_are_always_refused(normalize):
         core.decode("matrix", {"matrix": np.diag([1.0, 1.0, -0.5])}, normalize=normalize)
 
 
-@pytest.mark.parametrize(("fmt", "conv", "field", "pattern"), [
-    ("euler", {"sequence": "XXY", "frame": "intrinsic"}, "sequence",
-     r"^Expected `sequence` to be one of 'XYZ', .*'ZYZ', got 'XXY'$"),
-    ("euler", {"sequence": "xyzx", "frame": "intrinsic"}, "sequence", r"got 'xyzx'$"),
-    ("euler", {"sequence": 3, "frame": "intrinsic"}, "sequence", r"got 3$"),
-    ("euler", {"sequence": "xyz", "frame": "local"}, "frame",
-     r"^Expected `frame` to be one of 'intrinsic', 'extrinsic', got 'local'$"),
-    ("euler", {"sequence": "xyz", "frame": "intrinsic", "unit": "grad"}, "unit",
-     r"^Expected `unit` to be one of 'rad', 'deg', got 'grad'$"),
-    ("quaternion", {"order": "zyxw"}, "order", r"^Expected `order` to be one of 'wxyz', 'xyzw', got 'zyxw'$"),
-    ("matrix", {"convention": "columns"}, "convention",
-     r"^Expected `convention` to be one of 'column_vectors', 'row_vectors', got 'columns'$"),
-    ("matrix_2d", {"convention": "rows"}, "convention", r"got 'rows'$"),
-    ("euler", {"frame": "intrinsic"}, "sequence", r"^Expected `sequence` for format 'euler', got none$"),
-    ("euler", {"sequence": "xyz"}, "frame", r"^Expected `frame` for format 'euler', got none$"),
-    ("matrix", {"order": "wxyz"}, "order", r"^Expected no `order` for format 'matrix', got 'wxyz'$"),
-    ("mrp", {"unit": "deg"}, "unit", r"^Expected no `unit` for format 'mrp', got 'deg'$"),
-])
+@pytest.mark.parametrize(
+    ("fmt", "conv", "field", "pattern"),
+    [
+        (
+            "euler",
+            {"sequence": "XXY", "frame": "intrinsic"},
+            "sequence",
+            r"^Expected `sequence` to be one of 'XYZ', .*'ZYZ', got 'XXY'$",
+        ),
+        ("euler", {"sequence": "xyzx", "frame": "intrinsic"}, "sequence", r"got 'xyzx'$"),
+        ("euler", {"sequence": 3, "frame": "intrinsic"}, "sequence", r"got 3$"),
+        (
+            "euler",
+            {"sequence": "xyz", "frame": "local"},
+            "frame",
+            r"^Expected `frame` to be one of 'intrinsic', 'extrinsic', got 'local'$",
+        ),
+        (
+            "euler",
+            {"sequence": "xyz", "frame": "intrinsic", "unit": "grad"},
+            "unit",
+            r"^Expected `unit` to be one of 'rad', 'deg', got 'grad'$",
+        ),
+        ("quaternion", {"order": "zyxw"}, "order", r"^Expected `order` to be one of 'wxyz', 'xyzw', got 'zyxw'$"),
+        (
+            "matrix",
+            {"convention": "columns"},
+            "convention",
+            r"^Expected `convention` to be one of 'column_vectors', 'row_vectors', got 'columns'$",
+        ),
+        ("matrix_2d", {"convention": "rows"}, "convention", r"got 'rows'$"),
+        ("euler", {"frame": "intrinsic"}, "sequence", r"^Expected `sequence` for format 'euler', got none$"),
+        ("euler", {"sequence": "xyz"}, "frame", r"^Expected `frame` for format 'euler', got none$"),
+        ("matrix", {"order": "wxyz"}, "order", r"^Expected no `order` for format 'matrix', got 'wxyz'$"),
+        ("mrp", {"unit": "deg"}, "unit", r"^Expected no `unit` for format 'mrp', got 'deg'$"),
+    ],
+)
 def test_bad_conventions_are_refused(fmt, conv, field, pattern):
     values, _ = GOOD[fmt]
     with pytest.raises(ConventionError, match=pattern) as info:
         core.decode(fmt, values, conv)
     assert info.value.field == field
     with pytest.raises(ConventionError, match=pattern):
-        core.encode(np.array([[1.0, 0, 0, 0]]) if core.FORMATS[fmt].dimension == 3 else np.array([[1.0, 0]]),
-                    core.FORMATS[fmt].dimension, fmt, conv)
+        core.encode(
+            np.array([[1.0, 0, 0, 0]]) if core.FORMATS[fmt].dimension == 3 else np.array([[1.0, 0]]),
+            core.FORMATS[fmt].dimension,
+            fmt,
+            conv,
+        )
 
 
 def test_bad_conventions_in_the_module_functions():
@@ -172,7 +207,9 @@ def test_bad_conventions_in_the_module_functions():
 
 
 def test_unknown_format_and_missing_fields():
-    with pytest.raises(ConventionError, match=r"^Expected `format` to be one of 'angle_2d', .*'mrp', got 'euler_angles'$"):
+    with pytest.raises(
+        ConventionError, match=r"^Expected `format` to be one of 'angle_2d', .*'mrp', got 'euler_angles'$"
+    ):
         core.decode("euler_angles", {"angles": [0, 0, 0]})
     with pytest.raises(ShapeError, match=r"^Expected the field `quaternion` for format 'quaternion', got none$"):
         core.decode("quaternion", {"q": [1.0, 0, 0, 0]})
@@ -180,20 +217,42 @@ def test_unknown_format_and_missing_fields():
         core.decode("axis_angle", {"axis": [1.0, 0, 0]})
 
 
-@pytest.mark.parametrize(("fmt", "values", "pattern"), [
-    ("quaternion", {"quaternion": [1.0, 0, 0]}, r"^Expected `quaternion` to have shape \(4,\) or \(N, 4\), got \(3,\)$"),
-    ("quaternion", {"quaternion": [[[1.0, 0, 0, 0]]]}, r"got \(1, 1, 4\)$"),
-    ("quaternion", {"quaternion": np.zeros((0, 4))}, r"^Expected `quaternion` to hold at least one rotation, got an empty"),
-    ("quaternion", {"quaternion": "wxyz"}, r"^Expected `quaternion` to be numbers of shape \(4,\) or \(N, 4\), got str$"),
-    ("quaternion", {"quaternion": [[1.0, 0, 0, 0], [1.0, 0]]}, r"^Expected `quaternion` to be numbers"),
-    ("matrix", {"matrix": np.eye(4)}, r"^Expected `matrix` to have shape \(3, 3\) or \(N, 3, 3\), got \(4, 4\)$"),
-    ("matrix_2d", {"matrix": np.eye(3)}, r"^Expected `matrix` to have shape \(2, 2\) or \(N, 2, 2\), got \(3, 3\)$"),
-    ("angle_2d", {"angle": [[0.1]]}, r"^Expected `angle` to have shape \(\) or \(N\), got \(1, 1\)$"),
-    ("euler", {"angles": [0.1, 0.2]}, r"^Expected `angles` to have shape \(3,\) or \(N, 3\), got \(2,\)$"),
-    ("axis_angle", {"axis": [[1.0, 0, 0]] * 2, "angle": [0.1, 0.2, 0.3]},
-     r"^Expected `axis` and `angle` to hold the same number of rotations, got 2 axes and 3 angles$"),
-    ("axis_angle", {"axis": [1.0, 0, 0], "angle": [0.1, 0.2]}, r"got one axis and 2 angles$"),
-])
+@pytest.mark.parametrize(
+    ("fmt", "values", "pattern"),
+    [
+        (
+            "quaternion",
+            {"quaternion": [1.0, 0, 0]},
+            r"^Expected `quaternion` to have shape \(4,\) or \(N, 4\), got \(3,\)$",
+        ),
+        ("quaternion", {"quaternion": [[[1.0, 0, 0, 0]]]}, r"got \(1, 1, 4\)$"),
+        (
+            "quaternion",
+            {"quaternion": np.zeros((0, 4))},
+            r"^Expected `quaternion` to hold at least one rotation, got an empty",
+        ),
+        (
+            "quaternion",
+            {"quaternion": "wxyz"},
+            r"^Expected `quaternion` to be numbers of shape \(4,\) or \(N, 4\), got str$",
+        ),
+        ("quaternion", {"quaternion": [[1.0, 0, 0, 0], [1.0, 0]]}, r"^Expected `quaternion` to be numbers"),
+        ("matrix", {"matrix": np.eye(4)}, r"^Expected `matrix` to have shape \(3, 3\) or \(N, 3, 3\), got \(4, 4\)$"),
+        (
+            "matrix_2d",
+            {"matrix": np.eye(3)},
+            r"^Expected `matrix` to have shape \(2, 2\) or \(N, 2, 2\), got \(3, 3\)$",
+        ),
+        ("angle_2d", {"angle": [[0.1]]}, r"^Expected `angle` to have shape \(\) or \(N\), got \(1, 1\)$"),
+        ("euler", {"angles": [0.1, 0.2]}, r"^Expected `angles` to have shape \(3,\) or \(N, 3\), got \(2,\)$"),
+        (
+            "axis_angle",
+            {"axis": [[1.0, 0, 0]] * 2, "angle": [0.1, 0.2, 0.3]},
+            r"^Expected `axis` and `angle` to hold the same number of rotations, got 2 axes and 3 angles$",
+        ),
+        ("axis_angle", {"axis": [1.0, 0, 0], "angle": [0.1, 0.2]}, r"got one axis and 2 angles$"),
+    ],
+)
 def test_shape_errors(fmt, values, pattern):
     conv = EULER if fmt == "euler" else {}
     with pytest.raises(ShapeError, match=pattern):
@@ -202,8 +261,10 @@ def test_shape_errors(fmt, values, pattern):
 
 def test_operation_errors():
     q = np.array([[1.0, 0, 0, 0]] * 3)
-    with pytest.raises(ShapeError, match="^Expected `a` and `b` to hold the same number of items or one of them a "
-                                         "single item, got 3 and 2$"):
+    with pytest.raises(
+        ShapeError,
+        match="^Expected `a` and `b` to hold the same number of items or one of them a single item, got 3 and 2$",
+    ):
         core.distance(q, q[:2], 3)
     with pytest.raises(core.DimensionError, match="^Expected a dimension of 2 or 3, got 1$"):
         core.inverse(q, 1)

@@ -134,9 +134,17 @@ def dockerignore_excludes(path: str) -> bool:
 
 @pytest.mark.parametrize(
     "path",
-    [".venv/bin/python", ".git/HEAD", "tests/core/test_x.py", "artifacts/report.json", "benchmarks/run_all.py",
-     "deploy/kubernetes/deployment.yaml", "service/__pycache__/app.cpython-312.pyc", ".pytest_cache/v",
-     "rotation_service.egg-info/PKG-INFO"],
+    [
+        ".venv/bin/python",
+        ".git/HEAD",
+        "tests/core/test_x.py",
+        "artifacts/report.json",
+        "benchmarks/run_all.py",
+        "deploy/kubernetes/deployment.yaml",
+        "service/__pycache__/app.cpython-312.pyc",
+        ".pytest_cache/v",
+        "rotation_service.egg-info/PKG-INFO",
+    ],
 )
 def test_dockerignore_keeps_out(path: str) -> None:
     assert dockerignore_excludes(path)

@@ -21,17 +21,27 @@ class InProcessClient:
         self._portal_cm = anyio.from_thread.start_blocking_portal()
         self._portal = self._portal_cm.__enter__()
         transport = httpx.ASGITransport(app=app, raise_app_exceptions=False)
-        self._client = self._portal.call(partial(httpx.AsyncClient, transport=transport,
-                                                 base_url="http://testserver", timeout=60))
+        self._client = self._portal.call(
+            partial(httpx.AsyncClient, transport=transport, base_url="http://testserver", timeout=60)
+        )
 
-    def request(self, method: str, path: str, *, content: bytes | None = None, headers: dict[str, str] | None = None,
-                chunk_size: int | None = None) -> httpx.Response:
+    def request(
+        self,
+        method: str,
+        path: str,
+        *,
+        content: bytes | None = None,
+        headers: dict[str, str] | None = None,
+        chunk_size: int | None = None,
+    ) -> httpx.Response:
         """Send ``content`` as it is; with ``chunk_size``, as a chunked body of that many bytes a chunk."""
         body: Any = content
         if content is not None and chunk_size is not None:
+
             async def chunks() -> AsyncIterator[bytes]:
                 for start in range(0, len(content), chunk_size):
-                    yield content[start:start + chunk_size]
+                    yield content[start : start + chunk_size]
+
             body = chunks()
         return self._portal.call(partial(self._client.request, method, path, content=body, headers=headers))
 

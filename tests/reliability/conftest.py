@@ -22,8 +22,10 @@ LONG = os.environ.get("RELIABILITY_LONG", "") not in ("", "0")
 
 
 def pytest_configure(config: pytest.Config) -> None:
-    config.addinivalue_line("markers", "reliability: a reliability gate of issue 6 (fuzzing, bad input, load, "
-                                       "faults, every endpoint in the browser)")
+    config.addinivalue_line(
+        "markers",
+        "reliability: a reliability gate of issue 6 (fuzzing, bad input, load, faults, every endpoint in the browser)",
+    )
 
 
 @pytest.fixture(scope="session")
@@ -40,8 +42,9 @@ def start_server(tmp_path: Path) -> Iterator[Callable[..., ServerProcess]]:
     started: list[ServerProcess] = []
 
     def start(**settings: str) -> ServerProcess:
-        server = ServerProcess({k.upper(): str(v) for k, v in settings.items()},
-                               log_path=tmp_path / f"server-{len(started)}.log")
+        server = ServerProcess(
+            {k.upper(): str(v) for k, v in settings.items()}, log_path=tmp_path / f"server-{len(started)}.log"
+        )
         started.append(server)
         return server.start()
 

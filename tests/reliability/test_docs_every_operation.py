@@ -26,9 +26,17 @@ pytestmark = [pytest.mark.reliability, pytest.mark.browser]
 playwright_sync = pytest.importorskip("playwright.sync_api")
 
 CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                 "--host-resolver-rules=MAP * ~NOTFOUND , EXCLUDE 127.0.0.1 , EXCLUDE localhost"]
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--host-resolver-rules=MAP * ~NOTFOUND , EXCLUDE 127.0.0.1 , EXCLUDE localhost",
+]
 LOCAL_HOSTS = {"127.0.0.1", "localhost"}
 TIMEOUT_MS = 30_000
 VIEWPORT = {"width": 1280, "height": 900}
@@ -90,8 +98,11 @@ class Watched:
         self.page.on("pageerror", lambda error: self.errors.append(f"uncaught: {error}"))
 
     def foreign(self) -> list[str]:
-        return [url for url in self.urls
-                if urlsplit(url).scheme not in ("data", "blob") and urlsplit(url).hostname not in LOCAL_HOSTS]
+        return [
+            url
+            for url in self.urls
+            if urlsplit(url).scheme not in ("data", "blob") and urlsplit(url).hostname not in LOCAL_HOSTS
+        ]
 
 
 @pytest.fixture
@@ -130,8 +141,9 @@ def test_every_operation_is_in_swagger_ui(server: ServerProcess, watched: Watche
 
 
 @pytest.mark.parametrize("operation", OPERATIONS, ids=[op.label for op in OPERATIONS])
-def test_try_it_out_with_the_prefilled_example_answers_2xx(server: ServerProcess, browser: object, watched: Watched,
-                                                           operation: Operation, artifacts_dir: Path) -> None:
+def test_try_it_out_with_the_prefilled_example_answers_2xx(
+    server: ServerProcess, browser: object, watched: Watched, operation: Operation, artifacts_dir: Path
+) -> None:
     page = watched.page
     page.goto(f"{server.base_url}/docs")
     block = page.locator(f"#{swagger_id(operation)}")
@@ -142,8 +154,9 @@ def test_try_it_out_with_the_prefilled_example_answers_2xx(server: ServerProcess
     status.wait_for(state="visible")
     code = status.inner_text().strip()
     assert code[:1] == "2", f"{operation.label} from Swagger UI: {block.locator('.live-responses-table').inner_text()}"
-    assert any(urlsplit(url).path == operation.path and url.startswith(server.base_url) for url in watched.urls), \
+    assert any(urlsplit(url).path == operation.path and url.startswith(server.base_url) for url in watched.urls), (
         f"no request to {operation.path} seen: {watched.urls[-5:]}"
+    )
     assert watched.foreign() == [], watched.foreign()
     assert watched.errors == [], watched.errors
     if operation is OPERATIONS[-1]:
@@ -152,12 +165,22 @@ def test_try_it_out_with_the_prefilled_example_answers_2xx(server: ServerProcess
         assert colours > 20, f"the /docs screenshot looks blank ({colours} colours)"
 
 
-@pytest.mark.parametrize("page_path, file_name, ready", [
-    ("/docs", "reliability-docs.png", ".opblock .opblock-summary"),
-    ("/redoc", "reliability-redoc.png", "h1"),
-])
-def test_docs_pages_render(server: ServerProcess, browser: object, watched: Watched, page_path: str, file_name: str,
-                           ready: str, artifacts_dir: Path) -> None:
+@pytest.mark.parametrize(
+    "page_path, file_name, ready",
+    [
+        ("/docs", "reliability-docs.png", ".opblock .opblock-summary"),
+        ("/redoc", "reliability-redoc.png", "h1"),
+    ],
+)
+def test_docs_pages_render(
+    server: ServerProcess,
+    browser: object,
+    watched: Watched,
+    page_path: str,
+    file_name: str,
+    ready: str,
+    artifacts_dir: Path,
+) -> None:
     response = watched.page.goto(f"{server.base_url}{page_path}")
     assert response is not None and response.status == 200
     watched.page.wait_for_selector(ready)

@@ -53,8 +53,10 @@ STALL_LIMIT = 1.0
 #: (about 65 MiB after one maximal request), page cache charged to the pod, and timing luck.
 MEMORY_HEADROOM = 0.9
 
-CONVERT = {"rotation": {"format": "quaternion", "quaternion": [0.7071067811865476, 0, 0, 0.7071067811865476]},
-           "to": {"format": "euler", "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"}}
+CONVERT = {
+    "rotation": {"format": "quaternion", "quaternion": [0.7071067811865476, 0, 0, 0.7071067811865476]},
+    "to": {"format": "euler", "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"},
+}
 LOG_ERRORS = re.compile(r"Traceback|Exception in ASGI application|\"level\":\s*\"(ERROR|CRITICAL)\"", re.I)
 
 
@@ -64,16 +66,22 @@ def batch_convert_body(n: int, to: str = "matrix") -> bytes:
 
 
 def interpolate_body(samples: int) -> bytes:
-    body = {"keyframes": [{"time": 0, "rotation": {"format": "quaternion", "quaternion": [1, 0, 0, 0]}},
-                          {"time": 1, "rotation": {"format": "axis_angle", "axis": [0, 0, 1], "angle": 90,
-                                                   "unit": "deg"}}],
-            "samples": samples, "to": {"format": "euler", "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"}}
+    body = {
+        "keyframes": [
+            {"time": 0, "rotation": {"format": "quaternion", "quaternion": [1, 0, 0, 0]}},
+            {"time": 1, "rotation": {"format": "axis_angle", "axis": [0, 0, 1], "angle": 90, "unit": "deg"}},
+        ],
+        "samples": samples,
+        "to": {"format": "euler", "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"},
+    }
     return json.dumps(body).encode()
 
 
 def request_head(path: str, length: int, extra: str = "") -> bytes:
-    return (f"POST {path} HTTP/1.1\r\nHost: {LOOPBACK}\r\nContent-Type: application/json\r\n"
-            f"Content-Length: {length}\r\n{extra}\r\n").encode()
+    return (
+        f"POST {path} HTTP/1.1\r\nHost: {LOOPBACK}\r\nContent-Type: application/json\r\n"
+        f"Content-Length: {length}\r\n{extra}\r\n"
+    ).encode()
 
 
 def reset_on_close(sock: socket.socket) -> None:
@@ -133,6 +141,7 @@ def assert_healthy(server: ServerProcess) -> None:
 
 # Disconnects
 
+
 def test_disconnect_mid_body_does_not_disturb_other_requests(start_server: Callable[..., ServerProcess]) -> None:
     server = start_server()
     partial = b'{"rotation": {"format": "quaternion", "quaternion": [' + b"[1, 0, 0, 0], " * 5000
@@ -150,7 +159,8 @@ def test_disconnect_mid_body_does_not_disturb_other_requests(start_server: Calla
 
 
 def test_disconnect_mid_response_on_a_large_batch_does_not_disturb_others(
-        start_server: Callable[..., ServerProcess]) -> None:
+    start_server: Callable[..., ServerProcess],
+) -> None:
     server = start_server()
     body = batch_convert_body(200_000)  # answers ~20 MB of matrices
     rss_after: list[int] = []
@@ -171,6 +181,7 @@ def test_disconnect_mid_response_on_a_large_batch_does_not_disturb_others(
 
 
 # Slow clients
+
 
 def _trickle(port: int, head: bytes, trickle: bytes) -> float | None:
     """Send ``head`` at once, then ``trickle`` one byte a second: seconds until the server drops the
@@ -215,17 +226,21 @@ def test_slow_and_idle_clients_are_cut_off(start_server: Callable[..., ServerPro
     body = json.dumps(CONVERT).encode()
     head = request_head("/v1/convert", len(body))
     with ThreadPoolExecutor(max_workers=3) as pool:
-        futures = {"headers at 1 byte/s": pool.submit(_trickle, server.port, b"", head + body),
-                   "body at 1 byte/s": pool.submit(_trickle, server.port, head, body),
-                   "idle after connecting": pool.submit(_idle, server.port)}
+        futures = {
+            "headers at 1 byte/s": pool.submit(_trickle, server.port, b"", head + body),
+            "body at 1 byte/s": pool.submit(_trickle, server.port, head, body),
+            "idle after connecting": pool.submit(_idle, server.port),
+        }
         # Meanwhile the server still serves everyone else.
         time.sleep(3)
         with httpx.Client(base_url=server.base_url, timeout=10) as client:
             assert all(client.post("/v1/convert", json=CONVERT).status_code == 200 for _ in range(20))
         dropped_after = {name: future.result(timeout=SLOW_CLIENT_WAIT + 30) for name, future in futures.items()}
 
-    shown = {name: "held for %.0f s and more" % SLOW_CLIENT_WAIT if seconds is None else f"dropped after {seconds:.1f} s"
-             for name, seconds in dropped_after.items()}
+    shown = {
+        name: "held for %.0f s and more" % SLOW_CLIENT_WAIT if seconds is None else f"dropped after {seconds:.1f} s"
+        for name, seconds in dropped_after.items()
+    }
     print(shown)
     held = [name for name, seconds in dropped_after.items() if seconds is None or seconds > SLOW_CLIENT_LIMIT]
     assert not held, f"expected every slow or idle client dropped within {SLOW_CLIENT_LIMIT:.0f} s, got {shown}"
@@ -233,6 +248,7 @@ def test_slow_and_idle_clients_are_cut_off(start_server: Callable[..., ServerPro
 
 
 # SIGTERM
+
 
 def test_sigterm_during_load_finishes_the_requests_in_flight(start_server: Callable[..., ServerProcess]) -> None:
     """Eight clients send single and batch requests; SIGTERM arrives mid-load. A request sent well before
@@ -340,6 +356,7 @@ def test_sigterm_answers_large_requests_already_sent(start_server: Callable[...,
 
 # The event loop
 
+
 def test_a_maximal_batch_does_not_stall_other_requests(start_server: Callable[..., ServerProcess]) -> None:
     """While one MAX_BATCH (1,000,000) conversion runs, /healthz keeps answering within ``STALL_LIMIT``,
     so the liveness probe never fails: the core's work runs off the event loop."""
@@ -367,12 +384,20 @@ def test_a_maximal_batch_does_not_stall_other_requests(start_server: Callable[..
     thread.join(timeout=60)
     assert result == [200]
     worst = max(latencies)
-    print({"healthz_during_max_batch": {"count": len(latencies), "max_ms": round(worst * 1000),
-                                        "p50_ms": round(sorted(latencies)[len(latencies) // 2] * 1000, 1)}})
+    print(
+        {
+            "healthz_during_max_batch": {
+                "count": len(latencies),
+                "max_ms": round(worst * 1000),
+                "p50_ms": round(sorted(latencies)[len(latencies) // 2] * 1000, 1),
+            }
+        }
+    )
     assert worst < STALL_LIMIT, f"/healthz took {worst:.2f} s while a 1,000,000-rotation batch was processed"
 
 
 # Memory
+
 
 def container_memory_limit_kib() -> int:
     """The memory limit of the service container in deploy/kubernetes/deployment.yaml."""
@@ -409,8 +434,9 @@ def _fresh_server(start_server: Callable[..., ServerProcess]) -> Iterator[Server
     server.stop()
 
 
-def test_memory_of_one_maximal_request_is_measured(start_server: Callable[..., ServerProcess],
-                                                   artifacts_dir: Path) -> None:
+def test_memory_of_one_maximal_request_is_measured(
+    start_server: Callable[..., ServerProcess], artifacts_dir: Path
+) -> None:
     """Peak RSS over the idle baseline for one MAX_BATCH request of each kind (figures for the cap)."""
     max_batch = 1_000_000
     figures: dict[str, Any] = {"max_batch": max_batch, "container_limit_kib": container_memory_limit_kib()}
@@ -424,32 +450,49 @@ def test_memory_of_one_maximal_request_is_measured(start_server: Callable[..., S
             with TreePeakSampler(server.pid) as peak:
                 status, size = _post_raw(server.base_url, path, body)
             time.sleep(1.0)  # a grown pool process is replaced after its request
-            figures[name] = {"status": status, "request_bytes": len(body), "response_bytes": size,
-                             "seconds": round(time.monotonic() - started, 2), "baseline_kib": baseline,
-                             "peak_kib": peak.peak_kib, "peak_over_baseline_kib": peak.peak_kib - baseline,
-                             "rss_after_kib": tree_rss_kib(server.pid)}
+            figures[name] = {
+                "status": status,
+                "request_bytes": len(body),
+                "response_bytes": size,
+                "seconds": round(time.monotonic() - started, 2),
+                "baseline_kib": baseline,
+                "peak_kib": peak.peak_kib,
+                "peak_over_baseline_kib": peak.peak_kib - baseline,
+                "rss_after_kib": tree_rss_kib(server.pid),
+            }
             assert status == 200, status
     (artifacts_dir / "memory.json").write_text(json.dumps(figures, indent=2) + "\n", encoding="utf-8")
     print(json.dumps(figures, indent=2))
 
 
 @pytest.mark.parametrize("kind, concurrency", [("convert", 4), ("interpolate", 8)])
-def test_concurrent_maximal_requests_fit_the_container(start_server: Callable[..., ServerProcess], kind: str,
-                                                       concurrency: int) -> None:
+def test_concurrent_maximal_requests_fit_the_container(
+    start_server: Callable[..., ServerProcess], kind: str, concurrency: int
+) -> None:
     """Served (200) or refused (413, 503), with the peak RSS under 90% of the container limit."""
     server = start_server()
     requests = _max_requests(server, 1_000_000)
     if kind not in requests:
         pytest.skip(f"no /v1/{kind} route yet")
     path, body = requests[kind]
-    with BackgroundLoad(server.base_url, threads=1, max_seconds=120) as load, \
-            TreePeakSampler(server.pid) as sampler, ThreadPoolExecutor(max_workers=concurrency) as pool:
+    with (
+        BackgroundLoad(server.base_url, threads=1, max_seconds=120) as load,
+        TreePeakSampler(server.pid) as sampler,
+        ThreadPoolExecutor(max_workers=concurrency) as pool,
+    ):
         results = list(pool.map(lambda _: _post_raw(server.base_url, path, body), range(concurrency)))
     statuses = Counter(status for status, _ in results)
     limit = container_memory_limit_kib()
     peak = sampler.peak_kib
-    print({f"{concurrency} concurrent maximal {kind}": {"statuses": dict(statuses), "peak_mib": round(peak / 1024),
-                                                        "limit_mib": round(limit / 1024)}})
+    print(
+        {
+            f"{concurrency} concurrent maximal {kind}": {
+                "statuses": dict(statuses),
+                "peak_mib": round(peak / 1024),
+                "limit_mib": round(limit / 1024),
+            }
+        }
+    )
 
     assert server.process is not None and server.process.poll() is None, "the server died"
     assert set(statuses) <= {200, 413, 503}, dict(statuses)
@@ -457,4 +500,5 @@ def test_concurrent_maximal_requests_fit_the_container(start_server: Callable[..
     assert peak < MEMORY_HEADROOM * limit, (
         f"{concurrency} concurrent maximal {kind} requests ({dict(statuses)}) peaked at {peak / 1024:.0f} MiB "
         f"resident, over {MEMORY_HEADROOM:.0%} of the container limit of {limit / 1024:.0f} MiB: the pod is at risk "
-        "of an OOM kill")
+        "of an OOM kill"
+    )

@@ -41,9 +41,11 @@ from .conftest import LONG
 # where warnings are only logged, does not answer: ignore exactly those, to see what a client sees.
 pytestmark = [
     pytest.mark.reliability,
-    pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning",
-                               "ignore:invalid value encountered:RuntimeWarning",
-                               "ignore:divide by zero encountered:RuntimeWarning"),
+    pytest.mark.filterwarnings(
+        "ignore:overflow encountered:RuntimeWarning",
+        "ignore:invalid value encountered:RuntimeWarning",
+        "ignore:divide by zero encountered:RuntimeWarning",
+    ),
 ]
 
 MAX_EXAMPLES = int(os.environ.get("RELIABILITY_FUZZ_EXAMPLES", 2000 if LONG else 100))
@@ -61,16 +63,23 @@ def _record_cases(artifacts_dir: Path) -> Iterator[None]:
     yield
     report = {
         "max_examples": MAX_EXAMPLES,
-        "operations": {label: {"cases": _CASES[label], "statuses": dict(sorted(_STATUSES[label].items()))}
-                       for label in sorted(_CASES)},
+        "operations": {
+            label: {"cases": _CASES[label], "statuses": dict(sorted(_STATUSES[label].items()))}
+            for label in sorted(_CASES)
+        },
         "total_cases": sum(_CASES.values()),
     }
     (artifacts_dir / "schemathesis-cases.json").write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
 
 
 @schema.parametrize()
-@settings(max_examples=MAX_EXAMPLES, deadline=None, derandomize=not LONG, database=None,
-          suppress_health_check=list(HealthCheck))
+@settings(
+    max_examples=MAX_EXAMPLES,
+    deadline=None,
+    derandomize=not LONG,
+    database=None,
+    suppress_health_check=list(HealthCheck),
+)
 def test_operation_conforms(case: schemathesis.Case) -> None:
     label = f"{case.operation.method.upper()} {case.operation.path}"
     response = case.call()
@@ -86,6 +95,9 @@ def test_every_operation_was_fuzzed() -> None:
     labels = {f"{op.method} {op.path}": op for op in operations(load_openapi())}
     missing = sorted(set(labels) - set(_CASES))
     assert not missing, f"not fuzzed: {missing}"
-    few = {label: _CASES[label] for label, op in labels.items()
-           if op.body_schema is not None and _CASES[label] < MAX_EXAMPLES}
+    few = {
+        label: _CASES[label]
+        for label, op in labels.items()
+        if op.body_schema is not None and _CASES[label] < MAX_EXAMPLES
+    }
     assert not few, f"fewer than {MAX_EXAMPLES} cases: {few}"

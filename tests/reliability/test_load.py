@@ -17,8 +17,11 @@ import pytest
 
 from .conftest import LONG, ROOT
 
-pytestmark = [pytest.mark.reliability, pytest.mark.server,
-              pytest.mark.skipif(shutil.which("wrk") is None, reason="needs wrk (scripts/install_system_deps.sh)")]
+pytestmark = [
+    pytest.mark.reliability,
+    pytest.mark.server,
+    pytest.mark.skipif(shutil.which("wrk") is None, reason="needs wrk (scripts/install_system_deps.sh)"),
+]
 
 DURATION = 600 if LONG else 20
 CONNECTIONS = 64
@@ -26,10 +29,19 @@ CONNECTIONS = 64
 
 def test_mixed_load_has_no_errors_and_no_memory_growth(artifacts_dir: Path) -> None:
     out = artifacts_dir / ("load-long.json" if LONG else "load-short.json")
-    command = [sys.executable, str(ROOT / "scripts" / "load_test.py"), "--duration", str(DURATION),
-               "--connections", str(CONNECTIONS), "--json", str(out)]
-    completed = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=DURATION + 180,
-                               check=False, env={**os.environ})
+    command = [
+        sys.executable,
+        str(ROOT / "scripts" / "load_test.py"),
+        "--duration",
+        str(DURATION),
+        "--connections",
+        str(CONNECTIONS),
+        "--json",
+        str(out),
+    ]
+    completed = subprocess.run(
+        command, cwd=ROOT, capture_output=True, text=True, timeout=DURATION + 180, check=False, env={**os.environ}
+    )
     assert out.exists(), f"load_test.py wrote no figures:\n{completed.stdout[-3000:]}\n{completed.stderr[-3000:]}"
     figures = json.loads(out.read_text(encoding="utf-8"))
     print(json.dumps({k: figures[k] for k in ("requests", "requests_per_s", "latency_ms", "rss_growth_percent")}))

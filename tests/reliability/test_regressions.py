@@ -23,9 +23,11 @@ from ._client import InProcessClient
 # where warnings are only logged, does not answer: ignore exactly those, to see what a client sees.
 pytestmark = [
     pytest.mark.reliability,
-    pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning",
-                               "ignore:invalid value encountered:RuntimeWarning",
-                               "ignore:divide by zero encountered:RuntimeWarning"),
+    pytest.mark.filterwarnings(
+        "ignore:overflow encountered:RuntimeWarning",
+        "ignore:invalid value encountered:RuntimeWarning",
+        "ignore:divide by zero encountered:RuntimeWarning",
+    ),
 ]
 
 PROBLEM = "application/problem+json"
@@ -58,29 +60,36 @@ def _value_fields(rotation: dict[str, Any]) -> list[Any]:
 def assert_finite_rotation_or_422(client: InProcessClient, path: str, body: dict[str, Any]) -> dict[str, Any] | None:
     """A 422 problem naming a field, or a 200 whose numbers are all finite and whose rotation is valid input."""
     response = client.post_json(path, body)
-    assert response.status_code in (200, 422), f"{path} {json.dumps(body)[:200]} -> {response.status_code} {response.text[:300]}"
+    assert response.status_code in (200, 422), (
+        f"{path} {json.dumps(body)[:200]} -> {response.status_code} {response.text[:300]}"
+    )
     if response.status_code == 422:
         problem = response.json()
         assert response.headers["content-type"] == PROBLEM
         assert problem["errors"] and problem["errors"][0]["loc"][0] == "body"
         return None
     result = response.json()
-    values = [v for part in (_value_fields(result["rotation"]) if "rotation" in result else [result])
-              for v in _numbers(part)]
+    values = [
+        v for part in (_value_fields(result["rotation"]) if "rotation" in result else [result]) for v in _numbers(part)
+    ]
     bad = [v for v in values if v is None or (isinstance(v, float) and not math.isfinite(v))]
     assert not bad, f"{path} {json.dumps(body)[:200]} answered 200 with non-finite numbers: {response.text[:300]}"
     if "rotation" in result:
         # Every output rotation is valid as a request rotation (issue 3): send it back.
         echo = client.post_json("/v1/convert", {"rotation": result["rotation"], "to": {"format": "quaternion"}})
-        assert echo.status_code == 200, (f"{path} {json.dumps(body)[:200]} answered a rotation that is no rotation: "
-                                         f"{response.text[:300]} -> {echo.text[:300]}")
+        assert echo.status_code == 200, (
+            f"{path} {json.dumps(body)[:200]} answered a rotation that is no rotation: "
+            f"{response.text[:300]} -> {echo.text[:300]}"
+        )
     return result
 
 
 # Gate 1 (schemathesis, status_code_conformance): 400 and 415 are answered but not documented.
 
-@pytest.mark.parametrize("operation", [op for op in operations(load_openapi()) if op.body_schema is not None],
-                         ids=lambda op: op.label)
+
+@pytest.mark.parametrize(
+    "operation", [op for op in operations(load_openapi()) if op.body_schema is not None], ids=lambda op: op.label
+)
 @pytest.mark.parametrize("status", ["400", "415"])
 def test_openapi_documents_malformed_json_and_media_type_problems(operation: Any, status: str) -> None:
     """Found by schemathesis: ``curl -X POST -H 'Content-Type: application/json' -d $'\\x00' /v1/convert``
@@ -93,9 +102,11 @@ def test_openapi_documents_malformed_json_and_media_type_problems(operation: Any
 
 # Gate 1 (schemathesis, not_a_server_error): a non-list `vectors`, `source` or `target` is a 500.
 
+
 @pytest.mark.parametrize("value", [None, False, 0, 1.5, "abc"], ids=["null", "false", "zero", "float", "string"])
-@pytest.mark.parametrize("path, name", [("/v1/apply", "vectors"), ("/v1/from-vectors", "source"),
-                                        ("/v1/from-vectors", "target")])
+@pytest.mark.parametrize(
+    "path, name", [("/v1/apply", "vectors"), ("/v1/from-vectors", "source"), ("/v1/from-vectors", "target")]
+)
 def test_non_list_vectors_are_a_422(client: InProcessClient, path: str, name: str, value: Any) -> None:
     """``{"rotation": Q, "vectors": null}`` raised TypeError in the ``Vectors`` discriminator (len(None))."""
     body = {"rotation": Q, "vectors": [1, 0, 0]} if path == "/v1/apply" else {"source": [1, 0, 0], "target": [0, 1, 0]}
@@ -109,46 +120,82 @@ def test_non_list_vectors_are_a_422(client: InProcessClient, path: str, name: st
 # Gate 1 (schemathesis, response_schema_conformance) and the corpus probes: overflow gives `null` in a 200.
 
 OVERFLOW_CASES = {
-    "convert-mrp-1e200": ("/v1/convert", {"rotation": {"format": "mrp", "mrp": [1e200, 0, 0]},
-                                          "to": {"format": "quaternion"}}),
+    "convert-mrp-1e200": (
+        "/v1/convert",
+        {"rotation": {"format": "mrp", "mrp": [1e200, 0, 0]}, "to": {"format": "quaternion"}},
+    ),
     "inverse-mrp-huge": ("/v1/inverse", {"rotation": {"format": "mrp", "mrp": [HUGE, 0, 0]}}),
     "compose-mrp-huge": ("/v1/compose", {"rotations": [{"format": "mrp", "mrp": [HUGE, 0, 0]}, Q]}),
     "distance-mrp-huge": ("/v1/distance", {"a": {"format": "mrp", "mrp": [HUGE, 0, 0]}, "b": Q}),
-    "convert-rotation-vector-1e300": ("/v1/convert", {"rotation": {"format": "rotation_vector",
-                                                                   "rotation_vector": [1e300, 0, 0]},
-                                                      "to": {"format": "quaternion"}}),
-    "compose-rotation-vector-huge": ("/v1/compose", {"rotations": [{"format": "rotation_vector",
-                                                                    "rotation_vector": [0, 0, -HUGE]}]}),
+    "convert-rotation-vector-1e300": (
+        "/v1/convert",
+        {"rotation": {"format": "rotation_vector", "rotation_vector": [1e300, 0, 0]}, "to": {"format": "quaternion"}},
+    ),
+    "compose-rotation-vector-huge": (
+        "/v1/compose",
+        {"rotations": [{"format": "rotation_vector", "rotation_vector": [0, 0, -HUGE]}]},
+    ),
     "from-vectors-huge-3d": ("/v1/from-vectors", {"source": [HUGE, HUGE, 0], "target": [0, 1, 0]}),
     "from-vectors-huge-2d": ("/v1/from-vectors", {"source": [HUGE, HUGE], "target": [0, 1]}),
-    "apply-huge-vector-3d": ("/v1/apply", {"rotation": {"format": "axis_angle", "axis": [0, 0, 1], "angle": 45,
-                                                        "unit": "deg"}, "vectors": [HUGE, HUGE, 0]}),
-    "apply-huge-vector-2d": ("/v1/apply", {"rotation": {"format": "angle_2d", "angle": 45, "unit": "deg"},
-                                           "vectors": [HUGE, HUGE]}),
+    "apply-huge-vector-3d": (
+        "/v1/apply",
+        {
+            "rotation": {"format": "axis_angle", "axis": [0, 0, 1], "angle": 45, "unit": "deg"},
+            "vectors": [HUGE, HUGE, 0],
+        },
+    ),
+    "apply-huge-vector-2d": (
+        "/v1/apply",
+        {"rotation": {"format": "angle_2d", "angle": 45, "unit": "deg"}, "vectors": [HUGE, HUGE]},
+    ),
     # normalize: true divides by a norm that overflowed to infinity.
-    "normalize-quaternion-huge": ("/v1/convert", {"rotation": {"format": "quaternion", "quaternion": [HUGE, HUGE, 0, 0],
-                                                               "normalize": True}, "to": {"format": "matrix"}}),
-    "normalize-axis-huge": ("/v1/convert", {"rotation": {"format": "axis_angle", "axis": [HUGE, HUGE, 0], "angle": 1,
-                                                         "normalize": True}, "to": {"format": "quaternion"}}),
+    "normalize-quaternion-huge": (
+        "/v1/convert",
+        {
+            "rotation": {"format": "quaternion", "quaternion": [HUGE, HUGE, 0, 0], "normalize": True},
+            "to": {"format": "matrix"},
+        },
+    ),
+    "normalize-axis-huge": (
+        "/v1/convert",
+        {
+            "rotation": {"format": "axis_angle", "axis": [HUGE, HUGE, 0], "angle": 1, "normalize": True},
+            "to": {"format": "quaternion"},
+        },
+    ),
 }
 
 
 @pytest.mark.parametrize("path, body", list(OVERFLOW_CASES.values()), ids=list(OVERFLOW_CASES))
-def test_extreme_finite_values_give_finite_rotations_or_422(client: InProcessClient, path: str,
-                                                            body: dict[str, Any]) -> None:
+def test_extreme_finite_values_give_finite_rotations_or_422(
+    client: InProcessClient, path: str, body: dict[str, Any]
+) -> None:
     """Finite inputs near the float limit overflow inside the core (|p|^2, |v|^2, M v) and come back as
     `null` in a 200, or as a "normalized" non-rotation. Expected: finite valid output, or a 422."""
     assert_finite_rotation_or_422(client, path, body)
 
 
-@pytest.mark.parametrize("rotation, to, field, expected", [
-    ({"format": "quaternion", "quaternion": [HUGE, HUGE, 0, 0], "normalize": True}, {"format": "quaternion"},
-     "quaternion", [math.sqrt(0.5), math.sqrt(0.5), 0, 0]),
-    ({"format": "complex_2d", "complex": [HUGE, HUGE], "normalize": True}, {"format": "angle_2d", "unit": "deg"},
-     "angle", 45.0),
-], ids=["quaternion", "complex_2d"])
-def test_normalize_of_huge_values_keeps_the_direction(client: InProcessClient, rotation: dict[str, Any],
-                                                      to: dict[str, Any], field: str, expected: Any) -> None:
+@pytest.mark.parametrize(
+    "rotation, to, field, expected",
+    [
+        (
+            {"format": "quaternion", "quaternion": [HUGE, HUGE, 0, 0], "normalize": True},
+            {"format": "quaternion"},
+            "quaternion",
+            [math.sqrt(0.5), math.sqrt(0.5), 0, 0],
+        ),
+        (
+            {"format": "complex_2d", "complex": [HUGE, HUGE], "normalize": True},
+            {"format": "angle_2d", "unit": "deg"},
+            "angle",
+            45.0,
+        ),
+    ],
+    ids=["quaternion", "complex_2d"],
+)
+def test_normalize_of_huge_values_keeps_the_direction(
+    client: InProcessClient, rotation: dict[str, Any], to: dict[str, Any], field: str, expected: Any
+) -> None:
     """``normalize: true`` on the quaternion [1.7e308, 1.7e308, 0, 0] answered the zero matrix (to a
     quaternion: not unit); on the complex [1.7e308, 1.7e308] the angle 0 instead of 45 degrees. The direction
     is well defined: keep it (scale by the largest component before the norm), or answer 422."""
@@ -167,6 +214,7 @@ def test_mean_of_extreme_mrp_is_not_a_500(client: InProcessClient, mrp: list[flo
 
 # Bad-input corpus probes: `normalize` is lax where every number is strict.
 
+
 @pytest.mark.parametrize("value", ["yes", "true", 1, 0, "off"])
 def test_normalize_must_be_a_json_boolean(client: InProcessClient, value: Any) -> None:
     """``"normalize": "yes"`` (or 1) is accepted as true: pydantic's lax bool. Numbers refuse strings and
@@ -177,6 +225,7 @@ def test_normalize_must_be_a_json_boolean(client: InProcessClient, value: Any) -
 
 
 # Gate 1, long form (schemathesis, 2,000 examples): nearly antiparallel vectors with a denormal tilt.
+
 
 @pytest.mark.parametrize("tilt", [1e-150, 1e-160, 1e-170, 1e-200, 1e-300, 5e-324])
 def test_nearly_antiparallel_vectors_give_a_unit_half_turn(client: InProcessClient, tilt: float) -> None:

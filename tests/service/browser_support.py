@@ -44,8 +44,9 @@ def artifacts_dir() -> Path:
 @contextmanager
 def launched(playwright: Playwright, timeout_ms: int, extra_args: tuple[str, ...] = ()) -> Iterator[Browser]:
     """Debian's Chromium, headless, closed on exit."""
-    chromium = playwright.chromium.launch(executable_path=CHROMIUM, args=[*CHROMIUM_ARGS, *extra_args],
-                                          timeout=timeout_ms)
+    chromium = playwright.chromium.launch(
+        executable_path=CHROMIUM, args=[*CHROMIUM_ARGS, *extra_args], timeout=timeout_ms
+    )
     try:
         yield chromium
     finally:
@@ -61,16 +62,20 @@ class PageWatch:
     ignored: frozenset[str] = frozenset()
 
     def foreign_urls(self) -> list[str]:
-        return [url for url in self.urls
-                if urlsplit(url).scheme not in ("data", "blob") and urlsplit(url).hostname not in LOCAL_HOSTS]
+        return [
+            url
+            for url in self.urls
+            if urlsplit(url).scheme not in ("data", "blob") and urlsplit(url).hostname not in LOCAL_HOSTS
+        ]
 
     def unexpected_errors(self) -> list[str]:
         return [error for error in self.errors if error not in self.ignored]
 
 
 @contextmanager
-def watched_page(browser: Browser, timeout_ms: int, ignored: frozenset[str] = frozenset()
-                 ) -> Iterator[tuple[Page, PageWatch]]:
+def watched_page(
+    browser: Browser, timeout_ms: int, ignored: frozenset[str] = frozenset()
+) -> Iterator[tuple[Page, PageWatch]]:
     """A tab in a fresh context at :data:`VIEWPORT`, with a :class:`PageWatch` on it; the context closes on exit."""
     context = browser.new_context(viewport=VIEWPORT)
     context.set_default_timeout(timeout_ms)

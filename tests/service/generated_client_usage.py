@@ -102,8 +102,9 @@ def interpolate_in(client: Client, euler: EulerOutput) -> InterpolateResponse:
 def back_to_quaternion(client: Client, euler: EulerOutput) -> QuaternionOutput:
     """(c) A reply's rotation, field by field, is a request's rotation."""
     request = ConvertRequest(
-        rotation=EulerInput(format_=euler.format_, angles=euler.angles, sequence=euler.sequence, frame=euler.frame,
-                            unit=euler.unit),
+        rotation=EulerInput(
+            format_=euler.format_, angles=euler.angles, sequence=euler.sequence, frame=euler.frame, unit=euler.unit
+        ),
         to=QuaternionTarget(format_="quaternion"),
     )
     reply = convert.sync(client=client, body=request)
@@ -124,8 +125,10 @@ def warnings_and_problems(client: Client) -> None:
     assert isinstance(reply, RotationResponse), reply
     assert [(w.code, w.index) for w in reply.warnings] == [(WarningCode.GIMBAL_LOCK, None)], reply.warnings
 
-    off_unit = ConvertRequest(rotation=QuaternionInput(format_="quaternion", quaternion=[2.0, 0.0, 0.0, 0.0]),
-                              to=QuaternionTarget(format_="quaternion"))
+    off_unit = ConvertRequest(
+        rotation=QuaternionInput(format_="quaternion", quaternion=[2.0, 0.0, 0.0, 0.0]),
+        to=QuaternionTarget(format_="quaternion"),
+    )
     problem = convert.sync(client=client, body=off_unit)
     assert isinstance(problem, Problem), problem
     assert (problem.status, problem.type_) == (422, "urn:rotation-service:problem:invalid-rotation"), problem

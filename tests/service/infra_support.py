@@ -104,7 +104,9 @@ def stop_server(process: subprocess.Popen[bytes], timeout: float = 30.0) -> int:
 
 
 @contextmanager
-def running_server(log_dir: Path, env: Mapping[str, str] | None = None, startup_timeout: float = 30.0) -> Iterator[ServerProcess]:
+def running_server(
+    log_dir: Path, env: Mapping[str, str] | None = None, startup_timeout: float = 30.0
+) -> Iterator[ServerProcess]:
     """Run ``python -m service`` on a free port until the block ends; always stopped by PID."""
     port = free_port()
     log_path = log_dir / f"server-{port}.log"

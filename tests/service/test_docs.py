@@ -23,7 +23,12 @@ def test_vendored_asset_is_present_and_names_no_cdn(name: str) -> None:
 
 
 def test_vendored_licenses_are_kept() -> None:
-    for name in ("swagger-ui-LICENSE", "redoc-LICENSE", "swagger-ui-bundle.js.LICENSE.txt", "redoc.standalone.js.LICENSE.txt"):
+    for name in (
+        "swagger-ui-LICENSE",
+        "redoc-LICENSE",
+        "swagger-ui-bundle.js.LICENSE.txt",
+        "redoc.standalone.js.LICENSE.txt",
+    ):
         assert (DOCS_ASSETS_DIR / name).stat().st_size > 0
 
 

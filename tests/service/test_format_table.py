@@ -36,8 +36,10 @@ def test_each_rotation_model_has_the_rows_fields_and_conventions(row: core.Forma
 def test_the_rows_example_is_a_valid_request_rotation_and_decodes(row: core.Format) -> None:
     body = {"format": row.name, **row.example}
     model = models.ROTATIONS[row.name].model_validate(body)
-    assert model.conventions() == core.spec(row.name, {c.name: body[c.name] for c in row.conventions
-                                                       if c.name in body}).conventions
+    assert (
+        model.conventions()
+        == core.spec(row.name, {c.name: body[c.name] for c in row.conventions if c.name in body}).conventions
+    )
     decoded = core.decode(model.spec(), model.values())
     assert decoded.dimension == row.dimension and decoded.single
 
@@ -65,8 +67,9 @@ def test_the_catalogue_is_the_table() -> None:
         entry = listed[row.name]
         assert entry["dimension"] == row.dimension and entry["normalizable"] == row.normalizable
         assert list(entry["fields"]) == list(row.field_names)
-        assert {n: c["values"] for n, c in entry["conventions"].items()} == {c.name: list(c.values)
-                                                                             for c in row.conventions}
+        assert {n: c["values"] for n, c in entry["conventions"].items()} == {
+            c.name: list(c.values) for c in row.conventions
+        }
     assert _CATALOGUE["interpolation_methods"] == list(core.INTERPOLATION_METHODS)
 
 
@@ -113,9 +116,14 @@ def _unions(schema: Any, path: str = "") -> list[tuple[str, list[Any]]]:
 
 def test_every_union_branch_has_a_name() -> None:
     """A union of arrays, objects or unions (not `T | null`, not of scalars) titles each branch, for generators."""
-    untitled = [f"{path}/{i}" for name, schema in SCHEMAS.items() for path, branches in _unions(schema, name)
-                if len(branches) > 1 for i, branch in enumerate(branches)
-                if "title" not in branch and "$ref" not in branch and branch.get("type") not in ("string", "integer")]
+    untitled = [
+        f"{path}/{i}"
+        for name, schema in SCHEMAS.items()
+        for path, branches in _unions(schema, name)
+        if len(branches) > 1
+        for i, branch in enumerate(branches)
+        if "title" not in branch and "$ref" not in branch and branch.get("type") not in ("string", "integer")
+    ]
     assert untitled == []
     assert any(len(b) > 1 for _, b in _unions(SCHEMAS["Quaternion-Input"]))  # the check looks at real unions
 
@@ -126,15 +134,28 @@ def test_requests_and_replies_have_their_own_schemas(row: core.Format) -> None:
     required_in = {"format", *row.field_names} | {c.name for c in row.conventions if c.default is None}
     assert set(given["required"]) == required_in
     assert "normalize" in given["properties"] and "normalize" not in sent["properties"]
-    assert set(sent["required"]) == set(sent["properties"]) == {"format", *row.field_names,
-                                                                *(c.name for c in row.conventions)}
+    assert (
+        set(sent["required"])
+        == set(sent["properties"])
+        == {"format", *row.field_names, *(c.name for c in row.conventions)}
+    )
 
 
 def _nullable_request_fields() -> list[tuple[type, str]]:
     found = []
-    for model in (models.ConvertRequest, models.ComposeRequest, models.InverseRequest, models.ApplyRequest,
-                  models.DistanceRequest, models.FromVectorsRequest, models.MeanRequest, models.InterpolateRequest,
-                  models.Keyframe, *models.ROTATIONS.values(), *models.TARGETS.values()):
+    for model in (
+        models.ConvertRequest,
+        models.ComposeRequest,
+        models.InverseRequest,
+        models.ApplyRequest,
+        models.DistanceRequest,
+        models.FromVectorsRequest,
+        models.MeanRequest,
+        models.InterpolateRequest,
+        models.Keyframe,
+        *models.ROTATIONS.values(),
+        *models.TARGETS.values(),
+    ):
         schema = model.model_json_schema()
         for name, prop in schema["properties"].items():
             # keyframes, start and end: one pair is required, so null (absent) is tested on its own below

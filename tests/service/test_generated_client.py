@@ -35,8 +35,16 @@ USAGE = Path(__file__).with_name("generated_client_usage.py")
 PACKAGE = "rotation_client"
 USAGE_MODULE = "rotation_client_usage"
 # The value sets of the document, one enum each; a generator that makes more has inlined or split one.
-NAMED_ENUMS = {"AngleUnit", "MatrixConvention", "QuaternionOrder", "EulerSequence", "EulerFrame",
-               "InterpolationMethod", "InterpolationPath", "WarningCode"}
+NAMED_ENUMS = {
+    "AngleUnit",
+    "MatrixConvention",
+    "QuaternionOrder",
+    "EulerSequence",
+    "EulerFrame",
+    "InterpolationMethod",
+    "InterpolationPath",
+    "WarningCode",
+}
 MAX_ENUMS = 10
 # Both tools are slow to start on a busy machine, but never this slow.
 TOOL_TIMEOUT = 120
@@ -60,9 +68,27 @@ def generated(tmp_path_factory: pytest.TempPathFactory) -> Generated:
     # No post hooks: they would run ruff from PATH, which the package does not need to type-check or run.
     config.write_text(f"package_name_override: {PACKAGE}\npost_hooks: []\n", encoding="utf-8")
     result = subprocess.run(
-        [sys.executable, "-m", "openapi_python_client", "generate", "--path", str(OPENAPI_FILE), "--meta", "none",
-         "--config", str(config), "--output-path", str(root / PACKAGE), "--fail-on-warning"],
-        cwd=root, capture_output=True, text=True, timeout=TOOL_TIMEOUT, check=False)
+        [
+            sys.executable,
+            "-m",
+            "openapi_python_client",
+            "generate",
+            "--path",
+            str(OPENAPI_FILE),
+            "--meta",
+            "none",
+            "--config",
+            str(config),
+            "--output-path",
+            str(root / PACKAGE),
+            "--fail-on-warning",
+        ],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        timeout=TOOL_TIMEOUT,
+        check=False,
+    )
     output = result.stdout + result.stderr
     # With warnings it still writes the package: the later tests show what the warnings cost.
     assert (root / PACKAGE / "__init__.py").is_file(), output
@@ -102,9 +128,24 @@ def test_client_code_type_checks_strictly(generated: Generated) -> None:
     config = generated.root / "mypy.ini"
     config.write_text("[mypy]\n", encoding="utf-8")
     result = subprocess.run(
-        [sys.executable, "-m", "mypy", "--strict", "--config-file", str(config),
-         "--cache-dir", str(generated.root / ".mypy_cache"), f"{USAGE_MODULE}.py", PACKAGE],
-        cwd=generated.root, capture_output=True, text=True, timeout=TOOL_TIMEOUT, check=False)
+        [
+            sys.executable,
+            "-m",
+            "mypy",
+            "--strict",
+            "--config-file",
+            str(config),
+            "--cache-dir",
+            str(generated.root / ".mypy_cache"),
+            f"{USAGE_MODULE}.py",
+            PACKAGE,
+        ],
+        cwd=generated.root,
+        capture_output=True,
+        text=True,
+        timeout=TOOL_TIMEOUT,
+        check=False,
+    )
     assert result.returncode == 0, f"mypy --strict:\n{result.stdout}{result.stderr}"
 
 
@@ -127,8 +168,9 @@ class PortalTransport(httpx.BaseTransport):
         response = await self._transport.handle_async_request(request)
         # The raw bytes, still encoded as the headers say (the app compresses large replies).
         raw = b"".join([chunk async for chunk in response.aiter_raw()])
-        return httpx.Response(response.status_code, headers=response.headers, stream=httpx.ByteStream(raw),
-                              request=request)
+        return httpx.Response(
+            response.status_code, headers=response.headers, stream=httpx.ByteStream(raw), request=request
+        )
 
 
 @pytest.fixture(scope="module")
@@ -169,16 +211,21 @@ def json_operations() -> list[Any]:
             if reply is None:
                 continue
             body = operation.get("requestBody", {}).get("content", {}).get("application/json")
-            params.append(pytest.param(
-                f"{PACKAGE}.api.{operation['tags'][0]}.{operation['operationId']}",
-                body and body["schema"]["$ref"].rsplit("/", 1)[1], reply["schema"]["$ref"].rsplit("/", 1)[1],
-                id=operation["operationId"]))
+            params.append(
+                pytest.param(
+                    f"{PACKAGE}.api.{operation['tags'][0]}.{operation['operationId']}",
+                    body and body["schema"]["$ref"].rsplit("/", 1)[1],
+                    reply["schema"]["$ref"].rsplit("/", 1)[1],
+                    id=operation["operationId"],
+                )
+            )
     return params
 
 
 @pytest.mark.parametrize(("module", "request_schema", "reply_schema"), json_operations())
-def test_every_operation_reads_its_reply(client: Any, module: str, request_schema: str | None,
-                                         reply_schema: str) -> None:
+def test_every_operation_reads_its_reply(
+    client: Any, module: str, request_schema: str | None, reply_schema: str
+) -> None:
     """The document's example request, sent through the generated function; the reply parses whole."""
     models = importlib.import_module(f"{PACKAGE}.models")
     api = importlib.import_module(module)
@@ -196,10 +243,11 @@ def test_every_operation_reads_its_reply(client: Any, module: str, request_schem
 
 # One rotation and a batch of two, of each dimension; every format of the dimension is asked for.
 ROTATIONS: dict[int, list[dict[str, Any]]] = {
-    3: [{"format": "quaternion", "quaternion": [0.5, 0.5, 0.5, 0.5]},
-        {"format": "quaternion", "quaternion": [[0.5, 0.5, 0.5, 0.5], [1, 0, 0, 0]]}],
-    2: [{"format": "angle_2d", "angle": 30, "unit": "deg"},
-        {"format": "angle_2d", "angle": [30, -120], "unit": "deg"}],
+    3: [
+        {"format": "quaternion", "quaternion": [0.5, 0.5, 0.5, 0.5]},
+        {"format": "quaternion", "quaternion": [[0.5, 0.5, 0.5, 0.5], [1, 0, 0, 0]]},
+    ],
+    2: [{"format": "angle_2d", "angle": 30, "unit": "deg"}, {"format": "angle_2d", "angle": [30, -120], "unit": "deg"}],
 }
 REQUIRED_CONVENTIONS = {"euler": {"sequence": "ZYX", "frame": "intrinsic"}}
 

@@ -184,8 +184,13 @@ def test_access_log_through_its_queue_and_warnings_come_out_as_json_lines() -> N
     import subprocess
     import sys
 
-    result = subprocess.run([sys.executable, "-W", "default", "-c", _LOGGING_PROBE], capture_output=True, text=True,
-                            timeout=60, cwd=Path(__file__).resolve().parents[2])
+    result = subprocess.run(
+        [sys.executable, "-W", "default", "-c", _LOGGING_PROBE],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=Path(__file__).resolve().parents[2],
+    )
     assert result.returncode == 0, result.stderr
     lines = result.stderr.splitlines()
     entries = [json.loads(line) for line in lines]  # every line is JSON: nothing stray

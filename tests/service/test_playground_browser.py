@@ -51,15 +51,25 @@ CANVAS_PIXELS_JS = """([selector, colours]) => {
 }"""
 
 # Method colours of js/interpolation.js, to find each method's line on the plot.
-METHOD_COLOURS = {"slerp": "#1f6fb4", "nlerp": "#e8800c", "nlerp_blow": "#2a9d3a", "lerp_euler": "#d62728",
-                  "lerp_matrix": "#8e5cc4", "squad": "#8c564b", "spline": "#d84ea8", "bezier": "#139fb0"}
+METHOD_COLOURS = {
+    "slerp": "#1f6fb4",
+    "nlerp": "#e8800c",
+    "nlerp_blow": "#2a9d3a",
+    "lerp_euler": "#d62728",
+    "lerp_matrix": "#8e5cc4",
+    "squad": "#8c564b",
+    "spline": "#d84ea8",
+    "bezier": "#139fb0",
+}
 # The 3D box's +x, +y and +z face colours (js/view3d.js); shading changes them, so check distinct colours too.
 FACE_COLOURS = ["#d94f3d", "#3f9e4d", "#2f7fd1"]
 
 
 @pytest.fixture(scope="module")
 def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[ServerProcess]:
-    with running_server(tmp_path_factory.mktemp("playground-server"), {"ROTATION_SERVICE_LOG_LEVEL": "warning"}) as process:
+    with running_server(
+        tmp_path_factory.mktemp("playground-server"), {"ROTATION_SERVICE_LOG_LEVEL": "warning"}
+    ) as process:
         yield process
 
 
@@ -130,6 +140,7 @@ def choose_format(tab: Page, form: str, format_name: str) -> None:
 
 # No browser: the route and the vendored files.
 
+
 @pytest.mark.parametrize("root_path", ["", "/rotation"])
 def test_page_points_at_its_assets_under_root_path(root_path: str) -> None:
     with asgi_client(create_app(Settings()), root_path=root_path) as client:
@@ -158,6 +169,7 @@ def test_three_is_vendored_with_its_licence_and_no_cdn() -> None:
 
 
 # In the browser.
+
 
 @pytest.mark.browser
 def test_every_view_loads_offline_without_console_errors(server: ServerProcess, page: tuple[Page, PageWatch]) -> None:
@@ -279,9 +291,11 @@ def test_interpolation_preset_plays_and_plots_speed(preset: str, page: tuple[Pag
         assert dict(methods)["lerp_matrix"] == "false"
         error = tab.locator("#interp-results tr[data-method=lerp_matrix] .method-error")
         expect(error).to_have_text(
-            "Expected a lerped matrix that Gram-Schmidt can orthonormalise, got a first column of length 0 at t = 0.5 (index 50)")
+            "Expected a lerped matrix that Gram-Schmidt can orthonormalise, got a first column of length 0 at t = 0.5 (index 50)"
+        )
         expect(tab.locator("#interp-results tr[data-method=nlerp] .method-error")).to_contain_text(
-            "Expected consecutive keyframes less than 180 degrees apart for nlerp in 2D")
+            "Expected consecutive keyframes less than 180 degrees apart for nlerp in 2D"
+        )
         assert dict(methods)["slerp"] == "true" and dict(methods)["lerp_euler"] == "true"
         assert "t = 0.5: matrix = [1, 0]" in row("lerp_euler")
         assert watch.unexpected_errors() == []
@@ -298,7 +312,9 @@ def test_gimbal_sliders_turn_about_one_axis_at_middle_90(page: tuple[Page, PageW
     tab.wait_for_selector("#gimbal[data-state=free]")
     tab.click("#gimbal-snaps [data-snap='90']")
     tab.wait_for_selector("#gimbal[data-state=locked]")
-    expect(tab.locator("#gimbal-notice")).to_contain_text("sliders 1 and 3 now turn the box about the same axis (0, 0, 1)")
+    expect(tab.locator("#gimbal-notice")).to_contain_text(
+        "sliders 1 and 3 now turn the box about the same axis (0, 0, 1)"
+    )
     expect(tab.locator("#gimbal-warning")).to_contain_text("API: Gimbal lock")
     same = tab.locator("#gimbal-axes tr[data-slider]").evaluate_all("rows => rows.map(r => r.dataset.sameAxis)")
     assert same == ["true", "false", "true"]

@@ -101,28 +101,47 @@ def _bezier_beyond_its_work() -> dict[str, Any]:
 KINDS: dict[str, tuple[Callable[[Any, PortalClient], httpx.Response], str]] = {
     "malformed-json": (_post(b'{"rotation": '), problems.MALFORMED_JSON),
     "malformed-json-nan": (_post(b'{"rotation": NaN}'), problems.MALFORMED_JSON),
-    "bad-content-length": (lambda app, client: client.post("/v1/convert", content=b"{}",
-                                                            headers={**JSON, "content-length": "2, 3"}), ABOUT_BLANK),
+    "bad-content-length": (
+        lambda app, client: client.post("/v1/convert", content=b"{}", headers={**JSON, "content-length": "2, 3"}),
+        ABOUT_BLANK,
+    ),
     "not-found": (lambda app, client: client.get("/no/such/path"), problems.NOT_FOUND),
     "not-found-post": (_post({}, "/v1/nowhere"), problems.NOT_FOUND),
     "method-not-allowed": (lambda app, client: client.get("/v1/convert"), problems.METHOD_NOT_ALLOWED),
     "method-not-allowed-post": (_post({}, "/healthz"), problems.METHOD_NOT_ALLOWED),
     "request-timeout": (_stalled_body, problems.REQUEST_TIMEOUT),
     "content-too-large": (_post(b" " * (MAX_BODY + 1)), problems.CONTENT_TOO_LARGE),
-    "unsupported-media-type": (_post({"rotation": Q}, **{"content-type": "text/plain"}),
-                               problems.UNSUPPORTED_MEDIA_TYPE),
+    "unsupported-media-type": (
+        _post({"rotation": Q}, **{"content-type": "text/plain"}),
+        problems.UNSUPPORTED_MEDIA_TYPE,
+    ),
     "compressed-body": (_post({"rotation": Q}, **{"content-encoding": "gzip"}), problems.UNSUPPORTED_MEDIA_TYPE),
-    "validation-error": (_post({"rotation": {**Q, "order": "abcd"}, "to": {"format": "matrix"}}),
-                         problems.VALIDATION_ERROR),
+    "validation-error": (
+        _post({"rotation": {**Q, "order": "abcd"}, "to": {"format": "matrix"}}),
+        problems.VALIDATION_ERROR,
+    ),
     "validation-error-empty-body": (_post(b""), problems.VALIDATION_ERROR),
-    "invalid-rotation": (_post({"rotation": {**Q, "quaternion": [0, 0, 0, 0]}, "to": {"format": "matrix"}}),
-                         problems.INVALID_ROTATION),
-    "invalid-interpolation": (_post({"keyframes": [{"time": 0, "rotation": Q}, {"time": 0, "rotation": Q}],
-                                     "samples": 3}, "/v1/interpolate"), problems.INVALID_INTERPOLATION),
-    "invalid-interpolation-times": (_post({"start": Q, "end": Q, "times": [2.0]}, "/v1/interpolate"),
-                                    problems.INVALID_INTERPOLATION),
-    "batch-too-large": (_post({"rotation": {"format": "quaternion", "quaternion": [[1, 0, 0, 0]] * (MAX_BATCH + 1)},
-                               "to": {"format": "matrix"}}), problems.BATCH_TOO_LARGE),
+    "invalid-rotation": (
+        _post({"rotation": {**Q, "quaternion": [0, 0, 0, 0]}, "to": {"format": "matrix"}}),
+        problems.INVALID_ROTATION,
+    ),
+    "invalid-interpolation": (
+        _post({"keyframes": [{"time": 0, "rotation": Q}, {"time": 0, "rotation": Q}], "samples": 3}, "/v1/interpolate"),
+        problems.INVALID_INTERPOLATION,
+    ),
+    "invalid-interpolation-times": (
+        _post({"start": Q, "end": Q, "times": [2.0]}, "/v1/interpolate"),
+        problems.INVALID_INTERPOLATION,
+    ),
+    "batch-too-large": (
+        _post(
+            {
+                "rotation": {"format": "quaternion", "quaternion": [[1, 0, 0, 0]] * (MAX_BATCH + 1)},
+                "to": {"format": "matrix"},
+            }
+        ),
+        problems.BATCH_TOO_LARGE,
+    ),
     "batch-too-large-bezier": (_post(_bezier_beyond_its_work(), "/v1/interpolate"), problems.BATCH_TOO_LARGE),
     "busy": (_busy, problems.BUSY),
     "internal-error-route": (lambda app, client: client.get("/test/boom"), problems.INTERNAL_ERROR),
@@ -145,7 +164,8 @@ def assert_agrees_with_the_table(response: httpx.Response) -> dict[str, Any]:
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_each_kind_of_error_has_the_type_status_and_title_of_the_table(
-        served: tuple[Any, PortalClient], kind: str) -> None:
+    served: tuple[Any, PortalClient], kind: str
+) -> None:
     send, expected = KINDS[kind]
     body = assert_agrees_with_the_table(send(*served))
     assert body["type"] == expected, body
@@ -159,8 +179,10 @@ def test_every_type_of_the_table_is_reached() -> None:
 def test_the_pool_replies_agree_with_the_table() -> None:
     """Work beyond the memory ceiling and a pool process that died: costly to cause, cheap to build."""
     settings = Settings()
-    for reply in (pool_module._memory_reply("/v1/convert", None, settings),
-                  pool_module.busy_reply("/v1/convert", None, "Expected the pool process to answer, got its exit")):
+    for reply in (
+        pool_module._memory_reply("/v1/convert", None, settings),
+        pool_module.busy_reply("/v1/convert", None, "Expected the pool process to answer, got its exit"),
+    ):
         body = json.loads(reply.body)
         assert reply.status == body["status"] == PROBLEM_TYPES[body["type"]].status
         assert body["title"] == PROBLEM_TYPES[body["type"]].title
@@ -178,6 +200,8 @@ def test_a_type_names_one_status_and_title() -> None:
     assert len({(kind.status, kind.title) for kind in PROBLEM_TYPES.values()}) == len(PROBLEM_TYPES)
     problem = problems.ProblemError.of(problems.BUSY, "Expected less, got more", headers={"retry-after": "1"})
     assert (problem.status, problem.title, problem.type, problem.headers) == (
-        503, "Server busy", problems.BUSY, {"retry-after": "1"})
-
-
+        503,
+        "Server busy",
+        problems.BUSY,
+        {"retry-after": "1"},
+    )

@@ -43,8 +43,9 @@ def app() -> FastAPI:
 
     @router.post("/problem")
     async def problem() -> None:
-        raise ProblemError.untyped(409, "Expected no conflict, got one",
-                                   errors=[{"loc": ["body", "x"], "message": "clash"}])
+        raise ProblemError.untyped(
+            409, "Expected no conflict, got one", errors=[{"loc": ["body", "x"], "message": "clash"}]
+        )
 
     @router.post("/core-error")
     async def core_error() -> None:
@@ -123,7 +124,9 @@ def test_json_media_types(content_type: bytes, expected: bool) -> None:
 
 def test_charset_json_is_accepted(client: PortalClient) -> None:
     response = client.post(
-        "/test/echo", content=b'{"unit": "rad", "values": [1.5]}', headers={"content-type": "application/json; charset=utf-8"}
+        "/test/echo",
+        content=b'{"unit": "rad", "values": [1.5]}',
+        headers={"content-type": "application/json; charset=utf-8"},
     )
     assert response.status_code == 200, response.text
     assert response.json() == {"unit": "rad", "values": [1.5]}
@@ -204,20 +207,25 @@ def _guard_with_client(chunks: list[tuple[float, bytes]], **limits: float) -> tu
 
 def test_body_arriving_fast_enough_is_read() -> None:
     # 0.05 s grace plus 1 s per 1000 bytes: 100 bytes may take 0.15 s in all.
-    status, read = _guard_with_client([(0.01, b"x" * 100), (0.05, b"y" * 100), (0.0, b"")], grace_seconds=0.05,
-                                      min_bytes_per_second=1000)
+    status, read = _guard_with_client(
+        [(0.01, b"x" * 100), (0.05, b"y" * 100), (0.0, b"")], grace_seconds=0.05, min_bytes_per_second=1000
+    )
     assert status == 200
     assert read == [b"x" * 100, b"y" * 100, b""]
 
 
 def test_body_falling_behind_the_minimum_rate_is_408() -> None:
-    status, read = _guard_with_client([(0.01, b"x" * 10), (5.0, b"never")], grace_seconds=0.05, min_bytes_per_second=1000)
+    status, read = _guard_with_client(
+        [(0.01, b"x" * 10), (5.0, b"never")], grace_seconds=0.05, min_bytes_per_second=1000
+    )
     assert status == 408
     assert read == [b"x" * 10]
 
 
 def test_malformed_json_is_400_problem(client: PortalClient) -> None:
-    response = client.post("/test/echo", content=b'{"unit": "rad", "values": [1,', headers={"content-type": "application/json"})
+    response = client.post(
+        "/test/echo", content=b'{"unit": "rad", "values": [1,', headers={"content-type": "application/json"}
+    )
     body = assert_problem(response, 400, "malformed-json")
     assert body["detail"].startswith("Expected valid JSON, got a syntax error at position 29")
     assert body["errors"] == [{"loc": ["body", 29], "message": body["detail"]}]
@@ -247,9 +255,7 @@ def test_validation_error_names_field_and_input(client: PortalClient) -> None:
 def test_validation_error_in_a_list_item(client: PortalClient) -> None:
     response = client.post("/test/echo", json={"unit": "rad", "values": [1.0, "x"]})
     body = assert_problem(response, 422, "validation-error")
-    assert body["errors"] == [
-        {"loc": ["body", "values", 1], "message": "Expected a number, got 'x'"}
-    ]
+    assert body["errors"] == [{"loc": ["body", "values", 1], "message": "Expected a number, got 'x'"}]
     assert body["detail"] == "Expected a number at `body.values[1]`, got 'x'"
 
 

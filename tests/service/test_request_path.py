@@ -50,8 +50,10 @@ def client(served: tuple[BodyCounter, PortalClient]) -> PortalClient:
 
 
 def convert_body(count: int, values: Any = (1, 0, 0, 0), **rotation: Any) -> bytes:
-    doc = {"rotation": {"format": "quaternion", "quaternion": [list(values)] * count, **rotation},
-           "to": {"format": "matrix"}}
+    doc = {
+        "rotation": {"format": "quaternion", "quaternion": [list(values)] * count, **rotation},
+        "to": {"format": "matrix"},
+    }
     return json.dumps(doc, separators=(",", ":")).encode()
 
 
@@ -60,6 +62,7 @@ def post(client: PortalClient, path: str, body: bytes, **headers: str) -> Any:
 
 
 # Admission before reading
+
 
 def test_a_big_body_beyond_the_budget_is_503_before_it_is_read(app: BodyCounter, client: PortalClient) -> None:
     body = convert_body(20_000)  # 200 KB: above the inline size, so it needs the pool's budget
@@ -97,14 +100,17 @@ def test_a_reply_from_the_pool_is_the_inline_reply_byte_for_byte(client: PortalC
     rng = np.random.default_rng(0)
     quaternions = rng.normal(size=(40_000, 4))
     quaternions /= np.linalg.norm(quaternions, axis=1, keepdims=True)
-    doc = {"rotation": {"format": "quaternion", "quaternion": quaternions.tolist()},
-           "to": {"format": "euler", "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"}}
+    doc = {
+        "rotation": {"format": "quaternion", "quaternion": quaternions.tolist()},
+        "to": {"format": "euler", "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"},
+    }
     body = json.dumps(doc).encode()
     response = post(client, "/v1/convert", body)
     assert response.status_code == 200
     settings = Settings(max_batch=1_000_000)
-    inline = pipeline.run(OPERATIONS["/v1/convert"], pipeline.parse(OPERATIONS["/v1/convert"], body, settings),
-                          settings)
+    inline = pipeline.run(
+        OPERATIONS["/v1/convert"], pipeline.parse(OPERATIONS["/v1/convert"], body, settings), settings
+    )
     assert response.content == inline.body
     angles = np.array(response.json()["rotation"]["angles"])
     expected = ScipyRotation.from_quat(quaternions, scalar_first=True).as_euler("ZYX", degrees=True)
@@ -112,6 +118,7 @@ def test_a_reply_from_the_pool_is_the_inline_reply_byte_for_byte(client: PortalC
 
 
 # Sizes against MAX_BATCH before any work
+
 
 @pytest.fixture(scope="module")
 def small() -> Iterator[PortalClient]:
@@ -127,19 +134,26 @@ MANY = [[1, 0, 0, 0]] * 101
 KEYFRAMES = [{"time": i, "rotation": Q} for i in range(101)]
 
 
-@pytest.mark.parametrize(("path", "body", "loc"), [
-    ("/v1/convert", {"rotation": {"format": "quaternion", "quaternion": MANY}, "to": Q | {"quaternion": None}},
-     None),
-    ("/v1/mean", {"rotation": Q, "weights": [1.0] * 101}, ["body", "weights"]),
-    ("/v1/apply", {"rotation": Q, "vectors": [[1, 0, 0]] * 101}, ["body", "vectors"]),
-    ("/v1/interpolate", {"start": Q, "end": Q, "times": [0.5] * 101}, ["body", "times"]),
-    ("/v1/interpolate", {"start": Q, "end": Q, "samples": 101}, ["body", "samples"]),
-    ("/v1/interpolate", {"keyframes": KEYFRAMES, "samples": 2}, ["body", "keyframes"]),
-    ("/v1/compose", {"rotations": [Q, {"format": "quaternion", "quaternion": MANY}]}, ["body", "rotations", 1]),
-    ("/v1/from-vectors", {"source": [[1, 0, 0]] * 101, "target": [0, 1, 0]}, ["body", "source"]),
-])
-def test_every_batch_dimension_is_checked_against_max_batch(small: PortalClient, path: str, body: dict[str, Any],
-                                                             loc: list[Any] | None) -> None:
+@pytest.mark.parametrize(
+    ("path", "body", "loc"),
+    [
+        (
+            "/v1/convert",
+            {"rotation": {"format": "quaternion", "quaternion": MANY}, "to": Q | {"quaternion": None}},
+            None,
+        ),
+        ("/v1/mean", {"rotation": Q, "weights": [1.0] * 101}, ["body", "weights"]),
+        ("/v1/apply", {"rotation": Q, "vectors": [[1, 0, 0]] * 101}, ["body", "vectors"]),
+        ("/v1/interpolate", {"start": Q, "end": Q, "times": [0.5] * 101}, ["body", "times"]),
+        ("/v1/interpolate", {"start": Q, "end": Q, "samples": 101}, ["body", "samples"]),
+        ("/v1/interpolate", {"keyframes": KEYFRAMES, "samples": 2}, ["body", "keyframes"]),
+        ("/v1/compose", {"rotations": [Q, {"format": "quaternion", "quaternion": MANY}]}, ["body", "rotations", 1]),
+        ("/v1/from-vectors", {"source": [[1, 0, 0]] * 101, "target": [0, 1, 0]}, ["body", "source"]),
+    ],
+)
+def test_every_batch_dimension_is_checked_against_max_batch(
+    small: PortalClient, path: str, body: dict[str, Any], loc: list[Any] | None
+) -> None:
     if loc is None:
         body = {"rotation": body["rotation"], "to": {"format": "matrix"}}
         loc = ["body", "rotation"]
@@ -149,14 +163,22 @@ def test_every_batch_dimension_is_checked_against_max_batch(small: PortalClient,
 
 # Bounded validation
 
+
 def test_a_list_of_bad_values_stops_at_the_first(client: PortalClient) -> None:
-    body = b'{"rotation": {"format": "angle_2d", "angle": [' + b",".join([b'""'] * 400_000) + b']}, "to": ' \
-           b'{"format": "angle_2d"}}'
+    body = (
+        b'{"rotation": {"format": "angle_2d", "angle": [' + b",".join([b'""'] * 400_000) + b']}, "to": '
+        b'{"format": "angle_2d"}}'
+    )
     started = time.monotonic()
     response = post(client, "/v1/convert", body)
     seconds = time.monotonic() - started
-    problem = assert_problem(response, 422, ["body", "rotation", "angle", 0], type=VALIDATION_ERROR,
-                             message_start="Expected a number, got ''")
+    problem = assert_problem(
+        response,
+        422,
+        ["body", "rotation", "angle", 0],
+        type=VALIDATION_ERROR,
+        message_start="Expected a number, got ''",
+    )
     assert len(problem["errors"]) == 1
     assert len(response.content) < 1000
     print({"400,000 bad values": {"seconds": round(seconds, 3), "reply_bytes": len(response.content)}})
@@ -164,27 +186,44 @@ def test_a_list_of_bad_values_stops_at_the_first(client: PortalClient) -> None:
 
 def test_a_list_of_empty_objects_stops_at_the_first(client: PortalClient) -> None:
     body = b'{"rotations": [' + b",".join([b"{}"] * 200_000) + b"]}"
-    problem = assert_problem(post(client, "/v1/compose", body), 422, ["body", "rotations", 0, "format"],
-                             type=VALIDATION_ERROR, message_start=None)
+    problem = assert_problem(
+        post(client, "/v1/compose", body),
+        422,
+        ["body", "rotations", 0, "format"],
+        type=VALIDATION_ERROR,
+        message_start=None,
+    )
     assert len(problem["errors"]) == 1
 
 
 def test_many_unknown_fields_are_one_error(client: PortalClient) -> None:
     rotation = {"format": "angle_2d", "angle": 1, **{f"k{i}": 1 for i in range(300_000)}}
-    problem = assert_problem(client.post("/v1/convert", json={"rotation": rotation, "to": {"format": "angle_2d"}}),
-                             422, ["body", "rotation"], type=VALIDATION_ERROR, message_start=None)
+    problem = assert_problem(
+        client.post("/v1/convert", json={"rotation": rotation, "to": {"format": "angle_2d"}}),
+        422,
+        ["body", "rotation"],
+        type=VALIDATION_ERROR,
+        message_start=None,
+    )
     assert len(problem["errors"]) == 1
     assert problem["errors"][0]["message"].startswith(
-        "Expected only the fields normalize, format, unit, angle, got 300000 unknown fields ('k0', 'k1',")
+        "Expected only the fields normalize, format, unit, angle, got 300000 unknown fields ('k0', 'k1',"
+    )
 
 
 def test_a_few_unknown_fields_are_named_each(client: PortalClient) -> None:
     rotation = {"format": "angle_2d", "angle": 1, **{f"k{i}": 1 for i in range(MAX_UNKNOWN_FIELDS)}}
-    problem = assert_problem(client.post("/v1/convert", json={"rotation": rotation, "to": {"format": "angle_2d"}}),
-                             422, ["body", "rotation", "k0"], type=VALIDATION_ERROR, message_start=None)
+    problem = assert_problem(
+        client.post("/v1/convert", json={"rotation": rotation, "to": {"format": "angle_2d"}}),
+        422,
+        ["body", "rotation", "k0"],
+        type=VALIDATION_ERROR,
+        message_start=None,
+    )
     assert len(problem["errors"]) == MAX_UNKNOWN_FIELDS
-    assert [e["message"] for e in problem["errors"]] == [f"Expected no field `k{i}`, got 1"
-                                                         for i in range(MAX_UNKNOWN_FIELDS)]
+    assert [e["message"] for e in problem["errors"]] == [
+        f"Expected no field `k{i}`, got 1" for i in range(MAX_UNKNOWN_FIELDS)
+    ]
 
 
 def test_at_most_20_errors_are_listed_and_the_rest_counted(client: PortalClient) -> None:
@@ -196,6 +235,7 @@ def test_at_most_20_errors_are_listed_and_the_rest_counted(client: PortalClient)
 
 
 # numpy reads long batches: the same answers, and the same refusals
+
 
 def test_long_batches_read_by_numpy_give_the_answers_of_pydantic() -> None:
     rng = np.random.default_rng(1)
@@ -210,30 +250,45 @@ def test_long_batches_read_by_numpy_give_the_answers_of_pydantic() -> None:
     assert fast.rotation.count() == slow.rotation.count() and fast.rotation.is_batch()
 
 
-@pytest.mark.parametrize(("bad", "message_start"), [
-    (True, "Expected a number, got true"),
-    ("0.5", "Expected a number, got '0.5'"),
-    (None, "Expected a number, got null"),
-])
-def test_a_long_batch_with_one_non_number_is_refused_at_that_item(client: PortalClient, bad: Any,
-                                                                   message_start: str) -> None:
+@pytest.mark.parametrize(
+    ("bad", "message_start"),
+    [
+        (True, "Expected a number, got true"),
+        ("0.5", "Expected a number, got '0.5'"),
+        (None, "Expected a number, got null"),
+    ],
+)
+def test_a_long_batch_with_one_non_number_is_refused_at_that_item(
+    client: PortalClient, bad: Any, message_start: str
+) -> None:
     values: list[Any] = [[1, 0, 0, 0] for _ in range(3 * FAST_ARRAY_MIN)]
     values[70] = [1, bad, 0, 0]
     body = {"rotation": {"format": "quaternion", "quaternion": values, "normalize": True}, "to": {"format": "matrix"}}
-    assert_problem(client.post("/v1/convert", json=body), 422, ["body", "rotation", "quaternion", 70, 1],
-                   type=VALIDATION_ERROR, message_start=message_start)
+    assert_problem(
+        client.post("/v1/convert", json=body),
+        422,
+        ["body", "rotation", "quaternion", 70, 1],
+        type=VALIDATION_ERROR,
+        message_start=message_start,
+    )
 
 
 def test_a_long_ragged_batch_is_refused_at_the_short_row(client: PortalClient) -> None:
     values: list[Any] = [[1, 0, 0, 0] for _ in range(3 * FAST_ARRAY_MIN)]
     values[9] = [1, 0, 0]
-    assert_problem(client.post("/v1/convert", json={"rotation": {"format": "quaternion", "quaternion": values},
-                                                    "to": {"format": "matrix"}}),
-                   422, ["body", "rotation", "quaternion", 9], type=VALIDATION_ERROR,
-                   message_start="Expected exactly 4 items, got 3")
+    assert_problem(
+        client.post(
+            "/v1/convert", json={"rotation": {"format": "quaternion", "quaternion": values}, "to": {"format": "matrix"}}
+        ),
+        422,
+        ["body", "rotation", "quaternion", 9],
+        type=VALIDATION_ERROR,
+        message_start="Expected exactly 4 items, got 3",
+    )
 
 
 # Memory: capped per pool process, and given back
+
 
 def test_work_beyond_the_memory_ceiling_is_413_and_the_pool_recovers() -> None:
     # The least ceiling the settings allow: 256 MiB of address space for the pool process, far
@@ -251,8 +306,9 @@ def test_work_beyond_the_memory_ceiling_is_413_and_the_pool_recovers() -> None:
         app.state.pool.close()
 
 
-def test_a_pool_process_that_grew_is_replaced(app: BodyCounter, client: PortalClient,
-                                              monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_pool_process_that_grew_is_replaced(
+    app: BodyCounter, client: PortalClient, monkeypatch: pytest.MonkeyPatch
+) -> None:
     pool = app.state.pool
     assert post(client, "/v1/convert", convert_body(5_000)).status_code == 200
     before, replaced = set(pool.pids()), pool.replaced
@@ -293,6 +349,7 @@ def _running(pid: int) -> bool:
 
 # HTTP edges
 
+
 @pytest.mark.parametrize("path", ["/healthz", "/readyz", "/v1/formats", "/openapi.json", "/docs", "/metrics"])
 def test_head_answers_every_get_route_without_a_body(client: PortalClient, path: str) -> None:
     get = client.get(path)
@@ -305,16 +362,23 @@ def test_head_answers_every_get_route_without_a_body(client: PortalClient, path:
 
 
 def test_a_compressed_body_is_415(client: PortalClient, app: BodyCounter) -> None:
-    problem = assert_problem(post(client, "/v1/convert", convert_body(1), **{"content-encoding": "gzip"}), 415,
-                             type="urn:rotation-service:problem:unsupported-media-type")
-    assert problem["detail"] == ("Expected an uncompressed request body (Content-Encoding: identity), got "
-                                 "Content-Encoding 'gzip'")
+    problem = assert_problem(
+        post(client, "/v1/convert", convert_body(1), **{"content-encoding": "gzip"}),
+        415,
+        type="urn:rotation-service:problem:unsupported-media-type",
+    )
+    assert problem["detail"] == (
+        "Expected an uncompressed request body (Content-Encoding: identity), got Content-Encoding 'gzip'"
+    )
     assert app.bytes_received == 0
 
 
 def test_two_content_types_are_415(client: PortalClient) -> None:
-    response = client.post("/v1/convert", content=convert_body(1),
-                           headers=[("content-type", "application/json"), ("content-type", "text/plain")])
+    response = client.post(
+        "/v1/convert",
+        content=convert_body(1),
+        headers=[("content-type", "application/json"), ("content-type", "text/plain")],
+    )
     problem = assert_problem(response, 415, type="urn:rotation-service:problem:unsupported-media-type")
     assert problem["detail"] == "Expected one Content-Type header, got 2: 'application/json', 'text/plain'"
 
@@ -327,23 +391,33 @@ def test_no_redirect_takes_its_host_from_the_host_header(client: PortalClient) -
 
 # Interpolation's keyframes
 
+
 def test_keyframe_warnings_are_capped_across_keyframes(client: PortalClient) -> None:
-    keyframes = [{"time": i, "rotation": {"format": "quaternion", "quaternion": [2, 0, 0, 0], "normalize": True}}
-                 for i in range(500)]
+    keyframes = [
+        {"time": i, "rotation": {"format": "quaternion", "quaternion": [2, 0, 0, 0], "normalize": True}}
+        for i in range(500)
+    ]
     body = client.post("/v1/interpolate", json={"keyframes": keyframes, "samples": 2}).json()
     codes = [w["code"] for w in body["warnings"]]
     assert codes == ["normalized"] * 20 + ["more_warnings"]
-    assert body["warnings"][0] == {"code": "normalized", "index": 0, "message": (
-        "The keyframe 0 was normalized: | |q| - 1 | = 1 exceeded the tolerance 1e-06")}
+    assert body["warnings"][0] == {
+        "code": "normalized",
+        "index": 0,
+        "message": ("The keyframe 0 was normalized: | |q| - 1 | = 1 exceeded the tolerance 1e-06"),
+    }
     assert body["warnings"][-1]["message"] == "480 more `normalized` warnings are not listed"
 
 
 def test_keyframe_times_whose_span_overflows_name_the_time(client: PortalClient) -> None:
     keyframes = [{"time": -1.7e308, "rotation": Q}, {"time": 0, "rotation": Q}, {"time": 1.7e308, "rotation": Q}]
-    problem = assert_problem(client.post("/v1/interpolate", json={"keyframes": keyframes, "samples": 3}), 422,
-                             ["body", "keyframes", 2, "time"])
-    assert problem["detail"] == ("Expected keyframe times whose span fits a 64-bit float, got -1.7e+308 to "
-                                 "1.7e+308: shift or scale the times")
+    problem = assert_problem(
+        client.post("/v1/interpolate", json={"keyframes": keyframes, "samples": 3}),
+        422,
+        ["body", "keyframes", 2, "time"],
+    )
+    assert problem["detail"] == (
+        "Expected keyframe times whose span fits a 64-bit float, got -1.7e+308 to 1.7e+308: shift or scale the times"
+    )
 
 
 def test_keyframes_of_mixed_formats_decode_in_order(client: PortalClient) -> None:
@@ -358,8 +432,9 @@ def test_keyframes_of_mixed_formats_decode_in_order(client: PortalClient) -> Non
         else:
             value = {"format": "rotation_vector", "rotation_vector": rotation.as_rotvec().tolist()}
         keyframes.append({"time": i, "rotation": value})
-    body = client.post("/v1/interpolate", json={"keyframes": keyframes, "times": list(range(60)),
-                                                "to": {"format": "quaternion"}}).json()
+    body = client.post(
+        "/v1/interpolate", json={"keyframes": keyframes, "times": list(range(60)), "to": {"format": "quaternion"}}
+    ).json()
     got = ScipyRotation.from_quat(body["rotations"]["quaternion"], scalar_first=True)
     assert np.all((got.inv() * rotations).magnitude() < 1e-12)
 
@@ -367,33 +442,54 @@ def test_keyframes_of_mixed_formats_decode_in_order(client: PortalClient) -> Non
 def test_a_bad_keyframe_in_a_group_is_named_by_its_position(client: PortalClient) -> None:
     keyframes = [{"time": i, "rotation": Q} for i in range(5)]
     keyframes[3] = {"time": 3, "rotation": {"format": "quaternion", "quaternion": [0, 0, 0, 0]}}
-    assert_problem(client.post("/v1/interpolate", json={"keyframes": keyframes, "samples": 2}), 422,
-                   ["body", "keyframes", 3, "rotation", "quaternion"])
+    assert_problem(
+        client.post("/v1/interpolate", json={"keyframes": keyframes, "samples": 2}),
+        422,
+        ["body", "keyframes", 3, "rotation", "quaternion"],
+    )
 
 
-@pytest.mark.parametrize(("fmt", "first", "second"), [
-    ("mrp", [1.7e308, 0, 0], [-1.7e308, 0, 0]),
-    ("angle_2d", 1.7e308, -1.7e308),
-])
+@pytest.mark.parametrize(
+    ("fmt", "first", "second"),
+    [
+        ("mrp", [1.7e308, 0, 0], [-1.7e308, 0, 0]),
+        ("angle_2d", 1.7e308, -1.7e308),
+    ],
+)
 def test_a_lerp_that_overflows_names_its_keyframes(client: PortalClient, fmt: str, first: Any, second: Any) -> None:
     field = "angle" if fmt == "angle_2d" else fmt
-    keyframes = [{"time": 0, "rotation": {"format": fmt, field: first}},
-                 {"time": 1, "rotation": {"format": fmt, field: first}},
-                 {"time": 2, "rotation": {"format": fmt, field: second}}]
-    problem = assert_problem(client.post("/v1/interpolate", json={"keyframes": keyframes, "times": [0.5, 1.5],
-                                                                  "method": "lerp"}), 422, ["body", "keyframes", 1])
-    assert problem["detail"] == ("Expected keyframe values whose lerp fits a 64-bit float, got an overflow between "
-                                 "keyframes 1 and 2 at t = 1.5")
+    keyframes = [
+        {"time": 0, "rotation": {"format": fmt, field: first}},
+        {"time": 1, "rotation": {"format": fmt, field: first}},
+        {"time": 2, "rotation": {"format": fmt, field: second}},
+    ]
+    problem = assert_problem(
+        client.post("/v1/interpolate", json={"keyframes": keyframes, "times": [0.5, 1.5], "method": "lerp"}),
+        422,
+        ["body", "keyframes", 1],
+    )
+    assert problem["detail"] == (
+        "Expected keyframe values whose lerp fits a 64-bit float, got an overflow between keyframes 1 and 2 at t = 1.5"
+    )
 
 
 def test_a_reply_in_pieces_is_the_whole_reply() -> None:
     from service.fastjson import CHUNK_ROWS, dumps, dumps_chunks
 
     rng = np.random.default_rng(3)
-    document = {"rotation": {"format": "matrix", "matrix": rng.normal(size=(2 * CHUNK_ROWS + 7, 3, 3)),
-                             "convention": "column_vectors"},
-                "times": np.arange(CHUNK_ROWS + 1.0), "empty": [], "nested": [[1, 2], {"k": np.arange(3.0)}],
-                "warnings": [{"code": "normalized", "index": 4, "message": "x"}], "scalar": 1.5, "none": None}
+    document = {
+        "rotation": {
+            "format": "matrix",
+            "matrix": rng.normal(size=(2 * CHUNK_ROWS + 7, 3, 3)),
+            "convention": "column_vectors",
+        },
+        "times": np.arange(CHUNK_ROWS + 1.0),
+        "empty": [],
+        "nested": [[1, 2], {"k": np.arange(3.0)}],
+        "warnings": [{"code": "normalized", "index": 4, "message": "x"}],
+        "scalar": 1.5,
+        "none": None,
+    }
     pieces = dumps_chunks(document)
     assert b"".join(pieces) == dumps(document)
     assert 3 <= len(pieces) <= 8  # the blocks apart, the small pieces between them joined

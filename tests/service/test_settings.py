@@ -95,8 +95,11 @@ def test_cors_allows_configured_origins() -> None:
         allowed = client.request(
             "OPTIONS",
             "/v1/convert",
-            headers={"origin": "https://a.example", "access-control-request-method": "POST",
-                     "access-control-request-headers": "content-type"},
+            headers={
+                "origin": "https://a.example",
+                "access-control-request-method": "POST",
+                "access-control-request-headers": "content-type",
+            },
         )
         other = client.get("/healthz", headers={"origin": "https://b.example"})
     assert allowed.status_code == 200

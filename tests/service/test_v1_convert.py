@@ -11,16 +11,40 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation as ScipyRotation
 
-from v1_helpers import (FRAMES, SEQUENCES, SPECS_2D, SPECS_3D, Api, api, assert_close, assert_problem,  # noqa: F401
-                        assert_same_planar, assert_same_rotations, assert_states_conventions, conventions_of,
-                        planar_angles, planar_object, rotation_object, spec_id, spec_of)
+from v1_helpers import (
+    FRAMES,
+    SEQUENCES,
+    SPECS_2D,
+    SPECS_3D,
+    Api,
+    api,
+    assert_close,
+    assert_problem,  # noqa: F401
+    assert_same_planar,
+    assert_same_rotations,
+    assert_states_conventions,
+    conventions_of,
+    planar_angles,
+    planar_object,
+    rotation_object,
+    spec_id,
+    spec_of,
+)
 
 BATCH = 5
 #: Shapes of one rotation's value fields.
-SINGLE_SHAPES = {"angle_2d": {"angle": ()}, "complex_2d": {"complex": (2,)}, "spinor_2d": {"spinor": (2,)},
-                 "matrix_2d": {"matrix": (2, 2)}, "quaternion": {"quaternion": (4,)}, "matrix": {"matrix": (3, 3)},
-                 "euler": {"angles": (3,)}, "axis_angle": {"axis": (3,), "angle": ()},
-                 "rotation_vector": {"rotation_vector": (3,)}, "mrp": {"mrp": (3,)}}
+SINGLE_SHAPES = {
+    "angle_2d": {"angle": ()},
+    "complex_2d": {"complex": (2,)},
+    "spinor_2d": {"spinor": (2,)},
+    "matrix_2d": {"matrix": (2, 2)},
+    "quaternion": {"quaternion": (4,)},
+    "matrix": {"matrix": (3, 3)},
+    "euler": {"angles": (3,)},
+    "axis_angle": {"axis": (3,), "angle": ()},
+    "rotation_vector": {"rotation_vector": (3,)},
+    "mrp": {"mrp": (3,)},
+}
 S = math.sqrt(0.5)
 
 
@@ -44,6 +68,7 @@ def random_angles(seed: int, count: int = BATCH) -> np.ndarray:
 
 
 # Round trips: response rotation, sent back as a request rotation, converts back to the original.
+
 
 @pytest.mark.parametrize("single", [True, False], ids=["single", "batch"])
 @pytest.mark.parametrize("target", SPECS_3D, ids=spec_id)
@@ -82,8 +107,9 @@ def test_2d_round_trip(api: Api, source: dict[str, str], target: dict[str, str],
 @pytest.mark.parametrize("single", [True, False], ids=["single", "batch"])
 @pytest.mark.parametrize("target", SPECS_3D, ids=spec_id)
 @pytest.mark.parametrize("source", SPECS_2D, ids=spec_id)
-def test_2d_embeds_in_3d_as_a_turn_about_z(api: Api, source: dict[str, str], target: dict[str, str],
-                                           single: bool) -> None:
+def test_2d_embeds_in_3d_as_a_turn_about_z(
+    api: Api, source: dict[str, str], target: dict[str, str], single: bool
+) -> None:
     angles = random_angles(3)
     original = planar_object(angles, source["format"], single=single, **conventions_of(source))
     there = convert(api, original, target)
@@ -117,8 +143,7 @@ def test_3d_about_z_converts_to_2d(api: Api, source: dict[str, str], target: dic
 @pytest.mark.parametrize("source", SPECS_3D, ids=spec_id)
 def test_3d_with_a_tilt_does_not_convert_to_2d(api: Api, source: dict[str, str], target: dict[str, str]) -> None:
     # The middle one tilts z by 0.3 rad (about y, after a turn about z).
-    tilted = ScipyRotation.from_rotvec([[0, 0, 0.5], [0, 0.3, 0], [0, 0, -1]]) * ScipyRotation.from_rotvec(
-        [0, 0, 0.5])
+    tilted = ScipyRotation.from_rotvec([[0, 0, 0.5], [0, 0.3, 0], [0, 0, -1]]) * ScipyRotation.from_rotvec([0, 0, 0.5])
     single = rotation_object(tilted[1:2], source["format"], single=True, **conventions_of(source))
     body = assert_problem(api.post("/v1/convert", {"rotation": single, "to": target}), 422, ["body", "rotation"])
     assert body["detail"].startswith("Expected a rotation about the z axis"), body["detail"]
@@ -130,6 +155,7 @@ def test_3d_with_a_tilt_does_not_convert_to_2d(api: Api, source: dict[str, str],
 
 
 # Against scipy, whole bodies
+
 
 def _targets_with_every_euler_convention() -> list[dict[str, str]]:
     eulers = [{"format": "euler", "sequence": s, "frame": f, "unit": "deg"} for s in SEQUENCES for f in FRAMES]
@@ -149,8 +175,9 @@ def test_from_quaternions_matches_scipy(api: Api, target: dict[str, str], seed: 
 @pytest.mark.parametrize("seed", [20, 21])
 def test_to_quaternions_matches_scipy(api: Api, source: dict[str, str], seed: int) -> None:
     rotations = random_3d(seed, 7)
-    body = convert(api, rotation_object(rotations, source["format"], **conventions_of(source)),
-                   {"format": "quaternion"})
+    body = convert(
+        api, rotation_object(rotations, source["format"], **conventions_of(source)), {"format": "quaternion"}
+    )
     assert_close(body, {"rotation": rotation_object(rotations, "quaternion", order="wxyz"), "warnings": []})
 
 
@@ -161,7 +188,7 @@ def test_every_output_is_canonical(api: Api, single: bool) -> None:
     q = [[-S, 0, 0, -S], [0, 0, -1, 0], [0, 0, 0, -1], [-1, 0, 0, 0]]
     rotation = {"format": "quaternion", "quaternion": q[0] if single else q}
     quaternion = np.atleast_2d(convert(api, rotation, {"format": "quaternion"})["rotation"]["quaternion"])
-    assert_close(quaternion.tolist(), [[S, 0, 0, S], [0, 0, 1, 0], [0, 0, 0, 1], [1, 0, 0, 0]][:len(quaternion)])
+    assert_close(quaternion.tolist(), [[S, 0, 0, S], [0, 0, 1, 0], [0, 0, 0, 1], [1, 0, 0, 0]][: len(quaternion)])
 
     axis_angle = convert(api, rotation, {"format": "axis_angle"})["rotation"]
     assert np.all((np.asarray(axis_angle["angle"]) >= 0) & (np.asarray(axis_angle["angle"]) <= np.pi + 1e-12))
@@ -181,34 +208,69 @@ def test_every_output_is_canonical(api: Api, single: bool) -> None:
 
 def test_identity_axis_angle_is_plus_x(api: Api) -> None:
     body = convert(api, {"format": "quaternion", "quaternion": [1, 0, 0, 0]}, {"format": "axis_angle"})
-    assert_close(body, {"rotation": {"format": "axis_angle", "axis": [1, 0, 0], "angle": 0, "unit": "rad"},
-                        "warnings": []})
+    assert_close(
+        body, {"rotation": {"format": "axis_angle", "axis": [1, 0, 0], "angle": 0, "unit": "rad"}, "warnings": []}
+    )
 
 
 # Known values
 
+
 def test_quarter_turn_quaternion_is_euler_90_0_0(api: Api) -> None:
-    body = convert(api, {"format": "quaternion", "quaternion": [0.7071068, 0, 0, 0.7071068]},
-                   {"format": "euler", "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"})
-    assert_close(body, {"rotation": {"format": "euler", "angles": [90, 0, 0], "sequence": "ZYX",
-                                     "frame": "intrinsic", "unit": "deg"}, "warnings": []}, atol=1e-5)
+    body = convert(
+        api,
+        {"format": "quaternion", "quaternion": [0.7071068, 0, 0, 0.7071068]},
+        {"format": "euler", "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"},
+    )
+    assert_close(
+        body,
+        {
+            "rotation": {
+                "format": "euler",
+                "angles": [90, 0, 0],
+                "sequence": "ZYX",
+                "frame": "intrinsic",
+                "unit": "deg",
+            },
+            "warnings": [],
+        },
+        atol=1e-5,
+    )
 
 
 def test_intrinsic_zyx_is_extrinsic_xyz_reversed(api: Api) -> None:
-    body = convert(api, {"format": "euler", "angles": [30, 20, 10], "sequence": "ZYX", "frame": "intrinsic",
-                         "unit": "deg"},
-                   {"format": "euler", "sequence": "xyz", "frame": "extrinsic", "unit": "deg"})
-    assert_close(body, {"rotation": {"format": "euler", "angles": [10, 20, 30], "sequence": "XYZ",
-                                     "frame": "extrinsic", "unit": "deg"}, "warnings": []})
+    body = convert(
+        api,
+        {"format": "euler", "angles": [30, 20, 10], "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"},
+        {"format": "euler", "sequence": "xyz", "frame": "extrinsic", "unit": "deg"},
+    )
+    assert_close(
+        body,
+        {
+            "rotation": {
+                "format": "euler",
+                "angles": [10, 20, 30],
+                "sequence": "XYZ",
+                "frame": "extrinsic",
+                "unit": "deg",
+            },
+            "warnings": [],
+        },
+    )
 
 
 ZYX_DEG = {"format": "euler", "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"}
 
 
 def _gimbal_warning(index: int | None) -> dict[str, Any]:
-    return {"code": "gimbal_lock", "index": index, "message": (
-        "Gimbal lock: the middle angle is +-90 degrees, so only the sum or difference of angles[0] and angles[2] "
-        "is defined; angles[2] (about X) was set to 0")}
+    return {
+        "code": "gimbal_lock",
+        "index": index,
+        "message": (
+            "Gimbal lock: the middle angle is +-90 degrees, so only the sum or difference of angles[0] and angles[2] "
+            "is defined; angles[2] (about X) was set to 0"
+        ),
+    }
 
 
 def test_talks_gimbal_lock_pair_is_one_rotation(api: Api) -> None:
@@ -219,10 +281,16 @@ def test_talks_gimbal_lock_pair_is_one_rotation(api: Api) -> None:
     assert_close(quaternions[0], [S, 0, S, 0])
 
     body = convert(api, pair, ZYX_DEG)
-    assert_close(body, {"rotation": {**ZYX_DEG, "angles": [[0, 90, 0], [0, 90, 0]]},
-                        "warnings": [_gimbal_warning(0), _gimbal_warning(1)]})
-    distance = api.ok("/v1/distance", {"a": {**ZYX_DEG, "angles": [0, 90, 0]},
-                                       "b": {**ZYX_DEG, "angles": [90, 90, 90]}})
+    assert_close(
+        body,
+        {
+            "rotation": {**ZYX_DEG, "angles": [[0, 90, 0], [0, 90, 0]]},
+            "warnings": [_gimbal_warning(0), _gimbal_warning(1)],
+        },
+    )
+    distance = api.ok(
+        "/v1/distance", {"a": {**ZYX_DEG, "angles": [0, 90, 0]}, "b": {**ZYX_DEG, "angles": [90, 90, 90]}}
+    )
     assert_close(distance, {"angle": 0.0, "unit": "rad"}, atol=1e-7)
 
 
@@ -251,17 +319,22 @@ def test_gimbal_lock_of_a_proper_euler_sequence(api: Api) -> None:
 def test_more_than_twenty_warnings_are_counted(api: Api) -> None:
     body = convert(api, {**ZYX_DEG, "angles": [[10, 90, 20]] * 23}, ZYX_DEG)
     assert body["warnings"] == [_gimbal_warning(i) for i in range(20)] + [
-        {"code": "more_warnings", "index": None, "message": "3 more `gimbal_lock` warnings are not listed"}]
+        {"code": "more_warnings", "index": None, "message": "3 more `gimbal_lock` warnings are not listed"}
+    ]
 
 
-@pytest.mark.parametrize(("rotation", "defect"), [
-    ({"format": "quaternion", "quaternion": [0, 0, 0, 1.5]}, "| |q| - 1 | = 0.5 "),
-    ({"format": "matrix", "matrix": [[1, 0.1, 0], [0, 1, 0], [0, 0, 1]]}, "|M^T M - I| = 0.141774 "),
-    ({"format": "axis_angle", "axis": [0, 0, 2], "angle": 1}, "| |axis| - 1 | = 1 "),
-    ({"format": "complex_2d", "complex": [0, 0.5]}, "| |z| - 1 | = 0.5 "),
-    ({"format": "spinor_2d", "spinor": [0, 3]}, "| |s| - 1 | = 2 "),
-    ({"format": "matrix_2d", "matrix": [[2, 0], [0, 2]]}, "|M^T M - I| = 4.24264 "),
-], ids=lambda v: v["format"] if isinstance(v, dict) else None)
+@pytest.mark.parametrize(
+    ("rotation", "defect"),
+    [
+        ({"format": "quaternion", "quaternion": [0, 0, 0, 1.5]}, "| |q| - 1 | = 0.5 "),
+        ({"format": "matrix", "matrix": [[1, 0.1, 0], [0, 1, 0], [0, 0, 1]]}, "|M^T M - I| = 0.141774 "),
+        ({"format": "axis_angle", "axis": [0, 0, 2], "angle": 1}, "| |axis| - 1 | = 1 "),
+        ({"format": "complex_2d", "complex": [0, 0.5]}, "| |z| - 1 | = 0.5 "),
+        ({"format": "spinor_2d", "spinor": [0, 3]}, "| |s| - 1 | = 2 "),
+        ({"format": "matrix_2d", "matrix": [[2, 0], [0, 2]]}, "|M^T M - I| = 4.24264 "),
+    ],
+    ids=lambda v: v["format"] if isinstance(v, dict) else None,
+)
 def test_normalize_reports_the_defect(api: Api, rotation: dict[str, Any], defect: str) -> None:
     body = convert(api, {**rotation, "normalize": True}, {"format": "quaternion"})
     (warning,) = body["warnings"]
@@ -273,33 +346,51 @@ def test_normalize_reports_the_defect(api: Api, rotation: dict[str, Any], defect
 
 
 def test_normalized_results(api: Api) -> None:
-    body = convert(api, {"format": "quaternion", "quaternion": [[1, 0, 0, 0], [0, 0, 0, 1.5], [2, 0, 0, 2]],
-                         "normalize": True}, {"format": "quaternion"})
+    body = convert(
+        api,
+        {"format": "quaternion", "quaternion": [[1, 0, 0, 0], [0, 0, 0, 1.5], [2, 0, 0, 2]], "normalize": True},
+        {"format": "quaternion"},
+    )
     assert_close(body["rotation"]["quaternion"], [[1, 0, 0, 0], [0, 0, 0, 1], [S, 0, 0, S]])
     assert [(w["code"], w["index"]) for w in body["warnings"]] == [("normalized", 1), ("normalized", 2)]
 
-    body = convert(api, {"format": "matrix", "matrix": [[0, -2, 0], [2, 0, 0], [0, 0, 2]], "normalize": True},
-                   {"format": "quaternion"})
+    body = convert(
+        api,
+        {"format": "matrix", "matrix": [[0, -2, 0], [2, 0, 0], [0, 0, 2]], "normalize": True},
+        {"format": "quaternion"},
+    )
     assert_close(body["rotation"]["quaternion"], [S, 0, 0, S])
 
 
 def test_normalize_within_tolerance_gives_no_warning(api: Api) -> None:
-    body = convert(api, {"format": "quaternion", "quaternion": [1 + 5e-7, 0, 0, 0], "normalize": True},
-                   {"format": "quaternion"})
-    assert body == {"rotation": {"format": "quaternion", "quaternion": [1.0, 0.0, 0.0, 0.0], "order": "wxyz"},
-                    "warnings": []}
+    body = convert(
+        api, {"format": "quaternion", "quaternion": [1 + 5e-7, 0, 0, 0], "normalize": True}, {"format": "quaternion"}
+    )
+    assert body == {
+        "rotation": {"format": "quaternion", "quaternion": [1.0, 0.0, 0.0, 0.0], "order": "wxyz"},
+        "warnings": [],
+    }
 
 
-@pytest.mark.parametrize("rotation", [
-    {"format": "angle_2d", "angle": 7},
-    {"format": "axis_angle", "axis": [0, 0, 1], "angle": 90},
-    {"format": "euler", "angles": [0, 0, 90], "sequence": "ZYX", "frame": "intrinsic"},
-    {"format": "rotation_vector", "rotation_vector": [0, 0, 7], "unit": "rad"},
-], ids=lambda v: v["format"])
+@pytest.mark.parametrize(
+    "rotation",
+    [
+        {"format": "angle_2d", "angle": 7},
+        {"format": "axis_angle", "axis": [0, 0, 1], "angle": 90},
+        {"format": "euler", "angles": [0, 0, 90], "sequence": "ZYX", "frame": "intrinsic"},
+        {"format": "rotation_vector", "rotation_vector": [0, 0, 7], "unit": "rad"},
+    ],
+    ids=lambda v: v["format"],
+)
 def test_radians_above_two_pi_look_like_degrees(api: Api, rotation: dict[str, Any]) -> None:
     body = convert(api, rotation, {"format": "quaternion"})
-    assert body["warnings"] == [{"code": "angle_looks_like_degrees", "index": None, "message": (
-        "The rotation has an angle above 2 pi in `unit: rad`; if it is in degrees, send `unit: deg`")}]
+    assert body["warnings"] == [
+        {
+            "code": "angle_looks_like_degrees",
+            "index": None,
+            "message": ("The rotation has an angle above 2 pi in `unit: rad`; if it is in degrees, send `unit: deg`"),
+        }
+    ]
     in_degrees = convert(api, {**rotation, "unit": "deg"}, {"format": "quaternion"})
     assert in_degrees["warnings"] == []
 
@@ -310,14 +401,22 @@ def test_radian_warning_names_the_batch_index(api: Api) -> None:
 
 
 def test_xyzw_order_in_and_out(api: Api) -> None:
-    body = convert(api, {"format": "quaternion", "quaternion": [0, 0, S, S], "order": "xyzw"},
-                   {"format": "quaternion"})
-    assert_close(body, {"rotation": {"format": "quaternion", "quaternion": [S, 0, 0, S], "order": "wxyz"},
-                        "warnings": []})
-    body = convert(api, {"format": "quaternion", "quaternion": [[S, 0, 0, S], [1, 0, 0, 0]]},
-                   {"format": "quaternion", "order": "xyzw"})
-    assert_close(body, {"rotation": {"format": "quaternion", "quaternion": [[0, 0, S, S], [0, 0, 0, 1]],
-                                     "order": "xyzw"}, "warnings": []})
+    body = convert(api, {"format": "quaternion", "quaternion": [0, 0, S, S], "order": "xyzw"}, {"format": "quaternion"})
+    assert_close(
+        body, {"rotation": {"format": "quaternion", "quaternion": [S, 0, 0, S], "order": "wxyz"}, "warnings": []}
+    )
+    body = convert(
+        api,
+        {"format": "quaternion", "quaternion": [[S, 0, 0, S], [1, 0, 0, 0]]},
+        {"format": "quaternion", "order": "xyzw"},
+    )
+    assert_close(
+        body,
+        {
+            "rotation": {"format": "quaternion", "quaternion": [[0, 0, S, S], [0, 0, 0, 1]], "order": "xyzw"},
+            "warnings": [],
+        },
+    )
 
 
 @pytest.mark.parametrize("fmt", ["matrix", "matrix_2d"])
@@ -335,20 +434,36 @@ def test_row_vector_matrices_are_transposes(api: Api, fmt: str) -> None:
 
 
 def test_lower_case_sequence_comes_back_upper_case(api: Api) -> None:
-    body = convert(api, {"format": "euler", "angles": [0.1, 0.2, 0.3], "sequence": "zyx", "frame": "intrinsic"},
-                   {"format": "euler", "sequence": "zyx", "frame": "intrinsic"})
-    assert_close(body, {"rotation": {"format": "euler", "angles": [0.1, 0.2, 0.3], "sequence": "ZYX",
-                                     "frame": "intrinsic", "unit": "rad"}, "warnings": []})
+    body = convert(
+        api,
+        {"format": "euler", "angles": [0.1, 0.2, 0.3], "sequence": "zyx", "frame": "intrinsic"},
+        {"format": "euler", "sequence": "zyx", "frame": "intrinsic"},
+    )
+    assert_close(
+        body,
+        {
+            "rotation": {
+                "format": "euler",
+                "angles": [0.1, 0.2, 0.3],
+                "sequence": "ZYX",
+                "frame": "intrinsic",
+                "unit": "rad",
+            },
+            "warnings": [],
+        },
+    )
 
 
 def test_defaults_are_stated_in_the_output(api: Api) -> None:
-    for target, stated in [({"format": "quaternion"}, {"order": "wxyz"}),
-                           ({"format": "matrix"}, {"convention": "column_vectors"}),
-                           ({"format": "axis_angle"}, {"unit": "rad"}),
-                           ({"format": "rotation_vector"}, {"unit": "rad"}),
-                           ({"format": "euler", "sequence": "XYZ", "frame": "extrinsic"}, {"unit": "rad"}),
-                           ({"format": "angle_2d"}, {"unit": "rad"}),
-                           ({"format": "matrix_2d"}, {"convention": "column_vectors"})]:
+    for target, stated in [
+        ({"format": "quaternion"}, {"order": "wxyz"}),
+        ({"format": "matrix"}, {"convention": "column_vectors"}),
+        ({"format": "axis_angle"}, {"unit": "rad"}),
+        ({"format": "rotation_vector"}, {"unit": "rad"}),
+        ({"format": "euler", "sequence": "XYZ", "frame": "extrinsic"}, {"unit": "rad"}),
+        ({"format": "angle_2d"}, {"unit": "rad"}),
+        ({"format": "matrix_2d"}, {"convention": "column_vectors"}),
+    ]:
         rotation = convert(api, {"format": "quaternion", "quaternion": [1, 0, 0, 0]}, target)["rotation"]
         assert {k: rotation[k] for k in stated} == stated, rotation
 
@@ -360,8 +475,11 @@ def test_single_rotation_given_as_a_batch_of_one_stays_a_batch(api: Api) -> None
 
 # Properties over random rotations, through the API
 
-unit_quaternions = st.lists(st.floats(-1, 1, allow_nan=False), min_size=4, max_size=4).filter(
-    lambda q: np.linalg.norm(q) > 0.1).map(lambda q: (np.asarray(q) / np.linalg.norm(q)).tolist())
+unit_quaternions = (
+    st.lists(st.floats(-1, 1, allow_nan=False), min_size=4, max_size=4)
+    .filter(lambda q: np.linalg.norm(q) > 0.1)
+    .map(lambda q: (np.asarray(q) / np.linalg.norm(q)).tolist())
+)
 
 
 @settings(max_examples=40, deadline=None, derandomize=True, database=None)

@@ -9,9 +9,23 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation as ScipyRotation
 
-from v1_helpers import (INVALID_ROTATION, SPECS_2D, SPECS_3D, Api, api, assert_close, assert_problem,  # noqa: F401
-                        assert_same_planar, assert_same_rotations, assert_states_conventions, conventions_of,
-                        planar_object, rotation_object, spec_id, spec_of)
+from v1_helpers import (
+    INVALID_ROTATION,
+    SPECS_2D,
+    SPECS_3D,
+    Api,
+    api,
+    assert_close,
+    assert_problem,  # noqa: F401
+    assert_same_planar,
+    assert_same_rotations,
+    assert_states_conventions,
+    conventions_of,
+    planar_object,
+    rotation_object,
+    spec_id,
+    spec_of,
+)
 
 IDENTITY = {"format": "quaternion", "quaternion": [1, 0, 0, 0]}
 
@@ -26,6 +40,7 @@ def distance(api: Api, a: dict[str, Any], b: dict[str, Any], unit: str | None = 
 
 
 # distance
+
 
 def test_quarter_turn_in_rad_and_deg(api: Api) -> None:
     quarter = {"format": "axis_angle", "axis": [0, 1, 0], "angle": 90, "unit": "deg"}
@@ -54,14 +69,24 @@ def test_a_single_rotation_broadcasts(api: Api) -> None:
 
 def test_q_and_minus_q_are_zero_apart(api: Api) -> None:
     q = random_3d(5, 1).as_quat(scalar_first=True)[0]
-    assert_close(distance(api, {"format": "quaternion", "quaternion": q.tolist()},
-                          {"format": "quaternion", "quaternion": (-q).tolist()}), {"angle": 0, "unit": "rad"},
-                 atol=1e-7)
+    assert_close(
+        distance(
+            api,
+            {"format": "quaternion", "quaternion": q.tolist()},
+            {"format": "quaternion", "quaternion": (-q).tolist()},
+        ),
+        {"angle": 0, "unit": "rad"},
+        atol=1e-7,
+    )
 
 
 def test_distance_is_in_zero_to_pi(api: Api) -> None:
-    body = distance(api, IDENTITY, {"format": "rotation_vector", "rotation_vector": [[0, 0, 3.5], [0, 0, -3.5],
-                                                                                     [0, 0, np.pi]]}, "rad")
+    body = distance(
+        api,
+        IDENTITY,
+        {"format": "rotation_vector", "rotation_vector": [[0, 0, 3.5], [0, 0, -3.5], [0, 0, np.pi]]},
+        "rad",
+    )
     assert_close(body, {"angle": [2 * np.pi - 3.5, 2 * np.pi - 3.5, np.pi], "unit": "rad"})
 
 
@@ -74,34 +99,52 @@ def test_2d_distance_wraps(api: Api, spec: dict[str, str]) -> None:
 
 
 def test_2d_and_3d_distance_is_422(api: Api) -> None:
-    body = assert_problem(api.post("/v1/distance", {"a": {"format": "angle_2d", "angle": 1}, "b": IDENTITY}), 422,
-                          ["body", "b"])
+    body = assert_problem(
+        api.post("/v1/distance", {"a": {"format": "angle_2d", "angle": 1}, "b": IDENTITY}), 422, ["body", "b"]
+    )
     assert body["detail"] == "Expected `b` to have the dimension of `a` (2), got 3"
 
 
 def test_distance_mismatched_batches_is_422(api: Api) -> None:
-    body = assert_problem(api.post("/v1/distance", {
-        "a": rotation_object(random_3d(6, 2), "quaternion"), "b": rotation_object(random_3d(7, 3), "quaternion")}),
-        422, ["body", "b"])
-    assert body["detail"] == ("Expected `a` and `b` to hold the same number of items or one of them a single item, "
-                              "got 2 and 3")
+    body = assert_problem(
+        api.post(
+            "/v1/distance",
+            {"a": rotation_object(random_3d(6, 2), "quaternion"), "b": rotation_object(random_3d(7, 3), "quaternion")},
+        ),
+        422,
+        ["body", "b"],
+    )
+    assert body["detail"] == (
+        "Expected `a` and `b` to hold the same number of items or one of them a single item, got 2 and 3"
+    )
 
 
 def test_distance_invalid_rotation_is_located(api: Api) -> None:
-    body = assert_problem(api.post("/v1/distance", {"a": IDENTITY, "b": {
-        "format": "quaternion", "quaternion": [[1, 0, 0, 0], [0, 0, 0, 0]]}}), 422, ["body", "b", "quaternion", 1])
+    body = assert_problem(
+        api.post(
+            "/v1/distance", {"a": IDENTITY, "b": {"format": "quaternion", "quaternion": [[1, 0, 0, 0], [0, 0, 0, 0]]}}
+        ),
+        422,
+        ["body", "b", "quaternion", 1],
+    )
     assert body["detail"] == "Expected a non-zero quaternion, got |quaternion| = 0"
 
 
 def test_distance_unit_grad_is_422(api: Api) -> None:
-    assert_problem(api.post("/v1/distance", {"a": IDENTITY, "b": IDENTITY, "unit": "grad"}), 422, ["body", "unit"],
-                   message_start=None)
+    assert_problem(
+        api.post("/v1/distance", {"a": IDENTITY, "b": IDENTITY, "unit": "grad"}),
+        422,
+        ["body", "unit"],
+        message_start=None,
+    )
 
 
 # mean
 
-def mean(api: Api, rotation: dict[str, Any], weights: list[float] | None = None,
-         to: dict[str, Any] | None = None) -> dict[str, Any]:
+
+def mean(
+    api: Api, rotation: dict[str, Any], weights: list[float] | None = None, to: dict[str, Any] | None = None
+) -> dict[str, Any]:
     body: dict[str, Any] = {"rotation": rotation}
     if weights is not None:
         body["weights"] = weights
@@ -121,22 +164,33 @@ def test_mean_matches_scipy_in_the_input_format(api: Api, spec: dict[str, str]) 
 def test_weighted_mean_matches_scipy(api: Api) -> None:
     rotations = random_3d(11, 5)
     weights = [0.5, 2.0, 0.0, 1.0, 3.0]
-    body = mean(api, rotation_object(rotations, "quaternion"), weights, {"format": "euler", "sequence": "zyx",
-                                                                         "frame": "intrinsic", "unit": "deg"})
-    expected = rotation_object(rotations.mean(weights=weights), "euler", single=True, sequence="ZYX",
-                               frame="intrinsic", unit="deg")
+    body = mean(
+        api,
+        rotation_object(rotations, "quaternion"),
+        weights,
+        {"format": "euler", "sequence": "zyx", "frame": "intrinsic", "unit": "deg"},
+    )
+    expected = rotation_object(
+        rotations.mean(weights=weights), "euler", single=True, sequence="ZYX", frame="intrinsic", unit="deg"
+    )
     assert_close(body, {"rotation": expected, "warnings": []}, atol=1e-9)
 
 
 def test_mean_of_one_rotation_is_itself(api: Api) -> None:
     body = mean(api, {"format": "axis_angle", "axis": [0, 0, 1], "angle": 40, "unit": "deg"})
-    assert_close(body, {"rotation": {"format": "axis_angle", "axis": [0, 0, 1], "angle": 40, "unit": "deg"},
-                        "warnings": []})
+    assert_close(
+        body, {"rotation": {"format": "axis_angle", "axis": [0, 0, 1], "angle": 40, "unit": "deg"}, "warnings": []}
+    )
 
 
 def test_mean_of_euler_is_not_the_mean_of_angles(api: Api) -> None:
-    rotation = {"format": "euler", "angles": [[10, 0, 0], [20, 0, 0], [30, 5, 0]], "sequence": "ZYX",
-                "frame": "intrinsic", "unit": "deg"}
+    rotation = {
+        "format": "euler",
+        "angles": [[10, 0, 0], [20, 0, 0], [30, 5, 0]],
+        "sequence": "ZYX",
+        "frame": "intrinsic",
+        "unit": "deg",
+    }
     body = mean(api, rotation, [1, 1, 2])
     expected = ScipyRotation.from_euler("ZYX", rotation["angles"], degrees=True).mean(weights=[1, 1, 2])
     assert_close(body["rotation"], {**rotation, "angles": expected.as_euler("ZYX", degrees=True).tolist()})
@@ -147,8 +201,7 @@ def test_2d_mean(api: Api) -> None:
     assert_close(body, {"rotation": {"format": "angle_2d", "angle": 180, "unit": "deg"}, "warnings": []})
     body = mean(api, {"format": "complex_2d", "complex": [[1, 0], [0, 1]]}, [1, 0], {"format": "angle_2d"})
     assert_close(body, {"rotation": {"format": "angle_2d", "angle": 0, "unit": "rad"}, "warnings": []})
-    assert_states_conventions(mean(api, planar_object([0.1, 0.2], "matrix_2d"))["rotation"],
-                              {"format": "matrix_2d"})
+    assert_states_conventions(mean(api, planar_object([0.1, 0.2], "matrix_2d"))["rotation"], {"format": "matrix_2d"})
 
 
 def test_mean_keeps_normalized_warnings(api: Api) -> None:
@@ -158,69 +211,104 @@ def test_mean_keeps_normalized_warnings(api: Api) -> None:
 
 
 def test_mismatched_weights_are_422(api: Api) -> None:
-    body = assert_problem(api.post("/v1/mean", {"rotation": rotation_object(random_3d(12, 3), "quaternion"),
-                                                "weights": [1, 2]}), 422, ["body", "weights"])
+    body = assert_problem(
+        api.post("/v1/mean", {"rotation": rotation_object(random_3d(12, 3), "quaternion"), "weights": [1, 2]}),
+        422,
+        ["body", "weights"],
+    )
     assert body["detail"] == "Expected one weight per rotation (3), got 2 weights"
 
 
 def test_negative_weights_are_422(api: Api) -> None:
-    body = assert_problem(api.post("/v1/mean", {"rotation": rotation_object(random_3d(13, 3), "quaternion"),
-                                                "weights": [1, -0.5, 2]}), 422, ["body", "weights", 1])
+    body = assert_problem(
+        api.post("/v1/mean", {"rotation": rotation_object(random_3d(13, 3), "quaternion"), "weights": [1, -0.5, 2]}),
+        422,
+        ["body", "weights", 1],
+    )
     assert body["detail"] == "Expected non-negative weights, got -0.5"
 
 
-@pytest.mark.parametrize("rotation", [rotation_object(random_3d(14, 2), "quaternion"),
-                                      {"format": "angle_2d", "angle": [10, 20], "unit": "deg"}],
-                         ids=["3d", "2d"])
+@pytest.mark.parametrize(
+    "rotation",
+    [rotation_object(random_3d(14, 2), "quaternion"), {"format": "angle_2d", "angle": [10, 20], "unit": "deg"}],
+    ids=["3d", "2d"],
+)
 def test_all_zero_weights_are_422(api: Api, rotation: dict[str, Any]) -> None:
     detail = "Expected at least one positive weight, got all zero"
-    body = assert_problem(api.post("/v1/mean", {"rotation": rotation, "weights": [0, 0]}), 422, ["body", "weights"],
-                          type=INVALID_ROTATION)
+    body = assert_problem(
+        api.post("/v1/mean", {"rotation": rotation, "weights": [0, 0]}), 422, ["body", "weights"], type=INVALID_ROTATION
+    )
     assert (body["detail"], body["errors"]) == (detail, [{"loc": ["body", "weights"], "message": detail}])
 
 
 def test_empty_weights_are_422(api: Api) -> None:
-    assert_problem(api.post("/v1/mean", {"rotation": rotation_object(random_3d(15, 2), "quaternion"),
-                                         "weights": []}), 422, ["body", "weights"], message_start=None)
+    assert_problem(
+        api.post("/v1/mean", {"rotation": rotation_object(random_3d(15, 2), "quaternion"), "weights": []}),
+        422,
+        ["body", "weights"],
+        message_start=None,
+    )
 
 
 UNIQUE_MEAN = "Expected rotations with a unique mean, got "
 NOT_UNIQUE = {
     "3d-identity-and-half-turn": (
-        {"format": "quaternion", "quaternion": [[1, 0, 0, 0], [0, 0, 0, 1]]}, None,
+        {"format": "quaternion", "quaternion": [[1, 0, 0, 0], [0, 0, 0, 1]]},
+        None,
         UNIQUE_MEAN + "the two largest eigenvalues of sum w q q^T (1 and 1, 0 apart, weights scaled to a largest of 1) "
-                      "equal within 3.55e-15 (MEAN_RESOLUTION * N * sum w)"),
+        "equal within 3.55e-15 (MEAN_RESOLUTION * N * sum w)",
+    ),
     "3d-axis-angle-huge-weights": (
         {"format": "axis_angle", "axis": [[0, 0, 1], [0, 0, 1]], "angle": [0, 180], "unit": "deg"},
-        [1.7e308, 1.7e308], None),
+        [1.7e308, 1.7e308],
+        None,
+    ),
     "3d-euler-subnormal-weights": (
-        {"format": "euler", "angles": [[0, 0, 0], [180, 0, 0]], "sequence": "ZYX", "frame": "intrinsic",
-         "unit": "deg"}, [5e-324, 5e-324], None),
-    "3d-half-turns-about-x-and-y": ({"format": "matrix", "matrix": [np.diag([1.0, -1, -1]).tolist(),
-                                                                     np.diag([-1.0, 1, -1]).tolist()]}, [2, 2], None),
+        {"format": "euler", "angles": [[0, 0, 0], [180, 0, 0]], "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"},
+        [5e-324, 5e-324],
+        None,
+    ),
+    "3d-half-turns-about-x-and-y": (
+        {"format": "matrix", "matrix": [np.diag([1.0, -1, -1]).tolist(), np.diag([-1.0, 1, -1]).tolist()]},
+        [2, 2],
+        None,
+    ),
     "2d-angle": (
-        {"format": "angle_2d", "angle": [0, 180], "unit": "deg"}, None,
+        {"format": "angle_2d", "angle": [0, 180], "unit": "deg"},
+        None,
         UNIQUE_MEAN + "a weighted sum of complex numbers of length 1.22e-16 (weights scaled to a largest of 1, "
-                      "summing to 2), within 3.55e-15 of zero (MEAN_RESOLUTION * N * sum w): they cancel out"),
+        "summing to 2), within 3.55e-15 of zero (MEAN_RESOLUTION * N * sum w): they cancel out",
+    ),
     "2d-matrix-huge-weights": (planar_object(np.array([0.3, 0.3 + np.pi]), "matrix_2d"), [1.7e308, 1.7e308], None),
-    "2d-three-thirds": ({"format": "complex_2d", "complex": planar_object(
-        np.array([0, 2 * np.pi / 3, -2 * np.pi / 3]), "complex_2d")["complex"]}, [5e-324] * 3, None),
+    "2d-three-thirds": (
+        {
+            "format": "complex_2d",
+            "complex": planar_object(np.array([0, 2 * np.pi / 3, -2 * np.pi / 3]), "complex_2d")["complex"],
+        },
+        [5e-324] * 3,
+        None,
+    ),
 }
 
 
 @pytest.mark.parametrize(("rotation", "weights", "detail"), NOT_UNIQUE.values(), ids=NOT_UNIQUE)
-def test_mean_that_is_not_unique_is_422(api: Api, rotation: dict[str, Any], weights: list[float] | None,
-                                        detail: str | None) -> None:
+def test_mean_that_is_not_unique_is_422(
+    api: Api, rotation: dict[str, Any], weights: list[float] | None, detail: str | None
+) -> None:
     """Regression: the identity and a half turn about z answered an arbitrary rotation about z (200) in 3D."""
     request: dict[str, Any] = {"rotation": rotation} if weights is None else {"rotation": rotation, "weights": weights}
-    body = assert_problem(api.post("/v1/mean", request), 422, ["body", "rotation"], message_start=UNIQUE_MEAN,
-                          type=INVALID_ROTATION)
+    body = assert_problem(
+        api.post("/v1/mean", request), 422, ["body", "rotation"], message_start=UNIQUE_MEAN, type=INVALID_ROTATION
+    )
     assert body["errors"] == [{"loc": ["body", "rotation"], "message": body["detail"]}]
     if detail is not None:
         assert body["detail"] == detail
     else:
-        assert body["detail"].endswith("(MEAN_RESOLUTION * N * sum w)" if rotation["format"] in SPECS_3D_FORMATS
-                                       else "(MEAN_RESOLUTION * N * sum w): they cancel out"), body["detail"]
+        assert body["detail"].endswith(
+            "(MEAN_RESOLUTION * N * sum w)"
+            if rotation["format"] in SPECS_3D_FORMATS
+            else "(MEAN_RESOLUTION * N * sum w): they cancel out"
+        ), body["detail"]
 
 
 SPECS_3D_FORMATS = {spec["format"] for spec in SPECS_3D}
@@ -233,8 +321,9 @@ TWO_ABOUT_X = {"format": "axis_angle", "axis": [[1, 0, 0], [1, 0, 0]], "angle": 
 def test_mean_with_extreme_weights_is_45_deg_about_x(api: Api, weight: float) -> None:
     """Regression: 1.7e308 weights answered 180 deg about z, and 5e-324 ones 63.4 deg about x."""
     body = mean(api, TWO_ABOUT_X, [weight, weight])
-    assert_close(body, {"rotation": {"format": "axis_angle", "axis": [1, 0, 0], "angle": 45, "unit": "deg"},
-                        "warnings": []})
+    assert_close(
+        body, {"rotation": {"format": "axis_angle", "axis": [1, 0, 0], "angle": 45, "unit": "deg"}, "warnings": []}
+    )
     flat = mean(api, {"format": "angle_2d", "angle": [0, 90], "unit": "deg"}, [weight, weight])
     assert_close(flat, {"rotation": {"format": "angle_2d", "angle": 45, "unit": "deg"}, "warnings": []})
 
@@ -277,5 +366,6 @@ def test_each_mean_output_is_a_valid_input(api: Api, spec: dict[str, str], weigh
     assert defect is None or defect <= limit, defect
     # fed back: the mean of one rotation is itself, and a conversion to the same format too
     assert_close(mean(api, output), {"rotation": output, "warnings": []}, atol=1e-12)
-    assert_close(api.ok("/v1/convert", {"rotation": output, "to": spec}), {"rotation": output, "warnings": []},
-                 atol=1e-12)
+    assert_close(
+        api.ok("/v1/convert", {"rotation": output, "to": spec}), {"rotation": output, "warnings": []}, atol=1e-12
+    )

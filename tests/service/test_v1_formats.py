@@ -17,10 +17,15 @@ EXPECTED = {
     "matrix_2d": (2, {"matrix"}, {"convention": (["column_vectors", "row_vectors"], "column_vectors")}),
     "quaternion": (3, {"quaternion"}, {"order": (["wxyz", "xyzw"], "wxyz")}),
     "matrix": (3, {"matrix"}, {"convention": (["column_vectors", "row_vectors"], "column_vectors")}),
-    "euler": (3, {"angles"}, {
-        "sequence": (["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX", "XYX", "XZX", "YXY", "YZY", "ZXZ", "ZYZ"], None),
-        "frame": (["intrinsic", "extrinsic"], None),
-        "unit": (["rad", "deg"], "rad")}),
+    "euler": (
+        3,
+        {"angles"},
+        {
+            "sequence": (["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX", "XYX", "XZX", "YXY", "YZY", "ZXZ", "ZYZ"], None),
+            "frame": (["intrinsic", "extrinsic"], None),
+            "unit": (["rad", "deg"], "rad"),
+        },
+    ),
     "axis_angle": (3, {"axis", "angle"}, {"unit": (["rad", "deg"], "rad")}),
     "rotation_vector": (3, {"rotation_vector"}, {"unit": (["rad", "deg"], "rad")}),
     "mrp": (3, {"mrp"}, {}),
@@ -49,14 +54,14 @@ def test_every_core_format_is_listed_once(catalogue: dict[str, Any]) -> None:
 def test_format_entry(catalogue: dict[str, Any], name: str) -> None:
     (entry,) = [f for f in catalogue["formats"] if f["name"] == name]
     dimension, fields, conventions = EXPECTED[name]
-    assert set(entry) == {"name", "dimension", "description", "fields", "conventions", "output_ranges",
-                          "normalizable"}
+    assert set(entry) == {"name", "dimension", "description", "fields", "conventions", "output_ranges", "normalizable"}
     assert entry["dimension"] == dimension
     assert set(entry["fields"]) == fields
     assert all(isinstance(v, str) and v for v in entry["fields"].values())
     assert {k: (c["values"], c["default"]) for k, c in entry["conventions"].items()} == conventions
-    assert all(set(c) == {"values", "default", "description"} and c["description"]
-               for c in entry["conventions"].values())
+    assert all(
+        set(c) == {"values", "default", "description"} and c["description"] for c in entry["conventions"].values()
+    )
     assert isinstance(entry["description"], str) and entry["description"]
     assert entry["output_ranges"] and all(isinstance(v, str) for v in entry["output_ranges"].values())
     assert entry["normalizable"] is (name not in {"angle_2d", "euler", "rotation_vector", "mrp"})
@@ -92,7 +97,10 @@ def test_the_shared_test_specs_cover_every_format_and_convention_value() -> None
     for name, fmt in core.FORMATS.items():
         assert VALUE_FIELDS[name] == set(fmt.field_names) and CONVENTIONS[name] == {c.name for c in fmt.conventions}
         for c in fmt.conventions:
-            given = {s[c.name].upper() if c.kind == "EulerSequence" else s[c.name]
-                     for s in specs if s["format"] == name and c.name in s}
+            given = {
+                s[c.name].upper() if c.kind == "EulerSequence" else s[c.name]
+                for s in specs
+                if s["format"] == name and c.name in s
+            }
             if c.kind != "EulerSequence":  # the 12 sequences are covered by their own tests
                 assert given == set(c.values), (name, c.name)

@@ -49,8 +49,14 @@ def test_slerp_matches_scipy(client: PortalClient) -> None:
     keys = random_keys(5, 0)
     times = [0.0, 0.5, 2.0, 2.5, 4.0]
     sample_times = np.linspace(0, 4, 41)
-    body = interpolate(client, {"keyframes": [{"time": t, "rotation": quaternion(q)} for t, q in zip(times, keys)],
-                                "method": "slerp", "times": sample_times.tolist()})
+    body = interpolate(
+        client,
+        {
+            "keyframes": [{"time": t, "rotation": quaternion(q)} for t, q in zip(times, keys)],
+            "method": "slerp",
+            "times": sample_times.tolist(),
+        },
+    )
     ours = np.array(body["rotations"]["quaternion"])
     theirs = Slerp(times, Rotation.from_quat(keys, scalar_first=True))(sample_times).as_quat(scalar_first=True)
     assert angle_between(ours, theirs).max() < 1e-12
@@ -62,8 +68,14 @@ def test_slerp_matches_scipy(client: PortalClient) -> None:
 def test_spline_matches_scipy(client: PortalClient) -> None:
     keys = random_keys(6, 1)
     times = [0.0, 1.0, 1.5, 3.0, 3.2, 5.0]
-    body = interpolate(client, {"keyframes": [{"time": t, "rotation": quaternion(q)} for t, q in zip(times, keys)],
-                                "method": "spline", "samples": 51})
+    body = interpolate(
+        client,
+        {
+            "keyframes": [{"time": t, "rotation": quaternion(q)} for t, q in zip(times, keys)],
+            "method": "spline",
+            "samples": 51,
+        },
+    )
     ours = np.array(body["rotations"]["quaternion"])
     spline = RotationSpline(times, Rotation.from_quat(keys, scalar_first=True))
     theirs = spline(np.linspace(0, 5, 51)).as_quat(scalar_first=True)
@@ -74,8 +86,14 @@ def test_spline_matches_scipy(client: PortalClient) -> None:
 def test_every_method_passes_through_its_keys_and_returns_unit_rotations(client: PortalClient, method: str) -> None:
     keys = random_keys(4, 2)
     times = [0.0, 1.0, 2.0, 3.0]
-    body = interpolate(client, {"keyframes": [{"time": t, "rotation": quaternion(q)} for t, q in zip(times, keys)],
-                                "method": method, "times": times})
+    body = interpolate(
+        client,
+        {
+            "keyframes": [{"time": t, "rotation": quaternion(q)} for t, q in zip(times, keys)],
+            "method": method,
+            "times": times,
+        },
+    )
     got = np.array(body["rotations"]["quaternion"])
     assert np.linalg.norm(got, axis=1) == pytest.approx(1, abs=1e-12)
     through = [0, 3] if method == "bezier" else [0, 1, 2, 3]
@@ -96,8 +114,7 @@ def test_path_direct_keeps_signs_and_shortest_flips(client: PortalClient, method
 
 
 def test_talk_euler_lerp_midpoint(client: PortalClient) -> None:
-    body = interpolate(client, {"start": euler([0, 90, 0]), "end": euler([90, 45, 90]), "method": "lerp",
-                                "samples": 3})
+    body = interpolate(client, {"start": euler([0, 90, 0]), "end": euler([90, 45, 90]), "method": "lerp", "samples": 3})
     assert body["rotations"]["angles"][1] == pytest.approx([45, 67.5, 45])
     assert body["rotations"]["sequence"] == "ZYX" and body["rotations"]["unit"] == "deg"
 
@@ -114,9 +131,15 @@ def test_talk_true_midpoint_is_slerp(client: PortalClient) -> None:
 
 
 def test_talk_angle_lerp_does_not_spin(client: PortalClient) -> None:
-    body = interpolate(client, {"start": {"format": "angle_2d", "angle": 30, "unit": "deg"},
-                                "end": {"format": "angle_2d", "angle": 390, "unit": "deg"},
-                                "method": "lerp", "samples": 5})
+    body = interpolate(
+        client,
+        {
+            "start": {"format": "angle_2d", "angle": 30, "unit": "deg"},
+            "end": {"format": "angle_2d", "angle": 390, "unit": "deg"},
+            "method": "lerp",
+            "samples": 5,
+        },
+    )
     assert body["rotations"]["angle"] == pytest.approx([30] * 5)
 
 
@@ -129,40 +152,82 @@ def test_talk_matrix_lerp_through_zero_is_a_422_naming_the_time(client: PortalCl
 
 
 def test_nlerp_2d_half_turn_is_a_422(client: PortalClient) -> None:
-    problem = interpolate(client, {"start": {"format": "angle_2d", "angle": 0, "unit": "deg"},
-                                   "end": {"format": "angle_2d", "angle": 180, "unit": "deg"},
-                                   "method": "nlerp", "samples": 3}, status=422)
+    problem = interpolate(
+        client,
+        {
+            "start": {"format": "angle_2d", "angle": 0, "unit": "deg"},
+            "end": {"format": "angle_2d", "angle": 180, "unit": "deg"},
+            "method": "nlerp",
+            "samples": 3,
+        },
+        status=422,
+    )
     assert problem["detail"].startswith("Expected")
 
 
 def test_to_defaults_to_first_keyframe_and_can_be_given(client: PortalClient) -> None:
-    body = {"keyframes": [{"time": 0, "rotation": euler([0, 0, 0])},
-                          {"time": 2, "rotation": {"format": "axis_angle", "axis": [0, 0, 1], "angle": 1}}],
-            "samples": 3}
+    body = {
+        "keyframes": [
+            {"time": 0, "rotation": euler([0, 0, 0])},
+            {"time": 2, "rotation": {"format": "axis_angle", "axis": [0, 0, 1], "angle": 1}},
+        ],
+        "samples": 3,
+    }
     assert interpolate(client, body)["rotations"]["format"] == "euler"
     converted = interpolate(client, {**body, "to": {"format": "axis_angle", "unit": "rad"}})["rotations"]
     assert converted["angle"] == pytest.approx([0, 0.5, 1.0])
     assert interpolate(client, body)["times"] == [0, 1, 2]
 
 
-@pytest.mark.parametrize("body, status, fragment", [
-    ({"start": euler([0, 0, 0]), "end": euler([10, 0, 0])}, 422, "exactly one of `samples` and `times`"),
-    ({"start": euler([0, 0, 0]), "end": euler([10, 0, 0]), "samples": 3, "times": [0]}, 422, "got both"),
-    ({"start": euler([0, 0, 0]), "samples": 3}, 422, "`start` without `end`"),
-    ({"start": euler([0, 0, 0]), "end": euler([10, 0, 0]), "samples": 1}, 422, "Expected a number >= 2, got 1"),
-    ({"start": euler([0, 0, 0]), "end": euler([10, 0, 0]), "times": [0.5, 1.5]}, 422, "[0, 1]"),
-    ({"keyframes": [{"time": 1, "rotation": euler([0, 0, 0])}, {"time": 1, "rotation": euler([1, 0, 0])}],
-      "samples": 3}, 422, "strictly increasing"),
-    ({"start": euler([0, 0, 0]), "end": {"format": "angle_2d", "angle": 1}, "samples": 3}, 422, "dimension"),
-    ({"start": euler([0, 0, 0]), "end": {"format": "axis_angle", "axis": [0, 0, 1], "angle": 1}, "samples": 3,
-      "method": "lerp"}, 422, "format and conventions for lerp"),
-    ({"start": {"format": "quaternion", "quaternion": [[1, 0, 0, 0], [1, 0, 0, 0]]},
-      "end": euler([10, 0, 0]), "samples": 3}, 422, "one rotation per keyframe"),
-    ({"start": euler([0, 0, 0]), "end": euler([10, 0, 0]), "samples": 1001}, 413, "MAX_BATCH"),
-    ({"start": euler([0, 0, 0]), "end": euler([10, 0, 0]), "method": "cubic", "samples": 3}, 422, "slerp"),
-    ({"keyframes": [{"time": t, "rotation": euler([t, 0, 0])} for t in range(40)], "method": "bezier",
-      "samples": 1000}, 413, "bezier"),
-])
+@pytest.mark.parametrize(
+    "body, status, fragment",
+    [
+        ({"start": euler([0, 0, 0]), "end": euler([10, 0, 0])}, 422, "exactly one of `samples` and `times`"),
+        ({"start": euler([0, 0, 0]), "end": euler([10, 0, 0]), "samples": 3, "times": [0]}, 422, "got both"),
+        ({"start": euler([0, 0, 0]), "samples": 3}, 422, "`start` without `end`"),
+        ({"start": euler([0, 0, 0]), "end": euler([10, 0, 0]), "samples": 1}, 422, "Expected a number >= 2, got 1"),
+        ({"start": euler([0, 0, 0]), "end": euler([10, 0, 0]), "times": [0.5, 1.5]}, 422, "[0, 1]"),
+        (
+            {
+                "keyframes": [{"time": 1, "rotation": euler([0, 0, 0])}, {"time": 1, "rotation": euler([1, 0, 0])}],
+                "samples": 3,
+            },
+            422,
+            "strictly increasing",
+        ),
+        ({"start": euler([0, 0, 0]), "end": {"format": "angle_2d", "angle": 1}, "samples": 3}, 422, "dimension"),
+        (
+            {
+                "start": euler([0, 0, 0]),
+                "end": {"format": "axis_angle", "axis": [0, 0, 1], "angle": 1},
+                "samples": 3,
+                "method": "lerp",
+            },
+            422,
+            "format and conventions for lerp",
+        ),
+        (
+            {
+                "start": {"format": "quaternion", "quaternion": [[1, 0, 0, 0], [1, 0, 0, 0]]},
+                "end": euler([10, 0, 0]),
+                "samples": 3,
+            },
+            422,
+            "one rotation per keyframe",
+        ),
+        ({"start": euler([0, 0, 0]), "end": euler([10, 0, 0]), "samples": 1001}, 413, "MAX_BATCH"),
+        ({"start": euler([0, 0, 0]), "end": euler([10, 0, 0]), "method": "cubic", "samples": 3}, 422, "slerp"),
+        (
+            {
+                "keyframes": [{"time": t, "rotation": euler([t, 0, 0])} for t in range(40)],
+                "method": "bezier",
+                "samples": 1000,
+            },
+            413,
+            "bezier",
+        ),
+    ],
+)
 def test_refusals(client: PortalClient, body: dict[str, Any], status: int, fragment: str) -> None:
     problem = interpolate(client, body, status=status)
     assert fragment in problem["detail"] or any(fragment in e["message"] for e in problem.get("errors", []))

@@ -87,6 +87,7 @@ def small_batch_api() -> Iterator[Api]:
 
 # Numeric comparison
 
+
 def assert_close(actual: Any, expected: Any, *, atol: float = ATOL, path: str = "body") -> None:
     """Compare JSON-like values: numbers within ``atol``, everything else exactly, the same keys and lengths."""
     if isinstance(expected, Mapping):
@@ -110,6 +111,7 @@ def assert_close(actual: Any, expected: Any, *, atol: float = ATOL, path: str = 
 
 
 # Rotations as scipy sees them
+
 
 def to_scipy(rotation: Mapping[str, Any]) -> ScipyRotation:
     """A scipy Rotation (always a batch) from a 3D rotation object of the API."""
@@ -185,8 +187,14 @@ def assert_same_planar(a: Mapping[str, Any], b: Mapping[str, Any], *, atol: floa
     assert np.all(wrapped <= atol), f"angles differ by {wrapped}"
 
 
-def assert_problem(response: httpx.Response, status: int, loc: Sequence[Any] | None = None, *,
-                   message_start: str | None = "Expected", type: str | None = None) -> dict[str, Any]:
+def assert_problem(
+    response: httpx.Response,
+    status: int,
+    loc: Sequence[Any] | None = None,
+    *,
+    message_start: str | None = "Expected",
+    type: str | None = None,
+) -> dict[str, Any]:
     """A problem+json response with ``status``; for a 422 or 413, its first ``errors`` entry is at ``loc``."""
     assert response.status_code == status, (response.status_code, response.text)
     assert response.headers["content-type"].startswith(PROBLEM_JSON), response.headers["content-type"]
@@ -208,6 +216,7 @@ def assert_problem(response: httpx.Response, status: int, loc: Sequence[Any] | N
 
 
 # Random inputs, seeded
+
 
 def random_quaternions(count: int, seed: int) -> np.ndarray:
     """``count`` random unit quaternions (w, x, y, z), canonical (w >= 0)."""
@@ -244,8 +253,12 @@ def rotation_object(rotation: ScipyRotation, fmt: str, *, single: bool = False, 
         axis = rv / np.where(angle == 0, 1, angle)[:, None]
         axis[angle == 0] = [1, 0, 0]
         angle = np.rad2deg(angle) if degrees else angle
-        return {"format": fmt, "axis": take(axis), "angle": angle[0].item() if single else angle.tolist(),
-                **conventions}
+        return {
+            "format": fmt,
+            "axis": take(axis),
+            "angle": angle[0].item() if single else angle.tolist(),
+            **conventions,
+        }
     if fmt == "rotation_vector":
         return {"format": fmt, "rotation_vector": take(rotation.as_rotvec(degrees=degrees)), **conventions}
     if fmt == "mrp":
@@ -264,8 +277,7 @@ def planar_object(angles: np.ndarray, fmt: str, *, single: bool = False, **conve
     if fmt == "complex_2d":
         return {"format": fmt, "complex": take(np.column_stack([c, s])), **conventions}
     if fmt == "spinor_2d":
-        return {"format": fmt, "spinor": take(np.column_stack([np.cos(angles / 2), np.sin(angles / 2)])),
-                **conventions}
+        return {"format": fmt, "spinor": take(np.column_stack([np.cos(angles / 2), np.sin(angles / 2)])), **conventions}
     if fmt == "matrix_2d":
         m = np.stack([np.stack([c, -s], axis=1), np.stack([s, c], axis=1)], axis=1)
         if conventions.get("convention") == "row_vectors":
@@ -277,20 +289,27 @@ def planar_object(angles: np.ndarray, fmt: str, *, single: bool = False, **conve
 #: 3D formats with convention variants: every format and every value of each convention at least once
 #: (Euler: Tait-Bryan and proper sequences, both frames, both units, upper and lower case).
 SPECS_3D: list[dict[str, str]] = [
-    {"format": "quaternion", "order": "wxyz"}, {"format": "quaternion", "order": "xyzw"},
-    {"format": "matrix", "convention": "column_vectors"}, {"format": "matrix", "convention": "row_vectors"},
+    {"format": "quaternion", "order": "wxyz"},
+    {"format": "quaternion", "order": "xyzw"},
+    {"format": "matrix", "convention": "column_vectors"},
+    {"format": "matrix", "convention": "row_vectors"},
     {"format": "euler", "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"},
     {"format": "euler", "sequence": "xyz", "frame": "extrinsic", "unit": "rad"},
     {"format": "euler", "sequence": "ZXZ", "frame": "intrinsic", "unit": "rad"},
     {"format": "euler", "sequence": "yzy", "frame": "extrinsic", "unit": "deg"},
-    {"format": "axis_angle", "unit": "rad"}, {"format": "axis_angle", "unit": "deg"},
-    {"format": "rotation_vector", "unit": "rad"}, {"format": "rotation_vector", "unit": "deg"},
+    {"format": "axis_angle", "unit": "rad"},
+    {"format": "axis_angle", "unit": "deg"},
+    {"format": "rotation_vector", "unit": "rad"},
+    {"format": "rotation_vector", "unit": "deg"},
     {"format": "mrp"},
 ]
 SPECS_2D: list[dict[str, str]] = [
-    {"format": "angle_2d", "unit": "rad"}, {"format": "angle_2d", "unit": "deg"},
-    {"format": "complex_2d"}, {"format": "spinor_2d"},
-    {"format": "matrix_2d", "convention": "column_vectors"}, {"format": "matrix_2d", "convention": "row_vectors"},
+    {"format": "angle_2d", "unit": "rad"},
+    {"format": "angle_2d", "unit": "deg"},
+    {"format": "complex_2d"},
+    {"format": "spinor_2d"},
+    {"format": "matrix_2d", "convention": "column_vectors"},
+    {"format": "matrix_2d", "convention": "row_vectors"},
 ]
 
 
@@ -304,12 +323,30 @@ def conventions_of(spec: Mapping[str, str]) -> dict[str, str]:
 
 
 #: The conventions every output object of a format must state.
-CONVENTIONS = {"angle_2d": {"unit"}, "complex_2d": set(), "spinor_2d": set(), "matrix_2d": {"convention"},
-               "quaternion": {"order"}, "matrix": {"convention"}, "euler": {"sequence", "frame", "unit"},
-               "axis_angle": {"unit"}, "rotation_vector": {"unit"}, "mrp": set()}
-VALUE_FIELDS = {"angle_2d": {"angle"}, "complex_2d": {"complex"}, "spinor_2d": {"spinor"}, "matrix_2d": {"matrix"},
-                "quaternion": {"quaternion"}, "matrix": {"matrix"}, "euler": {"angles"},
-                "axis_angle": {"axis", "angle"}, "rotation_vector": {"rotation_vector"}, "mrp": {"mrp"}}
+CONVENTIONS = {
+    "angle_2d": {"unit"},
+    "complex_2d": set(),
+    "spinor_2d": set(),
+    "matrix_2d": {"convention"},
+    "quaternion": {"order"},
+    "matrix": {"convention"},
+    "euler": {"sequence", "frame", "unit"},
+    "axis_angle": {"unit"},
+    "rotation_vector": {"unit"},
+    "mrp": set(),
+}
+VALUE_FIELDS = {
+    "angle_2d": {"angle"},
+    "complex_2d": {"complex"},
+    "spinor_2d": {"spinor"},
+    "matrix_2d": {"matrix"},
+    "quaternion": {"quaternion"},
+    "matrix": {"matrix"},
+    "euler": {"angles"},
+    "axis_angle": {"axis", "angle"},
+    "rotation_vector": {"rotation_vector"},
+    "mrp": {"mrp"},
+}
 
 
 def spec_of(target: Mapping[str, str]) -> dict[str, str]:
