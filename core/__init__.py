@@ -46,8 +46,6 @@ from ._euler import (
     euler_from_quaternion,
     quaternion_from_euler,
 )
-from .interpolate import METHODS as INTERPOLATION_METHODS
-from .interpolate import PATHS, Interpolator, make_interpolator
 from ._matrix import MATRIX_CONVENTIONS, orthogonality_defect, project_to_rotation, quaternion_from_matrix
 from ._operations import (
     DIMENSIONS,
@@ -76,7 +74,6 @@ from ._planar import (
     spinor_from_complex,
     tilt_of_quaternion,
 )
-from ._table import Convention, Decoded, Encoded, Format, LerpRule, Spec, ValueField
 from ._quaternion import (
     QUATERNION_ORDERS,
     canonical,
@@ -92,5 +89,8 @@ from ._quaternion import (
     random_quaternions,
     rotate_vectors,
 )
+from ._table import Convention, Decoded, Encoded, Format, LerpRule, Spec, ValueField
+from .interpolate import METHODS as INTERPOLATION_METHODS
+from .interpolate import PATHS, Interpolator, make_interpolator
 
 __all__ = [name for name in dir() if not name.startswith("_")]

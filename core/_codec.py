@@ -10,8 +10,9 @@ decoders and encoders trust the :class:`Spec` they are given.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from functools import lru_cache
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 

@@ -28,10 +28,9 @@ computationally efficient method", PLoS ONE 17(11), 2022, as in scipy.
 
 from __future__ import annotations
 
-import math
-from functools import lru_cache
-
 import itertools
+import math
+from functools import cache
 
 import numpy as np
 
@@ -271,7 +270,7 @@ def _euler_of_one(
     return np.array([[first, second, third]]), np.array([locked])
 
 
-@lru_cache(maxsize=None)
+@cache
 def _columns_cached(key: bytes) -> tuple[tuple[float, ...], ...]:
     return tuple(map(tuple, np.frombuffer(key).reshape(4, 4).T.tolist()))
 

@@ -12,8 +12,9 @@ encoders trust.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -74,7 +75,7 @@ class LerpRule:
     ``path`` applies.
     """
 
-    before: Callable[[Mapping[str, np.ndarray], "Spec"], np.ndarray] | None = None
+    before: Callable[[Mapping[str, np.ndarray], Spec], np.ndarray] | None = None
     project: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
     raw: Mapping[str, str] = field(default_factory=dict)
     hub: int | None = None

@@ -23,9 +23,10 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 from core import FORMATS
 
@@ -124,7 +125,7 @@ class TreePeakSampler:
         self.peak_kib = max(self.peak_kib, total)
         return self.peak_kib
 
-    def __enter__(self) -> "TreePeakSampler":
+    def __enter__(self) -> TreePeakSampler:
         self._thread.start()
         return self
 
@@ -155,7 +156,7 @@ class RssSampler:
             self.samples.append((time.monotonic() - start, value))
             self._stop.wait(self.interval)
 
-    def __enter__(self) -> "RssSampler":
+    def __enter__(self) -> RssSampler:
         self._thread.start()
         return self
 
@@ -209,7 +210,7 @@ class ServerProcess:
             raise RuntimeError("Expected a started server, got none")
         return self.process.pid
 
-    def start(self, timeout: float = 30.0) -> "ServerProcess":
+    def start(self, timeout: float = 30.0) -> ServerProcess:
         env = {**os.environ, **{f"ROTATION_SERVICE_{k}": v for k, v in self.settings.items()}}
         env.pop("PYTHONDONTWRITEBYTECODE", None)
         with open(self.log_path, "wb") as log:
@@ -258,7 +259,7 @@ class ServerProcess:
         except FileNotFoundError:
             return ""
 
-    def __enter__(self) -> "ServerProcess":
+    def __enter__(self) -> ServerProcess:
         return self.start()
 
     def __exit__(self, *exc: object) -> None:

@@ -18,11 +18,11 @@ with more than ``MAX_UNKNOWN_FIELDS`` unknown keys gets one error for them all.
 from __future__ import annotations
 
 from enum import StrEnum
-from functools import lru_cache
+from functools import cache
 from typing import Annotated, Any, ClassVar, Literal, Union
 
-from annotated_types import Len
 import numpy as np
+from annotated_types import Len
 from pydantic import (
     BaseModel,
     BeforeValidator,
@@ -45,7 +45,7 @@ from core import FORMATS
 Finite = Annotated[float, Field(strict=True, allow_inf_nan=False)]
 
 
-@lru_cache(maxsize=None)
+@cache
 def value_set(kind: str, values: tuple[str, ...], description: str) -> type[StrEnum]:
     """One named enum per value set (``AngleUnit``, ``EulerSequence``...), a single OpenAPI component wherever used.
 
@@ -141,10 +141,8 @@ def one_or_batch(
     """
     batch = Annotated[list[single], Len(1, None), FAIL_FAST, numpy_batch(item_shape)]
     return Annotated[
-        Union[
-            Annotated[single, Tag("single"), Field(title=titles[0])],
-            Annotated[batch, Tag("batch"), Field(title=titles[1])],
-        ],
+        Annotated[single, Tag("single"), Field(title=titles[0])]
+        | Annotated[batch, Tag("batch"), Field(title=titles[1])],
         Discriminator(lambda v: "batch" if _depth(v) > rank else "single"),
         Field(description=description),
     ]
@@ -182,19 +180,17 @@ def vector_dimension(value: Any) -> int:
 
 AngleValue = one_or_batch(Finite, 0, "One angle, or a list of angles (a batch).", titles=("Angle", "Angle batch"))
 Vectors = Annotated[
-    Union[
-        Annotated[vector(2), Tag("2d"), Field(title="2D vector")],
-        Annotated[vector(3), Tag("3d"), Field(title="3D vector")],
-        Annotated[
-            Annotated[list[vector(2)], Len(1, None), FAIL_FAST, numpy_batch((2,))],
-            Tag("2d_batch"),
-            Field(title="2D vector batch"),
-        ],
-        Annotated[
-            Annotated[list[vector(3)], Len(1, None), FAIL_FAST, numpy_batch((3,))],
-            Tag("3d_batch"),
-            Field(title="3D vector batch"),
-        ],
+    Annotated[vector(2), Tag("2d"), Field(title="2D vector")]
+    | Annotated[vector(3), Tag("3d"), Field(title="3D vector")]
+    | Annotated[
+        Annotated[list[vector(2)], Len(1, None), FAIL_FAST, numpy_batch((2,))],
+        Tag("2d_batch"),
+        Field(title="2D vector batch"),
+    ]
+    | Annotated[
+        Annotated[list[vector(3)], Len(1, None), FAIL_FAST, numpy_batch((3,))],
+        Tag("3d_batch"),
+        Field(title="3D vector batch"),
     ],
     Discriminator(_vectors_tag),
     Field(description="[x, y] or [x, y, z], or a list of them (a batch)."),

@@ -16,8 +16,9 @@ compared with MAX_BATCH before the core decodes anything.
 from __future__ import annotations
 
 import inspect
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 import orjson
 from pydantic import BaseModel, ValidationError

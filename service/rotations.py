@@ -5,8 +5,9 @@ Routes call these so they stay thin. Nothing here does rotation math.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from core_helpers import hard_quaternions, random_quaternions
 
 #: Random rotations per accuracy test (the issue asks for at least 10,000).

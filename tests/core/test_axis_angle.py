@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from core_helpers import ROUND_TRIP, quaternion_angle_between, random_unit_vectors, to_scipy
 from scipy.spatial.transform import Rotation
 
 from core import (
@@ -15,6 +14,7 @@ from core import (
     quaternion_from_rotation_vector,
     rotation_vector_from_quaternion,
 )
+from core_helpers import ROUND_TRIP, quaternion_angle_between, random_unit_vectors, to_scipy
 
 ANGLES = [0.0, 1e-300, 1e-15, 1e-9, 1e-4, 9.99e-4, 1e-3, 1.001e-3, 0.5, 2.0, np.pi - 1e-9, np.pi]
 

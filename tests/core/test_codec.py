@@ -12,6 +12,9 @@ import itertools
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
+
+import core
 from core_helpers import (
     AGAINST_SCIPY,
     EULER_CONVENTIONS,
@@ -21,9 +24,6 @@ from core_helpers import (
     scipy_sequence,
     to_scipy,
 )
-from scipy.spatial.transform import Rotation
-
-import core
 
 UNITS = ("rad", "deg")
 

@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
+
+import core
+from core import euler_from_quaternion, quaternion_from_euler
 from core_helpers import (
     EULER_CONVENTIONS,
     ROUND_TRIP,
@@ -12,10 +16,6 @@ from core_helpers import (
     scipy_sequence,
     to_scipy,
 )
-from scipy.spatial.transform import Rotation
-
-import core
-from core import euler_from_quaternion, quaternion_from_euler
 
 
 def elementary_matrix(axis: str, angle: np.ndarray) -> np.ndarray:

@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation, RotationSpline, Slerp
 
+from core._codec import FORMATS, lerp_values
 from core._errors import InterpolationError, RotationError
 from core._planar import complex_distance, complex_from_angle, quaternion_from_complex
 from core._quaternion import quaternion_conjugate, quaternion_distance, quaternion_multiply, random_quaternions
@@ -24,7 +25,6 @@ from core.interpolate import (
     quaternion_log,
     slerp_rows,
 )
-from core._codec import FORMATS, lerp_values
 
 LERP_FORMATS = tuple(FORMATS)
 from core.interpolate._spline_solver import (

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from core_helpers import ROUND_TRIP, quaternion_angle_between, random_unit_vectors, to_scipy
 from scipy.spatial.transform import Rotation
 
 import core
 from core import orthogonality_defect, project_to_rotation, quaternion_from_matrix
 from core._matrix import _det3
+from core_helpers import ROUND_TRIP, quaternion_angle_between, random_unit_vectors, to_scipy
 
 
 def test_half_turns_about_every_axis_are_exact(rng):

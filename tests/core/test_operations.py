@@ -7,6 +7,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+from scipy.spatial.transform import Rotation
+
+import core
 from core_helpers import (
     perpendicular_unit,
     quaternion_angle_between,
@@ -16,12 +22,6 @@ from core_helpers import (
     to_scipy,
     unit_rows,
 )
-from hypothesis import given, settings
-from hypothesis import strategies as st
-from hypothesis.extra.numpy import arrays
-from scipy.spatial.transform import Rotation
-
-import core
 
 PROPERTY = settings(max_examples=150, deadline=None, derandomize=True)  # reproducible in CI
 

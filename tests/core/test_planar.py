@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from core_helpers import quaternion_angle_between
 from scipy.spatial.transform import Rotation
 
 import core
+from core_helpers import quaternion_angle_between
 
 ANGLES = np.concatenate(
     [

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from core_helpers import quaternion_angle_between, random_quaternions, rodrigues, to_scipy
 from scipy.spatial.transform import Rotation
 
 import core
-from core import RotationError
 from core import (
+    RotationError,
     canonical,
     components_from_quaternion,
     matrix_from_quaternion,
@@ -19,9 +18,10 @@ from core import (
     quaternion_mean,
     quaternion_multiply,
     quaternions_equal,
-    random_quaternions as core_random,
     rotate_vectors,
 )
+from core import random_quaternions as core_random
+from core_helpers import quaternion_angle_between, random_quaternions, rodrigues, to_scipy
 
 
 def is_canonical(q: np.ndarray) -> np.ndarray:

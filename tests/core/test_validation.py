@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from core_helpers import quaternion_angle_between
 from scipy.spatial.transform import Rotation
 
 import core
 from core import ConventionError, InvalidRotationError, NonFiniteError, RotationError, ShapeError
+from core_helpers import quaternion_angle_between
 
 EULER = {"sequence": "ZYX", "frame": "intrinsic"}
 GOOD = {

@@ -116,7 +116,7 @@ class BackgroundLoad:
                     with self._lock:
                         self.errors.append(repr(error))
 
-    def __enter__(self) -> "BackgroundLoad":
+    def __enter__(self) -> BackgroundLoad:
         for thread in self._threads:
             thread.start()
         time.sleep(0.3)
@@ -198,7 +198,7 @@ def _trickle(port: int, head: bytes, trickle: bytes) -> float | None:
                 sock.sendall(bytes([byte]))
                 try:
                     data = sock.recv(4096)
-                except socket.timeout:
+                except TimeoutError:
                     continue
                 if data == b"" or data.startswith(b"HTTP/1.1 4"):
                     return time.monotonic() - start
@@ -213,7 +213,7 @@ def _idle(port: int) -> float | None:
     with socket.create_connection((LOOPBACK, port), timeout=SLOW_CLIENT_WAIT) as sock:
         try:
             sock.recv(1)
-        except socket.timeout:
+        except TimeoutError:
             return None
         except ConnectionResetError:
             pass

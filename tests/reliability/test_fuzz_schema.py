@@ -30,10 +30,9 @@ from schemathesis.checks import (
     status_code_conformance,
 )
 
+from reliability_support import OPENAPI_PATH, load_openapi, operations
 from service.app import create_app
 from service.settings import Settings
-
-from reliability_support import OPENAPI_PATH, load_openapi, operations
 
 from .conftest import LONG
 

@@ -22,7 +22,8 @@ from fastapi import APIRouter
 
 import service.problems as problems
 from infra_support import PortalClient, asgi_client
-from service import gateway, pool as pool_module
+from service import gateway
+from service import pool as pool_module
 from service.app import create_app
 from service.middleware import BodyGuard
 from service.pipeline import OPERATIONS

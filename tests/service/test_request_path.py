@@ -18,9 +18,10 @@ import pytest
 from scipy.spatial.transform import Rotation as ScipyRotation
 
 from infra_support import BodyCounter, PortalClient, asgi_client
-from service import pipeline, pool as pool_module
+from service import pipeline
+from service import pool as pool_module
 from service.app import create_app
-from service.models import FAST_ARRAYS, FAST_ARRAY_MIN, ConvertRequest, MAX_UNKNOWN_FIELDS
+from service.models import FAST_ARRAY_MIN, FAST_ARRAYS, MAX_UNKNOWN_FIELDS, ConvertRequest
 from service.pipeline import INLINE_ITEMS, OPERATIONS
 from service.settings import Settings
 from v1_helpers import BATCH_TOO_LARGE, VALIDATION_ERROR, assert_problem

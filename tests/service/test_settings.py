@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import pytest
 from pydantic import ValidationError
 
-from infra_support import PortalClient, asgi_client
+from infra_support import asgi_client
 from service.app import create_app
-from service.settings import Settings, get_settings
+from service.settings import Settings
 
 
 @pytest.fixture
