@@ -417,24 +417,24 @@ def get_format(name: str) -> Format:
         ) from None
 
 
-def spec(format: str | Spec, conventions: Mapping[str, Any] | None = None) -> Spec:  # noqa: A002
-    """The :class:`Spec` of ``format`` with ``conventions``: every convention checked, defaults filled in.
+def spec(fmt: str | Spec, conventions: Mapping[str, Any] | None = None) -> Spec:
+    """The :class:`Spec` of ``fmt`` with ``conventions``: every convention checked, defaults filled in.
 
     This is the one check of conventions; a Spec passes through as it is.
     Euler sequences take any case and come out upper case. Cached, as
     single-rotation calls resolve the same few over and over.
     """
-    if isinstance(format, Spec):
+    if isinstance(fmt, Spec):
         if conventions:
             raise ConventionError(
                 f"Expected no conventions beside a resolved spec, got {dict(conventions)!r}",
                 field=next(iter(conventions)),
             )
-        return format
+        return fmt
     try:
-        return _spec_cached(format, tuple(sorted((conventions or {}).items())))
+        return _spec_cached(fmt, tuple(sorted((conventions or {}).items())))
     except TypeError:  # unhashable values: resolve (and refuse) them directly
-        return _resolve(get_format(format), conventions or {})
+        return _resolve(get_format(fmt), conventions or {})
 
 
 @lru_cache(maxsize=1024)
@@ -463,21 +463,21 @@ def _resolve(fmt: Format, conventions: Mapping[str, Any]) -> Spec:
 
 
 def decode(
-    format: str | Spec,
+    fmt: str | Spec,
     values: Mapping[str, Any],
     conventions: Mapping[str, Any] | None = None,
-    *,  # noqa: A002
+    *,
     tolerance: float = DEFAULT_TOLERANCE,
     normalize: bool = False,
 ) -> Decoded:
-    """Validate rotations given in ``format`` and take them to the hub.
+    """Validate rotations given in ``fmt`` and take them to the hub.
 
     Parameters
     ----------
-    format : str or Spec
+    fmt : str or Spec
         A key of :data:`FORMATS` (with ``conventions``), or a resolved :class:`Spec`.
     values : mapping
-        The format's value fields (see ``FORMATS[format].fields``), each one
+        The format's value fields (see ``FORMATS[fmt].fields``), each one
         rotation or a batch with a leading axis.
     conventions : mapping, optional
         The format's conventions; missing ones take their default, and
@@ -487,13 +487,13 @@ def decode(
     normalize : bool
         Project input beyond the tolerance instead of refusing it.
     """
-    resolved = spec(format, conventions)
-    fmt = resolved.format
-    missing = [f.name for f in fmt.fields if f.name not in values]
+    resolved = spec(fmt, conventions)
+    row = resolved.format
+    missing = [f.name for f in row.fields if f.name not in values]
     if missing:
-        raise ShapeError(f"Expected the field `{missing[0]}` for format {fmt.name!r}, got none", field=missing[0])
-    hub, single, defect, hint = fmt.decode(values, resolved, tolerance, normalize)
-    return Decoded(hub, fmt.dimension, single, defect, hint)
+        raise ShapeError(f"Expected the field `{missing[0]}` for format {row.name!r}, got none", field=missing[0])
+    hub, single, defect, hint = row.decode(values, resolved, tolerance, normalize)
+    return Decoded(hub, row.dimension, single, defect, hint)
 
 
 def to_dimension(hub: np.ndarray, source: int, target: int, *, tolerance: float = DEFAULT_TOLERANCE) -> np.ndarray:
@@ -508,37 +508,37 @@ def to_dimension(hub: np.ndarray, source: int, target: int, *, tolerance: float 
 def encode(
     hub: np.ndarray,
     dimension: int,
-    format: str | Spec,
+    fmt: str | Spec,
     conventions: Mapping[str, Any] | None = None,
-    *,  # noqa: A002
+    *,
     single: bool = False,
     tolerance: float = DEFAULT_TOLERANCE,
 ) -> Encoded:
-    """Express hub rotations of ``dimension`` in ``format`` (a name with ``conventions``, or a :class:`Spec`).
+    """Express hub rotations of ``dimension`` in ``fmt`` (a format name with ``conventions``, or a :class:`Spec`).
 
     The dimension is converted if needed; ``single`` drops the batch axis from every value (for one rotation).
     """
-    resolved = spec(format, conventions)
-    fmt = resolved.format
-    hub = to_dimension(hub, dimension, fmt.dimension, tolerance=tolerance)
-    values, locked = fmt.encode(hub, resolved)
+    resolved = spec(fmt, conventions)
+    row = resolved.format
+    hub = to_dimension(hub, dimension, row.dimension, tolerance=tolerance)
+    values, locked = row.encode(hub, resolved)
     if single:
         values = {name: value[0] for name, value in values.items()}
-    return Encoded(fmt.name, values, dict(resolved.conventions), locked)
+    return Encoded(row.name, values, dict(resolved.conventions), locked)
 
 
 def convert(
-    format: str | Spec,
+    fmt: str | Spec,
     values: Mapping[str, Any],
     to: str | Spec,
-    *,  # noqa: A002
+    *,
     conventions: Mapping[str, Any] | None = None,
     to_conventions: Mapping[str, Any] | None = None,
     tolerance: float = DEFAULT_TOLERANCE,
     normalize: bool = False,
 ) -> Encoded:
     """Convert rotations from one format to another: :func:`decode` then :func:`encode`."""
-    decoded = decode(format, values, conventions, tolerance=tolerance, normalize=normalize)
+    decoded = decode(fmt, values, conventions, tolerance=tolerance, normalize=normalize)
     return encode(decoded.hub, decoded.dimension, to, to_conventions, single=decoded.single, tolerance=tolerance)
 
 
@@ -566,9 +566,9 @@ def _split(fmt: Format, rows: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def lerp_keyframes(
-    format: str | Spec,
+    fmt: str | Spec,
     values: list[Mapping[str, Any]],
-    conventions: Mapping[str, Any] | None,  # noqa: A002
+    conventions: Mapping[str, Any] | None,
     times: Any,
     t: Any,
     *,
@@ -578,7 +578,7 @@ def lerp_keyframes(
 
     Parameters
     ----------
-    format : str or Spec
+    fmt : str or Spec
         The format all keyframes share (with ``conventions``, or a resolved :class:`Spec`).
     values : list of mappings
         Each keyframe's value fields (one rotation each), already validated by :func:`decode`.
@@ -592,23 +592,23 @@ def lerp_keyframes(
     ndarray, shape (M, 4) or (M, 2)
         The hub rotations of the lerped values.
     """
-    resolved = spec(format, conventions)
-    fmt, rule = resolved.format, resolved.format.lerp
-    stacked = {f.name: _stack(values, f) for f in fmt.fields}
+    resolved = spec(fmt, conventions)
+    row, rule = resolved.format, resolved.format.lerp
+    stacked = {f.name: _stack(values, f) for f in row.fields}
     rows = lerp_rows(
         rule,
         (rule.before or _raw_fields)(stacked, resolved),
-        _angle_columns(fmt),
+        _angle_columns(row),
         times,
         t,
         path=path,
-        what=f"{fmt.name} values",
+        what=f"{row.name} values",
     )
     if rule.hub is not None:
         return rows  # the raw rows are the hub: lerp_rows gave nlerp
-    canonical = spec(fmt.name, {**resolved.conventions, **rule.raw})
+    canonical = spec(row.name, {**resolved.conventions, **rule.raw})
     # lerp_rows returns rotations already; normalize only absorbs rounding
-    return decode(canonical, _split(fmt, rows), normalize=True).hub
+    return decode(canonical, _split(row, rows), normalize=True).hub
 
 
 def _angle_columns(fmt: Format) -> np.ndarray:

@@ -136,10 +136,10 @@ class Spec:
 
     __slots__ = ("format", "conventions", "_key")
 
-    def __init__(self, format: Format, conventions: Mapping[str, str]) -> None:  # noqa: A002
-        self.format = format
+    def __init__(self, fmt: Format, conventions: Mapping[str, str]) -> None:
+        self.format = fmt
         self.conventions = dict(conventions)
-        self._key = (format.name, tuple(self.conventions.items()))
+        self._key = (fmt.name, tuple(self.conventions.items()))
 
     def __getitem__(self, name: str) -> str:
         return self.conventions[name]

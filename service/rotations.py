@@ -140,11 +140,16 @@ def cap_warnings(warnings: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def input_warnings(
-    decoded: core.Decoded, format: str, settings: Settings, what: str = "rotation"
+    decoded: core.Decoded, format_name: str, settings: Settings, what: str = "rotation"
 ) -> list[dict[str, Any]]:
     """`normalized` and `angle_looks_like_degrees` warnings for one decoded input."""
     return _input_warnings(
-        decoded.defect, decoded.radians_look_like_degrees, decoded.single, settings, lambda i: what, lambda i: format
+        decoded.defect,
+        decoded.radians_look_like_degrees,
+        decoded.single,
+        settings,
+        lambda i: what,
+        lambda i: format_name,
     )
 
 
@@ -154,9 +159,9 @@ def _input_warnings(
     single: bool,
     settings: Settings,
     what: Callable[[int], str],
-    format: Callable[[int], str],
+    format_of: Callable[[int], str],
 ) -> list[dict[str, Any]]:
-    """The input warnings at each index: ``what(i)`` names the input, ``format(i)`` its format."""
+    """The input warnings at each index: ``what(i)`` names the input, ``format_of(i)`` its format."""
     found: list[dict[str, Any]] = []
     beyond = None if defect is None else defect > settings.tolerance
     if beyond is not None and beyond.any():
@@ -165,7 +170,7 @@ def _input_warnings(
             np.flatnonzero(beyond),
             single,
             lambda i: (
-                f"The {what(i)} was normalized: {core.FORMATS[format(i)].defect or 'its defect'} = {defect[i]:.6g} exceeded the "
+                f"The {what(i)} was normalized: {core.FORMATS[format_of(i)].defect or 'its defect'} = {defect[i]:.6g} exceeded the "
                 f"tolerance {settings.tolerance:g}"
             ),
         )

@@ -284,7 +284,9 @@ def _model_error_types(case: Case) -> set[str]:
 
 @pytest.mark.parametrize("case", CORPUS, ids=[f"{c.kind}-{i}" for i, c in enumerate(CORPUS)])
 def test_each_error_type_has_its_message(api: Api, case: Case) -> None:
-    problem = assert_problem(post(api, case.path, case.body), 422, case.loc, message_start=None, type=VALIDATION_ERROR)
+    problem = assert_problem(
+        post(api, case.path, case.body), 422, case.loc, message_start=None, problem_type=VALIDATION_ERROR
+    )
     assert problem["errors"][0]["message"] == case.message
     assert_in_form(problem)
     # The detail is the first message, placed: "Expected X at `body.a[0]`, got Y".

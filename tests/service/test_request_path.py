@@ -73,7 +73,7 @@ def test_a_big_body_beyond_the_budget_is_503_before_it_is_read(app: BodyCounter,
         response = post(client, "/v1/convert", body)
     finally:
         pool.release(pool.budget)
-    problem = assert_problem(response, 503, type="urn:rotation-service:problem:busy")
+    problem = assert_problem(response, 503, problem_type="urn:rotation-service:problem:busy")
     assert response.headers["retry-after"] == "1"
     assert response.headers["connection"] == "close"
     assert "POOL_BUDGET_MIB" in problem["detail"]
@@ -94,7 +94,7 @@ def test_small_requests_are_served_inline_while_the_budget_is_spent(app: BodyCou
         pool.release(pool.budget)
     assert single.status_code == 200 and batch.status_code == 200
     # A small body whose work is big goes to the pool too: refused while the budget is spent.
-    assert_problem(big_work, 503, type="urn:rotation-service:problem:busy")
+    assert_problem(big_work, 503, problem_type="urn:rotation-service:problem:busy")
 
 
 def test_a_reply_from_the_pool_is_the_inline_reply_byte_for_byte(client: PortalClient) -> None:
@@ -158,7 +158,7 @@ def test_every_batch_dimension_is_checked_against_max_batch(
     if loc is None:
         body = {"rotation": body["rotation"], "to": {"format": "matrix"}}
         loc = ["body", "rotation"]
-    problem = assert_problem(small.post(path, json=body), 413, loc, type=BATCH_TOO_LARGE)
+    problem = assert_problem(small.post(path, json=body), 413, loc, problem_type=BATCH_TOO_LARGE)
     assert problem["detail"] == "Expected at most 100 items (MAX_BATCH), got 101"
 
 
@@ -177,7 +177,7 @@ def test_a_list_of_bad_values_stops_at_the_first(client: PortalClient) -> None:
         response,
         422,
         ["body", "rotation", "angle", 0],
-        type=VALIDATION_ERROR,
+        problem_type=VALIDATION_ERROR,
         message_start="Expected a number, got ''",
     )
     assert len(problem["errors"]) == 1
@@ -191,7 +191,7 @@ def test_a_list_of_empty_objects_stops_at_the_first(client: PortalClient) -> Non
         post(client, "/v1/compose", body),
         422,
         ["body", "rotations", 0, "format"],
-        type=VALIDATION_ERROR,
+        problem_type=VALIDATION_ERROR,
         message_start=None,
     )
     assert len(problem["errors"]) == 1
@@ -203,7 +203,7 @@ def test_many_unknown_fields_are_one_error(client: PortalClient) -> None:
         client.post("/v1/convert", json={"rotation": rotation, "to": {"format": "angle_2d"}}),
         422,
         ["body", "rotation"],
-        type=VALIDATION_ERROR,
+        problem_type=VALIDATION_ERROR,
         message_start=None,
     )
     assert len(problem["errors"]) == 1
@@ -218,7 +218,7 @@ def test_a_few_unknown_fields_are_named_each(client: PortalClient) -> None:
         client.post("/v1/convert", json={"rotation": rotation, "to": {"format": "angle_2d"}}),
         422,
         ["body", "rotation", "k0"],
-        type=VALIDATION_ERROR,
+        problem_type=VALIDATION_ERROR,
         message_start=None,
     )
     assert len(problem["errors"]) == MAX_UNKNOWN_FIELDS
@@ -230,7 +230,7 @@ def test_a_few_unknown_fields_are_named_each(client: PortalClient) -> None:
 def test_at_most_20_errors_are_listed_and_the_rest_counted(client: PortalClient) -> None:
     extra = {f"k{i}": 1 for i in range(15)}
     body = {"rotation": {"format": "angle_2d", "angle": 1, **extra}, "to": {"format": "angle_2d", **extra}}
-    problem = assert_problem(client.post("/v1/convert", json=body), 422, type=VALIDATION_ERROR)
+    problem = assert_problem(client.post("/v1/convert", json=body), 422, problem_type=VALIDATION_ERROR)
     assert len(problem["errors"]) == 20
     assert problem["detail"].endswith("(and 29 more errors; the first 20 are listed)")
 
@@ -269,7 +269,7 @@ def test_a_long_batch_with_one_non_number_is_refused_at_that_item(
         client.post("/v1/convert", json=body),
         422,
         ["body", "rotation", "quaternion", 70, 1],
-        type=VALIDATION_ERROR,
+        problem_type=VALIDATION_ERROR,
         message_start=message_start,
     )
 
@@ -283,7 +283,7 @@ def test_a_long_ragged_batch_is_refused_at_the_short_row(client: PortalClient) -
         ),
         422,
         ["body", "rotation", "quaternion", 9],
-        type=VALIDATION_ERROR,
+        problem_type=VALIDATION_ERROR,
         message_start="Expected exactly 4 items, got 3",
     )
 
@@ -299,7 +299,7 @@ def test_work_beyond_the_memory_ceiling_is_413_and_the_pool_recovers() -> None:
     try:
         with asgi_client(app, raise_app_exceptions=False) as client:
             response = post(client, "/v1/convert", convert_body(1_000_000))
-            problem = assert_problem(response, 413, ["body"], type=BATCH_TOO_LARGE)
+            problem = assert_problem(response, 413, ["body"], problem_type=BATCH_TOO_LARGE)
             assert "MEMORY_LIMIT_MIB" in problem["detail"]
             after = post(client, "/v1/convert", convert_body(5_000))
             assert after.status_code == 200, after.text
@@ -366,7 +366,7 @@ def test_a_compressed_body_is_415(client: PortalClient, app: BodyCounter) -> Non
     problem = assert_problem(
         post(client, "/v1/convert", convert_body(1), **{"content-encoding": "gzip"}),
         415,
-        type="urn:rotation-service:problem:unsupported-media-type",
+        problem_type="urn:rotation-service:problem:unsupported-media-type",
     )
     assert problem["detail"] == (
         "Expected an uncompressed request body (Content-Encoding: identity), got Content-Encoding 'gzip'"
@@ -380,7 +380,7 @@ def test_two_content_types_are_415(client: PortalClient) -> None:
         content=convert_body(1),
         headers=[("content-type", "application/json"), ("content-type", "text/plain")],
     )
-    problem = assert_problem(response, 415, type="urn:rotation-service:problem:unsupported-media-type")
+    problem = assert_problem(response, 415, problem_type="urn:rotation-service:problem:unsupported-media-type")
     assert problem["detail"] == "Expected one Content-Type header, got 2: 'application/json', 'text/plain'"
 
 

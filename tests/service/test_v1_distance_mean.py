@@ -236,7 +236,10 @@ def test_negative_weights_are_422(api: Api) -> None:
 def test_all_zero_weights_are_422(api: Api, rotation: dict[str, Any]) -> None:
     detail = "Expected at least one positive weight, got all zero"
     body = assert_problem(
-        api.post("/v1/mean", {"rotation": rotation, "weights": [0, 0]}), 422, ["body", "weights"], type=INVALID_ROTATION
+        api.post("/v1/mean", {"rotation": rotation, "weights": [0, 0]}),
+        422,
+        ["body", "weights"],
+        problem_type=INVALID_ROTATION,
     )
     assert (body["detail"], body["errors"]) == (detail, [{"loc": ["body", "weights"], "message": detail}])
 
@@ -298,7 +301,11 @@ def test_mean_that_is_not_unique_is_422(
     """Regression: the identity and a half turn about z answered an arbitrary rotation about z (200) in 3D."""
     request: dict[str, Any] = {"rotation": rotation} if weights is None else {"rotation": rotation, "weights": weights}
     body = assert_problem(
-        api.post("/v1/mean", request), 422, ["body", "rotation"], message_start=UNIQUE_MEAN, type=INVALID_ROTATION
+        api.post("/v1/mean", request),
+        422,
+        ["body", "rotation"],
+        message_start=UNIQUE_MEAN,
+        problem_type=INVALID_ROTATION,
     )
     assert body["errors"] == [{"loc": ["body", "rotation"], "message": body["detail"]}]
     if detail is not None:

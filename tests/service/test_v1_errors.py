@@ -158,7 +158,7 @@ def test_invalid_rotation_is_422(api: Api, rotation: dict[str, Any], loc: list[A
         api.post("/v1/convert", {"rotation": rotation, "to": TO_QUATERNION}),
         422,
         ["body", "rotation", *loc],
-        type=INVALID_ROTATION,
+        problem_type=INVALID_ROTATION,
     )
     assert body["detail"].startswith(detail), body["detail"]
     assert body["errors"][0]["message"] == body["detail"]
@@ -204,7 +204,7 @@ def test_invalid_rotation_is_422(api: Api, rotation: dict[str, Any], loc: list[A
 def test_invalid_rotation_is_located_on_every_endpoint(
     api: Api, path: str, body: dict[str, Any], loc: list[Any]
 ) -> None:
-    assert_problem(api.post(path, body), 422, loc, type=INVALID_ROTATION)
+    assert_problem(api.post(path, body), 422, loc, problem_type=INVALID_ROTATION)
 
 
 # Schema errors: shape, type, conventions and unknown fields, before any mathematics.
@@ -376,7 +376,7 @@ SCHEMA_ERRORS = [
 
 @pytest.mark.parametrize(("body", "loc"), [c[1:] for c in SCHEMA_ERRORS], ids=[c[0] for c in SCHEMA_ERRORS])
 def test_schema_error_is_422_at_the_field(api: Api, body: dict[str, Any], loc: list[Any]) -> None:
-    problem = assert_problem(api.post("/v1/convert", body), 422, loc, message_start=None, type=VALIDATION_ERROR)
+    problem = assert_problem(api.post("/v1/convert", body), 422, loc, message_start=None, problem_type=VALIDATION_ERROR)
     assert problem["errors"][0]["message"]
 
 
@@ -417,7 +417,7 @@ def test_schema_error_is_422_at_the_field(api: Api, body: dict[str, Any], loc: l
     ids=lambda v: v if isinstance(v, str) else None,
 )
 def test_schema_error_is_located_on_every_endpoint(api: Api, path: str, body: dict[str, Any], loc: list[Any]) -> None:
-    assert_problem(api.post(path, body), 422, loc, message_start=None, type=VALIDATION_ERROR)
+    assert_problem(api.post(path, body), 422, loc, message_start=None, problem_type=VALIDATION_ERROR)
 
 
 def test_every_error_is_listed(api: Api) -> None:
@@ -493,7 +493,7 @@ BATCH_LIMITS = [
 @pytest.mark.parametrize(("path", "make", "loc"), [c[1:] for c in BATCH_LIMITS], ids=[c[0] for c in BATCH_LIMITS])
 def test_batch_above_max_batch_is_413(small_batch_api: Api, path: str, make: Any, loc: list[Any]) -> None:
     assert small_batch_api.post(path, make(3)).status_code == 200
-    body = assert_problem(small_batch_api.post(path, make(4)), 413, loc, type=BATCH_TOO_LARGE)
+    body = assert_problem(small_batch_api.post(path, make(4)), 413, loc, problem_type=BATCH_TOO_LARGE)
     assert body["detail"] == "Expected at most 3 items (MAX_BATCH), got 4"
     assert body["title"] == "Batch too large"
 
@@ -557,7 +557,7 @@ HUGE = [
 def test_huge_values_give_a_rotation_or_a_422(api: Api, rotation: dict[str, Any], expected: list[float] | None) -> None:
     response = api.post("/v1/convert", {"rotation": rotation, "to": TO_QUATERNION})
     if response.status_code == 422:
-        body = assert_problem(response, 422, None, type=INVALID_ROTATION)
+        body = assert_problem(response, 422, None, problem_type=INVALID_ROTATION)
         assert body["errors"][0]["loc"][:2] == ["body", "rotation"], body
         assert body["detail"].startswith("Expected"), body
         return

@@ -193,7 +193,7 @@ def assert_problem(
     loc: Sequence[Any] | None = None,
     *,
     message_start: str | None = "Expected",
-    type: str | None = None,
+    problem_type: str | None = None,
 ) -> dict[str, Any]:
     """A problem+json response with ``status``; for a 422 or 413, its first ``errors`` entry is at ``loc``."""
     assert response.status_code == status, (response.status_code, response.text)
@@ -203,8 +203,8 @@ def assert_problem(
     assert body["status"] == status
     assert isinstance(body["title"], str) and body["title"]
     assert isinstance(body["detail"], str) and body["detail"]
-    if type is not None:
-        assert body["type"] == type, body
+    if problem_type is not None:
+        assert body["type"] == problem_type, body
     if loc is not None:
         errors = body.get("errors")
         assert isinstance(errors, list) and errors, body
