@@ -34,7 +34,8 @@ def as_batch(value, trailing: tuple[int, ...], name: str) -> tuple[np.ndarray, b
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise ShapeError(
-            f"Expected `{name}` to be numbers of shape {_shape_text(trailing)} or (N, {', '.join(map(str, trailing))}), got {type(value).__name__}",
+            f"Expected `{name}` to be numbers of shape {_shape_text(trailing)} "
+            f"or (N, {', '.join(map(str, trailing))}), got {type(value).__name__}",
             field=name,
         ) from exc
     if arr.shape == trailing:

@@ -315,7 +315,8 @@ FORMATS: dict[str, Format] = {
             "quaternion",
             "Quaternion",
             3,
-            "A unit Hamilton quaternion (cos t/2, sin t/2 axis), components in `order`; q and -q are the same rotation.",
+            "A unit Hamilton quaternion (cos t/2, sin t/2 axis), components in `order`; "
+            "q and -q are the same rotation.",
             (ValueField("quaternion", (4,), "(4,) or (N, 4), components in `order`"),),
             (_ORDER,),
             {"quaternion": "unit norm; w > 0, or w = 0 and the first non-zero of x, y, z positive"},

@@ -250,7 +250,8 @@ def _euler_of_one(
     its last bit differently.
     """
     b, d, a, c = (
-        sum(coefficient * value for coefficient, value in zip(column, q) if coefficient) for column in _columns(linear)
+        sum(coefficient * value for coefficient, value in zip(column, q, strict=True) if coefficient)
+        for column in _columns(linear)
     )
     middle = 2.0 * math.atan2(math.sqrt(d * d + c * c), math.sqrt(b * b + a * a))
     half_sum, half_diff = math.atan2(b, a), math.atan2(d, c)

@@ -17,9 +17,10 @@ with more than ``MAX_UNKNOWN_FIELDS`` unknown keys gets one error for them all.
 
 from __future__ import annotations
 
+import operator
 from enum import StrEnum
-from functools import cache
-from typing import Annotated, Any, ClassVar, Literal, Union
+from functools import cache, reduce
+from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
 from annotated_types import Len
@@ -369,11 +370,11 @@ TARGETS: dict[str, type[BaseModel]] = {name: pair[0] for name, pair in _MODELS.i
 ROTATIONS: dict[str, type[BaseModel]] = {name: pair[1] for name, pair in _MODELS.items()}
 
 Rotation = Annotated[
-    Union[tuple(ROTATIONS.values())],  # type: ignore[valid-type]
+    reduce(operator.or_, ROTATIONS.values()),  # type: ignore[valid-type]
     Field(discriminator="format", title="Rotation"),
 ]
 Target = Annotated[
-    Union[tuple(TARGETS.values())],  # type: ignore[valid-type]
+    reduce(operator.or_, TARGETS.values()),  # type: ignore[valid-type]
     Field(discriminator="format", title="Target"),
 ]
 

@@ -170,8 +170,8 @@ def _input_warnings(
             np.flatnonzero(beyond),
             single,
             lambda i: (
-                f"The {what(i)} was normalized: {core.FORMATS[format_of(i)].defect or 'its defect'} = {defect[i]:.6g} exceeded the "
-                f"tolerance {settings.tolerance:g}"
+                f"The {what(i)} was normalized: {core.FORMATS[format_of(i)].defect or 'its defect'} = {defect[i]:.6g} "
+                f"exceeded the tolerance {settings.tolerance:g}"
             ),
         )
     if degrees is not None and degrees.any():

@@ -167,14 +167,16 @@ class _BlockTridiagonal:
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         """Solve for one right-hand side of shape (n, m)."""
         stack = []
-        for n, alpha, gamma, has_left, has_right, _, _, _ in self.levels:
+        for _, alpha, gamma, has_left, has_right, _, _, _ in self.levels:
             reduced = rhs[0::2].copy()
             reduced[has_left] -= np.einsum("nij,nj->ni", alpha[has_left], rhs[1::2][: has_left.sum()])
             reduced[has_right] -= np.einsum("nij,nj->ni", gamma[has_right], rhs[1::2][: has_right.sum()])
             stack.append(rhs)
             rhs = reduced
         x = np.einsum("nij,nj->ni", self.last_inverse, rhs)
-        for (n, _, _, _, _, d_odd_inv, lower_odd, upper_odd), level_rhs in zip(self.levels[::-1], stack[::-1]):
+        for (n, _, _, _, _, d_odd_inv, lower_odd, upper_odd), level_rhs in zip(
+            self.levels[::-1], stack[::-1], strict=True
+        ):
             full = np.empty((n, x.shape[1]))
             full[0::2] = x
             odd_rhs = level_rhs[1::2].copy()

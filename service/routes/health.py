@@ -36,7 +36,8 @@ async def healthz() -> Response:
     "/readyz",
     name="readyz",
     summary="Readiness probe",
-    description="Answers 200 when the service can take traffic. It keeps no state to warm up, so this matches /healthz.",
+    description="Answers 200 when the service can take traffic. It keeps no state to warm up, so this matches "
+    "/healthz.",
     response_model=HealthStatus,
 )
 async def readyz() -> Response:

@@ -130,7 +130,7 @@ def compose(body: ComposeRequest, settings: Settings) -> dict[str, Any]:
     encoded = glue.encode(hub, dimension, spec, single=single, loc=["body", "to"], settings=settings)
     warnings = [
         w
-        for i, (d, r) in enumerate(zip(decoded, body.rotations))
+        for i, (d, r) in enumerate(zip(decoded, body.rotations, strict=True))
         for w in glue.input_warnings(d, r.format, settings, f"rotations[{i}]")
     ]
     return glue.rotation_response(encoded, single, warnings)
