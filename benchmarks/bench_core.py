@@ -38,6 +38,7 @@ import time
 import tracemalloc
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -47,8 +48,8 @@ from scipy.spatial.transform import Rotation
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-import core  # noqa: E402
-from core import _axis_angle, _euler, _matrix, _quaternion  # noqa: E402
+import core
+from core import _axis_angle, _euler, _matrix, _quaternion
 
 EULER = [(seq, frame) for seq in core.SEQUENCES for frame in core.FRAMES]
 
@@ -396,10 +397,10 @@ def memory(n: int) -> None:
     for name, (values, conv) in inputs.items():
         for direction in ("from", "to"):
             if direction == "from":
-                call = lambda: core.convert(name, values, "quaternion", conventions=conv)  # noqa: E731
+                call = partial(core.convert, name, values, "quaternion", conventions=conv)
                 label = f"{name} -> quaternion"
             else:
-                call = lambda: core.convert("quaternion", {"quaternion": q}, name, to_conventions=conv)  # noqa: E731
+                call = partial(core.convert, "quaternion", {"quaternion": q}, name, to_conventions=conv)
                 label = f"quaternion -> {name}"
             result = call()
             in_bytes = sum(np.asarray(v).nbytes for v in (values.values() if direction == "from" else [q]))

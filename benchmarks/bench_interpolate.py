@@ -17,6 +17,7 @@ import os
 import platform
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -25,8 +26,8 @@ from scipy.spatial.transform import Rotation, RotationSpline, Slerp
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from core._quaternion import quaternion_distance, random_quaternions  # noqa: E402
-from core.interpolate import make_interpolator  # noqa: E402
+from core._quaternion import quaternion_distance, random_quaternions
+from core.interpolate import make_interpolator
 
 SAMPLES = 1_000_000
 REPEATS = 7
@@ -55,7 +56,7 @@ def main() -> None:
     for method in ("slerp", "nlerp", "nlerp_blow", "spline"):
         interpolator = make_interpolator(method, times, keys, dimension=3)
         deviation = float(quaternion_distance(interpolator(t), reference).max())
-        rows.append((f"ours {method}", best_of(lambda: interpolator(t)), deviation))
+        rows.append((f"ours {method}", best_of(partial(interpolator, t)), deviation))
     rows.append(
         (
             "scipy RotationSpline",

@@ -30,7 +30,7 @@ import httpx
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "scripts"))
 
-from reliability_support import ServerProcess, TreePeakSampler, tree_rss_kib  # noqa: E402
+from reliability_support import ServerProcess, TreePeakSampler, tree_rss_kib
 
 Q = {"format": "quaternion", "quaternion": [1, 0, 0, 0]}
 

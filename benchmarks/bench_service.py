@@ -32,7 +32,7 @@ import orjson
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-import core  # noqa: E402
+import core
 
 
 def free_port() -> int:
@@ -157,9 +157,11 @@ def single_rps(base: str, bare_base: str, seconds: int, rounds: int) -> None:
         os.unlink(lua.name)
     median = {name: statistics.median(values) for name, values in runs.items()}
     per_round = {
-        "against /healthz": [c / h for c, h in zip(runs["convert"], runs["healthz"])],
-        "against FastAPI alone": [c / b for c, b in zip(runs["convert"], runs["bare_convert"])],
-        "FastAPI alone against its /healthz": [c / h for c, h in zip(runs["bare_convert"], runs["bare_healthz"])],
+        "against /healthz": [c / h for c, h in zip(runs["convert"], runs["healthz"], strict=True)],
+        "against FastAPI alone": [c / b for c, b in zip(runs["convert"], runs["bare_convert"], strict=True)],
+        "FastAPI alone against its /healthz": [
+            c / h for c, h in zip(runs["bare_convert"], runs["bare_healthz"], strict=True)
+        ],
     }
     print(f"wrk -t2 -c64 -d{seconds}s, one uvicorn worker, {rounds} interleaved rounds (medians; runs in brackets)")
     for name, title in (

@@ -31,8 +31,8 @@ from scipy.optimize import minimize, minimize_scalar
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from core._quaternion import quaternion_distance  # noqa: E402
-from core.interpolate import BLOW_B1, BLOW_B2, BLOW_PUBLISHED, blow_coefficient, make_interpolator  # noqa: E402
+from core._quaternion import quaternion_distance
+from core.interpolate import BLOW_B1, BLOW_B2, BLOW_PUBLISHED, blow_coefficient, make_interpolator
 
 S = np.linspace(0.0, 0.5, 4001)  # the error is symmetric about s = 1/2
 WIGGLE = S * (S - 1) * (2 * S - 1)

@@ -12,7 +12,8 @@ measured run, after a short warm-up run; growth is the mean of the last quarter 
 mean of the first quarter.
 
 Exit status 0 when there were no socket errors, no non-2xx answers, the growth stayed under
-``--max-growth`` percent and the server stopped gracefully on SIGTERM; 1 otherwise. Every wait is bounded and the server is stopped by its PID.
+``--max-growth`` percent and the server stopped gracefully on SIGTERM; 1 otherwise. Every wait is bounded and
+the server is stopped by its PID.
 
 Short form (what CI runs through pytest): ``python scripts/load_test.py --duration 20 --connections 64``.
 Long form: ``python scripts/load_test.py --duration 600 --connections 64``.

@@ -284,7 +284,7 @@ def test_matrix_hard_cases_against_scipy(hard_q):
 @pytest.mark.parametrize(
     ("fmt", "conv"),
     [case for case in CASES if case[1].get("unit", "rad") == "rad"],
-    ids=[i for i, case in zip(CASE_IDS, CASES) if case[1].get("unit", "rad") == "rad"],
+    ids=[i for i, case in zip(CASE_IDS, CASES, strict=True) if case[1].get("unit", "rad") == "rad"],
 )
 def test_few_rows_and_many_rows_take_the_same_values(fmt, conv, all_q):
     """Kernels use fewer numpy calls below 64 rows and blocks of rows above; both must agree."""

@@ -25,8 +25,6 @@ from core.interpolate import (
     quaternion_log,
     slerp_rows,
 )
-
-LERP_FORMATS = tuple(FORMATS)
 from core.interpolate._spline_solver import (
     _acceleration_nonlinear_term,
     _BlockTridiagonal,
@@ -34,6 +32,7 @@ from core.interpolate._spline_solver import (
     _rotvec_dot_to_rate,
 )
 
+LERP_FORMATS = tuple(FORMATS)
 SEED = 20240613
 
 
@@ -441,7 +440,7 @@ def test_bezier_is_de_casteljau_with_slerp():
         while len(points) > 1:
             points = [
                 Slerp([0, 1], scipy_rotations(np.stack([a, b])))([s]).as_quat(scalar_first=True)[0]
-                for a, b in zip(points[:-1], points[1:])
+                for a, b in zip(points[:-1], points[1:], strict=True)
             ]
         expected.append(points[0])
     got = make_interpolator("bezier", times, keys, dimension=3)(t)

@@ -517,7 +517,7 @@ def test_from_two_vectors_antiparallel_up_to_rounding_is_a_half_turn(scale, rng)
 
 def test_from_two_vectors_against_scipy_align_vectors(rng):
     u, v = random_unit_vectors(rng, 20), random_unit_vectors(rng, 20)
-    for a, b in zip(u, v):
+    for a, b in zip(u, v, strict=True):
         theirs, _ = Rotation.align_vectors(b[None], a[None])
         ours = core.from_two_vectors(a[None], b[None])
         assert quaternion_angle_between(ours, theirs.as_quat(scalar_first=True)).max() <= 1e-14

@@ -165,7 +165,7 @@ def test_disconnect_mid_response_on_a_large_batch_does_not_disturb_others(
     body = batch_convert_body(200_000)  # answers ~20 MB of matrices
     rss_after: list[int] = []
     with BackgroundLoad(server.base_url) as load:
-        for i in range(6):
+        for _ in range(6):
             with socket.create_connection((LOOPBACK, server.port), timeout=60) as sock:
                 sock.sendall(request_head("/v1/convert", len(body)) + body)
                 received = sock.recv(65536)
@@ -238,7 +238,7 @@ def test_slow_and_idle_clients_are_cut_off(start_server: Callable[..., ServerPro
         dropped_after = {name: future.result(timeout=SLOW_CLIENT_WAIT + 30) for name, future in futures.items()}
 
     shown = {
-        name: "held for %.0f s and more" % SLOW_CLIENT_WAIT if seconds is None else f"dropped after {seconds:.1f} s"
+        name: f"held for {SLOW_CLIENT_WAIT:.0f} s and more" if seconds is None else f"dropped after {seconds:.1f} s"
         for name, seconds in dropped_after.items()
     }
     print(shown)

@@ -232,7 +232,8 @@ def test_nearly_antiparallel_vectors_give_a_unit_half_turn(client: InProcessClie
     """Found as a 500 (divide by zero in core.from_two_vectors) for ``{"source": [[0.0, 0.5, 3.18e161]],
     "target": [0, 0, -1]}``. In production the same input answers 422 "got an overflow" for a tilt of 1e-170,
     and for 1e-160 a 200 with the quaternion [5e-161, -1.0000055664551362, 0, 0], which is not unit (|q| - 1
-    = 5.6e-6, above the 1e-6 tolerance). The vectors are valid: expected a unit half turn about an axis in the xy plane."""
+    = 5.6e-6, above the 1e-6 tolerance). The vectors are valid: expected a unit half turn about an axis in the xy
+    plane."""
     response = client.post_json("/v1/from-vectors", {"source": [0.0, tilt, 1.0], "target": [0.0, 0.0, -1.0]})
     assert response.status_code == 200, response.text[:300]
     w, x, y, z = response.json()["rotation"]["quaternion"]

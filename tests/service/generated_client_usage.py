@@ -49,7 +49,9 @@ def batch(value: list[float] | list[list[float]]) -> TypeGuard[list[list[float]]
 
 
 def close(actual: list[float], expected: list[float]) -> bool:
-    return len(actual) == len(expected) and all(math.isclose(a, e, abs_tol=1e-9) for a, e in zip(actual, expected))
+    return len(actual) == len(expected) and all(
+        math.isclose(a, e, abs_tol=1e-9) for a, e in zip(actual, expected, strict=True)
+    )
 
 
 def to_euler(client: Client) -> EulerOutput:

@@ -44,7 +44,8 @@ CANVAS_PIXELS_JS = """([selector, colours]) => {
   for (let i = 0; i < pixels.length; i += 4) {
     distinct.add((pixels[i] << 16) | (pixels[i + 1] << 8) | pixels[i + 2]);
     targets.forEach(([r, g, b], k) => {
-      if (Math.abs(pixels[i] - r) < 10 && Math.abs(pixels[i + 1] - g) < 10 && Math.abs(pixels[i + 2] - b) < 10) near[k]++;
+      const hit = Math.abs(pixels[i] - r) < 10 && Math.abs(pixels[i + 1] - g) < 10 && Math.abs(pixels[i + 2] - b) < 10;
+      if (hit) near[k]++;
     });
   }
   return { width: copy.width, height: copy.height, distinct: distinct.size, near };
@@ -207,7 +208,7 @@ def test_every_view_loads_offline_without_console_errors(server: ServerProcess, 
 def test_quaternion_shows_euler_zyx_intrinsic_degrees(page: tuple[Page, PageWatch]) -> None:
     tab, watch = page
     choose_format(tab, "#converter-input", "quaternion")
-    for component, value in zip("wxyz", ["0.7071068", "0", "0", "0.7071068"]):
+    for component, value in zip("wxyz", ["0.7071068", "0", "0", "0.7071068"], strict=True):
         tab.fill(f'#converter-input input[aria-label="quaternion {component}"]', value)
     euler = tab.locator("#converter-outputs .card[data-format=euler]")
     expect(euler.locator("[data-field=angles] output")).to_have_text("(90, 0, 0)")
@@ -236,7 +237,7 @@ def test_invalid_input_shows_the_api_error_next_to_the_field(page: tuple[Page, P
     expect(tab.locator("#converter-input input[aria-invalid=true]")).to_have_count(1)
     assert tab.locator("#converter-input input[aria-invalid=true]").get_attribute("aria-label") == "quaternion y"
     screenshot(tab, "playground-converter-error.png")
-    for component, value in zip("wxyz", ["0.7071068", "0", "0", "0.7071068"]):
+    for component, value in zip("wxyz", ["0.7071068", "0", "0", "0.7071068"], strict=True):
         tab.fill(f'#converter-input input[aria-label="quaternion {component}"]', value)
     expect(message).to_be_hidden()
     expect(tab.locator("#converter-input input[aria-invalid=true]")).to_have_count(0)
@@ -291,7 +292,8 @@ def test_interpolation_preset_plays_and_plots_speed(preset: str, page: tuple[Pag
         assert dict(methods)["lerp_matrix"] == "false"
         error = tab.locator("#interp-results tr[data-method=lerp_matrix] .method-error")
         expect(error).to_have_text(
-            "Expected a lerped matrix that Gram-Schmidt can orthonormalise, got a first column of length 0 at t = 0.5 (index 50)"
+            "Expected a lerped matrix that Gram-Schmidt can orthonormalise, got a first column of length 0 at t = 0.5 "
+            "(index 50)"
         )
         expect(tab.locator("#interp-results tr[data-method=nlerp] .method-error")).to_contain_text(
             "Expected consecutive keyframes less than 180 degrees apart for nlerp in 2D"

@@ -53,7 +53,7 @@ def test_slerp_matches_scipy(client: PortalClient) -> None:
     body = interpolate(
         client,
         {
-            "keyframes": [{"time": t, "rotation": quaternion(q)} for t, q in zip(times, keys)],
+            "keyframes": [{"time": t, "rotation": quaternion(q)} for t, q in zip(times, keys, strict=True)],
             "method": "slerp",
             "times": sample_times.tolist(),
         },
@@ -72,7 +72,7 @@ def test_spline_matches_scipy(client: PortalClient) -> None:
     body = interpolate(
         client,
         {
-            "keyframes": [{"time": t, "rotation": quaternion(q)} for t, q in zip(times, keys)],
+            "keyframes": [{"time": t, "rotation": quaternion(q)} for t, q in zip(times, keys, strict=True)],
             "method": "spline",
             "samples": 51,
         },
@@ -90,7 +90,7 @@ def test_every_method_passes_through_its_keys_and_returns_unit_rotations(client:
     body = interpolate(
         client,
         {
-            "keyframes": [{"time": t, "rotation": quaternion(q)} for t, q in zip(times, keys)],
+            "keyframes": [{"time": t, "rotation": quaternion(q)} for t, q in zip(times, keys, strict=True)],
             "method": method,
             "times": times,
         },

@@ -99,7 +99,7 @@ def assert_close(actual: Any, expected: Any, *, atol: float = ATOL, path: str = 
         expected = expected.tolist() if isinstance(expected, np.ndarray) else expected
         assert isinstance(actual, list), f"{path}: expected a list, got {actual!r}"
         assert len(actual) == len(expected), f"{path}: length {len(actual)} != {len(expected)}"
-        for i, (a, e) in enumerate(zip(actual, expected)):
+        for i, (a, e) in enumerate(zip(actual, expected, strict=True)):
             assert_close(a, e, atol=atol, path=f"{path}[{i}]")
     elif isinstance(expected, bool) or expected is None or isinstance(expected, str):
         assert actual == expected, f"{path}: {actual!r} != {expected!r}"
