@@ -20,7 +20,7 @@ from pydantic import ValidationError
 from service.models import FAST_ARRAYS
 from service.pipeline import OPERATIONS
 from service.problems import validation_problem
-from v1_helpers import VALIDATION_ERROR, Api, api, assert_problem  # noqa: F401
+from v1_helpers import VALIDATION_ERROR, Api, api, assert_problem
 
 Q = {"format": "quaternion", "quaternion": [1, 0, 0, 0]}
 EULER = {"format": "euler", "angles": [10, 20, 30], "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"}

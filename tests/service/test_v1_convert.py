@@ -19,7 +19,7 @@ from v1_helpers import (
     Api,
     api,
     assert_close,
-    assert_problem,  # noqa: F401
+    assert_problem,
     assert_same_planar,
     assert_same_rotations,
     assert_states_conventions,

@@ -15,7 +15,7 @@ from v1_helpers import (
     INVALID_ROTATION,
     VALIDATION_ERROR,
     Api,
-    api,  # noqa: F401
+    api,
     assert_problem,
     small_batch_api,
 )

@@ -7,7 +7,7 @@ from typing import Any
 import pytest
 
 import core
-from v1_helpers import Api, api  # noqa: F401
+from v1_helpers import Api, api
 
 #: What the catalogue must say of each format: dimension, value fields, and each convention's values and default.
 EXPECTED = {
