@@ -8,6 +8,7 @@ everything is ``(N, ...)`` and the single flag restores the caller's shape.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from ._errors import ConventionError, NonFiniteError, ShapeError
 
@@ -25,7 +26,7 @@ def _shape_text(shape: tuple[int, ...]) -> str:
     return "(" + ", ".join(str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
 
 
-def as_batch(value, trailing: tuple[int, ...], name: str) -> tuple[np.ndarray, bool]:
+def as_batch(value: npt.ArrayLike, trailing: tuple[int, ...], name: str) -> tuple[np.ndarray, bool]:
     """Return ``(array of shape (N, *trailing), single)`` as float64.
 
     Refuses other shapes, empty batches and non-finite values.
@@ -75,10 +76,13 @@ def sum_squares(rows: np.ndarray) -> np.ndarray:
     ``einsum("ij,ij->i")``, whose inner loop runs over only k columns; for a
     few rows the single einsum call is the cheaper.
     """
+    sums: np.ndarray
     if rows.shape[0] < SMALL_BATCH:
-        return np.einsum("ij,ij->i", rows, rows)
+        sums = np.einsum("ij,ij->i", rows, rows)
+        return sums
     with np.errstate(over="ignore"):  # as silent as einsum: callers check for inf
-        return np.square(rows) @ _ONES[rows.shape[1]]
+        sums = np.square(rows) @ _ONES[rows.shape[1]]
+    return sums
 
 
 def row_norms(rows: np.ndarray, *, rescale: bool = True) -> np.ndarray:
@@ -93,7 +97,7 @@ def row_norms(rows: np.ndarray, *, rescale: bool = True) -> np.ndarray:
     """
     if rows.ndim != 2:
         rows = rows.reshape(rows.shape[0], -1)
-    norm = np.sqrt(np.einsum("ij,ij->i", rows, rows))
+    norm: np.ndarray = np.sqrt(np.einsum("ij,ij->i", rows, rows))
     if not rescale or norm.size == 0:
         return norm
     if norm.max() < 1e150 and norm.min() >= 1e-150:  # the common case: two reductions, no temporaries
@@ -223,7 +227,8 @@ def scale_columns(rows: np.ndarray, scale: np.ndarray, out: np.ndarray) -> np.nd
     single broadcast call is the cheaper.
     """
     if rows.shape[0] < SMALL_BATCH:
-        return np.multiply(rows, scale[:, None], out=out)
+        np.multiply(rows, scale[:, None], out=out)
+        return out
     for k in range(rows.shape[1]):  # a loop over the columns, not over rotations
         np.multiply(rows[:, k], scale, out=out[:, k])
     return out

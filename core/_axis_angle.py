@@ -12,6 +12,8 @@ Conventions
 
 from __future__ import annotations
 
+from typing import Literal, overload
+
 import numpy as np
 
 from ._arrays import STREAM_BLOCK_ROWS, cos_sin, row_blocks, row_norms, scale_columns, sum_squares, unit_rows
@@ -32,7 +34,7 @@ def quaternion_from_axis_angle(axis: np.ndarray, angle: np.ndarray) -> np.ndarra
     return q
 
 
-def axis_angle_from_quaternion(q: np.ndarray):
+def axis_angle_from_quaternion(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Unit axes (N, 3) and angles (N,) in [0, pi] of unit quaternions (N, 4).
 
     The canonical sign is applied through the axis: ``axis = sign v / |v|``,
@@ -52,7 +54,15 @@ def axis_angle_from_quaternion(q: np.ndarray):
     return axis, angle
 
 
-def quaternion_from_rotation_vector(rotvec: np.ndarray, *, with_angle: bool = False):
+@overload
+def quaternion_from_rotation_vector(rotvec: np.ndarray, *, with_angle: Literal[False] = False) -> np.ndarray: ...
+@overload
+def quaternion_from_rotation_vector(
+    rotvec: np.ndarray, *, with_angle: Literal[True]
+) -> tuple[np.ndarray, np.ndarray]: ...
+def quaternion_from_rotation_vector(
+    rotvec: np.ndarray, *, with_angle: bool = False
+) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """Unit quaternions (N, 4) of rotation vectors (N, 3) in radians, any norm.
 
     With ``with_angle`` it returns ``(quaternions, angles)``, the angles being

@@ -12,9 +12,10 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from functools import lru_cache
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
+import numpy.typing as npt
 
 from ._arrays import DEFAULT_TOLERANCE, UNITS, as_batch, from_radians, row_norms, to_radians
 from ._axis_angle import (
@@ -46,7 +47,7 @@ from ._quaternion import (
     normalize_rows,
     quaternion_from_components,
 )
-from ._table import Convention, Decoded, Encoded, Format, LerpRule, Spec, ValueField
+from ._table import Convention, Decoded, Decoding, Encoded, Encoding, Format, LerpRule, Spec, ValueField
 from .interpolate._base import _check_keyframe_times, _check_path, _check_values
 from .interpolate.own_format import gram_schmidt, lerp_rows, unit_axis, unit_rows
 
@@ -61,53 +62,54 @@ def _degrees_hint(angles: np.ndarray, unit: str) -> np.ndarray | None:
 # Decoders (core._table.Decoder): (values, spec, tolerance, normalize) -> (hub, single, defect, degrees hint)
 
 
-def _decode_angle_2d(values, spec, tolerance, normalize):
+def _decode_angle_2d(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
     angle, single = as_batch(values["angle"], (), "angle")
     unit = spec["unit"]
     return complex_from_angle(to_radians(angle, unit)), single, None, _degrees_hint(angle, unit)
 
 
-def _decode_complex_2d(values, spec, tolerance, normalize):
+def _decode_complex_2d(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
     z, defect, single = complex_from_components(values["complex"], tolerance=tolerance, normalize=normalize)
     return z, single, defect, None
 
 
-def _decode_spinor_2d(values, spec, tolerance, normalize):
+def _decode_spinor_2d(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
     s, single = as_batch(values["spinor"], (2,), "spinor")
     s, defect = normalize_rows(s, name="spinor", what="spinor", tolerance=tolerance, normalize=normalize)
     return complex_from_spinor(s), single, defect, None
 
 
-def _decode_matrix_2d(values, spec, tolerance, normalize):
+def _decode_matrix_2d(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
     z, defect, single = complex_from_matrix_2d(
         values["matrix"], convention=spec["convention"], tolerance=tolerance, normalize=normalize
     )
     return z, single, defect, None
 
 
-def _decode_quaternion(values, spec, tolerance, normalize):
+def _decode_quaternion(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
     q, defect, single = quaternion_from_components(
         values["quaternion"], order=spec["order"], tolerance=tolerance, normalize=normalize
     )
     return q, single, defect, None
 
 
-def _decode_matrix(values, spec, tolerance, normalize):
+def _decode_matrix(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
     q, defect, single = quaternion_from_matrix(
         values["matrix"], convention=spec["convention"], tolerance=tolerance, normalize=normalize
     )
     return q, single, defect, None
 
 
-def _decode_euler(values, spec, tolerance, normalize):
+def _decode_euler(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
     angles, single = as_batch(values["angles"], (3,), "angles")
     unit = spec["unit"]
     q = quaternion_of_spec(to_radians(angles, unit), spec["sequence"], spec["frame"])
     hint = _degrees_hint(angles, unit)
-    return q, single, None, None if hint is None else hint.any(axis=1)
+    # a reduction of (N, 3) along axis 1 is an array (N,), never numpy's scalar bool
+    return q, single, None, None if hint is None else cast(np.ndarray, hint.any(axis=1))
 
 
-def _decode_axis_angle(values, spec, tolerance, normalize):
+def _decode_axis_angle(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
     axis, single = as_batch(values["axis"], (3,), "axis")
     angle, single_angle = as_batch(values["angle"], (), "angle")
     if single != single_angle or axis.shape[0] != angle.shape[0]:
@@ -122,7 +124,7 @@ def _decode_axis_angle(values, spec, tolerance, normalize):
     return quaternion_from_axis_angle(axis, to_radians(angle, unit)), single, defect, _degrees_hint(angle, unit)
 
 
-def _decode_rotation_vector(values, spec, tolerance, normalize):
+def _decode_rotation_vector(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
     rotvec, single = as_batch(values["rotation_vector"], (3,), "rotation_vector")
     unit = spec["unit"]
     q, angle = quaternion_from_rotation_vector(to_radians(rotvec, unit), with_angle=True)
@@ -137,7 +139,7 @@ def _decode_rotation_vector(values, spec, tolerance, normalize):
     return q, single, None, _degrees_hint(angle, unit)
 
 
-def _decode_mrp(values, spec, tolerance, normalize):
+def _decode_mrp(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
     mrp, single = as_batch(values["mrp"], (3,), "mrp")
     return quaternion_from_mrp(mrp), single, None, None
 
@@ -145,45 +147,45 @@ def _decode_mrp(values, spec, tolerance, normalize):
 # Encoders (core._table.Encoder): (hub, spec) -> (values, gimbal_locked)
 
 
-def _encode_angle_2d(z, spec):
+def _encode_angle_2d(z: np.ndarray, spec: Spec) -> Encoding:
     return {"angle": from_radians(angle_from_complex(z), spec["unit"])}, None
 
 
-def _encode_complex_2d(z, spec):
+def _encode_complex_2d(z: np.ndarray, spec: Spec) -> Encoding:
     return {"complex": z}, None
 
 
-def _encode_spinor_2d(z, spec):
+def _encode_spinor_2d(z: np.ndarray, spec: Spec) -> Encoding:
     return {"spinor": spinor_from_complex(z)}, None
 
 
-def _encode_matrix_2d(z, spec):
+def _encode_matrix_2d(z: np.ndarray, spec: Spec) -> Encoding:
     return {"matrix": matrix_2d_from_complex(z, convention=spec["convention"])}, None
 
 
-def _encode_quaternion(q, spec):
+def _encode_quaternion(q: np.ndarray, spec: Spec) -> Encoding:
     return {"quaternion": components_from_quaternion(q, order=spec["order"])}, None
 
 
-def _encode_matrix(q, spec):
+def _encode_matrix(q: np.ndarray, spec: Spec) -> Encoding:
     return {"matrix": matrix_from_quaternion(q, convention=spec["convention"])}, None
 
 
-def _encode_euler(q, spec):
+def _encode_euler(q: np.ndarray, spec: Spec) -> Encoding:
     angles, locked = euler_of_spec(q, spec["sequence"], spec["frame"])
     return {"angles": from_radians(angles, spec["unit"])}, locked
 
 
-def _encode_axis_angle(q, spec):
+def _encode_axis_angle(q: np.ndarray, spec: Spec) -> Encoding:
     axis, angle = axis_angle_from_quaternion(q)
     return {"axis": axis, "angle": from_radians(angle, spec["unit"])}, None
 
 
-def _encode_rotation_vector(q, spec):
+def _encode_rotation_vector(q: np.ndarray, spec: Spec) -> Encoding:
     return {"rotation_vector": from_radians(rotation_vector_from_quaternion(q), spec["unit"])}, None
 
 
-def _encode_mrp(q, spec):
+def _encode_mrp(q: np.ndarray, spec: Spec) -> Encoding:
     return {"mrp": mrp_from_quaternion(q)}, None
 
 
@@ -227,7 +229,8 @@ def _raw_fields(values: Mapping[str, np.ndarray], spec: Spec) -> np.ndarray:
     """The value fields side by side, one row per keyframe, angular ones in radians."""
     unit = spec.get("unit", "rad")
     columns = [to_radians(values[f.name], unit) if f.angular else values[f.name] for f in spec.format.fields]
-    return np.concatenate([c.reshape(c.shape[0], -1) for c in columns], axis=1)
+    rows: np.ndarray = np.concatenate([c.reshape(c.shape[0], -1) for c in columns], axis=1)
+    return rows
 
 
 def _raw_matrix(values: Mapping[str, np.ndarray], spec: Spec) -> np.ndarray:
@@ -237,7 +240,8 @@ def _raw_matrix(values: Mapping[str, np.ndarray], spec: Spec) -> np.ndarray:
 
 def _raw_unit(values: Mapping[str, np.ndarray], spec: Spec) -> np.ndarray:
     rows = _raw_fields(values, spec)
-    return rows / row_norms(rows)[:, None]
+    unit: np.ndarray = rows / row_norms(rows)[:, None]
+    return unit
 
 
 def _raw_quaternion(values: Mapping[str, np.ndarray], spec: Spec) -> np.ndarray:
@@ -570,8 +574,8 @@ def lerp_keyframes(
     fmt: str | Spec,
     values: list[Mapping[str, Any]],
     conventions: Mapping[str, Any] | None,
-    times: Any,
-    t: Any,
+    times: npt.ArrayLike,
+    t: npt.ArrayLike,
     *,
     path: str = "shortest",
 ) -> np.ndarray:
@@ -621,7 +625,9 @@ def raw_shape(fmt: Format) -> tuple[int, ...]:
     return fmt.fields[0].shape if len(fmt.fields) == 1 else (sum(f.width for f in fmt.fields),)
 
 
-def lerp_values(format_name: str, values: Any, times: Any, t: Any, *, path: str = "shortest") -> np.ndarray:
+def lerp_values(
+    format_name: str, values: npt.ArrayLike, times: npt.ArrayLike, t: npt.ArrayLike, *, path: str = "shortest"
+) -> np.ndarray:
     """Lerp raw values of a format (the rows its :class:`LerpRule` works on) and project them to rotations.
 
     ``values`` (K, *raw_shape): angles in radians, matrices for column vectors, quaternions (w, x, y, z),

@@ -175,7 +175,7 @@ _ANGLE_TABLES: dict[tuple[str, str], tuple[np.ndarray, np.ndarray, bool, bool, f
 _PAIR_SUMS_T = np.array([[1.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, 1.0]])
 
 
-def euler_from_quaternion(q: np.ndarray, sequence: str, frame: str):
+def euler_from_quaternion(q: np.ndarray, sequence: str, frame: str) -> tuple[np.ndarray, np.ndarray]:
     """Euler angles of unit quaternions (N, 4).
 
     Each block is one product with a constant table for Bernardes and Viollet's

@@ -14,6 +14,7 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
+import numpy.typing as npt
 
 from ._arrays import (
     DEFAULT_TOLERANCE,
@@ -99,7 +100,7 @@ def orthogonality_defect(m: np.ndarray) -> np.ndarray:
         e = np.einsum("ij,ij->i", c, c) - 1
         e *= e
         diagonal += e
-    total = None
+    total: np.ndarray | None = None
     for a, b in itertools.combinations(columns, 2):  # 2 (c_k . c_l)^2 for each entry above the diagonal
         e = np.einsum("ij,ij->i", a, b)
         e *= e
@@ -108,9 +109,11 @@ def orthogonality_defect(m: np.ndarray) -> np.ndarray:
             total = diagonal + e
         else:
             total += e
+    assert total is not None  # d >= 2: at least one pair of columns
     # products beyond the float range can make an entry inf - inf = NaN; the diagonal then is inf, as is the norm
     np.fmax(total, diagonal, out=total)
-    return np.sqrt(total, out=total)
+    np.sqrt(total, out=total)
+    return total
 
 
 # The six terms of the Leibniz formula: flat indices 3 r + c of their first, second and third
@@ -132,9 +135,10 @@ def _det3(m: np.ndarray) -> np.ndarray:
         factors = f[:, _DET_FACTORS]
         terms = factors[:, :6] * factors[:, 6:12]
         terms *= factors[:, 12:]
-        return terms @ _DET_SIGNS
+        leibniz: np.ndarray = terms @ _DET_SIGNS
+        return leibniz
     m00, m01, m02, m10, m11, m12, m20, m21, m22 = f.T  # (N,) views
-    det = m11 * m22
+    det: np.ndarray = m11 * m22
     det -= m21 * m12
     det *= m00
     t = m21 * m02
@@ -155,10 +159,11 @@ def project_to_rotation(m: np.ndarray) -> np.ndarray:
     det(M) > 0 it already has det +1.
     """
     u, _, vt = np.linalg.svd(m)
-    return u @ vt
+    polar: np.ndarray = u @ vt
+    return polar
 
 
-def _rescale_extreme(m: np.ndarray):
+def _rescale_extreme(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """Scale matrices (N, d, d) whose entries pass 1e100 (or all lie below 1e-100) by their largest entry.
 
     Their determinant would overflow (underflow); scaling keeps its sign and the
@@ -179,7 +184,9 @@ def _rescale_extreme(m: np.ndarray):
     return m, extreme, true_defect
 
 
-def check_rotation_matrices(m: np.ndarray, *, name: str, tolerance: float, normalize: bool):
+def check_rotation_matrices(
+    m: np.ndarray, *, name: str, tolerance: float, normalize: bool
+) -> tuple[np.ndarray, np.ndarray]:
     """Refuse reflections and (unless ``normalize``) non-orthogonal matrices.
 
     Returns ``(matrices, defect)``. Matrices beyond ``tolerance`` are replaced by
@@ -198,7 +205,7 @@ def check_rotation_matrices(m: np.ndarray, *, name: str, tolerance: float, norma
     return m, defect
 
 
-def _refuse_invalid(det: np.ndarray, defect: np.ndarray, *, name: str, tolerance: float, normalize: bool):
+def _refuse_invalid(det: np.ndarray, defect: np.ndarray, *, name: str, tolerance: float, normalize: bool) -> np.ndarray:
     """Refuse det <= 0 always, and a defect beyond ``tolerance`` unless ``normalize``; return the rows beyond it."""
     bad = det <= 0
     if bad.any():
@@ -219,13 +226,13 @@ def _refuse_invalid(det: np.ndarray, defect: np.ndarray, *, name: str, tolerance
 
 
 def quaternion_from_matrix(
-    matrix,
+    matrix: npt.ArrayLike,
     *,
     convention: str = "column_vectors",
     tolerance: float = DEFAULT_TOLERANCE,
     normalize: bool = False,
     name: str = "matrix",
-):
+) -> tuple[np.ndarray, np.ndarray, bool]:
     """Unit quaternions ``(w, x, y, z)`` of 3x3 rotation matrices.
 
     Parameters
@@ -269,7 +276,7 @@ def quaternion_from_matrix(
     return q, defect, single
 
 
-def _shepperd_with_checks(flat: np.ndarray, layout: np.ndarray):
+def _shepperd_with_checks(flat: np.ndarray, layout: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Shepperd's quaternions (N, 4), determinants (N,) and orthogonality defects (N,) of flat matrices (N, 9).
 
     ``layout`` gathers the entries of column-vector matrices from each row.
@@ -302,8 +309,9 @@ def _shepperd_block(f: np.ndarray) -> np.ndarray:
     symbols = f @ _SYMBOLS_LINEAR
     symbols += _SYMBOLS_CONSTANT
     if f.shape[0] < SMALL_BATCH:  # a few rows: argmax and one gather are the fewest calls
-        q = symbols[_FEW_ROWS[: f.shape[0]], _SHEPPERD[np.argmax(symbols[:, :4], axis=1)]]
-        return q / row_norms(q, rescale=False)[:, None]
+        pivoted = symbols[_FEW_ROWS[: f.shape[0]], _SHEPPERD[np.argmax(symbols[:, :4], axis=1)]]
+        unit: np.ndarray = pivoted / row_norms(pivoted, rescale=False)[:, None]
+        return unit
     s0, s1, s2, s3 = symbols[:, 0], symbols[:, 1], symbols[:, 2], symbols[:, 3]
     low = np.maximum(s0, s1)
     high = np.maximum(s2, s3)

@@ -8,6 +8,7 @@ batches; a batch of length 1 broadcasts against a batch of length N.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from ._arrays import as_batch, first_index, row_norms, same_length, unit_rows
 from ._errors import DimensionError, InvalidRotationError, ShapeError
@@ -72,7 +73,7 @@ def inverse(rotation: np.ndarray, dimension: int) -> np.ndarray:
     return quaternion_conjugate(rotation) if _check_dimension(dimension) == 3 else complex_conjugate(rotation)
 
 
-def check_vectors(vectors, dimension: int, name: str = "vectors") -> tuple[np.ndarray, bool]:
+def check_vectors(vectors: npt.ArrayLike, dimension: int, name: str = "vectors") -> tuple[np.ndarray, bool]:
     """Validate vectors of the rotation's dimension: shape (d,) or (N, d), finite."""
     return as_batch(vectors, (_check_dimension(dimension),), name)
 
@@ -91,7 +92,8 @@ def apply(rotation: np.ndarray, vectors: np.ndarray, dimension: int) -> np.ndarr
         if np.isfinite(np.dot(flat, flat)):
             return rotated
     scale = row_norms(vectors)  # rotate unit vectors, then scale back: no sum overflows
-    return rotate(rotation, vectors / np.where(scale > 0, scale, 1.0)[:, None]) * scale[:, None]
+    rescaled: np.ndarray = rotate(rotation, vectors / np.where(scale > 0, scale, 1.0)[:, None]) * scale[:, None]
+    return rescaled
 
 
 def distance(a: np.ndarray, b: np.ndarray, dimension: int) -> np.ndarray:
@@ -100,7 +102,7 @@ def distance(a: np.ndarray, b: np.ndarray, dimension: int) -> np.ndarray:
     return quaternion_distance(a, b) if _check_dimension(dimension) == 3 else complex_distance(a, b)
 
 
-def mean(rotation: np.ndarray, dimension: int, weights=None) -> np.ndarray:
+def mean(rotation: np.ndarray, dimension: int, weights: npt.ArrayLike | None = None) -> np.ndarray:
     """Chordal L2 mean of a batch, optionally weighted. Shape (1, width), a unit quaternion or complex number.
 
     ``weights`` hold one finite, non-negative number per rotation, not all
@@ -140,7 +142,8 @@ def equal(a: np.ndarray, b: np.ndarray, dimension: int, *, atol: float = 1e-9) -
     same_length("a", a, "b", b)
     if _check_dimension(dimension) == 3:
         return quaternions_equal(a, b, atol=atol)
-    return np.all(np.abs(a - b) <= atol, axis=1)
+    same: np.ndarray = np.all(np.abs(a - b) <= atol, axis=1)
+    return same
 
 
 def _unit_vectors(vectors: np.ndarray, name: str) -> np.ndarray:
@@ -157,7 +160,8 @@ def _perpendicular_unit_vector(u: np.ndarray) -> np.ndarray:
     with ``e_k`` the coordinate axis of the smallest ``|u_k|`` (the first, on ties)."""
     basis = np.eye(3)[np.argmin(np.abs(u), axis=1)]
     p = np.cross(u, basis)
-    return p / row_norms(p, rescale=False)[:, None]
+    unit: np.ndarray = p / row_norms(p, rescale=False)[:, None]
+    return unit
 
 
 def from_two_vectors(source: np.ndarray, target: np.ndarray) -> np.ndarray:
@@ -208,4 +212,5 @@ def from_two_vectors(source: np.ndarray, target: np.ndarray) -> np.ndarray:
         q[opposite, 0] = 0.0
         q[opposite, 1:] = _perpendicular_unit_vector(u[opposite])
         norm[opposite] = 1.0
-    return q / norm[:, None]
+    unit: np.ndarray = q / norm[:, None]
+    return unit

@@ -18,6 +18,7 @@ Conventions
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from ._arrays import DEFAULT_TOLERANCE, as_batch, first_index, row_norms, wrap_angle
 from ._errors import DimensionError, InvalidRotationError
@@ -36,8 +37,8 @@ def angle_from_complex(z: np.ndarray) -> np.ndarray:
 
 
 def complex_from_components(
-    components, *, tolerance: float = DEFAULT_TOLERANCE, normalize: bool = False, name: str = "complex"
-):
+    components: npt.ArrayLike, *, tolerance: float = DEFAULT_TOLERANCE, normalize: bool = False, name: str = "complex"
+) -> tuple[np.ndarray, np.ndarray, bool]:
     """Validate ``(re, im)`` rows; return ``(unit complex (N, 2), defect (N,), single)``."""
     z, single = as_batch(components, (2,), name)
     unit, defect = normalize_rows(z, name=name, what="complex number", tolerance=tolerance, normalize=normalize)
@@ -73,13 +74,13 @@ def spinor_from_complex(z: np.ndarray) -> np.ndarray:
 
 
 def complex_from_matrix_2d(
-    matrix,
+    matrix: npt.ArrayLike,
     *,
     convention: str = "column_vectors",
     tolerance: float = DEFAULT_TOLERANCE,
     normalize: bool = False,
     name: str = "matrix",
-):
+) -> tuple[np.ndarray, np.ndarray, bool]:
     """Unit complex numbers of 2x2 rotation matrices.
 
     ``(m00 + m11, m10 - m01) / 2`` normalised is exactly the polar projection
@@ -115,7 +116,8 @@ def complex_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def complex_conjugate(z: np.ndarray) -> np.ndarray:
     """Conjugate ``(re, -im)``: the inverse rotation."""
-    return z * np.array([1.0, -1.0])
+    conjugate: np.ndarray = z * np.array([1.0, -1.0])
+    return conjugate
 
 
 def rotate_points(z: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -126,7 +128,8 @@ def rotate_points(z: np.ndarray, points: np.ndarray) -> np.ndarray:
 def complex_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Angle in [0, pi] between 2D rotations ``a`` and ``b``."""
     d = complex_multiply(complex_conjugate(a), b)
-    return np.abs(np.arctan2(d[:, 1], d[:, 0]))
+    angle: np.ndarray = np.abs(np.arctan2(d[:, 1], d[:, 0]))
+    return angle
 
 
 def complex_mean(z: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
@@ -161,7 +164,8 @@ def complex_mean(z: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray
         )
     # |total| >= resolution >= 4 eps keeps total far from the subnormals, so one division leaves a
     # unit number to an ulp or two
-    return (total / norm)[None, :]
+    mean: np.ndarray = (total / norm)[None, :]
+    return mean
 
 
 def random_complex(count: int, seed: int | None) -> np.ndarray:
@@ -174,7 +178,8 @@ def complex_from_two_vectors(source: np.ndarray, target: np.ndarray) -> np.ndarr
     dot = np.einsum("ij,ij->i", source, target)
     cross = source[:, 0] * target[:, 1] - source[:, 1] * target[:, 0]
     z = np.stack([dot, cross], axis=1)
-    return z / row_norms(z, rescale=False)[:, None]
+    unit: np.ndarray = z / row_norms(z, rescale=False)[:, None]
+    return unit
 
 
 def quaternion_from_complex(z: np.ndarray) -> np.ndarray:
@@ -188,7 +193,8 @@ def quaternion_from_complex(z: np.ndarray) -> np.ndarray:
 
 def tilt_of_quaternion(q: np.ndarray) -> np.ndarray:
     """Angle in [0, pi] between ``R z`` and ``z``: how far a rotation is from one about z."""
-    return 2 * np.arctan2(np.hypot(q[:, 1], q[:, 2]), np.hypot(q[:, 0], q[:, 3]))
+    tilt: np.ndarray = 2 * np.arctan2(np.hypot(q[:, 1], q[:, 2]), np.hypot(q[:, 0], q[:, 3]))
+    return tilt
 
 
 def complex_from_quaternion(q: np.ndarray, *, tolerance: float = DEFAULT_TOLERANCE) -> np.ndarray:
@@ -209,4 +215,5 @@ def complex_from_quaternion(q: np.ndarray, *, tolerance: float = DEFAULT_TOLERAN
     w, z = q[:, 0], q[:, 3]
     n2 = w * w + z * z
     out = np.stack([(w * w - z * z) / n2, 2 * w * z / n2], axis=1)
-    return out / row_norms(out, rescale=False)[:, None]
+    unit: np.ndarray = out / row_norms(out, rescale=False)[:, None]
+    return unit

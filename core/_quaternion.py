@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
 from ._arrays import (
     BLOCK_ROWS,
@@ -116,7 +117,7 @@ def check_order(order: str) -> str:
 
 def normalize_rows(
     values: np.ndarray, *, name: str, what: str, tolerance: float, normalize: bool, columns: np.ndarray | None = None
-):
+) -> tuple[np.ndarray, np.ndarray]:
     """Divide each row by its norm, after checking the norm.
 
     Returns ``(unit_rows, defect)`` where ``defect = | |v| - 1 |`` per row.
@@ -172,13 +173,13 @@ def normalize_rows(
 
 
 def quaternion_from_components(
-    components,
+    components: npt.ArrayLike,
     *,
     order: str = "wxyz",
     tolerance: float = DEFAULT_TOLERANCE,
     normalize: bool = False,
     name: str = "quaternion",
-):
+) -> tuple[np.ndarray, np.ndarray, bool]:
     """Validate quaternion components and return unit ``(w, x, y, z)`` rows.
 
     Parameters
@@ -217,7 +218,7 @@ def quaternion_from_components(
     return unit, defect, single
 
 
-def _unit_of_one(components, order: str, tolerance: float) -> tuple[np.ndarray, np.ndarray] | None:
+def _unit_of_one(components: object, order: str, tolerance: float) -> tuple[np.ndarray, np.ndarray] | None:
     """The common single quaternion in Python floats: four plain numbers whose norm is within the tolerance.
 
     Returns ``(unit, defect)`` as :func:`normalize_rows` would, or None for anything else (a batch, an
@@ -246,7 +247,7 @@ def canonical_sign(q: np.ndarray) -> np.ndarray:
     positive. The rows with ``w == 0`` are rare and looked at apart.
     """
     w = q[:, 0]
-    sign = np.copysign(1.0, w)
+    sign: np.ndarray = np.copysign(1.0, w)
     if not np.all(w):
         zero = w == 0
         rest = q[zero, 1:]
@@ -362,7 +363,8 @@ def rotate_vectors(q: np.ndarray, vectors: np.ndarray) -> np.ndarray:
     """
     if q.shape[0] == 1:
         # (3, 3) @ (3, N): BLAS runs this layout far faster than (N, 3) @ (3, 3)
-        return (matrix_from_quaternion(q)[0] @ vectors.T).T
+        rotated: np.ndarray = (matrix_from_quaternion(q)[0] @ vectors.T).T
+        return rotated
     n = max(q.shape[0], vectors.shape[0])
     out = np.empty((n, 3))
     for rows in row_blocks(n):
@@ -380,7 +382,8 @@ def quaternion_angle(q: np.ndarray) -> np.ndarray:
     ``2 atan2(|v|, |w|)`` is accurate at every angle, unlike ``2 acos(w)``
     which loses half the digits near the identity.
     """
-    return 2 * np.arctan2(row_norms(q[:, 1:], rescale=False), np.abs(q[:, 0]))
+    angle: np.ndarray = 2 * np.arctan2(row_norms(q[:, 1:], rescale=False), np.abs(q[:, 0]))
+    return angle
 
 
 def quaternion_distance(p: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -400,7 +403,8 @@ def random_quaternions(count: int, seed: int | None) -> np.ndarray:
     while (norm == 0).any():  # probability zero; keeps the promise of unit output
         q[norm == 0] = rng.standard_normal(((norm == 0).sum(), 4))
         norm = row_norms(q, rescale=False)
-    return q / norm[:, None]
+    unit: np.ndarray = q / norm[:, None]
+    return unit
 
 
 def quaternions_equal(p: np.ndarray, q: np.ndarray, *, atol: float = 1e-9) -> np.ndarray:
@@ -410,7 +414,8 @@ def quaternions_equal(p: np.ndarray, q: np.ndarray, *, atol: float = 1e-9) -> np
     """
     same = np.all(np.abs(p - q) <= atol, axis=1)
     opposite = np.all(np.abs(p + q) <= atol, axis=1)
-    return same | opposite
+    equal: np.ndarray = same | opposite
+    return equal
 
 
 #: Resolution of a mean, relative, per rotation averaged. ``K = sum_i w_i q_i q_i^T`` (in 2D the

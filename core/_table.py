@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 
@@ -82,12 +82,14 @@ class LerpRule:
     double_cover: bool = False
 
 
-#: A decoder: (values, spec, tolerance, normalize) -> (hub, single, defect, radians that look like degrees).
-Decoder = Callable[
-    [Mapping[str, Any], "Spec", float, bool], tuple[np.ndarray, bool, "np.ndarray | None", "np.ndarray | None"]
-]
-#: An encoder: (hub, spec) -> (values, gimbal-locked flags or None).
-Encoder = Callable[[np.ndarray, "Spec"], tuple[dict[str, np.ndarray], "np.ndarray | None"]]
+#: What a decoder returns: (hub, single, defect or None, radians that look like degrees or None).
+Decoding = tuple[np.ndarray, bool, np.ndarray | None, np.ndarray | None]
+#: What an encoder returns: (values, gimbal-locked flags or None).
+Encoding = tuple[dict[str, np.ndarray], np.ndarray | None]
+#: A decoder: (values, spec, tolerance, normalize) -> Decoding.
+Decoder = Callable[[Mapping[str, Any], "Spec", float, bool], Decoding]
+#: An encoder: (hub, spec) -> Encoding.
+Encoder = Callable[[np.ndarray, "Spec"], Encoding]
 
 
 @dataclass(frozen=True)
@@ -144,6 +146,10 @@ class Spec:
     def __getitem__(self, name: str) -> str:
         return self.conventions[name]
 
+    @overload
+    def get(self, name: str) -> str | None: ...
+    @overload
+    def get(self, name: str, default: str) -> str: ...
     def get(self, name: str, default: str | None = None) -> str | None:
         return self.conventions.get(name, default)
 

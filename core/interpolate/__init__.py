@@ -57,6 +57,8 @@ and its normalised direction would carry an error above 1e-7 rad.
 
 from __future__ import annotations
 
+import numpy.typing as npt
+
 from .._errors import InterpolationError
 from ._base import DEGENERATE_TOLERANCE, PATHS, Interpolator
 from .bezier import BEZIER_MAX_KEYFRAMES, _Bezier
@@ -75,7 +77,9 @@ HUB_METHODS = tuple(m for m in METHODS if m != "lerp")
 _CLASSES = {cls.method: cls for cls in (_Slerp, _Nlerp, _NlerpBlow, _Squad, _Spline, _Bezier)}
 
 
-def make_interpolator(method: str, times, keys, *, dimension: int, path: str = "shortest") -> Interpolator:
+def make_interpolator(
+    method: str, times: npt.ArrayLike, keys: npt.ArrayLike, *, dimension: int, path: str = "shortest"
+) -> Interpolator:
     """Build the interpolator of ``method`` through hub ``keys`` at keyframe ``times``.
 
     Parameters

@@ -9,6 +9,7 @@ and refuse the keys for which a lerp passes through zero.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from .._arrays import row_norms
 from .._errors import InterpolationError
@@ -34,7 +35,7 @@ def _number(x: float) -> str:
 # ---------------------------------------------------------------------------
 
 
-def _check_keyframe_times(times) -> np.ndarray:
+def _check_keyframe_times(times: npt.ArrayLike) -> np.ndarray:
     try:
         t = np.asarray(times, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -62,7 +63,7 @@ def _check_keyframe_times(times) -> np.ndarray:
     return t
 
 
-def _check_sample_times(t, first: float, last: float) -> np.ndarray:
+def _check_sample_times(t: npt.ArrayLike, first: float, last: float) -> np.ndarray:
     try:
         s = np.asarray(t, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -89,7 +90,7 @@ def _check_sample_times(t, first: float, last: float) -> np.ndarray:
     )
 
 
-def _check_values(values, trailing: tuple[int, ...], count: int, what: str) -> np.ndarray:
+def _check_values(values: npt.ArrayLike, trailing: tuple[int, ...], count: int, what: str) -> np.ndarray:
     """Keyframe values as float64 of shape (count, *trailing), finite.
 
     Not :func:`as_batch`: that accepts a bare single value and raises
@@ -129,7 +130,7 @@ def _check_path(path: str) -> str:
 # ---------------------------------------------------------------------------
 
 
-def _locate(times: np.ndarray, t: np.ndarray):
+def _locate(times: np.ndarray, t: np.ndarray) -> tuple[np.ndarray | None, np.ndarray]:
     """Segment index (or None when there is one segment) and fraction in [0, 1] of each sample time."""
     if times.shape[0] == 2:
         return None, (t - times[0]) / (times[1] - times[0])
@@ -139,7 +140,7 @@ def _locate(times: np.ndarray, t: np.ndarray):
     return index, (t - start) / (times[index + 1] - start)
 
 
-def _take(rows: np.ndarray, index):
+def _take(rows: np.ndarray, index: np.ndarray | None) -> np.ndarray:
     return rows[:1] if index is None else rows[index]
 
 
@@ -179,7 +180,8 @@ def _normalise_lerp(rows: np.ndarray, t: np.ndarray, expected: str, got: str) ->
             field="times",
             index=i,
         )
-    return rows / n[:, None]
+    unit: np.ndarray = rows / n[:, None]
+    return unit
 
 
 # ---------------------------------------------------------------------------
@@ -204,7 +206,7 @@ class Interpolator:
 
     method = ""
 
-    def __init__(self, times, keys, *, dimension: int, path: str = "shortest"):
+    def __init__(self, times: npt.ArrayLike, keys: npt.ArrayLike, *, dimension: int, path: str = "shortest") -> None:
         if dimension not in (2, 3):
             raise InterpolationError(f"Expected `dimension` to be 2 or 3, got {dimension!r}", field="dimension")
         self.dimension = dimension
@@ -212,10 +214,10 @@ class Interpolator:
         self.times = _check_keyframe_times(times)
         width = 4 if dimension == 3 else 2
         what = "quaternion keys (w, x, y, z)" if dimension == 3 else "complex keys (cos, sin)"
-        keys = _check_values(keys, (width,), self.times.shape[0], what)
+        rows = _check_values(keys, (width,), self.times.shape[0], what)
         if dimension == 3 and path == "shortest":
-            keys = keys * _shortest_signs(keys)[:, None]
-        self.keys = keys
+            rows = rows * _shortest_signs(rows)[:, None]
+        self.keys = rows
         self._prepare()
 
     def _prepare(self) -> None:
@@ -224,14 +226,14 @@ class Interpolator:
     def _evaluate(self, t: np.ndarray) -> np.ndarray:
         raise NotImplementedError
 
-    def __call__(self, t) -> np.ndarray:
+    def __call__(self, t: npt.ArrayLike) -> np.ndarray:
         """Unit hub rotations, shape (M, 4) or (M, 2), at the sample times ``t`` (M,)."""
-        t = _check_sample_times(t, self.times[0], self.times[-1])
-        if t.shape[0] <= _CHUNK:
-            return self._evaluate(t) if t.size else np.empty((0, self.keys.shape[1]))
-        out = np.empty((t.shape[0], self.keys.shape[1]))
-        for begin in range(0, t.shape[0], _CHUNK):  # blocks of samples: temporaries stay in cache, memory bounded
-            out[begin : begin + _CHUNK] = self._evaluate(t[begin : begin + _CHUNK])
+        samples = _check_sample_times(t, self.times[0], self.times[-1])
+        if samples.shape[0] <= _CHUNK:
+            return self._evaluate(samples) if samples.size else np.empty((0, self.keys.shape[1]))
+        out = np.empty((samples.shape[0], self.keys.shape[1]))
+        for begin in range(0, samples.shape[0], _CHUNK):  # blocks of samples: temporaries stay in cache, memory bounded
+            out[begin : begin + _CHUNK] = self._evaluate(samples[begin : begin + _CHUNK])
         return out
 
     def __repr__(self) -> str:

@@ -12,6 +12,8 @@ small angles, where the closed forms cancel.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from .._arrays import row_norms
@@ -30,7 +32,9 @@ def _horner(coefficients: tuple[float, ...], x: np.ndarray) -> np.ndarray:
     return out
 
 
-def _series_or_closed(n: np.ndarray, series: tuple[float, ...], closed) -> np.ndarray:
+def _series_or_closed(
+    n: np.ndarray, series: tuple[float, ...], closed: Callable[[np.ndarray], np.ndarray]
+) -> np.ndarray:
     """``closed(n)`` where ``n >= _SERIES_BELOW``, else the series in ``n^2``."""
     small = n < _SERIES_BELOW
     out = _horner(series, n * n)
@@ -89,8 +93,9 @@ _K2_ACCELERATION = (
 )  # (3 sin n - n cos n - 2 n) / n^5
 
 
-def _one_minus_cos(n):
-    return 2 * np.sin(n / 2) ** 2
+def _one_minus_cos(n: np.ndarray) -> np.ndarray:
+    value: np.ndarray = 2 * np.sin(n / 2) ** 2
+    return value
 
 
 def _skew(r: np.ndarray) -> np.ndarray:
@@ -105,7 +110,8 @@ def _rate_to_rotvec_dot(r: np.ndarray) -> np.ndarray:
     n = row_norms(r)
     k = _series_or_closed(n, _K_RATE_TO_DOT, lambda m: (1 - 0.5 * m / np.tan(0.5 * m)) / m**2)
     s = _skew(r)
-    return np.eye(3) + 0.5 * s + k[:, None, None] * (s @ s)
+    maps: np.ndarray = np.eye(3) + 0.5 * s + k[:, None, None] * (s @ s)
+    return maps
 
 
 def _rotvec_dot_to_rate(r: np.ndarray) -> np.ndarray:
@@ -114,7 +120,8 @@ def _rotvec_dot_to_rate(r: np.ndarray) -> np.ndarray:
     k1 = _series_or_closed(n, _K1_DOT_TO_RATE, lambda m: _one_minus_cos(m) / m**2)
     k2 = _series_or_closed(n, _K2_DOT_TO_RATE, lambda m: (m - np.sin(m)) / m**3)
     s = _skew(r)
-    return np.eye(3) - k1[:, None, None] * s + k2[:, None, None] * (s @ s)
+    maps: np.ndarray = np.eye(3) - k1[:, None, None] * s + k2[:, None, None] * (s @ s)
+    return maps
 
 
 def _acceleration_nonlinear_term(r: np.ndarray, r_dot: np.ndarray) -> np.ndarray:
@@ -125,7 +132,8 @@ def _acceleration_nonlinear_term(r: np.ndarray, r_dot: np.ndarray) -> np.ndarray
     k3 = _series_or_closed(n, _K2_DOT_TO_RATE, lambda m: (m - np.sin(m)) / m**3)
     dp = np.einsum("ij,ij->i", r, r_dot)[:, None]
     cp = np.cross(r, r_dot)
-    return dp * (k1[:, None] * cp + k2[:, None] * np.cross(r, cp)) + k3[:, None] * np.cross(r_dot, cp)
+    term: np.ndarray = dp * (k1[:, None] * cp + k2[:, None] * np.cross(r, cp)) + k3[:, None] * np.cross(r_dot, cp)
+    return term
 
 
 class _BlockTridiagonal:
@@ -173,7 +181,7 @@ class _BlockTridiagonal:
             reduced[has_right] -= np.einsum("nij,nj->ni", gamma[has_right], rhs[1::2][: has_right.sum()])
             stack.append(rhs)
             rhs = reduced
-        x = np.einsum("nij,nj->ni", self.last_inverse, rhs)
+        x: np.ndarray = np.einsum("nij,nj->ni", self.last_inverse, rhs)
         for (n, _, _, _, _, d_odd_inv, lower_odd, upper_odd), level_rhs in zip(
             self.levels[::-1], stack[::-1], strict=True
         ):

@@ -42,7 +42,7 @@ class _Bezier(Interpolator):
             *_orthogonal_direction(self.keys[:-1], self.keys[1:]),
         )
 
-    def _evaluate(self, t):
+    def _evaluate(self, t: np.ndarray) -> np.ndarray:
         fraction = (t - self.times[0]) / (self.times[-1] - self.times[0])
         out = np.empty((t.shape[0], self.keys.shape[1]))
         chunk = max(1, self._CHUNK_ROWS // self.times.shape[0])

@@ -36,7 +36,8 @@ def quaternion_log(q: np.ndarray) -> np.ndarray:
     s = _unit_scale_norms(v)
     phi = np.arctan2(s, q[:, 0])
     scale = np.divide(phi, s, out=np.ones_like(s), where=s > 0)
-    return v * scale[:, None]
+    log: np.ndarray = v * scale[:, None]
+    return log
 
 
 def quaternion_exp(v: np.ndarray) -> np.ndarray:
@@ -68,7 +69,7 @@ def _orthogonal_direction(p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.
 def _arc(p: np.ndarray, u: np.ndarray, angle: np.ndarray, fraction: np.ndarray) -> np.ndarray:
     """Points ``cos(f a) p + sin(f a) u`` of great circles; rows broadcast (1 or N)."""
     theta = fraction * angle
-    out = np.cos(theta)[:, None] * p
+    out: np.ndarray = np.cos(theta)[:, None] * p
     out += np.sin(theta)[:, None] * u
     return out
 
@@ -111,6 +112,6 @@ class _Slerp(Interpolator):
         u, angle = _orthogonal_direction(self.keys[:-1], self.keys[1:])
         self._start, self._direction, self._angle = self.keys[:-1], u, angle
 
-    def _evaluate(self, t):
+    def _evaluate(self, t: np.ndarray) -> np.ndarray:
         index, fraction = _locate(self.times, t)
         return _arc(_take(self._start, index), _take(self._direction, index), _take(self._angle, index), fraction)

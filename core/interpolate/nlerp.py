@@ -64,10 +64,10 @@ class _Nlerp(Interpolator):
         self._one_minus_cos = 0.5 * np.einsum("ij,ij->i", step, step)
         self._chord_sum = np.einsum("ij,ij->i", total, total)
 
-    def _fraction(self, index, fraction):
+    def _fraction(self, index: np.ndarray | None, fraction: np.ndarray) -> np.ndarray:
         return fraction
 
-    def _evaluate(self, t):
+    def _evaluate(self, t: np.ndarray) -> np.ndarray:
         index, fraction = _locate(self.times, t)
         f = self._fraction(index, fraction)
         # |(1 - f) p + f q|^2 = (1 - 2 f)^2 + f (1 - f) |p + q|^2 for unit p, q: a sum of two
@@ -75,7 +75,7 @@ class _Nlerp(Interpolator):
         # f = 1 give the keys exactly.
         g = 1 - f
         inverse_norm = 1 / np.sqrt((g - f) ** 2 + (f * g) * _take(self._chord_sum, index))
-        out = (g * inverse_norm)[:, None] * _take(self.keys[:-1], index)
+        out: np.ndarray = (g * inverse_norm)[:, None] * _take(self.keys[:-1], index)
         out += (f * inverse_norm)[:, None] * _take(self.keys[1:], index)
         return out
 
@@ -87,6 +87,7 @@ class _NlerpBlow(_Nlerp):
         super()._prepare()
         self._k = blow_coefficient(self._one_minus_cos)
 
-    def _fraction(self, index, fraction):
+    def _fraction(self, index: np.ndarray | None, fraction: np.ndarray) -> np.ndarray:
         k = _take(self._k, index)
-        return fraction + k * fraction * (fraction - 1) * (2 * fraction - 1)
+        corrected: np.ndarray = fraction + k * fraction * (fraction - 1) * (2 * fraction - 1)
+        return corrected

@@ -19,6 +19,7 @@ from __future__ import annotations
 from math import isqrt
 
 import numpy as np
+import numpy.typing as npt
 
 from .._arrays import row_norms, wrap_angle
 from .._errors import InterpolationError
@@ -40,7 +41,14 @@ from .nlerp import _Nlerp
 
 
 def lerp_rows(
-    rule: LerpRule, rows: np.ndarray, angles: np.ndarray, times, t, *, path: str = "shortest", what: str = "lerp values"
+    rule: LerpRule,
+    rows: np.ndarray,
+    angles: np.ndarray,
+    times: npt.ArrayLike,
+    t: npt.ArrayLike,
+    *,
+    path: str = "shortest",
+    what: str = "lerp values",
 ) -> np.ndarray:
     """Lerp raw keyframe rows component-wise, then project them back to rotations by ``rule``.
 
@@ -89,7 +97,8 @@ def lerp_rows(
 def _signed(rows: np.ndarray, key_times: np.ndarray, path: str, what: str) -> np.ndarray:
     """Rows flipped into the hemisphere of the one before (``shortest``), or checked not opposite (``direct``)."""
     if path == "shortest":
-        return rows * _shortest_signs(rows)[:, None]
+        flipped: np.ndarray = rows * _shortest_signs(rows)[:, None]
+        return flipped
     _refuse_opposite(
         rows,
         key_times,
@@ -106,7 +115,7 @@ def _lerp(rows: np.ndarray, angles: np.ndarray, key_times: np.ndarray, samples: 
         steps = rows[1:] - rows[:-1]
         if angles.any():
             steps[:, angles] = wrap_angle(steps[:, angles])
-        out = fraction[:, None] * _take(steps, index)
+        out: np.ndarray = fraction[:, None] * _take(steps, index)
         out += _take(rows[:-1], index)
     overflow = ~np.isfinite(out).all(axis=1)
     if overflow.any():
@@ -126,7 +135,8 @@ def _lerp(rows: np.ndarray, angles: np.ndarray, key_times: np.ndarray, samples: 
 
 def unit_rows(rows: np.ndarray, samples: np.ndarray) -> np.ndarray:
     """Each row divided by its norm; never near zero for a double cover, whose opposite rows were flipped or refused."""
-    return rows / row_norms(rows)[:, None]
+    unit: np.ndarray = rows / row_norms(rows)[:, None]
+    return unit
 
 
 def unit_axis(rows: np.ndarray, samples: np.ndarray) -> np.ndarray:

@@ -43,7 +43,7 @@ class _Spline(Interpolator):
         self._quadratic = (3 * steps - 2 * hh * rates - hh * ends) / hh**2
         self._linear = rates
 
-    def _rates(self, steps: np.ndarray, h: np.ndarray, to_dot):
+    def _rates(self, steps: np.ndarray, h: np.ndarray, to_dot: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         """Angular rates at the start of each segment, and rotation-vector derivatives at its end.
 
         ``steps`` (K - 1, m) are the rotation vectors of the segments; ``to_dot``
@@ -65,7 +65,7 @@ class _Spline(Interpolator):
         if count == 1:
             return rates[:-1], steps / h[:, None]
         planar = to_dot is None
-        if planar:  # angles: every map is 1, there is no non-linear term, one solve is exact
+        if to_dot is None:  # angles: every map is 1, there is no non-linear term, one solve is exact
             to_dot = from_dot = np.ones((count, 1, 1))
         else:
             from_dot = _rotvec_dot_to_rate(steps)
@@ -90,7 +90,7 @@ class _Spline(Interpolator):
         ends = np.einsum("nij,nj->ni", to_dot, rates[1:])
         return rates[:-1], ends
 
-    def _evaluate(self, t):
+    def _evaluate(self, t: np.ndarray) -> np.ndarray:
         index, _ = _locate(self.times, t)
         start_time = self.times[0] if index is None else self.times[index]
         s = (t - start_time)[:, None]

@@ -62,7 +62,7 @@ class _Squad(Interpolator):
             tangents[1:-1] = -(before * logs[1:] - after * logs[:-1]) / (2 * (before + after))
         return tangents
 
-    def _evaluate(self, t):
+    def _evaluate(self, t: np.ndarray) -> np.ndarray:
         index, fraction = _locate(self.times, t)
         blend = 2 * fraction * (1 - fraction)
         if self.dimension == 2:
