@@ -20,7 +20,7 @@ from __future__ import annotations
 import operator
 from enum import StrEnum
 from functools import cache, reduce
-from typing import Annotated, Any, ClassVar, Literal
+from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal, TypeAlias
 
 import numpy as np
 from annotated_types import Len
@@ -73,7 +73,13 @@ _KIND_DESCRIPTIONS = {
     "EulerFrame": "intrinsic: turns about the rotating body's axes. extrinsic: about the fixed world axes.",
 }
 
-AngleUnit = value_set("AngleUnit", core.UNITS, _KIND_DESCRIPTIONS["AngleUnit"])
+# The value-set enums, the value unions and the rotation unions below are built at run time from the format
+# table, which a type checker cannot follow: under TYPE_CHECKING each is given its static meaning instead. An enum
+# field holds its plain string (use_enum_values).
+if TYPE_CHECKING:
+    AngleUnit: TypeAlias = str
+else:
+    AngleUnit = value_set("AngleUnit", core.UNITS, _KIND_DESCRIPTIONS["AngleUnit"])
 Unit = Annotated[AngleUnit, Field(description="Unit of every angle of this object.")]
 
 
@@ -140,7 +146,7 @@ def one_or_batch(
     The branch is chosen by nesting depth, so an error names one shape only. ``titles`` name the two branches
     in the schema, for documentation and generated clients.
     """
-    batch = Annotated[list[single], Len(1, None), FAIL_FAST, numpy_batch(item_shape)]
+    batch: Any = Annotated[list[single], Len(1, None), FAIL_FAST, numpy_batch(item_shape)]
     return Annotated[
         Annotated[single, Tag("single"), Field(title=titles[0])]
         | Annotated[batch, Tag("batch"), Field(title=titles[1])],
@@ -157,7 +163,8 @@ def vector(n: int) -> Any:
 
 
 def square(n: int) -> Any:
-    return Annotated[list[vector(n)], Len(n, n)]
+    row: Any = vector(n)
+    return Annotated[list[row], Len(n, n)]
 
 
 def _vectors_tag(value: Any) -> str:
@@ -169,7 +176,7 @@ def _vectors_tag(value: Any) -> str:
     return "2d_batch" if len(value[0]) == 2 else "3d_batch"
 
 
-def vector_count(value: list[Any]) -> int:
+def vector_count(value: Vectors) -> int:
     """How many vectors a ``Vectors`` value holds: 1 for a bare vector."""
     return len(value) if _depth(value) > 1 else 1
 
@@ -179,23 +186,31 @@ def vector_dimension(value: Any) -> int:
     return len(value[0]) if _depth(value) > 1 else len(value)
 
 
-AngleValue = one_or_batch(Finite, 0, "One angle, or a list of angles (a batch).", titles=("Angle", "Angle batch"))
-Vectors = Annotated[
-    Annotated[vector(2), Tag("2d"), Field(title="2D vector")]
-    | Annotated[vector(3), Tag("3d"), Field(title="3D vector")]
-    | Annotated[
-        Annotated[list[vector(2)], Len(1, None), FAIL_FAST, numpy_batch((2,))],
-        Tag("2d_batch"),
-        Field(title="2D vector batch"),
+if TYPE_CHECKING:
+    # Batches of at least FAST_ARRAY_MIN numbers may arrive as float64 arrays (numpy_batch).
+    AngleValue: TypeAlias = float | list[float] | np.ndarray
+    Vectors: TypeAlias = list[float] | list[list[float]] | np.ndarray
+    Numbers: TypeAlias = list[float] | np.ndarray
+else:
+    #: A non-empty list of numbers (weights, times).
+    Numbers = Annotated[list[Finite], Len(1, None), FAIL_FAST, numpy_batch(())]
+    AngleValue = one_or_batch(Finite, 0, "One angle, or a list of angles (a batch).", titles=("Angle", "Angle batch"))
+    Vectors = Annotated[
+        Annotated[vector(2), Tag("2d"), Field(title="2D vector")]
+        | Annotated[vector(3), Tag("3d"), Field(title="3D vector")]
+        | Annotated[
+            Annotated[list[vector(2)], Len(1, None), FAIL_FAST, numpy_batch((2,))],
+            Tag("2d_batch"),
+            Field(title="2D vector batch"),
+        ]
+        | Annotated[
+            Annotated[list[vector(3)], Len(1, None), FAIL_FAST, numpy_batch((3,))],
+            Tag("3d_batch"),
+            Field(title="3D vector batch"),
+        ],
+        Discriminator(_vectors_tag),
+        Field(description="[x, y] or [x, y, z], or a list of them (a batch)."),
     ]
-    | Annotated[
-        Annotated[list[vector(3)], Len(1, None), FAIL_FAST, numpy_batch((3,))],
-        Tag("3d_batch"),
-        Field(title="3D vector batch"),
-    ],
-    Discriminator(_vectors_tag),
-    Field(description="[x, y] or [x, y, z], or a list of them (a batch)."),
-]
 
 
 #: Unknown keys of one object reported one by one; beyond this, one error names the first few.
@@ -232,6 +247,9 @@ class _Model(BaseModel):
 class _Target(_Model):
     #: The row this model was made from.
     row: ClassVar[core.Format]
+    if TYPE_CHECKING:
+        # Each model made from a row declares it, as the Literal of the row's name.
+        format: str
 
     def conventions(self) -> dict[str, str]:
         """The format's conventions as given (defaults filled in), without its values."""
@@ -369,14 +387,22 @@ TARGETS: dict[str, type[BaseModel]] = {name: pair[0] for name, pair in _MODELS.i
 #: The rotation model of each format, by format name.
 ROTATIONS: dict[str, type[BaseModel]] = {name: pair[1] for name, pair in _MODELS.items()}
 
-Rotation = Annotated[
-    reduce(operator.or_, ROTATIONS.values()),  # type: ignore[valid-type]
-    Field(discriminator="format", title="Rotation"),
-]
-Target = Annotated[
-    reduce(operator.or_, TARGETS.values()),  # type: ignore[valid-type]
-    Field(discriminator="format", title="Target"),
-]
+if TYPE_CHECKING:
+
+    class _AnyRotation(_Target, _Rotation):
+        """What every rotation model is: a target of its format, with values."""
+
+    Rotation: TypeAlias = _AnyRotation
+    Target: TypeAlias = _Target
+else:
+    Rotation = Annotated[
+        reduce(operator.or_, ROTATIONS.values()),
+        Field(discriminator="format", title="Rotation"),
+    ]
+    Target = Annotated[
+        reduce(operator.or_, TARGETS.values()),
+        Field(discriminator="format", title="Target"),
+    ]
 
 
 # Requests
@@ -489,9 +515,7 @@ class FromVectorsRequest(_Model):
 
 class MeanRequest(_Model):
     rotation: Rotation = Field(description="The rotations to average, usually a batch.")
-    weights: Annotated[list[Finite], Len(1, None), FAIL_FAST, numpy_batch(())] | None = Field(
-        None, description="One non-negative weight per rotation; equal weights by default."
-    )
+    weights: Numbers | None = Field(None, description="One non-negative weight per rotation; equal weights by default.")
     to: Target | None = Field(None, description="Defaults to the rotation's format and conventions.")
     model_config = ConfigDict(
         json_schema_extra={
@@ -513,13 +537,16 @@ class MeanRequest(_Model):
 
 # Responses
 
-WarningCode = value_set(
-    "WarningCode",
-    ("gimbal_lock", "normalized", "angle_looks_like_degrees", "more_warnings"),
-    "gimbal_lock: an Euler output lost a degree of freedom and angles[2] was set to 0. normalized: the input was "
-    "projected onto a rotation (the defect is in the message). angle_looks_like_degrees: a radian input above 2 pi. "
-    "more_warnings: the list was cut short.",
-)
+if TYPE_CHECKING:
+    WarningCode: TypeAlias = str
+else:
+    WarningCode = value_set(
+        "WarningCode",
+        ("gimbal_lock", "normalized", "angle_looks_like_degrees", "more_warnings"),
+        "gimbal_lock: an Euler output lost a degree of freedom and angles[2] was set to 0. normalized: the input was "
+        "projected onto a rotation (the defect is in the message). angle_looks_like_degrees: a radian input above "
+        "2 pi. more_warnings: the list was cut short.",
+    )
 
 
 class ReplyWarning(_Model):
@@ -567,20 +594,25 @@ class FormatsResponse(_Model):
 
 # Interpolation
 
-InterpolationMethod = value_set(
-    "InterpolationMethod",
-    core.INTERPOLATION_METHODS,
-    "slerp: piecewise geodesic at constant speed. nlerp: normalized linear, piecewise. nlerp_blow: nlerp with "
-    "Blow's correction of t, nearly constant speed. lerp: component-wise in the keyframes' own format, then "
-    "projected (as the source talk shows the pitfalls). squad: Shoemake's spherical quadrangle, C1 even for uneven "
-    "times. spline: C2 cubic rotation spline (scipy's RotationSpline in 3D). bezier: De Casteljau with slerp, "
-    "keyframes as control points.",
-)
-InterpolationPath = value_set(
-    "InterpolationPath",
-    core.PATHS,
-    "shortest: flip each quaternion (or spinor) into the hemisphere of the one before. direct: use the signs as given.",
-)
+if TYPE_CHECKING:
+    InterpolationMethod: TypeAlias = str
+    InterpolationPath: TypeAlias = str
+else:
+    InterpolationMethod = value_set(
+        "InterpolationMethod",
+        core.INTERPOLATION_METHODS,
+        "slerp: piecewise geodesic at constant speed. nlerp: normalized linear, piecewise. nlerp_blow: nlerp with "
+        "Blow's correction of t, nearly constant speed. lerp: component-wise in the keyframes' own format, then "
+        "projected (as the source talk shows the pitfalls). squad: Shoemake's spherical quadrangle, C1 even for uneven "
+        "times. spline: C2 cubic rotation spline (scipy's RotationSpline in 3D). bezier: De Casteljau with slerp, "
+        "keyframes as control points.",
+    )
+    InterpolationPath = value_set(
+        "InterpolationPath",
+        core.PATHS,
+        "shortest: flip each quaternion (or spinor) into the hemisphere of the one before. direct: use the signs as "
+        "given.",
+    )
 
 
 class Keyframe(_Model):
@@ -598,9 +630,7 @@ class InterpolateRequest(_Model):
     samples: Annotated[int, Field(strict=True, ge=2)] | None = Field(
         None, description="Number of evenly spaced times over [first, last] time, endpoints included."
     )
-    times: Annotated[list[Finite], Len(1, None), FAIL_FAST, numpy_batch(())] | None = Field(
-        None, description="Explicit sample times, each within [first, last] keyframe time."
-    )
+    times: Numbers | None = Field(None, description="Explicit sample times, each within [first, last] keyframe time.")
     path: InterpolationPath = Field("shortest", description="Quaternion and spinor sign handling.")
     to: Target | None = Field(None, description="Defaults to the first keyframe's format and conventions.")
     model_config = ConfigDict(
