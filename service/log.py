@@ -16,7 +16,7 @@ import queue
 import sys
 import time
 from logging.handlers import QueueHandler, QueueListener
-from typing import Any
+from typing import Any, TextIO
 
 import orjson
 
@@ -46,7 +46,7 @@ class JsonLineFormatter(logging.Formatter):
         return orjson.dumps(entry, default=str).decode()
 
 
-class JsonLineHandler(logging.StreamHandler):
+class JsonLineHandler(logging.StreamHandler[TextIO]):
     """JSON lines to stderr. Python's warnings (numpy's RuntimeWarnings, say) are captured into the
     ``py.warnings`` logger, so that they too come out as JSON lines rather than stray text."""
 

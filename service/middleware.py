@@ -278,7 +278,7 @@ def route_template(scope: Scope, outer_root_path: str) -> str:
         fastapi_scope = scope.get("fastapi")
         context = fastapi_scope.get("effective_route_context") if isinstance(fastapi_scope, dict) else None
         return getattr(context, "path_format", None) or getattr(route, "path_format", None) or UNMATCHED_ROUTE
-    root_path = scope.get("root_path", "")
+    root_path: str = scope.get("root_path", "")
     if root_path != outer_root_path and "endpoint" in scope:
         # A mount, such as the docs assets: its prefix is all that was matched.
         return root_path[len(outer_root_path) :] + "/{path}"

@@ -46,6 +46,12 @@ JSON_MEDIA_TYPE = "application/json"
 INLINE_ITEMS = 2048
 
 
+#: Each batch dimension of a request: its location and its size.
+Sizes = list[tuple[tuple[str | int, ...], int]]
+#: An operation's work: a validated request (the model of its row) and the settings in, the JSON document out.
+Work = Callable[[Any, Settings], dict[str, Any]]
+
+
 @dataclass(frozen=True)
 class Operation:
     """A row of the operation table: one v1 endpoint.
@@ -62,8 +68,8 @@ class Operation:
     path: str
     request: type[BaseModel]
     response: type[BaseModel]
-    sizes: Callable[[Any], list[tuple[tuple[str | int, ...], int]]]
-    run: Callable[[Any, Settings], dict[str, Any]]
+    sizes: Callable[[Any], Sizes]
+    run: Work
     summary: str
     tags: tuple[str, ...]
     blame: Callable[[Any, core.RotationError], list[str | int]]
@@ -82,14 +88,14 @@ def operation(
     request: type[BaseModel],
     response: type[BaseModel],
     *,
-    sizes: Callable[[Any], Any],
+    sizes: Callable[[Any], Sizes],
     summary: str,
     tags: tuple[str, ...],
     blame: Callable[[Any, core.RotationError], list[str | int]] = _blame_body,
-) -> Callable[[Callable], Callable]:
+) -> Callable[[Work], Work]:
     """Register ``run`` as the operation at ``path`` (``/v1/convert``); its docstring documents it."""
 
-    def register(run: Callable[[Any, Settings], dict[str, Any]]) -> Callable[[Any, Settings], dict[str, Any]]:
+    def register(run: Work) -> Work:
         OPERATIONS[path] = Operation(
             run.__name__, path, request, response, sizes, run, summary, tags, blame, inspect.cleandoc(run.__doc__ or "")
         )

@@ -37,6 +37,7 @@ import signal
 import threading
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
+from typing import Any
 
 from service.fastjson import dumps_chunks
 from service.pipeline import Reply, execute_document, problem_reply
@@ -137,6 +138,9 @@ def _serve_requests(conn: Connection, address_space_bytes: int | None) -> None:
         if request is None:
             return
         path, settings, request_id = request
+        # None once dropped: the MemoryError handler frees both, whether or not they were made
+        body: bytes | None
+        outcome: dict[str, Any] | Reply | None
         body = conn.recv_bytes()
         try:
             outcome = execute_document(path, body, settings, request_id)

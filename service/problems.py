@@ -42,7 +42,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from http import HTTPStatus
-from typing import Any
+from typing import Any, cast
 
 import orjson
 from fastapi import FastAPI, Request
@@ -260,7 +260,7 @@ class Problem(BaseModel):
     # Absent rather than null when unknown: optional, not nullable.
     request_id: str = Field(default=None, description="The request's X-Request-ID; absent when it has none.")  # type: ignore[assignment]
     errors: list[ProblemLocation] = Field(
-        default=None,  # type: ignore[assignment]
+        default=None,  # type: ignore[arg-type]
         description="Each offending input, when known; absent otherwise.",
     )
 
@@ -438,9 +438,10 @@ def _length_message(error: Mapping[str, Any], model: type[BaseModel] | None) -> 
     got = str(actual) if actual is not None else "more"
     if low is not None and low == high:
         return f"Expected exactly {_plural(low, noun)}, got {got}"
+    # pydantic's too_short carries its min_length, and too_long its max_length
     if error.get("type") == "too_short":
-        return f"Expected at least {_plural(low, noun)}, got {got}"
-    return f"Expected at most {_plural(high, noun)}, got {got}"
+        return f"Expected at least {_plural(cast(int, low), noun)}, got {got}"
+    return f"Expected at most {_plural(cast(int, high), noun)}, got {got}"
 
 
 def _one_of(expected: str) -> str:
@@ -540,7 +541,7 @@ def validation_problem(
     total = len(raw) if total is None else total
     if not raw:
         raw, total = [{"type": "missing", "loc": ()}], 1
-    errors = []
+    errors: list[dict[str, Any]] = []
     for error in raw[:MAX_ERRORS]:
         loc = [*prefix, *public_loc(error.get("loc", ()))]
         if error.get("type") in _TAG_ERRORS:

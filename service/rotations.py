@@ -7,13 +7,16 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 import core
 from service.problems import ProblemError, invalid_problem, rotation_problem
 from service.settings import Settings
+
+if TYPE_CHECKING:
+    from service.models import Rotation, Target, Vectors
 
 #: Warnings listed one by one per code; beyond this a single `more_warnings` entry counts the rest.
 MAX_WARNINGS_PER_CODE = 20
@@ -46,7 +49,7 @@ def invalid(loc: Loc, message: str, *, interpolation: bool = False) -> ProblemEr
     return invalid_problem(loc, message, interpolation=interpolation)
 
 
-def decode(rotation: Any, loc: Loc, settings: Settings) -> core.Decoded:
+def decode(rotation: Rotation, loc: Loc, settings: Settings) -> core.Decoded:
     """Validate a rotation model with the core and take it to its hub; errors name the field at ``loc``."""
     try:
         return core.decode(
@@ -56,14 +59,14 @@ def decode(rotation: Any, loc: Loc, settings: Settings) -> core.Decoded:
         raise problem_of(error, locate(loc, error, single=not rotation.is_batch())) from None
 
 
-def vectors(value: Any, dimension: int, loc: Loc) -> tuple[np.ndarray, bool]:
+def vectors(value: Vectors, dimension: int, loc: Loc) -> tuple[np.ndarray, bool]:
     try:
         return core.check_vectors(value, dimension, name=str(loc[-1]))
     except core.RotationError as error:
         raise problem_of(error, locate(loc, error, single=True)) from None
 
 
-def spec_of(model: Any) -> core.Spec:
+def spec_of(model: Target) -> core.Spec:
     """The resolved format and conventions of a rotation or target model."""
     return model.spec()
 
@@ -97,7 +100,7 @@ def rotation_json(encoded: core.Encoded, loc: Loc = ("body",)) -> dict[str, Any]
     return body
 
 
-def _listed(code: str, indices: np.ndarray, single: bool, message) -> list[dict[str, Any]]:
+def _listed(code: str, indices: np.ndarray, single: bool, message: Callable[[int], str]) -> list[dict[str, Any]]:
     """Warnings of ``code`` at ``indices``: the first ``MAX_WARNINGS_PER_CODE`` built, the rest counted."""
     if single:
         return [{"code": code, "index": None, "message": message(0)}] if indices.size else []
@@ -163,15 +166,14 @@ def _input_warnings(
 ) -> list[dict[str, Any]]:
     """The input warnings at each index: ``what(i)`` names the input, ``format_of(i)`` its format."""
     found: list[dict[str, Any]] = []
-    beyond = None if defect is None else defect > settings.tolerance
-    if beyond is not None and beyond.any():
+    if defect is not None and (beyond := defect > settings.tolerance).any():
         found += _listed(
             "normalized",
             np.flatnonzero(beyond),
             single,
             lambda i: (
-                f"The {what(i)} was normalized: {core.FORMATS[format_of(i)].defect or 'its defect'} = {defect[i]:.6g} "
-                f"exceeded the tolerance {settings.tolerance:g}"
+                f"The {what(i)} was normalized: {core.FORMATS[format_of(i)].defect or 'its defect'} = "
+                f"{defect[i]:.6g} exceeded the tolerance {settings.tolerance:g}"
             ),
         )
     if degrees is not None and degrees.any():
@@ -234,13 +236,13 @@ def check_keyframe_times(times: np.ndarray, keyframes: bool) -> None:
 
 
 def decode_keyframes(
-    rotations: Sequence[Any], where: Callable[[int], list[str | int]], settings: Settings
+    rotations: Sequence[Rotation], where: Callable[[int], list[str | int]], settings: Settings
 ) -> Keyframes:
     """Decode one rotation per keyframe, as one batch per format and conventions, into one hub array.
 
     ``where(i)`` locates keyframe ``i`` in the request. Errors and warnings name the keyframe.
     """
-    groups: dict[tuple[Any, ...], list[int]] = {}
+    groups: dict[tuple[core.Spec, bool], list[int]] = {}
     for i, rotation in enumerate(rotations):
         if rotation.is_batch():
             raise invalid(

@@ -11,7 +11,7 @@ when the app is used without the gateway.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import numpy as np
 from fastapi import APIRouter, Body, Request
@@ -36,14 +36,17 @@ from service.models import (
     vector_count,
     vector_dimension,
 )
-from service.pipeline import OPERATIONS, Operation, check_sizes, operation
+from service.pipeline import OPERATIONS, Operation, Sizes, check_sizes, operation
 from service.problems import BATCH_TOO_LARGE, ProblemError
 from service.settings import Settings
+
+if TYPE_CHECKING:
+    from service.models import Rotation
 
 #: Bezier's work budget, in slerps per sample-sized unit of MAX_BATCH.
 BEZIER_WORK_PER_BATCH = 20
 
-_PROBLEMS = {
+_PROBLEMS: dict[int | str, dict[str, Any]] = {
     400: {
         "description": "Malformed JSON (NaN, Infinity and numbers beyond a double are not JSON).",
         "content": {"application/problem+json": {}},
@@ -237,9 +240,10 @@ def from_vectors(body: FromVectorsRequest, settings: Settings) -> dict[str, Any]
     RotationResponse,
     tags=("rotations",),
     summary="The mean rotation of a batch",
-    sizes=lambda b: (
-        [(("rotation",), b.rotation.count())] + ([(("weights",), len(b.weights))] if b.weights is not None else [])
-    ),
+    sizes=lambda b: [
+        (("rotation",), b.rotation.count()),
+        *([(("weights",), len(b.weights))] if b.weights is not None else []),
+    ],
 )
 def mean(body: MeanRequest, settings: Settings) -> dict[str, Any]:
     """The chordal L2 mean of the rotations, optionally weighted: the rotation nearest (in the Frobenius norm of
@@ -297,13 +301,21 @@ def _catalogue() -> dict[str, Any]:
 _CATALOGUE = _catalogue()
 
 
-def _interpolation_sizes(body: InterpolateRequest) -> list[tuple[tuple[str | int, ...], int]]:
+def _interpolation_sizes(body: InterpolateRequest) -> Sizes:
     if body.keyframes is not None:
-        sizes = [(("keyframes",), sum(k.rotation.count() for k in body.keyframes))]
+        sizes: Sizes = [(("keyframes",), sum(k.rotation.count() for k in body.keyframes))]
     else:
+        assert body.start is not None and body.end is not None  # without keyframes, the validator requires both
         sizes = [(("start",), body.start.count()), (("end",), body.end.count())]
-    samples = (("samples",), body.samples) if body.samples is not None else (("times",), len(body.times))
-    return [*sizes, samples]
+    return [*sizes, (("samples",) if body.samples is not None else ("times",), _sample_count(body))]
+
+
+def _sample_count(body: InterpolateRequest) -> int:
+    """`samples`, or how many `times` (the validator requires exactly one of them)."""
+    if body.samples is not None:
+        return body.samples
+    assert body.times is not None
+    return len(body.times)
 
 
 @operation(
@@ -325,7 +337,7 @@ def interpolate(body: InterpolateRequest, settings: Settings) -> dict[str, Any]:
     """
     rotations, times, where = _keyframes(body)
     if body.method == "bezier":
-        _check_bezier_work(body.samples if body.samples is not None else len(body.times), len(rotations), settings)
+        _check_bezier_work(_sample_count(body), len(rotations), settings)
     glue.check_keyframe_times(times, body.keyframes is not None)
     samples = np.linspace(times[0], times[-1], body.samples) if body.samples is not None else np.array(body.times)
     keys = glue.decode_keyframes(rotations, where, settings)
@@ -356,7 +368,7 @@ def interpolate(body: InterpolateRequest, settings: Settings) -> dict[str, Any]:
     }
 
 
-def _keyframes(body: InterpolateRequest) -> tuple[list[Any], np.ndarray, Callable[[int], list[str | int]]]:
+def _keyframes(body: InterpolateRequest) -> tuple[list[Rotation], np.ndarray, Callable[[int], list[str | int]]]:
     """The keyframe rotations, their times, and where keyframe i sits in the request."""
     if body.keyframes is not None:
         return (
@@ -364,6 +376,7 @@ def _keyframes(body: InterpolateRequest) -> tuple[list[Any], np.ndarray, Callabl
             np.array([k.time for k in body.keyframes]),
             lambda i: ["body", "keyframes", i, "rotation"],
         )
+    assert body.start is not None and body.end is not None  # without keyframes, the validator requires both
     return [body.start, body.end], np.array([0.0, 1.0]), lambda i: ["body", ("start", "end")[i]]
 
 
