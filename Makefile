@@ -15,7 +15,7 @@ PIP := $(VENV_PYTHON) -m pip
 INSTALL_STAMP := $(VENV)/.installed
 TEST_STAMP := $(VENV)/.installed-test
 
-.PHONY: help serve test system-deps pytest docker-smoke lint-docker bench clean
+.PHONY: help serve test system-deps pytest lint docker-smoke lint-docker bench clean
 
 help: ## List the targets
 	@awk 'BEGIN { FS = ":.*## " } /^[a-z-]+:.*## / { printf "  %-13s %s\n", $$1, $$2 }' $(MAKEFILE_LIST)
@@ -45,13 +45,25 @@ serve: $(INSTALL_STAMP) ## Serve the API on 127.0.0.1:8000 (ROTATION_SERVICE_* s
 pytest: $(TEST_STAMP) ## Run the pytest suite alone
 	$(VENV_PYTHON) -m pytest tests -m ''
 
-test: system-deps $(TEST_STAMP) ## Set up everything, run the whole suite and the container smoke test
+# The lint gate, for `lint` and `test`: each check runs even when one before it fails, so that one run shows
+# every finding; lint_rc is 1 if any failed. Shell text rather than a recursive make, so `make -n test` runs nothing.
+LINT_CHECKS = lint_rc=0; \
+	$(VENV)/bin/ruff check . || lint_rc=1; \
+	$(VENV)/bin/ruff format --check . || lint_rc=1; \
+	$(VENV)/bin/mypy || lint_rc=1
+
+lint: $(TEST_STAMP) ## Lint and type-check: ruff check, ruff format --check, mypy (strict on core/ and service/)
+	@$(LINT_CHECKS); exit $$lint_rc
+
+# The lint gate runs first; a failure there fails the target but lets pytest and the smoke test run too.
+test: system-deps $(TEST_STAMP) ## Set up everything, lint, run the whole suite and the container smoke test
 	@pytest_rc=0; smoke_rc=0; \
+	$(LINT_CHECKS); \
 	$(VENV_PYTHON) -m pytest tests -m '' || pytest_rc=$$?; \
 	if [ "$$pytest_rc" -eq 5 ]; then echo "make test: pytest collected no tests; that counts as a failure" >&2; fi; \
 	bash scripts/docker_smoke.sh || smoke_rc=$$?; \
-	echo "make test: pytest exit $$pytest_rc, container smoke test exit $$smoke_rc"; \
-	[ "$$pytest_rc" -eq 0 ] && [ "$$smoke_rc" -eq 0 ]
+	echo "make test: lint exit $$lint_rc, pytest exit $$pytest_rc, container smoke test exit $$smoke_rc"; \
+	[ "$$lint_rc" -eq 0 ] && [ "$$pytest_rc" -eq 0 ] && [ "$$smoke_rc" -eq 0 ]
 
 docker-smoke: system-deps ## Build the image and check the running container
 	bash scripts/docker_smoke.sh
