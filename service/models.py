@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import operator
 from enum import StrEnum
-from functools import cache, reduce
+from functools import reduce
 from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal, TypeAlias
 
 import numpy as np
@@ -46,32 +46,30 @@ from core import FORMATS
 Finite = Annotated[float, Field(strict=True, allow_inf_nan=False)]
 
 
-@cache
+_VALUE_SETS: dict[str, type[StrEnum]] = {}
+
+
 def value_set(kind: str, values: tuple[str, ...], description: str) -> type[StrEnum]:
     """One named enum per value set (``AngleUnit``, ``EulerSequence``...), a single OpenAPI component wherever used.
 
-    Models store the plain strings (``use_enum_values``), so the core sees str.
+    The first use of a kind gives its description. Models store the plain strings (``use_enum_values``), so the
+    core sees str.
     """
-    enum = StrEnum(kind, {value: value for value in values})  # type: ignore[misc]
+    known = _VALUE_SETS.get(kind)
+    if known is not None:
+        if tuple(member.value for member in known) != tuple(values):
+            raise ValueError(f"Expected one value set per kind, got two for {kind!r}: {values} and {tuple(known)}")
+        return known
+    enum: type[StrEnum] = StrEnum(kind, {value: value for value in values})  # type: ignore[misc]
     enum.__doc__ = description
     enum.__module__ = __name__
+    _VALUE_SETS[kind] = enum
     return enum
 
 
 def _convention_enum(convention: core.Convention) -> type[StrEnum]:
-    return value_set(
-        convention.kind, convention.values, _KIND_DESCRIPTIONS.get(convention.kind, convention.description)
-    )
+    return value_set(convention.kind, convention.values, convention.description)
 
-
-_KIND_DESCRIPTIONS = {
-    "AngleUnit": "Unit of angles: radians or degrees.",
-    "MatrixConvention": "column_vectors: v' = M v. row_vectors: v' = v M, the transpose.",
-    "QuaternionOrder": "Quaternion component order: wxyz (scalar first) or xyzw (scalar last).",
-    "EulerSequence": "The three axes of Euler angles, in order. Tait-Bryan: XYZ XZY YXZ YZX ZXY ZYX. Proper Euler: "
-    "XYX XZX YXY YZY ZXZ ZYZ. Requests may use any case.",
-    "EulerFrame": "intrinsic: turns about the rotating body's axes. extrinsic: about the fixed world axes.",
-}
 
 # The value-set enums, the value unions and the rotation unions below are built at run time from the format
 # table, which a type checker cannot follow: under TYPE_CHECKING each is given its static meaning instead. An enum
@@ -79,7 +77,7 @@ _KIND_DESCRIPTIONS = {
 if TYPE_CHECKING:
     AngleUnit: TypeAlias = str
 else:
-    AngleUnit = value_set("AngleUnit", core.UNITS, _KIND_DESCRIPTIONS["AngleUnit"])
+    AngleUnit = value_set("AngleUnit", core.UNITS, "Unit of angles: radians or degrees.")
 Unit = Annotated[AngleUnit, Field(description="Unit of every angle of this object.")]
 
 
