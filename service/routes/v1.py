@@ -89,17 +89,7 @@ def convert(body: ConvertRequest, settings: Settings) -> dict[str, Any]:
     is within the tolerance).
     """
     decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
-    encoded = glue.encode(
-        decoded.hub,
-        decoded.dimension,
-        glue.spec_of(body.to),
-        single=decoded.single,
-        loc=["body", "rotation"],
-        settings=settings,
-    )
-    return glue.rotation_response(
-        encoded, decoded.single, glue.input_warnings(decoded, body.rotation.format, settings), loc=["body", "rotation"]
-    )
+    return _reply_to_one(body.rotation, decoded, decoded.hub, glue.spec_of(body.to), settings)
 
 
 @operation(
@@ -151,17 +141,18 @@ def inverse(body: InverseRequest, settings: Settings) -> dict[str, Any]:
     """The inverse of each rotation. `to` defaults to the rotation's format and conventions."""
     decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
     hub = core.inverse(decoded.hub, decoded.dimension)
+    return _reply_to_one(body.rotation, decoded, hub, glue.spec_of(body.to or body.rotation), settings)
+
+
+def _reply_to_one(
+    rotation: Rotation, decoded: core.Decoded, hub: np.ndarray, spec: core.Spec, settings: Settings
+) -> dict[str, Any]:
+    """The reply of an operation on one input, ``body.rotation``, whose result ``hub`` has one rotation per input."""
     encoded = glue.encode(
-        hub,
-        decoded.dimension,
-        glue.spec_of(body.to or body.rotation),
-        single=decoded.single,
-        loc=["body", "rotation"],
-        settings=settings,
+        hub, decoded.dimension, spec, single=decoded.single, loc=["body", "rotation"], settings=settings
     )
-    return glue.rotation_response(
-        encoded, decoded.single, glue.input_warnings(decoded, body.rotation.format, settings), loc=["body", "rotation"]
-    )
+    warnings = glue.input_warnings(decoded, rotation.format, settings)
+    return glue.rotation_response(encoded, decoded.single, warnings, loc=["body", "rotation"])
 
 
 @operation(
