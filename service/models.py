@@ -357,6 +357,11 @@ def _model(
     return type(name, bases, namespace)
 
 
+def example_rotation(fmt: core.Format) -> dict[str, Any]:
+    """The row's example as a rotation object of a request."""
+    return {"format": fmt.name, **fmt.example}
+
+
 def _models_of(fmt: core.Format) -> tuple[type[BaseModel], type[BaseModel]]:
     """The target and rotation models of one format row."""
     conventions = {c.name: _convention_field(c) for c in fmt.conventions}
@@ -374,7 +379,7 @@ def _models_of(fmt: core.Format) -> tuple[type[BaseModel], type[BaseModel]]:
         values,
         _docstring(fmt),
         fmt,
-        json_schema_extra={"examples": [{"format": fmt.name, **fmt.example}]},
+        json_schema_extra={"examples": [example_rotation(fmt)]},
     )
     return target, rotation
 

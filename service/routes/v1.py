@@ -52,8 +52,8 @@ _PROBLEMS: dict[int | str, dict[str, Any]] = {
         "content": {"application/problem+json": {}},
     },
     413: {
-        "description": "A batch above MAX_BATCH, a body above MAX_BODY_BYTES, or work beyond the worker's memory "
-        "ceiling (MEMORY_LIMIT_MIB).",
+        "description": "A batch above MAX_BATCH (`batch-too-large`), or work beyond the worker's memory ceiling "
+        "(MEMORY_LIMIT_MIB). It may also be a body above MAX_BODY_BYTES (`content-too-large`).",
         "content": {"application/problem+json": {}},
     },
     415: {
@@ -63,6 +63,7 @@ _PROBLEMS: dict[int | str, dict[str, Any]] = {
     503: {
         "description": "The worker's budget for big requests is spent (POOL_BUDGET_MIB); retry after the "
         "Retry-After seconds.",
+        "headers": {"Retry-After": {"description": "Seconds to wait before retrying.", "schema": {"type": "integer"}}},
         "content": {"application/problem+json": {}},
     },
     422: {
@@ -71,7 +72,8 @@ _PROBLEMS: dict[int | str, dict[str, Any]] = {
     },
 }
 
-router = APIRouter(prefix="/v1", responses=_PROBLEMS)
+# The problems concern request bodies, so only the POST operations document them (_documented).
+router = APIRouter(prefix="/v1")
 
 
 @operation(
@@ -402,6 +404,7 @@ def _documented(op: Operation) -> None:
         name=op.name,
         summary=op.summary,
         description=op.description,
+        responses=_PROBLEMS,
     )
 
 
