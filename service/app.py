@@ -18,6 +18,7 @@ from fastapi.middleware.cors import CORSMiddleware
 from fastapi.routing import APIRoute
 from starlette.middleware import Middleware
 
+from service.examples import add_examples
 from service.gateway import GatewayMiddleware
 from service.log import drain_access_log
 from service.middleware import GzipIfAcceptedMiddleware, HttpMetrics
@@ -90,14 +91,16 @@ def _middleware(settings: Settings, app_metrics: HttpMetrics, pool: WorkerPool) 
     return stack
 
 
-def _document_problems(app: FastAPI) -> None:
-    """Extend ``app.openapi`` (FastAPI's documented pattern) with the problem+json schema and distinct titles."""
+def _document(app: FastAPI) -> None:
+    """Extend ``app.openapi`` (FastAPI's documented pattern) with the problem+json schema, distinct titles and
+    the examples the server sends."""
     generate = app.openapi
 
     def openapi() -> dict[str, Any]:
         document = generate()  # FastAPI caches it, so the patch below runs on one dict
         add_problem_schema(document)
         title_split_schemas(document)
+        add_examples(document)
         return document
 
     app.openapi = openapi  # type: ignore[method-assign]
@@ -148,7 +151,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.pool = pool
 
     add_problem_handlers(app)
-    _document_problems(app)
+    _document(app)
     # Probes first: routes are matched in order, and probes are the most frequent requests.
     app.include_router(health.router)
     app.include_router(v1.router)

@@ -233,6 +233,7 @@ class ProblemLocation(BaseModel):
 class Problem(BaseModel):
     """RFC 9457 problem details, the body of every error response (documentation model)."""
 
+    # The example is convert's documented 422 validation error (service.examples); a test keeps them equal.
     model_config = ConfigDict(
         extra="forbid",
         json_schema_extra={
@@ -241,12 +242,10 @@ class Problem(BaseModel):
                     "type": VALIDATION_ERROR,
                     "title": "Invalid request",
                     "status": 422,
-                    "detail": "Expected one of 'rad', 'deg' at `body.rotation.unit`, got 'grad'",
+                    "detail": "Expected one of 'rad', 'deg' at `body.to.unit`, got 'grad'",
                     "instance": "/v1/convert",
                     "request_id": "4bf92f3577b34da6a3ce929d0e0e4736",
-                    "errors": [
-                        {"loc": ["body", "rotation", "unit"], "message": "Expected one of 'rad', 'deg', got 'grad'"}
-                    ],
+                    "errors": [{"loc": ["body", "to", "unit"], "message": "Expected one of 'rad', 'deg', got 'grad'"}],
                 }
             ]
         },
