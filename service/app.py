@@ -25,7 +25,7 @@ from service.middleware import GzipIfAcceptedMiddleware, HttpMetrics
 from service.models import title_split_schemas
 from service.pool import WorkerPool
 from service.problems import add_problem_handlers, add_problem_schema
-from service.routes import docs, health, metrics, playground, v1
+from service.routes import docs, health, home, metrics, playground, v1
 from service.settings import Settings, get_settings
 
 DESCRIPTION = """\
@@ -40,6 +40,9 @@ Errors are [RFC 9457](https://www.rfc-editor.org/rfc/rfc9457) problem details
 "Expected ..., got ...", and an `errors` list naming each offending input.
 Request bodies are JSON (`Content-Type: application/json`); NaN and Infinity
 are not JSON and are refused.
+
+See rotations in 3D in the [playground](playground); read this document in
+[Swagger UI](docs) (to try each operation) or [ReDoc](redoc).
 """
 
 OPENAPI_TAGS = [
@@ -157,6 +160,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(v1.router)
     app.include_router(metrics.router)
     app.include_router(docs.router)
+    app.include_router(home.router)
     app.mount(docs.DOCS_STATIC_PATH, docs.docs_static_files(), name="docs_static")
     playground.install(app)
     return app
