@@ -244,7 +244,7 @@ def _invalid(op: Operation, name: str, change: Change) -> Example:
     body = orjson.dumps(_changed(request_example(op), change))
     reply = _served(op, body)
     title = orjson.loads(reply.body)["title"]
-    summary = f"{title}: `{_place(change[0])}` = {orjson.dumps(change[1]).decode()}"
+    summary = f"{title}: {_place(change[0])} = {orjson.dumps(change[1]).decode()}"
     return _example(name, summary, reply, body)
 
 
@@ -259,7 +259,7 @@ def _oversized(op: Operation, requests: Requests) -> Example:
         reply = problem_reply(error, instance=op.path, request_id=EXAMPLE_REQUEST_ID)
     else:
         raise AssertionError(f"a batch of {n} passed the size check of {op.path}")
-    summary = f"A batch of {n} at `{_place(loc)}`, above MAX_BATCH"
+    summary = f"A batch of {n} at {_place(loc)}, above MAX_BATCH"
     return _example("batch_too_large", summary, reply, lambda: orjson.dumps(requests.oversized(n)))
 
 

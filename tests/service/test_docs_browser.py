@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import base64
+import json
 import re
 from collections.abc import Iterator
 from pathlib import Path
@@ -10,8 +11,9 @@ from pathlib import Path
 import pytest
 from playwright.sync_api import Browser, Page, Playwright, sync_playwright
 
+import core
 from browser_support import PageWatch, artifacts_dir, launched, watched_page
-from infra_support import ServerProcess, png_size, running_server
+from infra_support import REPO_ROOT, ServerProcess, png_size, running_server
 from service.app import create_app
 
 pytestmark = pytest.mark.browser
@@ -124,4 +126,55 @@ def test_try_it_out_convert_returns_200(server: ServerProcess, browser: Browser,
     operation.locator(".live-responses-table").scroll_into_view_if_needed()
     screenshot(browser, tab, "swagger-ui-convert.png")
     assert any(url == f"{server.base_url}/v1/convert" for url in watch.urls)
+    assert_offline_and_clean(watch, server)
+
+
+def test_convert_examples_menu_lists_every_format_and_its_example_runs(
+    server: ServerProcess, browser: Browser, page: tuple[Page, PageWatch]
+) -> None:
+    document = json.loads((REPO_ROOT / "openapi" / "openapi.json").read_text(encoding="utf-8"))
+    convert = document["paths"]["/v1/convert"]["post"]
+    tab, watch = page
+    tab.goto(f"{server.base_url}/docs")
+    operation = tab.locator("#operations-rotations-convert")
+    operation.locator(".opblock-summary").click()
+    menu = operation.locator(".opblock-section-request-body select.examples-select-element")
+    assert menu.locator("option").evaluate_all("options => options.map(o => o.value)") == ["example", *core.FORMATS]
+    problems = operation.locator("tr.response[data-code='422'] select.examples-select-element option")
+    assert problems.evaluate_all("options => options.map(o => o.value)") == ["validation_error", "invalid_rotation"]
+
+    name = list(core.FORMATS)[-1]
+    menu.select_option(name)
+    operation.locator("button.try-out__btn").click()
+    sent = operation.locator("textarea.body-param__text").input_value()
+    assert json.loads(sent) == convert["requestBody"]["content"]["application/json"]["examples"][name]["value"]
+    operation.locator("button.execute").click()
+    status = operation.locator(".live-responses-table tbody td.response-col_status").first
+    status.wait_for(state="visible")
+    assert status.inner_text().strip() == "200"
+    reply = operation.locator(".live-responses-table .response-col_description pre").first.inner_text()
+    assert json.loads(reply) == convert["responses"]["200"]["content"]["application/json"]["examples"][name]["value"]
+    assert_offline_and_clean(watch, server)
+
+
+def test_docs_description_links_the_playground(server: ServerProcess, page: tuple[Page, PageWatch]) -> None:
+    tab, watch = page
+    tab.goto(f"{server.base_url}/docs")
+    link = tab.locator(".info .renderedMarkdown a", has_text="playground")
+    assert link.evaluate("a => a.href") == f"{server.base_url}/playground"
+    assert_offline_and_clean(watch, server)
+
+
+def test_home_page_leads_to_the_docs_and_the_playground(server: ServerProcess, page: tuple[Page, PageWatch]) -> None:
+    tab, watch = page
+    response = tab.goto(f"{server.base_url}/")
+    assert response is not None and response.status == 200
+    assert tab.title() == "Rotation Service"
+    tab.get_by_role("link", name="API docs (Swagger UI)").click()
+    tab.wait_for_selector(".opblock .opblock-summary")
+    assert tab.url == f"{server.base_url}/docs"
+    tab.go_back()
+    tab.get_by_role("link", name="Playground").click()
+    tab.wait_for_load_state()
+    assert tab.url == f"{server.base_url}/playground"
     assert_offline_and_clean(watch, server)
