@@ -276,15 +276,15 @@ def _unsupported(op: Operation) -> Example:
 
 
 def _busy(op: Operation) -> Example:
-    """A big body while other big requests hold the pool's whole budget."""
+    """A big body (the request example padded with spaces) while other big requests hold the pool's whole budget."""
     example = orjson.dumps(request_example(op))
-    body = example + b" " * (BUSY_BODY_BYTES - len(example))
     pool = WorkerPool(DEFAULT_SETTINGS)
     assert pool.reserve(pool.budget) is None
-    refused = pool.reserve(pool.cost(len(body)))
+    refused = pool.reserve(pool.cost(BUSY_BODY_BYTES))
     assert refused is not None
-    summary = f"A {len(body) // MIB} MiB body while the pool's budget is spent"
-    return _example("busy", summary, busy_reply(op.path, EXAMPLE_REQUEST_ID, refused), body, busy=True)
+    summary = f"A {BUSY_BODY_BYTES // MIB} MiB body while the pool's budget is spent"
+    reply = busy_reply(op.path, EXAMPLE_REQUEST_ID, refused)
+    return _example("busy", summary, reply, lambda: example.ljust(BUSY_BODY_BYTES), busy=True)
 
 
 @cache
@@ -317,10 +317,15 @@ def add_examples(document: dict[str, Any]) -> None:
         for example in examples(path):
             operation = document["paths"][path][example.method.lower()]
             if example.request is not None:
-                shown = {"summary": example.summary, "value": copy.deepcopy(example.request)}
-                operation["requestBody"]["content"][JSON_MEDIA_TYPE].setdefault("examples", {})[example.name] = shown
+                media = operation["requestBody"]["content"][JSON_MEDIA_TYPE]
+                media.setdefault("examples", {})[example.name] = _entry(example, example.request)
             media = operation["responses"][str(example.status)]["content"][example.media_type]
-            entry = {"summary": example.summary, "value": copy.deepcopy(example.reply)}
-            if example.description:
-                entry["description"] = example.description
-            media.setdefault("examples", {})[example.name] = entry
+            media.setdefault("examples", {})[example.name] = _entry(example, example.reply)
+
+
+def _entry(example: Example, value: Any) -> dict[str, Any]:
+    """An OpenAPI Example Object; a copy, since the caller's document is its own."""
+    entry = {"summary": example.summary, "value": copy.deepcopy(value)}
+    if example.description:
+        entry["description"] = example.description
+    return entry

@@ -65,6 +65,8 @@ def test_each_documented_reply_is_what_the_server_sends(
             pool.release(pool.budget)
     assert (response.status_code, response.headers["content-type"]) == (example.status, example.media_type)
     assert response.json() == documented(path, example)
+    for header in _operation(path, example.method.lower())["responses"][str(example.status)].get("headers", {}):
+        assert header.lower() in response.headers, header
 
 
 def test_every_documented_response_of_every_v1_operation_has_an_example() -> None:
@@ -128,14 +130,11 @@ def _objects(value: Any) -> list[dict[str, Any]]:
     return []
 
 
-def test_convert_requests_by_format_cover_every_format_and_row() -> None:
-    assert {path for path, r in REQUESTS.items() if r.in_format is not None} >= {
-        "/v1/convert",
-        "/v1/inverse",
-        "/v1/apply",
-        "/v1/mean",
-    }
+def test_every_operation_has_its_requests_and_each_that_takes_a_rotation_one_per_format() -> None:
     assert set(REQUESTS) == set(OPERATIONS)
+    takes_a_rotation = {p for p, op in OPERATIONS.items() if {"rotation", "rotations"} & set(op.request.model_fields)}
+    assert {"/v1/convert", "/v1/inverse", "/v1/apply", "/v1/mean", "/v1/compose"} == takes_a_rotation
+    assert {p for p, r in REQUESTS.items() if r.in_format is not None} == takes_a_rotation
 
 
 def test_the_problem_schema_example_is_converts_documented_validation_error() -> None:
