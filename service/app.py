@@ -18,13 +18,14 @@ from fastapi.middleware.cors import CORSMiddleware
 from fastapi.routing import APIRoute
 from starlette.middleware import Middleware
 
+from service.examples import add_examples
 from service.gateway import GatewayMiddleware
 from service.log import drain_access_log
 from service.middleware import GzipIfAcceptedMiddleware, HttpMetrics
 from service.models import title_split_schemas
 from service.pool import WorkerPool
 from service.problems import add_problem_handlers, add_problem_schema
-from service.routes import docs, health, metrics, playground, v1
+from service.routes import docs, health, home, metrics, playground, v1
 from service.settings import Settings, get_settings
 
 DESCRIPTION = """\
@@ -39,6 +40,9 @@ Errors are [RFC 9457](https://www.rfc-editor.org/rfc/rfc9457) problem details
 "Expected ..., got ...", and an `errors` list naming each offending input.
 Request bodies are JSON (`Content-Type: application/json`); NaN and Infinity
 are not JSON and are refused.
+
+See rotations in 3D in the [playground](playground); read this document in
+[Swagger UI](docs) (to try each operation) or [ReDoc](redoc).
 """
 
 OPENAPI_TAGS = [
@@ -90,14 +94,16 @@ def _middleware(settings: Settings, app_metrics: HttpMetrics, pool: WorkerPool) 
     return stack
 
 
-def _document_problems(app: FastAPI) -> None:
-    """Extend ``app.openapi`` (FastAPI's documented pattern) with the problem+json schema and distinct titles."""
+def _document(app: FastAPI) -> None:
+    """Extend ``app.openapi`` (FastAPI's documented pattern) with the problem+json schema, distinct titles and
+    the examples the server sends."""
     generate = app.openapi
 
     def openapi() -> dict[str, Any]:
         document = generate()  # FastAPI caches it, so the patch below runs on one dict
         add_problem_schema(document)
         title_split_schemas(document)
+        add_examples(document)
         return document
 
     app.openapi = openapi  # type: ignore[method-assign]
@@ -148,12 +154,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.pool = pool
 
     add_problem_handlers(app)
-    _document_problems(app)
+    _document(app)
     # Probes first: routes are matched in order, and probes are the most frequent requests.
     app.include_router(health.router)
     app.include_router(v1.router)
     app.include_router(metrics.router)
     app.include_router(docs.router)
+    app.include_router(home.router)
     app.mount(docs.DOCS_STATIC_PATH, docs.docs_static_files(), name="docs_static")
     playground.install(app)
     return app
