@@ -257,7 +257,9 @@ class Problem(BaseModel):
     detail: str = Field(description='This occurrence, as "Expected <what>, got <actual>".')
     instance: str = Field(description="The request path.")
     # Absent rather than null when unknown: optional, not nullable.
-    request_id: str = Field(default=None, description="The request's X-Request-ID; absent when it has none.")  # type: ignore[assignment]
+    request_id: str = Field(
+        default=None, description="The request's X-Request-ID: the client's, or one the server generated."
+    )  # type: ignore[assignment]
     errors: list[ProblemLocation] = Field(
         default=None,  # type: ignore[arg-type]
         description="Each offending input, when known; absent otherwise.",
