@@ -20,6 +20,7 @@ Conventions (each module's docstring has the details):
 
 from ._arrays import DEFAULT_TOLERANCE, UNITS, as_batch, from_radians, to_radians, wrap_angle
 from ._axis_angle import (
+    HALF_TURN_TOLERANCE,
     axis_angle_from_quaternion,
     mrp_from_quaternion,
     quaternion_from_axis_angle,
@@ -106,6 +107,7 @@ __all__ = [
     "FRAMES",
     "Format",
     "GIMBAL_LOCK_TOLERANCE",
+    "HALF_TURN_TOLERANCE",
     "INTERPOLATION_METHODS",
     "InterpolationError",
     "Interpolator",

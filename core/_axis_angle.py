@@ -8,16 +8,49 @@ Conventions
 * ``rotation_vector``: ``theta r`` (N, 3). Output norm <= pi.
 * ``mrp``: modified Rodrigues parameters ``r tan(theta/4)`` (N, 3).
   Output is the canonical (non-shadow) set, norm <= 1.
+
+At a half turn ``r`` and ``-r`` are one rotation in all three (``p`` and
+``-p`` at MRP norm 1). Output within :data:`HALF_TURN_TOLERANCE` of a half
+turn is the exact half turn, and its axis has its first non-zero component
+positive (as a quaternion's ``x, y, z`` at ``w = 0``), components within
+the tolerance of zero counting as zero.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Literal, overload
 
 import numpy as np
 
 from ._arrays import STREAM_BLOCK_ROWS, cos_sin, row_blocks, row_norms, scale_columns, sum_squares, unit_rows
 from ._quaternion import canonical_sign
+
+#: Distance in rad from pi within which an output rotation is taken as the exact half turn, whose
+#: axis and its negation are one rotation. Far above float noise: half turns made through every format,
+#: by composition or by conjugation land at most 1.6e-15 rad from pi, on either side (so [1, 0, 0] and
+#: [-1, 0, 0] at pi both decode to w = +6e-17, and only a rule can pick the axis's sign). Far below any
+#: difference a user means: snapping moves a rotation by at most this, so round trips stay within their
+#: 1e-12 rad target, as with GIMBAL_LOCK_TOLERANCE. The same bound says which axis components count as
+#: zero when the sign is picked: the axis of a composed half turn about (0, 0.6, -0.8) has x = +-1e-17.
+HALF_TURN_TOLERANCE = 1e-13
+#: |w| = sin(d / 2) of a rotation d rad from a half turn, at d = HALF_TURN_TOLERANCE.
+_HALF_TURN_W = math.sin(HALF_TURN_TOLERANCE / 2)
+
+
+def _half_turn_axes(v: np.ndarray, near: np.ndarray, sign: np.ndarray) -> np.ndarray:
+    """``v`` (N, 3) with the rows ``near`` (half turns, ``w`` taken as 0) turned so that their first
+    component beyond :data:`HALF_TURN_TOLERANCE` is positive, and ``sign`` set to +1 there. A copy."""
+    v = v.copy()
+    half = v[near]
+    lead = half[:, 0]
+    for k in (1, 2):  # a loop over the components, not over rotations
+        lead = np.where(np.abs(lead) <= HALF_TURN_TOLERANCE, half[:, k], lead)
+    # + 0.0: a flipped zero is -0.0, which JSON writes as such; equal half turns give equal output
+    v[near] = half * np.where(lead < 0, -1.0, 1.0)[:, None] + 0.0
+    sign[near] = 1.0
+    return v
+
 
 # The ratios sin(theta/2) / theta and theta / sin(theta/2) are taken as the
 # quotient of the two computed values: near zero both are accurate to an ulp
@@ -38,12 +71,18 @@ def axis_angle_from_quaternion(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Unit axes (N, 3) and angles (N,) in [0, pi] of unit quaternions (N, 4).
 
     The canonical sign is applied through the axis: ``axis = sign v / |v|``,
-    ``angle = 2 atan2(|v|, |w|)``. The identity has the axis +x.
+    ``angle = 2 atan2(|v|, |w|)``. The identity has the axis +x; a half turn
+    (within :data:`HALF_TURN_TOLERANCE`) has the angle pi and its canonical axis.
     """
     sign = canonical_sign(q)
     v = q[:, 1:]
     norm = row_norms(v, rescale=False)  # a norm below 1e-150 takes unit_rows below
-    angle = np.arctan2(norm, np.abs(q[:, 0]))
+    w = np.abs(q[:, 0])
+    near = w <= _HALF_TURN_W
+    if near.any():
+        v = _half_turn_axes(v, near, sign)
+        w[near] = 0.0
+    angle = np.arctan2(norm, w)
     angle *= 2
     if norm.min() >= 1e-150:
         axis = v * (sign / norm)[:, None]
@@ -91,18 +130,25 @@ def rotation_vector_from_quaternion(q: np.ndarray) -> np.ndarray:
     """Rotation vectors (N, 3), norm <= pi, of unit quaternions (N, 4).
 
     ``r = sign v theta / |v|`` with ``theta = 2 atan2(|v|, |w|)`` and the
-    canonical sign, so the angle is in [0, pi]; ``|v| = 0`` gives zero.
+    canonical sign, so the angle is in [0, pi]; ``|v| = 0`` gives zero. A half
+    turn (within :data:`HALF_TURN_TOLERANCE`) has the norm pi and the canonical axis.
     """
     n = q.shape[0]
     rotvec = np.empty((n, 3))
     for rows in row_blocks(n, STREAM_BLOCK_ROWS):
         block = q[rows]
+        sign = canonical_sign(block)
         v = block[:, 1:]
         norm = np.sqrt(sum_squares(v))
-        angle = np.arctan2(norm, np.abs(block[:, 0]))
+        w = np.abs(block[:, 0])
+        near = w <= _HALF_TURN_W
+        if near.any():
+            v = _half_turn_axes(v, near, sign)
+            w[near] = 0.0
+        angle = np.arctan2(norm, w)
         angle *= 2
         scale = np.divide(angle, norm, out=np.zeros(angle.shape), where=norm > 0)
-        scale *= canonical_sign(block)
+        scale *= sign
         scale_columns(v, scale, rotvec[rows])
     return rotvec
 
@@ -140,19 +186,28 @@ def quaternion_from_mrp(mrp: np.ndarray) -> np.ndarray:
 def mrp_from_quaternion(q: np.ndarray) -> np.ndarray:
     """Canonical modified Rodrigues parameters (N, 3), norm <= 1, of unit quaternions (N, 4).
 
-    ``p = sign v / (1 + |w|)`` with the canonical sign, so ``|p| = tan(theta/4) <= 1``.
+    ``p = sign v / (1 + |w|)`` with the canonical sign, so ``|p| = tan(theta/4) <= 1``. A half turn
+    (within :data:`HALF_TURN_TOLERANCE`) has ``|p| = 1`` and the canonical axis.
     """
     n = q.shape[0]
     mrp = np.empty((n, 3))
     for rows in row_blocks(n, STREAM_BLOCK_ROWS):
         block = q[rows]
         scale = canonical_sign(block)
-        scale /= 1 + np.abs(block[:, 0])
-        scale_columns(block[:, 1:], scale, mrp[rows])
+        v = block[:, 1:]
+        w = np.abs(block[:, 0])
+        near = w <= _HALF_TURN_W
+        if near.any():
+            v = _half_turn_axes(v, near, scale)
+            w[near] = 0.0
+        w += 1
+        scale /= w
+        scale_columns(v, scale, mrp[rows])
     return mrp
 
 
 __all__ = [
+    "HALF_TURN_TOLERANCE",
     "axis_angle_from_quaternion",
     "mrp_from_quaternion",
     "quaternion_from_axis_angle",
