@@ -19,6 +19,7 @@ import numpy.typing as npt
 
 from ._arrays import DEFAULT_TOLERANCE, UNITS, as_batch, from_radians, row_norms, to_radians
 from ._axis_angle import (
+    HALF_TURN_TOLERANCE,
     axis_angle_from_quaternion,
     mrp_from_quaternion,
     quaternion_from_axis_angle,
@@ -220,6 +221,10 @@ _FRAME = Convention(
 )
 
 _HALF_OPEN = "(-180, 180] deg / (-pi, pi] rad"
+# Within HALF_TURN_TOLERANCE of a half turn, v and -v are one rotation: the output is the exact half turn,
+# its axis signed by one rule.
+_HALF_TURN = f"within {HALF_TURN_TOLERANCE:g} rad of a half turn"
+_FIRST_POSITIVE = f"first component beyond +-{HALF_TURN_TOLERANCE:g} positive"
 
 
 # Lerp rules: the raw rows (angles in radians, matrices for column vectors, quaternions wxyz) of each format
@@ -374,7 +379,10 @@ FORMATS: dict[str, Format] = {
                 ValueField("angle", (), "number, or (N,) numbers", angular=True, wraps=True),
             ),
             (_UNIT,),
-            {"angle": "[0, 180] deg / [0, pi] rad", "axis": "unit; +x for the identity"},
+            {
+                "angle": f"[0, 180] deg / [0, pi] rad; {_HALF_TURN}, exactly 180 deg / pi rad",
+                "axis": f"unit; +x for the identity; at 180 deg its {_FIRST_POSITIVE}",
+            },
             "| |axis| - 1 |",
             LerpRule(before=_raw_axis_angle, project=unit_axis, raw={"unit": "rad"}),
             {"axis": [0, 0, 1], "angle": 90, "unit": "deg"},
@@ -388,7 +396,10 @@ FORMATS: dict[str, Format] = {
             "The unit axis times the angle.",
             (ValueField("rotation_vector", (3,), "(3,) or (N, 3): axis times angle", angular=True),),
             (_UNIT,),
-            {"rotation_vector": "norm <= 180 deg / pi rad"},
+            {
+                "rotation_vector": f"norm <= 180 deg / pi rad; {_HALF_TURN}, norm exactly 180 deg / pi rad and the "
+                f"direction's {_FIRST_POSITIVE}"
+            },
             None,
             LerpRule(raw={"unit": "rad"}),
             {"rotation_vector": [0, 0, 1.5707963267948966], "unit": "rad"},
@@ -402,7 +413,7 @@ FORMATS: dict[str, Format] = {
             "Modified Rodrigues parameters: the unit axis times tan(angle/4).",
             (ValueField("mrp", (3,), "(3,) or (N, 3): axis times tan(angle/4)"),),
             (),
-            {"mrp": "norm <= 1"},
+            {"mrp": f"norm <= 1; {_HALF_TURN}, norm 1 and the {_FIRST_POSITIVE}"},
             None,
             LerpRule(),
             {"mrp": [0, 0, 0.41421356237309503]},

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from typing import Any
 
@@ -211,6 +212,50 @@ def test_identity_axis_angle_is_plus_x(api: Api) -> None:
     assert_close(
         body, {"rotation": {"format": "axis_angle", "axis": [1, 0, 0], "angle": 0, "unit": "rad"}, "warnings": []}
     )
+
+
+HALF_TURN_TARGETS = [
+    ({"format": "axis_angle", "unit": "deg"}, {"axis": [0.0, 0.6, -0.8], "angle": 180.0}),
+    ({"format": "rotation_vector", "unit": "deg"}, {"rotation_vector": [0.0, 108.0, -144.0]}),
+    ({"format": "mrp"}, {"mrp": [0.0, 0.6, -0.8]}),
+]
+
+
+def _half_turn(fmt: str, axis: list[float], **extra: Any) -> dict[str, Any]:
+    """A half turn about ``axis`` in ``fmt`` (axis_angle in degrees, rotation_vector in radians)."""
+    if fmt == "axis_angle":
+        return {"format": fmt, "axis": axis, "angle": 180, "unit": "deg"}
+    if fmt == "rotation_vector":
+        return {"format": fmt, "rotation_vector": [math.pi * c for c in axis]}
+    if fmt == "mrp":
+        return {"format": fmt, "mrp": axis}
+    return {"format": fmt, "quaternion": [extra.get("w", 0.0), *axis]}
+
+
+@pytest.mark.parametrize(("target", "expected"), HALF_TURN_TARGETS, ids=[t["format"] for t, _ in HALF_TURN_TARGETS])
+@pytest.mark.parametrize(
+    ("source", "extra"),
+    [("axis_angle", {}), ("rotation_vector", {}), ("mrp", {}), ("quaternion", {}), ("quaternion", {"w": 1e-17})],
+    ids=["axis_angle", "rotation_vector", "mrp", "quaternion", "quaternion-w-noise"],
+)
+def test_a_half_turn_has_one_output_whichever_sign_its_axis_has(
+    api: Api, source: str, extra: dict[str, float], target: dict[str, str], expected: dict[str, Any]
+) -> None:
+    """At 180 deg an axis and its negation are one rotation: one reply, byte for byte, its first component
+    beyond the tolerance positive, whatever sign float noise gives w."""
+    replies = [
+        api.post("/v1/convert", {"rotation": _half_turn(source, axis, **extra), "to": target}).content
+        for axis in ([0, -0.6, 0.8], [0, 0.6, -0.8])
+    ]
+    assert replies[0] == replies[1], replies
+    assert_close(json.loads(replies[0])["rotation"], {**spec_of(target), **expected}, atol=1e-13)
+
+
+def test_a_turn_just_short_of_half_keeps_its_axis(api: Api) -> None:
+    # 1e-9 rad short of a half turn, about -x: a different rotation from the one about +x
+    rotation = {"format": "quaternion", "quaternion": [math.sin(0.5e-9), -math.cos(0.5e-9), 0, 0]}
+    body = convert(api, rotation, {"format": "axis_angle"})
+    assert_close(body["rotation"], {"format": "axis_angle", "axis": [-1, 0, 0], "angle": math.pi - 1e-9, "unit": "rad"})
 
 
 # Known values

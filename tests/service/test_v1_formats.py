@@ -67,6 +67,16 @@ def test_format_entry(catalogue: dict[str, Any], name: str) -> None:
     assert entry["normalizable"] is (name not in {"angle_2d", "euler", "rotation_vector", "mrp"})
 
 
+@pytest.mark.parametrize(
+    ("name", "field"), [("axis_angle", "axis"), ("rotation_vector", "rotation_vector"), ("mrp", "mrp")]
+)
+def test_the_catalogue_states_the_sign_rule_at_a_half_turn(catalogue: dict[str, Any], name: str, field: str) -> None:
+    (entry,) = [f for f in catalogue["formats"] if f["name"] == name]
+    tolerance = f"{core.HALF_TURN_TOLERANCE:g}"
+    assert f"within {tolerance} rad of a half turn" in " ".join(entry["output_ranges"].values())
+    assert f"first component beyond +-{tolerance} positive" in entry["output_ranges"][field]
+
+
 def test_interpolation_methods(catalogue: dict[str, Any]) -> None:
     methods = catalogue["interpolation_methods"]
     assert isinstance(methods, list)
