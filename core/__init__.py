@@ -50,6 +50,7 @@ from ._euler import (
 from ._matrix import MATRIX_CONVENTIONS, orthogonality_defect, project_to_rotation, quaternion_from_matrix
 from ._operations import (
     DIMENSIONS,
+    MAX_SEED,
     apply,
     check_vectors,
     compose,
@@ -114,6 +115,7 @@ __all__ = [
     "InvalidRotationError",
     "LerpRule",
     "MATRIX_CONVENTIONS",
+    "MAX_SEED",
     "NonFiniteError",
     "PATHS",
     "PROPER_EULER",

@@ -11,7 +11,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ._arrays import as_batch, first_index, row_norms, same_length, unit_rows
-from ._errors import DimensionError, InvalidRotationError, ShapeError
+from ._errors import DimensionError, InvalidRotationError, RotationError, ShapeError
 from ._planar import (
     complex_conjugate,
     complex_distance,
@@ -130,10 +130,26 @@ def mean(rotation: np.ndarray, dimension: int, weights: npt.ArrayLike | None = N
     return complex_mean(rotation, w)
 
 
+#: The largest seed of :func:`random`: a signed 64-bit integer, which every client language holds.
+MAX_SEED = 2**63 - 1
+
+
 def random(count: int, dimension: int, seed: int | None = None) -> np.ndarray:
-    """``count`` uniformly distributed rotations from a seeded generator."""
-    if count < 1:
-        raise ShapeError(f"Expected a count of at least 1, got {count}", field="count")
+    """``count`` uniformly distributed rotations, hub rows (N, 4) or (N, 2), from numpy's PCG64 seeded by ``seed``.
+
+    3D: unit quaternions uniform on the 3-sphere, so rotations uniform on SO(3) (the Haar measure; the
+    rotation angle has the density (1 - cos t) / pi on [0, pi] and the axis is uniform on the sphere).
+    2D: a uniform angle. The same seed, count and dimension give the same rotations, in any process;
+    ``seed=None`` takes fresh entropy from the operating system. The stream is that of numpy's
+    ``Generator`` (``standard_normal``, ``uniform``) on PCG64, which numpy's policy (NEP 19) lets a new
+    numpy version change, so a seed reproduces rotations under one numpy version.
+    """
+    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
+        raise ShapeError(f"Expected a count of at least 1, got {count!r}", field="count")
+    if seed is not None and (
+        isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= MAX_SEED
+    ):
+        raise RotationError(f"Expected a seed from 0 to {MAX_SEED} (MAX_SEED), got {seed!r}", field="seed")
     return random_quaternions(count, seed) if _check_dimension(dimension) == 3 else random_complex(count, seed)
 
 

@@ -169,7 +169,7 @@ def complex_mean(z: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray
 
 
 def random_complex(count: int, seed: int | None) -> np.ndarray:
-    """``count`` uniformly distributed 2D rotations from a seeded PCG64 generator."""
+    """``count`` uniformly distributed 2D rotations: angles uniform on [-pi, pi) from a seeded PCG64 generator."""
     return complex_from_angle(np.random.default_rng(seed).uniform(-np.pi, np.pi, count))
 
 

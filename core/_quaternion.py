@@ -394,8 +394,10 @@ def quaternion_distance(p: np.ndarray, q: np.ndarray) -> np.ndarray:
 def random_quaternions(count: int, seed: int | None) -> np.ndarray:
     """``count`` uniformly distributed unit quaternions (Haar measure on SO(3)).
 
-    Normalised 4D Gaussian samples are uniform on the 3-sphere; the generator
-    is NumPy's PCG64 seeded by ``seed``, so a seed always gives the same output.
+    Normalised 4D Gaussian samples are uniform on the 3-sphere (the Gaussian
+    is isotropic), and q and -q are equally likely, so the rotations are
+    uniform. The generator is NumPy's PCG64 seeded by ``seed``: rows are drawn
+    in order, four normals each, so a seed always gives the same output.
     """
     rng = np.random.default_rng(seed)
     q = rng.standard_normal((count, 4))
