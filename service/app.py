@@ -42,7 +42,10 @@ are not JSON and are refused.
 """
 
 OPENAPI_TAGS = [
-    {"name": "rotations", "description": "Convert, compose, invert and apply rotations, one or a batch at a time."},
+    {
+        "name": "rotations",
+        "description": "Convert, compose, invert, apply and draw random rotations, one or a batch at a time.",
+    },
     {"name": "interpolation", "description": "Interpolate rotations between keyframes at given times."},
     {"name": "catalogue", "description": "The supported formats and conventions, with their parameters."},
     {"name": "operations", "description": "Liveness and readiness probes, and Prometheus metrics."},

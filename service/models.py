@@ -533,6 +533,34 @@ class MeanRequest(_Model):
     )
 
 
+#: The largest seed the server draws: 2**53 - 1, exact in every JSON client (JavaScript reads numbers as doubles).
+MAX_DRAWN_SEED = 2**53 - 1
+
+
+class RandomRequest(_Model):
+    count: Annotated[int, Field(strict=True, ge=1)] | None = Field(
+        None,
+        description="How many rotations, at most MAX_BATCH: a batch, even of 1. Absent or null: one rotation, not "
+        "a batch.",
+    )
+    seed: Annotated[int, Field(strict=True, ge=0, le=core.MAX_SEED)] | None = Field(
+        None,
+        description="Seeds the generator: the same seed, count, dimension and `to` give the same reply. Absent or "
+        f"null: the server draws one (at most {MAX_DRAWN_SEED}, exact as a JSON number anywhere) and returns it.",
+    )
+    dimension: Annotated[int, Field(strict=True, ge=2, le=3)] | None = Field(
+        None, description="2 or 3. Absent or null: the dimension of `to`, or 3 without `to`."
+    )
+    to: Target | None = Field(
+        None,
+        description="Defaults to a wxyz quaternion (3D) or a complex number (2D). A 3D target with dimension 2 gives "
+        "turns about z; a 2D target with dimension 3 is refused.",
+    )
+    model_config = ConfigDict(
+        json_schema_extra={"examples": [{"count": 2, "seed": 42, "to": {"format": "axis_angle", "unit": "deg"}}]}
+    )
+
+
 # Responses
 
 if TYPE_CHECKING:
@@ -558,6 +586,14 @@ class ReplyWarning(_Model):
 class RotationResponse(_Model):
     rotation: Rotation
     warnings: list[ReplyWarning]
+
+
+class RandomResponse(_Model):
+    rotation: Rotation
+    warnings: list[ReplyWarning]
+    seed: Annotated[int, Field(ge=0, le=core.MAX_SEED)] = Field(
+        description="The seed used (the request's, or the one the server drew): send it back to repeat the reply."
+    )
 
 
 class ApplyResponse(_Model):

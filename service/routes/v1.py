@@ -10,6 +10,7 @@ when the app is used without the gateway.
 
 from __future__ import annotations
 
+import secrets
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -20,6 +21,7 @@ import core
 from service import rotations as glue
 from service.fastjson import OrjsonResponse
 from service.models import (
+    MAX_DRAWN_SEED,
     ApplyRequest,
     ApplyResponse,
     ComposeRequest,
@@ -32,12 +34,14 @@ from service.models import (
     InterpolateResponse,
     InverseRequest,
     MeanRequest,
+    RandomRequest,
+    RandomResponse,
     RotationResponse,
     vector_count,
     vector_dimension,
 )
 from service.pipeline import OPERATIONS, Operation, Sizes, check_sizes, operation
-from service.problems import BATCH_TOO_LARGE, ProblemError
+from service.problems import BATCH_TOO_LARGE, ProblemError, validation_problem
 from service.settings import Settings
 
 if TYPE_CHECKING:
@@ -220,9 +224,54 @@ def from_vectors(body: FromVectorsRequest, settings: Settings) -> dict[str, Any]
     target, single_target = glue.vectors(body.target, target_dimension, ["body", "target"])
     hub = core.from_two_vectors(source, target)
     single = single_source and single_target
-    spec = glue.spec_of(body.to) if body.to else core.spec("quaternion" if dimension == 3 else "complex_2d")
+    spec = glue.spec_of(body.to) if body.to else _hub_spec(dimension)
     encoded = glue.encode(hub, dimension, spec, single=single, loc=["body", "to"], settings=settings)
     return glue.rotation_response(encoded, single, [])
+
+
+def _hub_spec(dimension: int) -> core.Spec:
+    """The default target: the hub's own format, a wxyz quaternion in 3D and a complex number in 2D."""
+    return core.spec("quaternion" if dimension == 3 else "complex_2d")
+
+
+@operation(
+    "/v1/random",
+    RandomRequest,
+    RandomResponse,
+    tags=("rotations",),
+    summary="Uniformly distributed random rotations, reproducible by seed",
+    sizes=lambda b: [(("count",), 1 if b.count is None else b.count)],
+)
+def random(body: RandomRequest, settings: Settings) -> dict[str, Any]:
+    """Rotations drawn uniformly: in 3D uniform on SO(3) (normalised 4D Gaussians as quaternions; the rotation
+    angle has the density (1 - cos t) / pi, the axis is uniform on the sphere), in 2D by a uniform angle.
+
+    The same `seed`, `count`, `dimension` and `to` give the same reply, in any worker or process. Without a
+    `seed` the server draws one and returns it in `seed`, so the call can be repeated. The stream is numpy's
+    PCG64 `Generator`; numpy may change it in a new version (NEP 19), so a seed is tied to the service's numpy
+    version.
+
+    `to` defaults to a wxyz quaternion (3D) or a complex number (2D), and `dimension` to the dimension of `to`
+    (3 without it). A 3D `to` with dimension 2 gives turns about z, as 2D rotations embed in 3D; a 2D `to`
+    with dimension 3 is refused, since a 3D rotation converts to 2D only if it is about z.
+    """
+    spec = glue.spec_of(body.to) if body.to else None
+    dimension = body.dimension or (spec.format.dimension if spec else 3)
+    if spec is not None and spec.format.dimension < dimension:
+        wanted = ", ".join(repr(name) for name, row in core.FORMATS.items() if row.dimension == dimension)
+        message = (
+            f"Expected a {dimension}D format for dimension {dimension} ({wanted}), got {spec.format.name!r} "
+            f"({spec.format.dimension}D): random {dimension}D rotations are not about z; for "
+            f"{spec.format.dimension}D rotations send dimension {spec.format.dimension} or none"
+        )
+        raise validation_problem([{"type": "value_error", "loc": ("to", "format"), "msg": message}], prefix=("body",))
+    seed = secrets.randbelow(MAX_DRAWN_SEED + 1) if body.seed is None else body.seed
+    count, single = (1, True) if body.count is None else (body.count, False)
+    hub = core.random(count, dimension, seed)
+    encoded = glue.encode(
+        hub, dimension, spec or _hub_spec(dimension), single=single, loc=["body", "to"], settings=settings
+    )
+    return {**glue.rotation_response(encoded, single, []), "seed": seed}
 
 
 @operation(
