@@ -14,8 +14,11 @@ from typing import TypeGuard
 from rotation_client import Client
 from rotation_client.api.interpolation import interpolate
 from rotation_client.api.rotations import convert
+from rotation_client.api.rotations import random as random_rotations
 from rotation_client.models import (
     AngleUnit,
+    AxisAngleOutput,
+    AxisAngleTarget,
     ConvertRequest,
     EulerFrame,
     EulerInput,
@@ -30,6 +33,8 @@ from rotation_client.models import (
     QuaternionInput,
     QuaternionOutput,
     QuaternionTarget,
+    RandomRequest,
+    RandomResponse,
     RotationResponse,
     WarningCode,
 )
@@ -117,6 +122,19 @@ def back_to_quaternion(client: Client, euler: EulerOutput) -> QuaternionOutput:
     return quaternion
 
 
+def random_and_again(client: Client) -> AxisAngleOutput:
+    """Random rotations without a seed, then the same ones again from the seed the reply gives."""
+    target = AxisAngleTarget(format_="axis_angle", unit=AngleUnit.DEG)
+    reply = random_rotations.sync(client=client, body=RandomRequest(count=2, to=target))
+    assert isinstance(reply, RandomResponse), reply
+    rotations = reply.rotation
+    assert isinstance(rotations, AxisAngleOutput), rotations
+    assert batch(rotations.axis) and len(rotations.axis) == 2, rotations.axis
+    again = random_rotations.sync(client=client, body=RandomRequest(count=2, seed=reply.seed, to=target))
+    assert isinstance(again, RandomResponse) and again.to_dict() == reply.to_dict(), again
+    return rotations
+
+
 def warnings_and_problems(client: Client) -> None:
     """A warning's code is an enum member; an error reply is a ``Problem``."""
     tilted = ConvertRequest(
@@ -140,4 +158,5 @@ def main(client: Client) -> None:
     euler = to_euler(client)
     interpolate_in(client, euler)
     back_to_quaternion(client, euler)
+    random_and_again(client)
     warnings_and_problems(client)

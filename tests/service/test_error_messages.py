@@ -390,6 +390,10 @@ BODIES = {
     "/v1/distance": [{"a": Q, "b": {"format": "mrp", "mrp": [0, 0, 0.1]}, "unit": "deg"}],
     "/v1/from-vectors": [{"source": [1, 0, 0], "target": [0, 1, 0], "to": {"format": "spinor_2d"}}],
     "/v1/mean": [{"rotation": quaternion([[1, 0, 0, 0], [0, 1, 0, 0]], normalize=True), "weights": [1, 2]}],
+    "/v1/random": [
+        {"count": 3, "seed": 5, "to": {"format": "euler", "sequence": "ZYX", "frame": "extrinsic"}},
+        {"seed": 5, "dimension": 2, "to": {"format": "angle_2d", "unit": "deg"}},
+    ],
     "/v1/interpolate": [
         {
             "keyframes": [{"time": 0, "rotation": Q}, {"time": 1, "rotation": EULER}],

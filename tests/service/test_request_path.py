@@ -150,6 +150,7 @@ KEYFRAMES = [{"time": i, "rotation": Q} for i in range(101)]
         ("/v1/interpolate", {"keyframes": KEYFRAMES, "samples": 2}, ["body", "keyframes"]),
         ("/v1/compose", {"rotations": [Q, {"format": "quaternion", "quaternion": MANY}]}, ["body", "rotations", 1]),
         ("/v1/from-vectors", {"source": [[1, 0, 0]] * 101, "target": [0, 1, 0]}, ["body", "source"]),
+        ("/v1/random", {"count": 101}, ["body", "count"]),
     ],
 )
 def test_every_batch_dimension_is_checked_against_max_batch(

@@ -487,6 +487,7 @@ BATCH_LIMITS = [
         ["body", "target"],
     ),
     ("mean", "/v1/mean", lambda n: {"rotation": _quaternions(n)}, ["body", "rotation"]),
+    ("random", "/v1/random", lambda n: {"count": n}, ["body", "count"]),
 ]
 
 
