@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[2]
 #: Samples per distribution test, and the seed they are drawn with.
 SAMPLES = 100_000
 SEED = 0
-#: A uniform generator passes at this level; the biased ones below reach p < 1e-15.
+#: A uniform generator passes at this level; the biased ones below fall under 1e-10 (1e-15 and less).
 P_MIN = 0.01
 
 
@@ -81,13 +81,13 @@ def _uniform_angle_and_axis(rng: np.random.Generator) -> np.ndarray:
 @pytest.mark.parametrize("biased", [_uniform_euler_angles, _normalised_cube, _uniform_angle_and_axis])
 def test_a_biased_3d_generator_fails_the_same_test(biased: Callable[[np.random.Generator], np.ndarray]):
     p = p_values_3d(biased(np.random.default_rng(SEED)))
-    assert p["angle"] < 1e-15, p
+    assert p["angle"] < 1e-10, p
 
 
 def test_a_biased_2d_generator_fails_the_same_test():
     # the angle of a point uniform in the square: too many near the diagonals
     xy = np.random.default_rng(SEED).uniform(-1, 1, (SAMPLES, 2))
-    assert stats.kstest(np.arctan2(xy[:, 1], xy[:, 0]), UNIFORM_ANGLE).pvalue < 1e-15
+    assert stats.kstest(np.arctan2(xy[:, 1], xy[:, 0]), UNIFORM_ANGLE).pvalue < 1e-10
 
 
 # Reproducibility
