@@ -20,6 +20,7 @@ Conventions (each module's docstring has the details):
 
 from ._arrays import DEFAULT_TOLERANCE, UNITS, as_batch, from_radians, to_radians, wrap_angle
 from ._axis_angle import (
+    HALF_TURN_TOLERANCE,
     axis_angle_from_quaternion,
     mrp_from_quaternion,
     quaternion_from_axis_angle,
@@ -49,6 +50,7 @@ from ._euler import (
 from ._matrix import MATRIX_CONVENTIONS, orthogonality_defect, project_to_rotation, quaternion_from_matrix
 from ._operations import (
     DIMENSIONS,
+    MAX_SEED,
     apply,
     check_vectors,
     compose,
@@ -106,12 +108,14 @@ __all__ = [
     "FRAMES",
     "Format",
     "GIMBAL_LOCK_TOLERANCE",
+    "HALF_TURN_TOLERANCE",
     "INTERPOLATION_METHODS",
     "InterpolationError",
     "Interpolator",
     "InvalidRotationError",
     "LerpRule",
     "MATRIX_CONVENTIONS",
+    "MAX_SEED",
     "NonFiniteError",
     "PATHS",
     "PROPER_EULER",
