@@ -81,14 +81,15 @@ def _angles(n: int) -> dict[str, Any]:
 _ANGLE = {"format": "angle_2d", "angle": 0}
 
 
+def _target(row: core.Format) -> dict[str, Any]:
+    """The row's format as a target, with its example's conventions."""
+    return {"format": row.name, **{c.name: row.example[c.name] for c in row.conventions if c.name in row.example}}
+
+
 def _next_target(row: core.Format) -> dict[str, Any]:
     """The target of the row after ``row`` among those of its dimension (cyclically), with its example's conventions."""
     rows = [r for r in core.FORMATS.values() if r.dimension == row.dimension]
-    target = rows[(rows.index(row) + 1) % len(rows)]
-    return {
-        "format": target.name,
-        **{c.name: target.example[c.name] for c in target.conventions if c.name in target.example},
-    }
+    return _target(rows[(rows.index(row) + 1) % len(rows)])
 
 
 def _basis(dimension: int) -> list[list[int]]:
@@ -147,6 +148,11 @@ REQUESTS: dict[str, Requests] = {
             "invalid_interpolation": (("keyframes", 1, "time"), 0),
         },
         lambda n: {"start": _ANGLE, "end": _ANGLE, "samples": n},
+    ),
+    "/v1/random": Requests(
+        {"validation_error": (("to", "unit"), "grad")},
+        lambda n: {"count": n},
+        lambda row: {"count": 2, "seed": 42, "to": _target(row)},
     ),
 }
 
@@ -234,9 +240,9 @@ def _successes(op: Operation, requests: Requests) -> list[Example]:
 
 
 def _malformed(op: Operation) -> Example:
-    """The request example with NaN for its first number in a list: JSON has no NaN."""
-    body, count = re.subn(rb"\[-?[0-9][0-9.eE+-]*", b"[NaN", orjson.dumps(request_example(op)), count=1)
-    assert count == 1, f"the request example of {op.path} has no list of numbers"
+    """The request example with NaN for its first number: JSON has no NaN."""
+    body, count = re.subn(rb"(?<=[\[:])-?[0-9][0-9.eE+-]*", b"NaN", orjson.dumps(request_example(op)), count=1)
+    assert count == 1, f"the request example of {op.path} has no number"
     return _example("malformed_json", "NaN in the body: JSON has no NaN", _served(op, body), body)
 
 

@@ -79,7 +79,8 @@ def test_every_documented_response_of_every_v1_operation_has_an_example() -> Non
         responses = _operation(path)["responses"]
         assert set(responses) == {"200", "400", "413", "415", "422", "503"}, path
         named = set(responses["422"]["content"]["application/problem+json"]["examples"])
-        assert {"validation_error", "invalid_rotation"} <= named, path
+        # /v1/random takes no rotation, so none of its inputs can be an invalid one
+        assert {"validation_error"} | ({"invalid_rotation"} if path != "/v1/random" else set()) <= named, path
     assert set(DOCUMENT["paths"]["/v1/formats"]["get"]["responses"]) == {"200"}
 
 
@@ -114,11 +115,15 @@ def test_the_request_examples_are_the_replies_requests() -> None:
 
 
 @pytest.mark.parametrize("path", [p for p, r in REQUESTS.items() if r.in_format is not None])
-def test_requests_with_a_rotation_have_an_example_per_format_of_the_table(path: str) -> None:
+def test_requests_in_a_format_have_an_example_per_format_of_the_table(path: str) -> None:
     requests = _operation(path)["requestBody"]["content"]["application/json"]["examples"]
     assert set(core.FORMATS) <= set(requests)
     for row in core.FORMATS.values():
-        assert example_rotation(row) in _objects(requests[row.name]["value"]), (path, row.name)
+        objects = _objects(requests[row.name]["value"])
+        if path == "/v1/random":  # draws in each format: the row is the target
+            assert any(o.get("format") == row.name for o in objects), (path, row.name)
+        else:
+            assert example_rotation(row) in objects, (path, row.name)
 
 
 def _objects(value: Any) -> list[dict[str, Any]]:
@@ -134,7 +139,8 @@ def test_every_operation_has_its_requests_and_each_that_takes_a_rotation_one_per
     assert set(REQUESTS) == set(OPERATIONS)
     takes_a_rotation = {p for p, op in OPERATIONS.items() if {"rotation", "rotations"} & set(op.request.model_fields)}
     assert {"/v1/convert", "/v1/inverse", "/v1/apply", "/v1/mean", "/v1/compose"} == takes_a_rotation
-    assert {p for p, r in REQUESTS.items() if r.in_format is not None} == takes_a_rotation
+    # /v1/random takes no rotation but draws in any format: one example per target format
+    assert {p for p, r in REQUESTS.items() if r.in_format is not None} == takes_a_rotation | {"/v1/random"}
 
 
 def test_the_problem_schema_example_is_converts_documented_validation_error() -> None:
