@@ -15,7 +15,7 @@ PIP := $(VENV_PYTHON) -m pip
 INSTALL_STAMP := $(VENV)/.installed
 TEST_STAMP := $(VENV)/.installed-test
 
-.PHONY: help serve test system-deps pytest lint docker-smoke lint-docker bench clean
+.PHONY: help serve test check lint system-deps pytest docker-smoke lint-docker bench clean
 
 help: ## List the targets
 	@awk 'BEGIN { FS = ":.*## " } /^[a-z-]+:.*## / { printf "  %-13s %s\n", $$1, $$2 }' $(MAKEFILE_LIST)
@@ -71,12 +71,24 @@ docker-smoke: system-deps ## Build the image and check the running container
 lint-docker: $(TEST_STAMP) ## Lint the Dockerfile (hadolint, warning level)
 	$(VENV)/bin/hadolint --failure-threshold warning Dockerfile
 
-bench: system-deps $(TEST_STAMP) ## Run the benchmarks (benchmarks/run_all.py)
-	@if [ -f benchmarks/run_all.py ]; then \
-		$(VENV_PYTHON) benchmarks/run_all.py; \
-	else \
-		echo "bench: benchmarks/run_all.py does not exist yet; nothing to run"; \
-	fi
+# Every benchmark in turn; only wrk (for bench_service) is installed, and no image is built.
+BENCHMARKS = bench_core bench_interpolate bench_service bench_request_path
+bench: $(TEST_STAMP) ## Run every benchmark (figures in docs/benchmarks.md); installs wrk, builds no image
+	bash scripts/install_system_deps.sh wrk
+	@for name in $(BENCHMARKS); do \
+		echo "==> benchmarks/$$name.py"; \
+		env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE $(VENV_PYTHON) benchmarks/$$name.py || exit $$?; \
+	done
+
+# Everything that needs neither root nor Docker: the lint gate and every test but the browser (Chromium), load
+# (wrk) and container (Docker) ones, which need Debian packages; `make test` runs those too.
+check: $(TEST_STAMP) ## Lint and run every test that needs neither root nor Docker (says what it left out)
+	@pytest_rc=0; \
+	$(LINT_CHECKS); \
+	$(VENV_PYTHON) -m pytest tests -m 'not browser and not load and not docker' || pytest_rc=$$?; \
+	echo "make check: left out the Debian packages (apt), the browser tests (Chromium), the load tests (wrk) and the container smoke test (Docker); make test runs them, as root"; \
+	echo "make check: lint exit $$lint_rc, pytest exit $$pytest_rc"; \
+	[ "$$lint_rc" -eq 0 ] && [ "$$pytest_rc" -eq 0 ]
 
 clean: ## Remove build leftovers and the install stamps (keeps .venv)
 	rm -rf build *.egg-info .pytest_cache artifacts $(INSTALL_STAMP) $(TEST_STAMP)

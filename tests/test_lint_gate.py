@@ -119,3 +119,29 @@ def test_make_lint_fails_when_a_tool_is_missing(tmp_path: Path, tool: str) -> No
     (tmp_path / "venv" / "bin" / tool).unlink()
     result = _make(tmp_path / "venv", "lint")
     assert result.returncode != 0, result.stdout + result.stderr
+
+
+def test_make_check_runs_the_lint_gate_and_every_test_but_those_needing_root_or_docker(tmp_path: Path) -> None:
+    _fake_venv(tmp_path / "venv", tmp_path / "log")
+    dry = _make(tmp_path / "venv", "-n", "check")
+    assert dry.returncode == 0, dry.stderr
+    recipe = dry.stdout
+    for check in ("ruff check .", "ruff format --check .", "mypy"):
+        assert check in recipe, check
+    assert "-m pytest tests -m 'not browser and not load and not docker'" in recipe
+    assert "install_system_deps" not in recipe and "docker_smoke" not in recipe
+    assert "left out the Debian packages" in recipe  # it says what it did not run
+
+
+def test_the_markers_make_check_leaves_out_are_registered() -> None:
+    markers = {line.split(":")[0] for line in PYPROJECT["tool"]["pytest"]["ini_options"]["markers"]}
+    assert {"browser", "load", "docker", "server"} <= markers
+
+
+def test_make_bench_runs_every_benchmark_and_builds_no_image(tmp_path: Path) -> None:
+    _fake_venv(tmp_path / "venv", tmp_path / "log")
+    dry = _make(tmp_path / "venv", "-n", "bench")
+    assert dry.returncode == 0, dry.stderr
+    benchmarks = {p.stem for p in (ROOT / "benchmarks").glob("bench_*.py")}
+    assert benchmarks and all(name in dry.stdout for name in benchmarks), (benchmarks, dry.stdout)
+    assert "docker" not in dry.stdout and "install_system_deps.sh wrk" in dry.stdout

@@ -20,7 +20,7 @@ from .conftest import LONG, ROOT
 pytestmark = [
     pytest.mark.reliability,
     pytest.mark.server,
-    pytest.mark.skipif(shutil.which("wrk") is None, reason="needs wrk (scripts/install_system_deps.sh)"),
+    pytest.mark.load,
 ]
 
 DURATION = 600 if LONG else 20
@@ -28,6 +28,8 @@ CONNECTIONS = 64
 
 
 def test_mixed_load_has_no_errors_and_no_memory_growth(artifacts_dir: Path) -> None:
+    # A missing tool fails the gate: `make test` installs wrk; `make check` leaves the load tests out.
+    assert shutil.which("wrk") is not None, "wrk is missing: scripts/install_system_deps.sh installs it"
     out = artifacts_dir / ("load-long.json" if LONG else "load-short.json")
     command = [
         sys.executable,
