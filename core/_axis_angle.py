@@ -38,6 +38,21 @@ HALF_TURN_TOLERANCE = 1e-13
 _HALF_TURN_W = math.sin(HALF_TURN_TOLERANCE / 2)
 
 
+def _snap_half_turns(q: np.ndarray, sign: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The vector parts (N, 3) and ``|w|`` (N,) of unit quaternions, half turns snapped.
+
+    Rows within :data:`HALF_TURN_TOLERANCE` of a half turn get ``w = 0`` and the axis sign of
+    :func:`_half_turn_axes` (``sign`` is set to +1 there, in place).
+    """
+    v = q[:, 1:]
+    w = np.abs(q[:, 0])
+    near = w <= _HALF_TURN_W
+    if near.any():
+        v = _half_turn_axes(v, near, sign)
+        w[near] = 0.0
+    return v, w
+
+
 def _half_turn_axes(v: np.ndarray, near: np.ndarray, sign: np.ndarray) -> np.ndarray:
     """``v`` (N, 3) with the rows ``near`` (half turns, ``w`` taken as 0) turned so that their first
     component beyond :data:`HALF_TURN_TOLERANCE` is positive, and ``sign`` set to +1 there. A copy."""
@@ -75,13 +90,8 @@ def axis_angle_from_quaternion(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     (within :data:`HALF_TURN_TOLERANCE`) has the angle pi and its canonical axis.
     """
     sign = canonical_sign(q)
-    v = q[:, 1:]
+    v, w = _snap_half_turns(q, sign)
     norm = row_norms(v, rescale=False)  # a norm below 1e-150 takes unit_rows below
-    w = np.abs(q[:, 0])
-    near = w <= _HALF_TURN_W
-    if near.any():
-        v = _half_turn_axes(v, near, sign)
-        w[near] = 0.0
     angle = np.arctan2(norm, w)
     angle *= 2
     if norm.min() >= 1e-150:
@@ -138,13 +148,8 @@ def rotation_vector_from_quaternion(q: np.ndarray) -> np.ndarray:
     for rows in row_blocks(n, STREAM_BLOCK_ROWS):
         block = q[rows]
         sign = canonical_sign(block)
-        v = block[:, 1:]
+        v, w = _snap_half_turns(block, sign)
         norm = np.sqrt(sum_squares(v))
-        w = np.abs(block[:, 0])
-        near = w <= _HALF_TURN_W
-        if near.any():
-            v = _half_turn_axes(v, near, sign)
-            w[near] = 0.0
         angle = np.arctan2(norm, w)
         angle *= 2
         scale = np.divide(angle, norm, out=np.zeros(angle.shape), where=norm > 0)
@@ -194,12 +199,7 @@ def mrp_from_quaternion(q: np.ndarray) -> np.ndarray:
     for rows in row_blocks(n, STREAM_BLOCK_ROWS):
         block = q[rows]
         scale = canonical_sign(block)
-        v = block[:, 1:]
-        w = np.abs(block[:, 0])
-        near = w <= _HALF_TURN_W
-        if near.any():
-            v = _half_turn_axes(v, near, scale)
-            w[near] = 0.0
+        v, w = _snap_half_turns(block, scale)
         w += 1
         scale /= w
         scale_columns(v, scale, mrp[rows])
