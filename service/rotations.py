@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 import core
-from service.problems import ProblemError, invalid_problem, rotation_problem
+from service.problems import invalid_problem, rotation_problem
 from service.settings import Settings
 
 if TYPE_CHECKING:
@@ -39,16 +39,6 @@ def locate(
     return where
 
 
-def problem_of(error: core.RotationError, loc: Loc) -> ProblemError:
-    """The 422 problem of a core error found at ``loc`` (see ``service.problems.rotation_problem``)."""
-    return rotation_problem(error, loc)
-
-
-def invalid(loc: Loc, message: str, *, interpolation: bool = False) -> ProblemError:
-    """A 422 problem for an invalid rotation (or interpolation) at ``loc``."""
-    return invalid_problem(loc, message, interpolation=interpolation)
-
-
 def decode(rotation: Rotation, loc: Loc, settings: Settings) -> core.Decoded:
     """Validate a rotation model with the core and take it to its hub; errors name the field at ``loc``."""
     try:
@@ -56,14 +46,14 @@ def decode(rotation: Rotation, loc: Loc, settings: Settings) -> core.Decoded:
             rotation.spec(), rotation.values(), tolerance=settings.tolerance, normalize=rotation.normalize
         )
     except core.RotationError as error:
-        raise problem_of(error, locate(loc, error, single=not rotation.is_batch())) from None
+        raise rotation_problem(error, locate(loc, error, single=not rotation.is_batch())) from None
 
 
 def vectors(value: Vectors, dimension: int, loc: Loc) -> tuple[np.ndarray, bool]:
     try:
         return core.check_vectors(value, dimension, name=str(loc[-1]))
     except core.RotationError as error:
-        raise problem_of(error, locate(loc, error, single=True)) from None
+        raise rotation_problem(error, locate(loc, error, single=True)) from None
 
 
 def spec_of(model: Target) -> core.Spec:
@@ -77,13 +67,13 @@ def encode(
     try:
         return core.encode(hub, dimension, spec, single=single, tolerance=settings.tolerance)
     except core.RotationError as error:
-        raise problem_of(error, locate(loc, error, single=single)) from None
+        raise rotation_problem(error, locate(loc, error, single=single)) from None
 
 
 def finite(values: np.ndarray, loc: Loc) -> np.ndarray:
     """Refuse a result that overflowed (finite inputs near the float limit): JSON would carry null."""
     if not np.isfinite(values).all():
-        raise invalid(loc, "Expected values whose result fits a 64-bit float, got an overflow")
+        raise invalid_problem(loc, "Expected values whose result fits a 64-bit float, got an overflow")
     return values
 
 
@@ -232,7 +222,7 @@ def check_keyframe_times(times: np.ndarray, keyframes: bool) -> None:
             f"Expected keyframe times whose span fits a 64-bit float, got {times[0]:g} to {times[i]:g}: "
             "shift or scale the times"
         )
-        raise invalid(["body", "keyframes", i, "time"], message, interpolation=True)
+        raise invalid_problem(["body", "keyframes", i, "time"], message, interpolation=True)
 
 
 def decode_keyframes(
@@ -245,7 +235,7 @@ def decode_keyframes(
     groups: dict[tuple[core.Spec, bool], list[int]] = {}
     for i, rotation in enumerate(rotations):
         if rotation.is_batch():
-            raise invalid(
+            raise invalid_problem(
                 where(i), f"Expected one rotation per keyframe, got a batch of {rotation.count()}", interpolation=True
             )
         groups.setdefault((rotation.spec(), rotation.normalize), []).append(i)
@@ -257,13 +247,13 @@ def decode_keyframes(
             decoded = core.decode(spec, values, tolerance=settings.tolerance, normalize=normalize)
         except core.RotationError as error:
             i = members[error.index] if error.index is not None else members[0]
-            raise problem_of(error, locate(where(i), error, single=True)) from None
+            raise rotation_problem(error, locate(where(i), error, single=True)) from None
         parts.append((members, decoded))
     dimension = core.FORMATS[rotations[0].format].dimension
     other = [i for members, d in parts if d.dimension != dimension for i in members]
     if other:
         i = min(other)
-        raise invalid(
+        raise invalid_problem(
             where(i),
             f"Expected every keyframe to have dimension {dimension}, got dimension "
             f"{core.FORMATS[rotations[i].format].dimension}",
@@ -292,9 +282,7 @@ __all__ = [
     "decode_keyframes",
     "encode",
     "input_warnings",
-    "invalid",
     "locate",
-    "problem_of",
     "rotation_response",
     "spec_of",
     "vectors",

@@ -41,7 +41,7 @@ from service.models import (
     vector_dimension,
 )
 from service.pipeline import OPERATIONS, Operation, Sizes, check_sizes, operation
-from service.problems import BATCH_TOO_LARGE, ProblemError, validation_problem
+from service.problems import BATCH_TOO_LARGE, ProblemError, invalid_problem, validation_problem
 from service.settings import Settings
 
 if TYPE_CHECKING:
@@ -121,7 +121,7 @@ def compose(body: ComposeRequest, settings: Settings) -> dict[str, Any]:
             f"Expected every rotation to have dimension {decoded[0].dimension}, got dimension "
             f"{decoded[first_other].dimension} at rotations[{first_other}]"
         )
-        raise glue.invalid(["body", "rotations", first_other], message)
+        raise invalid_problem(["body", "rotations", first_other], message)
     dimension = decoded[0].dimension
     hub = core.compose([d.hub for d in decoded], dimension)
     single = all(d.single for d in decoded)
@@ -198,7 +198,7 @@ def distance(body: DistanceRequest, settings: Settings) -> dict[str, Any]:
     b = glue.decode(body.b, ["body", "b"], settings)
     if a.dimension != b.dimension:
         message = f"Expected `b` to have the dimension of `a` ({a.dimension}), got {b.dimension}"
-        raise glue.invalid(["body", "b"], message)
+        raise invalid_problem(["body", "b"], message)
     angle = core.from_radians(core.distance(a.hub, b.hub, a.dimension), body.unit)
     return {"angle": float(angle[0]) if a.single and b.single else angle, "unit": body.unit}
 
@@ -387,7 +387,7 @@ def interpolate(body: InterpolateRequest, settings: Settings) -> dict[str, Any]:
     if body.method == "lerp":
         for i, rotation in enumerate(rotations):
             if rotation.spec() != first.spec():
-                raise glue.invalid(
+                raise invalid_problem(
                     where(i),
                     "Expected every keyframe in the first one's format and conventions "
                     f"for lerp ({first.format} {first.conventions()}), got "
