@@ -42,7 +42,7 @@ from service.models import example_rotation
 from service.pipeline import JSON_MEDIA_TYPE, OPERATIONS, Operation, Reply, problem_reply
 from service.pool import MIB, WorkerPool, busy_reply
 from service.problems import ProblemError
-from service.routes.v1 import _CATALOGUE
+from service.routes.v1 import catalogue
 from service.settings import Settings
 
 #: The settings the examples are made with: the defaults, whatever the environment says.
@@ -297,7 +297,7 @@ def _busy(op: Operation) -> Example:
 def examples(path: str) -> tuple[Example, ...]:
     """The documented exchanges of the v1 path ``path``."""
     if path == "/v1/formats":
-        reply = Reply(200, bytes(OrjsonResponse(_CATALOGUE).body))
+        reply = Reply(200, bytes(OrjsonResponse(catalogue(DEFAULT_SETTINGS)).body))
         return (_example("catalogue", "Every format of the table", reply, b"", method="GET"),)
     op, requests = OPERATIONS[path], REQUESTS[path]
     return (

@@ -621,14 +621,28 @@ class FormatInfo(_Model):
     dimension: Annotated[int, Field(ge=2, le=3, description="2 or 3.")]
     description: str
     fields: dict[str, str] = Field(description="Value fields and their shapes.")
+    value_shapes: dict[str, list[int]] = Field(
+        description="Each value field's shape for one rotation: [] for a number, [4] for a quaternion, [3, 3] for "
+        "a matrix. A batch adds a leading axis."
+    )
     conventions: dict[str, ConventionInfo]
     output_ranges: dict[str, str]
     normalizable: bool = Field(description="Whether values can be off a rotation (and so be refused or normalized).")
 
 
+class Limits(_Model):
+    """This server's limits, for clients that split big batches."""
+
+    max_batch: int = Field(description="Largest length of any batch dimension of a request (MAX_BATCH).")
+    max_body_bytes: int = Field(description="Largest JSON request body, in bytes (MAX_BODY_BYTES).")
+    max_binary_body_bytes: int = Field(description="Largest multipart (binary) request body, in bytes.")
+    tolerance: float = Field(description="Tolerance of the unit-norm and orthogonality checks (TOLERANCE).")
+
+
 class FormatsResponse(_Model):
     formats: list[FormatInfo]
     interpolation_methods: list[str]
+    limits: Limits
 
 
 # Interpolation

@@ -312,10 +312,21 @@ def mean(body: MeanRequest, settings: Settings) -> dict[str, Any]:
     name="formats",
     summary="The catalogue of formats, conventions and interpolation methods",
 )
-async def formats() -> OrjsonResponse:
-    """Every format with its dimension, value fields, conventions (values and default; null when required),
-    output ranges, and the interpolation methods."""
-    return OrjsonResponse(_CATALOGUE)
+async def formats(request: Request) -> OrjsonResponse:
+    """Every format with its dimension, value fields and their shapes, conventions (values and default; null when
+    required), output ranges; the interpolation methods; and this server's limits."""
+    return OrjsonResponse(catalogue(request.app.state.settings))
+
+
+def catalogue(settings: Settings) -> dict[str, Any]:
+    """The catalogue, with the limits of ``settings``."""
+    limits = {
+        "max_batch": settings.max_batch,
+        "max_body_bytes": settings.max_body_bytes,
+        "max_binary_body_bytes": settings.binary_body_bytes,
+        "tolerance": settings.tolerance,
+    }
+    return {**_CATALOGUE, "limits": limits}
 
 
 def _catalogue() -> dict[str, Any]:
@@ -327,6 +338,7 @@ def _catalogue() -> dict[str, Any]:
                 "dimension": f.dimension,
                 "description": f.description,
                 "fields": {v.name: v.description for v in f.fields},
+                "value_shapes": {v.name: list(v.shape) for v in f.fields},
                 "conventions": {
                     c.name: {"values": list(c.values), "default": c.default, "description": c.description}
                     for c in f.conventions

@@ -12,7 +12,17 @@ from service.settings import Settings
 
 @pytest.fixture
 def clean_env(monkeypatch: pytest.MonkeyPatch) -> pytest.MonkeyPatch:
-    for name in ("HOST", "PORT", "WORKERS", "MAX_BODY_BYTES", "MAX_BATCH", "TOLERANCE", "LOG_LEVEL", "CORS_ORIGINS"):
+    for name in (
+        "HOST",
+        "PORT",
+        "WORKERS",
+        "MAX_BODY_BYTES",
+        "MAX_BATCH",
+        "MAX_BINARY_BODY_BYTES",
+        "TOLERANCE",
+        "LOG_LEVEL",
+        "CORS_ORIGINS",
+    ):
         monkeypatch.delenv(f"ROTATION_SERVICE_{name}", raising=False)
     return monkeypatch
 
@@ -25,6 +35,7 @@ def test_defaults(clean_env: pytest.MonkeyPatch) -> None:
         "workers": 1,
         "max_body_bytes": 32 * 1024 * 1024,
         "max_batch": 1_000_000,
+        "max_binary_body_bytes": None,
         "tolerance": 1e-6,
         "pool_workers": 1,
         "pool_budget_mib": 64,
@@ -32,6 +43,14 @@ def test_defaults(clean_env: pytest.MonkeyPatch) -> None:
         "log_level": "info",
         "cors_origins": [],
     }
+
+
+def test_the_binary_body_limit_is_sized_by_max_batch_unless_set(clean_env: pytest.MonkeyPatch) -> None:
+    assert Settings().binary_body_bytes == 1_000_000 * 160
+    clean_env.setenv("ROTATION_SERVICE_MAX_BATCH", "10")
+    assert Settings().binary_body_bytes == 1600
+    clean_env.setenv("ROTATION_SERVICE_MAX_BINARY_BODY_BYTES", "4096")
+    assert Settings().binary_body_bytes == 4096
 
 
 def test_environment_overrides(clean_env: pytest.MonkeyPatch) -> None:

@@ -7,7 +7,8 @@ from typing import Any
 import pytest
 
 import core
-from v1_helpers import Api, api
+from service.settings import BINARY_BYTES_PER_ITEM, Settings
+from v1_helpers import Api, api, serve
 
 #: What the catalogue must say of each format: dimension, value fields, and each convention's values and default.
 EXPECTED = {
@@ -41,7 +42,26 @@ def catalogue(api: Api) -> dict[str, Any]:
 
 
 def test_top_level_keys(catalogue: dict[str, Any]) -> None:
-    assert set(catalogue) == {"formats", "interpolation_methods"}
+    assert set(catalogue) == {"formats", "interpolation_methods", "limits"}
+
+
+def test_the_limits_are_the_servers_settings(catalogue: dict[str, Any]) -> None:
+    settings = Settings()
+    assert catalogue["limits"] == {
+        "max_batch": settings.max_batch,
+        "max_body_bytes": settings.max_body_bytes,
+        "max_binary_body_bytes": settings.max_batch * BINARY_BYTES_PER_ITEM,
+        "tolerance": settings.tolerance,
+    }
+
+
+def test_the_limits_follow_other_settings() -> None:
+    settings = Settings(max_batch=10, max_body_bytes=5000, tolerance=1e-9)
+    with serve(settings) as small:
+        limits = small.get("/v1/formats").json()["limits"]
+    assert limits == {"max_batch": 10, "max_body_bytes": 5000, "max_binary_body_bytes": 1600, "tolerance": 1e-9}
+    with serve(Settings(max_binary_body_bytes=123)) as explicit:
+        assert explicit.get("/v1/formats").json()["limits"]["max_binary_body_bytes"] == 123
 
 
 def test_every_core_format_is_listed_once(catalogue: dict[str, Any]) -> None:
@@ -54,9 +74,19 @@ def test_every_core_format_is_listed_once(catalogue: dict[str, Any]) -> None:
 def test_format_entry(catalogue: dict[str, Any], name: str) -> None:
     (entry,) = [f for f in catalogue["formats"] if f["name"] == name]
     dimension, fields, conventions = EXPECTED[name]
-    assert set(entry) == {"name", "dimension", "description", "fields", "conventions", "output_ranges", "normalizable"}
+    assert set(entry) == {
+        "name",
+        "dimension",
+        "description",
+        "fields",
+        "value_shapes",
+        "conventions",
+        "output_ranges",
+        "normalizable",
+    }
     assert entry["dimension"] == dimension
     assert set(entry["fields"]) == fields
+    assert entry["value_shapes"] == {f.name: list(f.shape) for f in core.FORMATS[name].fields}
     assert all(isinstance(v, str) and v for v in entry["fields"].values())
     assert {k: (c["values"], c["default"]) for k, c in entry["conventions"].items()} == conventions
     assert all(
@@ -83,6 +113,15 @@ def test_interpolation_methods(catalogue: dict[str, Any]) -> None:
     assert methods and all(isinstance(m, str) for m in methods)
     assert len(set(methods)) == len(methods)
     assert {"slerp", "nlerp"} <= set(methods)
+
+
+@pytest.mark.parametrize(
+    ("name", "shapes"),
+    [("quaternion", {"quaternion": [4]}), ("matrix", {"matrix": [3, 3]}), ("axis_angle", {"axis": [3], "angle": []})],
+)
+def test_value_shapes_are_those_of_one_rotation(catalogue: dict[str, Any], name: str, shapes: dict[str, Any]) -> None:
+    (entry,) = [f for f in catalogue["formats"] if f["name"] == name]
+    assert entry["value_shapes"] == shapes
 
 
 def test_every_listed_format_converts(api: Api, catalogue: dict[str, Any]) -> None:
