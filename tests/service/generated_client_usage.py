@@ -1,6 +1,6 @@
 """What a client programmer writes against the client generated from openapi/openapi.json.
 
-test_generated_client.py copies this file next to the generated package ``rotation_client``, type-checks both
+test_generated_client.py copies this file next to the generated package ``generated_rotation_client``, type-checks both
 with ``mypy --strict`` and runs ``main`` against the app; it does not import without that package. No cast or
 ``type: ignore`` here: each would hide the schema problem this file is meant to show.
 """
@@ -11,11 +11,11 @@ import json
 import math
 from typing import TypeGuard
 
-from rotation_client import Client
-from rotation_client.api.interpolation import interpolate
-from rotation_client.api.rotations import convert
-from rotation_client.api.rotations import random as random_rotations
-from rotation_client.models import (
+from generated_rotation_client import Client
+from generated_rotation_client.api.interpolation import interpolate
+from generated_rotation_client.api.rotations import convert
+from generated_rotation_client.api.rotations import random as random_rotations
+from generated_rotation_client.models import (
     AngleUnit,
     AxisAngleOutput,
     AxisAngleTarget,

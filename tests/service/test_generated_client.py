@@ -1,6 +1,6 @@
 """A client generated from the committed openapi/openapi.json is typed well and reads what the app sends.
 
-openapi-python-client generates the package ``rotation_client`` (no network: the document is a file).
+openapi-python-client generates the package ``generated_rotation_client`` (no network: the document is a file).
 generated_client_usage.py is client code written against it: ``mypy --strict`` must pass on both, and its
 ``main`` runs against the app in process, so the generated models must parse every reply.
 Each step is its own test, so that one schema problem does not hide the others.
@@ -32,8 +32,8 @@ from service.settings import Settings
 OPENAPI_FILE = REPO_ROOT / "openapi" / "openapi.json"
 DOCUMENT = json.loads(OPENAPI_FILE.read_text(encoding="utf-8"))
 USAGE = Path(__file__).with_name("generated_client_usage.py")
-PACKAGE = "rotation_client"
-USAGE_MODULE = "rotation_client_usage"
+PACKAGE = "generated_rotation_client"
+USAGE_MODULE = "generated_rotation_client_usage"
 # The value sets of the document, one enum each; a generator that makes more has inlined or split one.
 NAMED_ENUMS = {
     "AngleUnit",
