@@ -88,10 +88,10 @@ def test_the_tools_are_pinned_and_installed() -> None:
         assert version(tool) == pins[tool], f"{tool} {version(tool)} is installed, the test extra pins {pins[tool]}"
 
 
-def test_mypy_is_strict_on_core_and_service_with_nothing_turned_off() -> None:
+def test_mypy_is_strict_on_core_service_and_the_client_with_nothing_turned_off() -> None:
     config = PYPROJECT["tool"]["mypy"]
     assert config["strict"] is True
-    assert config["files"] == ["core", "service"]
+    assert config["files"] == ["core", "service", "rotation_client"]
     for override in config.get("overrides", []):
         assert set(override) <= {"module", "ignore_missing_imports"}, override
 
