@@ -273,7 +273,9 @@ def _unsupported(op: Operation) -> Example:
     """The request example sent as a form, as ``curl -d`` does without a Content-Type."""
     body = orjson.dumps(request_example(op))
     headers = [(b"content-type", FORM_MEDIA_TYPE.encode()), (b"content-length", str(len(body)).encode())]
-    rejection = read_body_headers(headers, DEFAULT_SETTINGS.max_body_bytes).rejection
+    rejection = read_body_headers(
+        headers, DEFAULT_SETTINGS.max_body_bytes, DEFAULT_SETTINGS.binary_body_bytes
+    ).rejection
     assert rejection is not None
     reply = problem_reply(rejection, instance=op.path, request_id=EXAMPLE_REQUEST_ID)
     return _example(

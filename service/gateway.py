@@ -32,6 +32,7 @@ from time import perf_counter
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from service import pipeline
+from service.binary import wants_multipart
 from service.log import ACCESS_LOGGER_NAME
 from service.middleware import BodyGuard, ClientDisconnected, HttpMetrics, read_body_headers, route_template
 from service.pipeline import OPERATIONS, Reply, problem_reply
@@ -135,45 +136,47 @@ class GatewayMiddleware:
     async def _serve(self, op: pipeline.Operation, scope: Scope, receive: Receive, send: Send, request_id: str) -> int:
         """Serve one v1 operation; returns the status sent."""
         settings = self.settings
-        headers = read_body_headers(scope["headers"], self.guard.max_body_bytes)
+        headers = read_body_headers(scope["headers"], self.guard.max_body_bytes, settings.binary_body_bytes)
         if headers.rejection is not None:
             return await _send(send, _refusal(headers.rejection, op.path, request_id))
+        multipart = _accepts_multipart(scope["headers"])
+        content_type = headers.content_type if headers.multipart else None
         if headers.chunked or (headers.content_length or 0) > INLINE_BYTES:
             # A chunked body reserves the most it may grow to.
-            cost = self.pool.cost(settings.max_body_bytes if headers.chunked else headers.content_length or 0)
+            cost = self.pool.cost(headers.limit if headers.chunked else headers.content_length or 0)
             refused = self.pool.reserve(cost)
             if refused is not None:
                 return await _send(send, busy_reply(op.path, request_id, refused), close=headers.has_body)
             try:
-                body = await self._read(receive, op.path, request_id)
+                body = await self._read(receive, op.path, request_id, headers.limit)
                 if isinstance(body, Reply):
                     return await _send(send, body, close=True)
-                reply, pieces = await self.pool.execute(op.path, body, settings, request_id)
+                reply, pieces = await self.pool.execute(op.path, body, settings, request_id, content_type, multipart)
             finally:
                 self.pool.release(cost)
             return await _send(send, reply, pieces=pieces)
 
-        body = await self._read(receive, op.path, request_id)
+        body = await self._read(receive, op.path, request_id, headers.limit)
         if isinstance(body, Reply):
             return await _send(send, body, close=True)
-        parsed = pipeline.parse(op, body, settings, request_id=request_id)
+        parsed = pipeline.parse(op, body, settings, request_id=request_id, content_type=content_type)
         if isinstance(parsed, Reply):
             return await _send(send, parsed)
         if parsed.work <= pipeline.INLINE_ITEMS:
-            return await _send(send, pipeline.run(op, parsed, settings, request_id=request_id))
+            return await _send(send, pipeline.run(op, parsed, settings, request_id=request_id, multipart=multipart))
         cost = self.pool.cost(len(body), parsed.work)
         refused = self.pool.reserve(cost)
         if refused is not None:
             return await _send(send, busy_reply(op.path, request_id, refused))
         try:
-            reply, pieces = await self.pool.execute(op.path, body, settings, request_id)
+            reply, pieces = await self.pool.execute(op.path, body, settings, request_id, content_type, multipart)
         finally:
             self.pool.release(cost)
         return await _send(send, reply, pieces=pieces)
 
-    async def _read(self, receive: Receive, path: str, request_id: str | None) -> bytes | Reply:
+    async def _read(self, receive: Receive, path: str, request_id: str | None, limit: int) -> bytes | Reply:
         try:
-            return await self.guard.read(receive)
+            return await self.guard.read(receive, limit)
         except ProblemError as error:
             return _refusal(error, path, request_id)
         except ClientDisconnected:
@@ -189,6 +192,13 @@ class GatewayMiddleware:
             "request_id": request_id,
         }
         self.logger.info("%s %s %d", scope["method"], scope["path"], status, extra={"fields": fields})
+
+
+def _accepts_multipart(headers: list[tuple[bytes, bytes]]) -> bool:
+    for name, value in headers:
+        if name == b"accept":
+            return wants_multipart(value)
+    return False
 
 
 def _refusal(error: ProblemError, path: str, request_id: str | None) -> Reply:

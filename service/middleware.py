@@ -15,6 +15,7 @@ from prometheus_client import CollectorRegistry, Counter, Histogram, gc_collecto
 from starlette.middleware.gzip import GZipMiddleware
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
+from service.binary import is_multipart
 from service.problems import CONTENT_TOO_LARGE, REQUEST_TIMEOUT, UNSUPPORTED_MEDIA_TYPE, ProblemError
 
 UNMATCHED_ROUTE = "<unmatched>"
@@ -55,17 +56,23 @@ class BodyHeaders:
     chunked: bool
     #: The body's refusal, known from the headers alone (413, 415, 400), before any byte is read.
     rejection: ProblemError | None
+    #: A multipart (binary) body, and the limit that applies to this body.
+    multipart: bool = False
+    limit: int = 0
 
     @property
     def has_body(self) -> bool:
         return self.chunked or bool(self.content_length)
 
 
-def read_body_headers(headers: list[tuple[bytes, bytes]], max_body_bytes: int) -> BodyHeaders:
+def read_body_headers(
+    headers: list[tuple[bytes, bytes]], max_body_bytes: int, max_multipart_bytes: int | None = None
+) -> BodyHeaders:
     """Check the body's headers: one JSON Content-Type, no Content-Encoding, a length within the limit.
 
-    A second Content-Type is refused rather than guessed at, because the
-    guard and the framework must read the same one.
+    With ``max_multipart_bytes`` (the v1 operations), a ``multipart/form-data``
+    body is accepted too, within that limit. A second Content-Type is refused
+    rather than guessed at, because the guard and the framework must read the same one.
     """
     content_length: int | None = None
     content_types: list[bytes] = []
@@ -85,40 +92,54 @@ def read_body_headers(headers: list[tuple[bytes, bytes]], max_body_bytes: int) -
         elif name == b"transfer-encoding":
             chunked = True
     content_type = content_types[0] if content_types else None
+    multipart = max_multipart_bytes is not None and is_multipart(content_type)
+    limit = max_multipart_bytes if multipart and max_multipart_bytes is not None else max_body_bytes
     has_body = chunked or bool(content_length)
-    rejection: ProblemError | None = None
+    wrong_type = has_body and content_type is not None and not multipart and not is_json_media_type(content_type)
+    rejection = _rejection(
+        bad_length,
+        content_types,
+        encoding,
+        content_type if wrong_type else None,
+        content_length,
+        limit,
+        binary=max_multipart_bytes is not None,
+    )
+    return BodyHeaders(content_length, content_type, chunked, rejection, multipart, limit)
+
+
+def _rejection(
+    bad_length: bytes | None,
+    content_types: list[bytes],
+    encoding: bytes | None,
+    wrong_type: bytes | None,
+    content_length: int | None,
+    limit: int,
+    *,
+    binary: bool,
+) -> ProblemError | None:
+    """The first refusal the headers call for: framing, two Content-Types, encoding, media type, length."""
     if bad_length is not None:
         # Broken HTTP framing, which servers refuse before the app: no type of the API's own.
         shown = bad_length.decode("latin-1")
-        rejection = ProblemError.untyped(400, f"Expected one Content-Length of digits, got {shown!r}", headers=_CLOSE)
-    elif len(content_types) > 1:
+        return ProblemError.untyped(400, f"Expected one Content-Length of digits, got {shown!r}", headers=_CLOSE)
+    if len(content_types) > 1:
         shown = ", ".join(repr(t.decode("latin-1")) for t in content_types)
-        rejection = ProblemError.of(
-            UNSUPPORTED_MEDIA_TYPE,
-            f"Expected one Content-Type header, got {len(content_types)}: {shown}",
-            headers=_CLOSE,
-        )
-    elif encoding is not None and encoding.strip().lower() != b"identity":
+        message = f"Expected one Content-Type header, got {len(content_types)}: {shown}"
+        return ProblemError.of(UNSUPPORTED_MEDIA_TYPE, message, headers=_CLOSE)
+    if encoding is not None and encoding.strip().lower() != b"identity":
         shown = encoding.decode("latin-1")
-        rejection = ProblemError.of(
-            UNSUPPORTED_MEDIA_TYPE,
-            f"Expected an uncompressed request body (Content-Encoding: identity), got Content-Encoding {shown!r}",
-            headers=_CLOSE,
-        )
-    elif has_body and content_type is not None and not is_json_media_type(content_type):
-        shown = content_type.decode("latin-1")
-        rejection = ProblemError.of(
-            UNSUPPORTED_MEDIA_TYPE,
-            f"Expected a JSON request body, got Content-Type {shown!r}. Send Content-Type: application/json",
-            headers=_CLOSE,
-        )
-    elif content_length is not None and content_length > max_body_bytes:
-        rejection = ProblemError.of(
-            CONTENT_TOO_LARGE,
-            f"Expected a request body of at most {max_body_bytes} bytes, got Content-Length {content_length}",
-            headers=_CLOSE,
-        )
-    return BodyHeaders(content_length, content_type, chunked, rejection)
+        message = f"Expected an uncompressed request body (Content-Encoding: identity), got Content-Encoding {shown!r}"
+        return ProblemError.of(UNSUPPORTED_MEDIA_TYPE, message, headers=_CLOSE)
+    if wrong_type is not None:
+        shown = wrong_type.decode("latin-1")
+        also = " (or multipart/form-data with .npy parts)" if binary else ""
+        message = f"Expected a JSON request body{also}, got Content-Type {shown!r}. Send Content-Type: application/json"
+        return ProblemError.of(UNSUPPORTED_MEDIA_TYPE, message, headers=_CLOSE)
+    if content_length is not None and content_length > limit:
+        message = f"Expected a request body of at most {limit} bytes, got Content-Length {content_length}"
+        return ProblemError.of(CONTENT_TOO_LARGE, message, headers=_CLOSE)
+    return None
 
 
 class BodyGuard:
@@ -141,9 +162,10 @@ class BodyGuard:
         self.grace_seconds = grace_seconds
         self.min_bytes_per_second = min_bytes_per_second
 
-    def receive(self, receive: Receive, rejection: ProblemError | None = None) -> Receive:
-        """``receive`` with the limits; ``rejection`` (from the headers) is raised on the first read."""
-        limit = self.max_body_bytes
+    def receive(self, receive: Receive, rejection: ProblemError | None = None, limit: int | None = None) -> Receive:
+        """``receive`` with the limits (``limit`` bytes, else ``max_body_bytes``); ``rejection`` (from the
+        headers) is raised on the first read."""
+        limit = self.max_body_bytes if limit is None else limit
         received = 0
         body_complete = False
         started: float | None = None
@@ -183,9 +205,9 @@ class BodyGuard:
 
         return guarded_receive
 
-    async def read(self, receive: Receive) -> bytes:
+    async def read(self, receive: Receive, limit: int | None = None) -> bytes:
         """The whole body through the limits; raises ProblemError (413, 408) or ``ClientDisconnected``."""
-        guarded = self.receive(receive)
+        guarded = self.receive(receive, limit=limit)
         parts: list[bytes] = []
         while True:
             message = await guarded()

@@ -131,6 +131,50 @@ def numpy_batch(item_shape: tuple[int, ...]) -> WrapValidator:
     return WrapValidator(validate)
 
 
+def binary_array(*item_shapes: tuple[int, ...], single: bool = True, what: str = "values") -> WrapValidator:
+    """Take a numpy array (an ``.npy`` part of a multipart body, ``service.binary``) as it is, if it fits.
+
+    JSON never yields an array, so any array here came in binary: it is
+    float64 already, and passes when its shape is one value of one of
+    ``item_shapes`` (if ``single``) or a non-empty batch of them, and every
+    number is finite. Anything else goes to pydantic's validation.
+    """
+
+    def fits(shape: tuple[int, ...]) -> bool:
+        for item in item_shapes:
+            if (single and shape == item) or (len(shape) == len(item) + 1 and shape[1:] == item and shape[0] > 0):
+                return True
+        return False
+
+    def validate(value: Any, handler: ValidatorFunctionWrapHandler) -> Any:
+        if not isinstance(value, np.ndarray):
+            return handler(value)
+        shape = tuple(value.shape)
+        if not fits(shape):
+            shapes = [*(item_shapes if single else ()), *(("N", *item) for item in item_shapes)]
+            raise PydanticCustomError(
+                "array_shape",
+                "Expected {what} of shape {expected} (N > 0), got an array of shape {shape}",
+                {"what": what, "expected": " or ".join(map(_shape_text, shapes)), "shape": _shape_text(shape)},
+            )
+        finite = np.isfinite(value)
+        if not finite.all():
+            index = np.unravel_index(int(np.argmin(finite)), shape)
+            raise PydanticCustomError(
+                "finite_number",
+                "Expected finite numbers, got {value} at index {index}",
+                {"value": str(value[index]), "index": list(map(int, index))},
+            )
+        return float(value) if not shape else value
+
+    return WrapValidator(validate)
+
+
+def _shape_text(shape: tuple[Any, ...]) -> str:
+    """A shape as Python writes it: (), (4,), (N, 3, 3)."""
+    return f"({shape[0]},)" if len(shape) == 1 else f"({', '.join(map(str, shape))})"
+
+
 def one_or_batch(
     single: Any,
     rank: int,
@@ -149,6 +193,7 @@ def one_or_batch(
         Annotated[single, Tag("single"), Field(title=titles[0])]
         | Annotated[batch, Tag("batch"), Field(title=titles[1])],
         Discriminator(lambda v: "batch" if _depth(v) > rank else "single"),
+        binary_array(item_shape),
         Field(description=description),
     ]
 
@@ -191,7 +236,9 @@ if TYPE_CHECKING:
     Numbers: TypeAlias = list[float] | np.ndarray
 else:
     #: A non-empty list of numbers (weights, times).
-    Numbers = Annotated[list[Finite], Len(1, None), FAIL_FAST, numpy_batch(())]
+    Numbers = Annotated[
+        list[Finite], Len(1, None), FAIL_FAST, numpy_batch(()), binary_array((), single=False, what="numbers")
+    ]
     AngleValue = one_or_batch(Finite, 0, "One angle, or a list of angles (a batch).", titles=("Angle", "Angle batch"))
     Vectors = Annotated[
         Annotated[vector(2), Tag("2d"), Field(title="2D vector")]
@@ -207,6 +254,7 @@ else:
             Field(title="3D vector batch"),
         ],
         Discriminator(_vectors_tag),
+        binary_array((2,), (3,), what="vectors"),
         Field(description="[x, y] or [x, y, z], or a list of them (a batch)."),
     ]
 

@@ -24,6 +24,7 @@ import orjson
 from pydantic import BaseModel, ValidationError
 
 import core
+from service import binary
 from service.fastjson import dumps
 from service.models import FAST_ARRAY_MIN, FAST_ARRAYS
 from service.problems import (
@@ -129,8 +130,22 @@ def problem_reply(problem: ProblemError, *, instance: str, request_id: str | Non
     return Reply(problem.status, orjson.dumps(body), PROBLEM_MEDIA_TYPE, headers)
 
 
-def parse(op: Operation, body: bytes, settings: Settings, *, request_id: str | None = None) -> Parsed | Reply:
-    """Parse and validate ``body`` for ``op``, and check its sizes against MAX_BATCH; a Reply on failure."""
+def parse(
+    op: Operation, body: bytes, settings: Settings, *, request_id: str | None = None, content_type: bytes | None = None
+) -> Parsed | Reply:
+    """Parse and validate ``body`` for ``op``, and check its sizes against MAX_BATCH; a Reply on failure.
+
+    A multipart ``content_type`` makes ``body`` a binary batch (``service.binary``): its JSON part is parsed,
+    and its references are replaced by the arrays of the other parts before validation.
+    """
+    parts: dict[str, memoryview] | None = None
+    if binary.is_multipart(content_type):
+        assert content_type is not None
+        try:
+            json_part, parts = binary.split(body, content_type)
+        except ProblemError as error:
+            return problem_reply(error, instance=op.path, request_id=request_id)
+        body = bytes(json_part)
     if not body:
         return problem_reply(validation_problem([], prefix=("body",)), instance=op.path, request_id=request_id)
     try:
@@ -145,7 +160,11 @@ def parse(op: Operation, body: bytes, settings: Settings, *, request_id: str | N
     fast = len(body) > 2 * FAST_ARRAY_MIN and body.count(b"true") + body.count(b"false") == _fields_of_bool(document)
     context = {FAST_ARRAYS: fast}
     try:
+        if parts is not None:
+            document = binary.resolve(document, parts)
         model = op.request.model_validate(document, context=context)
+    except ProblemError as error:
+        return problem_reply(error, instance=op.path, request_id=request_id)
     except ValidationError as error:
         count = error.error_count()
         raw = error.errors(include_url=False, include_context=True)[:MAX_ERRORS]
@@ -192,10 +211,18 @@ def check_sizes(op: Operation, model: Any, settings: Settings) -> int:
     return work
 
 
-def run(op: Operation, parsed: Parsed, settings: Settings, *, request_id: str | None = None) -> Reply:
-    """Compute a parsed request and serialize its reply; errors become problem replies."""
+def run(
+    op: Operation, parsed: Parsed, settings: Settings, *, request_id: str | None = None, multipart: bool = False
+) -> Reply:
+    """Compute a parsed request and serialize its reply (``multipart``: with its arrays as .npy parts); errors
+    become problem replies."""
     document = compute(op, parsed, settings, request_id=request_id)
-    return document if isinstance(document, Reply) else Reply(200, dumps(document))
+    if isinstance(document, Reply):
+        return document
+    if multipart:
+        media_type, pieces = binary.reply(document)
+        return Reply(200, b"".join(pieces), media_type)
+    return Reply(200, dumps(document))
 
 
 def compute(
@@ -213,11 +240,11 @@ def compute(
 
 
 def execute_document(
-    path: str, body: bytes, settings: Settings, request_id: str | None = None
+    path: str, body: bytes, settings: Settings, request_id: str | None = None, content_type: bytes | None = None
 ) -> dict[str, Any] | Reply:
     """The whole request, whatever its size: its JSON document, or a problem reply (what a pool process runs)."""
     op = OPERATIONS[path]
-    parsed = parse(op, body, settings, request_id=request_id)
+    parsed = parse(op, body, settings, request_id=request_id, content_type=content_type)
     if isinstance(parsed, Reply):
         return parsed
     return compute(op, parsed, settings, request_id=request_id)

@@ -39,6 +39,7 @@ from dataclasses import dataclass
 from multiprocessing.connection import Connection
 from typing import Any
 
+from service import binary
 from service.fastjson import dumps_chunks
 from service.pipeline import Reply, execute_document, problem_reply
 from service.problems import BATCH_TOO_LARGE, BUSY, ProblemError
@@ -137,18 +138,22 @@ def _serve_requests(conn: Connection, address_space_bytes: int | None) -> None:
             return
         if request is None:
             return
-        path, settings, request_id = request
+        path, settings, request_id, content_type, multipart = request
         # None once dropped: the MemoryError handler frees both, whether or not they were made
         body: bytes | None
         outcome: dict[str, Any] | Reply | None
+        pieces: list[bytes | memoryview]
         body = conn.recv_bytes()
         try:
-            outcome = execute_document(path, body, settings, request_id)
-            del body
+            outcome = execute_document(path, body, settings, request_id, content_type)
+            del body  # a binary request's arrays were views on it, and went with its model
             if isinstance(outcome, Reply):
                 head, pieces = outcome, [outcome.body]
+            elif multipart:
+                media_type, pieces = binary.reply(outcome)
+                head = Reply(200, b"", media_type)
             else:
-                head, pieces = Reply(200, b""), dumps_chunks(outcome)
+                head, pieces = Reply(200, b""), list(dumps_chunks(outcome))
         except MemoryError:
             outcome = body = None
             gc.collect()
@@ -184,10 +189,16 @@ class _Worker:
         self.conn.recv()
 
     def exchange(
-        self, path: str, body: bytes, settings: Settings, request_id: str | None
+        self,
+        path: str,
+        body: bytes,
+        settings: Settings,
+        request_id: str | None,
+        content_type: bytes | None,
+        multipart: bool,
     ) -> tuple[Reply, list[bytes], int | None]:
         """Send one request and receive its reply (blocking: run in a thread)."""
-        self.conn.send((path, settings, request_id))
+        self.conn.send((path, settings, request_id, content_type, multipart))
         self.conn.send_bytes(body)
         head: _Head = self.conn.recv()
         pieces = [self.conn.recv_bytes() for _ in range(head.pieces)]
@@ -278,7 +289,13 @@ class WorkerPool:
             trim_heap(collect=False)
 
     async def execute(
-        self, path: str, body: bytes, settings: Settings, request_id: str | None
+        self,
+        path: str,
+        body: bytes,
+        settings: Settings,
+        request_id: str | None,
+        content_type: bytes | None = None,
+        multipart: bool = False,
     ) -> tuple[Reply, list[bytes]]:
         """Run one reserved request in a pool process: the reply's head and its body in pieces."""
         idle = await self._idle_workers()
@@ -288,7 +305,9 @@ class WorkerPool:
             self._retire(worker)
             worker = await idle.get()
         try:
-            reply, pieces, grown = await asyncio.to_thread(worker.exchange, path, body, settings, request_id)
+            reply, pieces, grown = await asyncio.to_thread(
+                worker.exchange, path, body, settings, request_id, content_type, multipart
+            )
         except (EOFError, OSError):
             status = await asyncio.to_thread(worker.kill)
             self._retire(worker)

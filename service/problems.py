@@ -15,11 +15,15 @@ Each type has one status and one title, ``PROBLEM_TYPES``; raise
 ==========================================================  ======  =========================================
 ``urn:rotation-service:problem:malformed-json``             400     body is not JSON (also NaN, Infinity,
                                                                     numbers beyond a double such as 1e400)
+``urn:rotation-service:problem:malformed-multipart``        400     a multipart (binary) body whose framing
+                                                                    or part headers are broken
 ``urn:rotation-service:problem:not-found``                  404     no route has this path
 ``urn:rotation-service:problem:method-not-allowed``         405     path exists, method does not (``Allow``)
 ``urn:rotation-service:problem:request-timeout``            408     body did not arrive in time
-``urn:rotation-service:problem:content-too-large``          413     body over ``MAX_BODY_BYTES``
-``urn:rotation-service:problem:unsupported-media-type``     415     body sent with a non-JSON Content-Type
+``urn:rotation-service:problem:content-too-large``          413     body over ``MAX_BODY_BYTES`` (a multipart
+                                                                    one over ``MAX_BINARY_BODY_BYTES``)
+``urn:rotation-service:problem:unsupported-media-type``     415     body (or a part) sent with a Content-Type
+                                                                    other than JSON (or multipart, or .npy)
 ``urn:rotation-service:problem:validation-error``           422     body, path or query fails the schema
 ``urn:rotation-service:problem:invalid-rotation``           422     values are no valid rotation (the core's
                                                                     ``RotationError`` family)
@@ -58,6 +62,7 @@ PROBLEM_MEDIA_TYPE = "application/problem+json"
 _URN = "urn:rotation-service:problem:"
 
 MALFORMED_JSON = _URN + "malformed-json"
+MALFORMED_MULTIPART = _URN + "malformed-multipart"
 NOT_FOUND = _URN + "not-found"
 METHOD_NOT_ALLOWED = _URN + "method-not-allowed"
 REQUEST_TIMEOUT = _URN + "request-timeout"
@@ -84,6 +89,7 @@ class ProblemType:
 #: Every problem type of the API (the table above, bar ``about:blank``).
 PROBLEM_TYPES: dict[str, ProblemType] = {
     MALFORMED_JSON: ProblemType(400, "Malformed JSON"),
+    MALFORMED_MULTIPART: ProblemType(400, "Malformed multipart body"),
     NOT_FOUND: ProblemType(404, "Not Found"),
     METHOD_NOT_ALLOWED: ProblemType(405, "Method Not Allowed"),
     REQUEST_TIMEOUT: ProblemType(408, "Request Timeout"),

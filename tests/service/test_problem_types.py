@@ -116,6 +116,10 @@ KINDS: dict[str, tuple[Callable[[Any, PortalClient], httpx.Response], str]] = {
         _post({"rotation": Q}, **{"content-type": "text/plain"}),
         problems.UNSUPPORTED_MEDIA_TYPE,
     ),
+    "malformed-multipart": (
+        _post(b"no boundary here", **{"content-type": "multipart/form-data; boundary=abc"}),
+        problems.MALFORMED_MULTIPART,
+    ),
     "compressed-body": (_post({"rotation": Q}, **{"content-encoding": "gzip"}), problems.UNSUPPORTED_MEDIA_TYPE),
     "validation-error": (
         _post({"rotation": {**Q, "order": "abcd"}, "to": {"format": "matrix"}}),
