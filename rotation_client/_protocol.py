@@ -31,8 +31,9 @@ T = TypeVar("T")
 
 #: Bytes a number takes in a JSON body, as estimated for splitting; in a binary body it takes 8.
 JSON_BYTES_PER_NUMBER = 25
-#: Bytes kept free of a body limit for what the estimate misses (brackets, part headers).
-BODY_MARGIN = 4096
+#: The share of a body limit kept free for what the estimate misses (brackets, longer numbers): 25 bytes a
+#: number is at most 3% short, for the longest reprs ("-1.2345678901234567e-308,") in rows of brackets.
+BODY_MARGIN = 1 / 32
 #: The longest wait a ``Retry-After`` can ask for, in seconds.
 MAX_RETRY_AFTER = 30.0
 
@@ -113,7 +114,8 @@ def _slices(plan: Plan[Any], document: dict[str, Any], binary: bool, catalogue: 
     per_number = 8 if binary else JSON_BYTES_PER_NUMBER
     per_item = per_number * (_wire.count_numbers(document) - _wire.count_numbers(envelope)) / total
     fixed = (_wire.multipart_body(envelope, plan.json_only) if binary else _wire.json_body(envelope)).length
-    room = (limits.max_binary_body_bytes if binary else limits.max_body_bytes) - fixed - BODY_MARGIN
+    limit = limits.max_binary_body_bytes if binary else limits.max_body_bytes
+    room = limit * (1 - BODY_MARGIN) - fixed
     size = max(1, min(limits.max_batch, int(room // per_item) if per_item else total))
     if total <= size:
         return None
