@@ -10,7 +10,7 @@ import pytest
 import core
 
 ROOT = Path(__file__).resolve().parents[1]
-SOURCES = sorted(p for package in ("core", "service") for p in (ROOT / package).rglob("*.py"))
+SOURCES = sorted(p for package in ("core", "service", "rotation_client") for p in (ROOT / package).rglob("*.py"))
 #: A function longer than this (def line to last line, docstring included) is split.
 MAX_FUNCTION_LINES = 60
 #: A module longer than this is split by concern (the interpolation package: one module per method family).
