@@ -52,7 +52,7 @@ LINT_CHECKS = lint_rc=0; \
 	$(VENV)/bin/ruff format --check . || lint_rc=1; \
 	$(VENV)/bin/mypy || lint_rc=1
 
-lint: $(TEST_STAMP) ## Lint and type-check: ruff check, ruff format --check, mypy (strict on core/ and service/)
+lint: $(TEST_STAMP) ## Lint and type-check: ruff check, ruff format --check, mypy (strict on core/, service/ and rotation_client/)
 	@$(LINT_CHECKS); exit $$lint_rc
 
 # The lint gate runs first; a failure there fails the target but lets pytest and the smoke test run too.
@@ -72,7 +72,7 @@ lint-docker: $(TEST_STAMP) ## Lint the Dockerfile (hadolint, warning level)
 	$(VENV)/bin/hadolint --failure-threshold warning Dockerfile
 
 # Every benchmark in turn; only wrk (for bench_service) is installed, and no image is built.
-BENCHMARKS = bench_core bench_interpolate bench_service bench_request_path
+BENCHMARKS = bench_core bench_interpolate bench_service bench_request_path bench_client
 bench: $(TEST_STAMP) ## Run every benchmark (figures in docs/benchmarks.md); installs wrk, builds no image
 	bash scripts/install_system_deps.sh wrk
 	@for name in $(BENCHMARKS); do \
