@@ -6,6 +6,7 @@ import asyncio
 from collections.abc import Callable, Iterator
 from typing import Any
 
+import httpx
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation, Slerp
@@ -266,3 +267,17 @@ def test_rotations_of_names_a_bare_arrays_field_and_refuses_ambiguity() -> None:
         Rotations.of("quaternions", [1, 0, 0, 0])
     angles = Rotations.of("angle_2d", [1.0, 2.0, 3.0, 4.0])
     assert len(angles) == 4 and not angles.single and Rotations.of("quaternion", [1, 0, 0, 0]).single
+
+
+def test_a_reply_that_is_no_problem_gets_a_synthesized_one() -> None:
+    response = httpx.Response(502, text="<html>Bad gateway</html>", headers={"x-request-id": "proxy-1"})
+    error = RotationServiceError.of(response)
+    assert error.problem == {
+        "type": "about:blank",
+        "title": "Bad Gateway",
+        "status": 502,
+        "detail": "<html>Bad gateway</html>",
+        "request_id": "proxy-1",
+    }
+    assert (error.status, error.errors, error.request_id) == (502, [], "proxy-1")
+    assert str(error) == "502 Bad Gateway: <html>Bad gateway</html>"

@@ -24,7 +24,7 @@ pytestmark = pytest.mark.server
 
 def python_blocks() -> list[str]:
     readme = (ROOT / "README.md").read_text()
-    section = readme.split("### Use it from Python\n", 1)[1].split("\n#", 1)[0]
+    section = re.split(r"^#{2,3} ", readme.split("### Use it from Python\n", 1)[1], flags=re.MULTILINE)[0]
     return re.findall(r"^```python\n(.*?)^```$", section, flags=re.MULTILINE | re.DOTALL)
 
 
