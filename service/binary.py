@@ -28,6 +28,7 @@ from __future__ import annotations
 import ast
 import io
 import math
+import mmap
 import re
 import secrets
 from collections.abc import Iterator
@@ -117,7 +118,7 @@ def _malformed(message: str, where: str | None = None) -> ProblemError:
     return ProblemError.of(MALFORMED_MULTIPART, message, errors=[{"loc": loc, "message": message}])
 
 
-def split(body: bytes, content_type: bytes) -> tuple[memoryview, dict[str, memoryview]]:
+def split(body: bytes | mmap.mmap, content_type: bytes) -> tuple[memoryview, dict[str, memoryview]]:
     """The JSON part and the array parts of a multipart body, as views on it; a ProblemError (400, 415) if bad."""
     _, params = _media_type(content_type)
     boundary = params.get("boundary", "").encode("latin-1")
@@ -150,7 +151,7 @@ def _unsupported(message: str) -> ProblemError:
     return ProblemError.of(UNSUPPORTED_MEDIA_TYPE, message, errors=[{"loc": ["body"], "message": message}])
 
 
-def _parts(body: bytes, delimiter: bytes) -> Iterator[tuple[bytes, int, int]]:
+def _parts(body: bytes | mmap.mmap, delimiter: bytes) -> Iterator[tuple[bytes, int, int]]:
     """Each part's header bytes and the bounds of its content, in order (RFC 2046 framing)."""
     position = body.find(delimiter)
     if position < 0 or (position and body[position - 2 : position] != b"\r\n"):

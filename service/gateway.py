@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import logging
 import re
+from collections.abc import Callable
 from random import getrandbits
 from time import perf_counter
 
@@ -36,7 +37,7 @@ from service.binary import wants_multipart
 from service.log import ACCESS_LOGGER_NAME
 from service.middleware import BodyGuard, ClientDisconnected, HttpMetrics, read_body_headers, route_template
 from service.pipeline import OPERATIONS, Reply, problem_reply
-from service.pool import WorkerPool, busy_reply
+from service.pool import Body, ReplyBody, WorkerPool, busy_reply
 from service.problems import ProblemError
 from service.settings import Settings
 
@@ -147,14 +148,18 @@ class GatewayMiddleware:
             refused = self.pool.reserve(cost)
             if refused is not None:
                 return await _send(send, busy_reply(op.path, request_id, refused), close=headers.has_body)
+            file = Body()
             try:
-                body = await self._read(receive, op.path, request_id, headers.limit)
-                if isinstance(body, Reply):
-                    return await _send(send, body, close=True)
-                reply, pieces = await self.pool.execute(op.path, body, settings, request_id, content_type, multipart)
+                read = await self._read(receive, op.path, request_id, headers.limit, file.write)
+                if isinstance(read, Reply):
+                    return await _send(send, read, close=True)
+                reply, reply_body = await self.pool.execute(
+                    op.path, file, settings, request_id, content_type, multipart
+                )
             finally:
+                file.close()
                 self.pool.release(cost)
-            return await _send(send, reply, pieces=pieces)
+            return await _send(send, reply, reply_body)
 
         body = await self._read(receive, op.path, request_id, headers.limit)
         if isinstance(body, Reply):
@@ -169,14 +174,21 @@ class GatewayMiddleware:
         if refused is not None:
             return await _send(send, busy_reply(op.path, request_id, refused))
         try:
-            reply, pieces = await self.pool.execute(op.path, body, settings, request_id, content_type, multipart)
+            reply, reply_body = await self.pool.execute(op.path, body, settings, request_id, content_type, multipart)
         finally:
             self.pool.release(cost)
-        return await _send(send, reply, pieces=pieces)
+        return await _send(send, reply, reply_body)
 
-    async def _read(self, receive: Receive, path: str, request_id: str | None, limit: int) -> bytes | Reply:
+    async def _read(
+        self,
+        receive: Receive,
+        path: str,
+        request_id: str | None,
+        limit: int,
+        sink: Callable[[bytes], None] | None = None,
+    ) -> bytes | Reply:
         try:
-            return await self.guard.read(receive, limit)
+            return await self.guard.read(receive, limit, sink)
         except ProblemError as error:
             return _refusal(error, path, request_id)
         except ClientDisconnected:
@@ -205,26 +217,29 @@ def _refusal(error: ProblemError, path: str, request_id: str | None) -> Reply:
     return problem_reply(error, instance=path, request_id=request_id)
 
 
-async def _send(send: Send, reply: Reply, *, close: bool = False, pieces: list[bytes] | None = None) -> int:
-    """Send ``reply``, its body in ``pieces`` if given.
+async def _send(send: Send, reply: Reply, body: ReplyBody | None = None, *, close: bool = False) -> int:
+    """Send ``reply``, or its head with ``body`` if given.
 
     ``close`` when the request's body was not read, so the connection cannot
-    be reused. Pieces go out one at a time: the server waits for the client
-    to drain each, so a big reply is never copied whole into its buffer.
+    be reused. The body goes out a piece at a time: the server waits for the
+    client to drain each, so a big reply is never copied whole into its buffer.
     """
     if reply.status == CLIENT_CLOSED_REQUEST:
         return reply.status
-    if pieces is None:
-        pieces = [reply.body]
+    if body is None:
+        body = ReplyBody.of(reply.body)
     headers = [
         (b"content-type", reply.media_type.encode("latin-1")),
-        (b"content-length", str(sum(map(len, pieces))).encode("latin-1")),
+        (b"content-length", str(body.size).encode("latin-1")),
     ]
     headers += [(name.encode("latin-1"), value.encode("latin-1")) for name, value in reply.headers]
     if close and not any(name == "connection" for name, _ in reply.headers):
         headers.append((b"connection", b"close"))
     await send({"type": "http.response.start", "status": reply.status, "headers": headers})
-    last = len(pieces) - 1
-    for i, piece in enumerate(pieces):
-        await send({"type": "http.response.body", "body": piece, "more_body": i < last})
-    return reply.status
+    piece = next(body.pieces, b"")
+    while True:
+        following = next(body.pieces, None)
+        await send({"type": "http.response.body", "body": piece, "more_body": following is not None})
+        if following is None:
+            return reply.status
+        piece = following

@@ -8,6 +8,7 @@ task group and streaming wrapper cost more than the work itself).
 from __future__ import annotations
 
 import asyncio
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -205,15 +206,23 @@ class BodyGuard:
 
         return guarded_receive
 
-    async def read(self, receive: Receive, limit: int | None = None) -> bytes:
-        """The whole body through the limits; raises ProblemError (413, 408) or ``ClientDisconnected``."""
+    async def read(
+        self, receive: Receive, limit: int | None = None, sink: Callable[[bytes], None] | None = None
+    ) -> bytes:
+        """The whole body through the limits; raises ProblemError (413, 408) or ``ClientDisconnected``.
+
+        With ``sink``, each piece goes to it as it arrives, and the bytes returned are empty.
+        """
         guarded = self.receive(receive, limit=limit)
         parts: list[bytes] = []
         while True:
             message = await guarded()
             if message["type"] == "http.disconnect":
                 raise ClientDisconnected
-            parts.append(message.get("body", b""))
+            if sink is None:
+                parts.append(message.get("body", b""))
+            else:
+                sink(message.get("body", b""))
             if not message.get("more_body", False):
                 return parts[0] if len(parts) == 1 else b"".join(parts)
 

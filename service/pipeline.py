@@ -16,6 +16,7 @@ compared with MAX_BATCH before the core decodes anything.
 from __future__ import annotations
 
 import inspect
+import mmap
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -131,7 +132,12 @@ def problem_reply(problem: ProblemError, *, instance: str, request_id: str | Non
 
 
 def parse(
-    op: Operation, body: bytes, settings: Settings, *, request_id: str | None = None, content_type: bytes | None = None
+    op: Operation,
+    body: bytes | mmap.mmap,
+    settings: Settings,
+    *,
+    request_id: str | None = None,
+    content_type: bytes | None = None,
 ) -> Parsed | Reply:
     """Parse and validate ``body`` for ``op``, and check its sizes against MAX_BATCH; a Reply on failure.
 
@@ -146,6 +152,8 @@ def parse(
         except ProblemError as error:
             return problem_reply(error, instance=op.path, request_id=request_id)
         body = bytes(json_part)
+    elif isinstance(body, mmap.mmap):  # a big body from a pool process's file
+        body = body[:]
     if not body:
         return problem_reply(validation_problem([], prefix=("body",)), instance=op.path, request_id=request_id)
     try:
@@ -240,7 +248,11 @@ def compute(
 
 
 def execute_document(
-    path: str, body: bytes, settings: Settings, request_id: str | None = None, content_type: bytes | None = None
+    path: str,
+    body: bytes | mmap.mmap,
+    settings: Settings,
+    request_id: str | None = None,
+    content_type: bytes | None = None,
 ) -> dict[str, Any] | Reply:
     """The whole request, whatever its size: its JSON document, or a problem reply (what a pool process runs)."""
     op = OPERATIONS[path]

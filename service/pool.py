@@ -1,10 +1,14 @@
 """Worker processes for big requests, so that the event loop only moves bytes.
 
 pydantic-core and orjson hold the GIL while they parse and validate, so a
-thread would not free the event loop; a process does. A big request's bytes
-go to a pool process over a pipe; the process parses, validates, computes
-and serializes it (``service.pipeline``) and sends the reply back in pieces,
-which the event loop passes on to the client as they are.
+thread would not free the event loop; a process does. A big request's body
+is written, as it arrives, to an anonymous file (``memfd_create``: memory,
+no file system), whose descriptor goes to a pool process over a pipe; the
+process maps it (a binary batch's arrays are views on it), parses,
+validates, computes and serializes it (``service.pipeline``) into another
+anonymous file, whose descriptor comes back; the event loop sends it on to
+the client a piece at a time. No byte of a body or a reply goes through the
+pipe itself, which costs more than the work for a million rotations.
 
 Admission is by a budget of bytes, reserved before a body is read. A
 request costs its Content-Length, or, for a small body with a lot of work
@@ -31,13 +35,16 @@ from __future__ import annotations
 import asyncio
 import gc
 import logging
+import mmap
 import multiprocessing
 import os
 import signal
+import tempfile
 import threading
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
+from multiprocessing import reduction
 from multiprocessing.connection import Connection
-from typing import Any
 
 from service import binary
 from service.fastjson import dumps_chunks
@@ -98,18 +105,104 @@ def _memory_reply(path: str, request_id: str | None, settings: Settings) -> Repl
     return problem_reply(problem, instance=path, request_id=request_id)
 
 
+#: Bytes of a reply sent to the client at once.
+SEND_PIECE_BYTES = 4 * 1024 * 1024
+
+
+def _anonymous_file() -> int:
+    """A new file in memory, by descriptor: a memfd on Linux (no file system needed), else an unlinked temporary."""
+    if hasattr(os, "memfd_create"):
+        return os.memfd_create("rotation-service", os.MFD_CLOEXEC)
+    with tempfile.TemporaryFile() as handle:
+        return os.dup(handle.fileno())
+
+
+def _write_all(fd: int, pieces: Iterable[bytes | memoryview]) -> int:
+    """Write every piece to ``fd``; returns the bytes written."""
+    total = 0
+    for piece in pieces:
+        view = memoryview(piece).cast("B")
+        while view:
+            written = os.write(fd, view)
+            view = view[written:]
+            total += written
+    return total
+
+
+def _map(fd: int, size: int) -> mmap.mmap | bytes:
+    """The first ``size`` bytes of ``fd``, mapped read-only; the descriptor is closed."""
+    try:
+        return mmap.mmap(fd, size, prot=mmap.PROT_READ) if size else b""
+    finally:
+        os.close(fd)
+
+
+def _release(mapped: mmap.mmap | bytes) -> None:
+    """Unmap now, unless a view still holds it (then it goes with the view)."""
+    if isinstance(mapped, mmap.mmap):
+        try:
+            mapped.close()
+        except BufferError:
+            pass
+
+
+class Body:
+    """A request body in an anonymous file, written as it arrives (``write``), to hand to a pool process."""
+
+    def __init__(self, content: bytes = b"") -> None:
+        self.fd = _anonymous_file()
+        self.size = 0
+        if content:
+            self.write(content)
+
+    def write(self, chunk: bytes) -> None:
+        self.size += _write_all(self.fd, (chunk,))
+
+    def close(self) -> None:
+        if self.fd >= 0:
+            os.close(self.fd)
+            self.fd = -1
+
+
+class ReplyBody:
+    """A reply's body: its size, and its bytes a piece at a time (from a pool process's file, or in memory)."""
+
+    def __init__(self, size: int, pieces: Iterator[bytes | memoryview]) -> None:
+        self.size = size
+        self.pieces = pieces
+
+    @classmethod
+    def of(cls, content: bytes) -> ReplyBody:
+        return cls(len(content), iter((content,)))
+
+    @classmethod
+    def mapped(cls, fd: int, size: int) -> ReplyBody:
+        mapped = _map(fd, size)
+
+        def pieces() -> Iterator[bytes | memoryview]:
+            view = memoryview(mapped)
+            try:  # views, not copies: the server's transport copies what it cannot send at once
+                for start in range(0, size, SEND_PIECE_BYTES):
+                    yield view[start : start + SEND_PIECE_BYTES]
+            finally:
+                view.release()
+                _release(mapped)
+
+        return cls(size, pieces())
+
+
 @dataclass(frozen=True)
 class _Head:
-    """What a pool process sends before a reply's pieces."""
+    """What a pool process sends before its reply's file."""
 
     status: int
     media_type: str
     headers: tuple[tuple[str, str], ...]
-    pieces: int
+    size: int
 
 
 def _serve_requests(conn: Connection, address_space_bytes: int | None) -> None:
-    """A pool process: answer (path, settings, request id) + body messages until the pipe closes."""
+    """A pool process: answer requests (their details, then their body file's descriptor) until the pipe closes."""
     # A signal to the whole process group (Ctrl-C, or kill -TERM -PGID) is the server's to handle: the
     # pool process finishes its request, and ends when the server closes the pipe, or exits.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -138,35 +231,74 @@ def _serve_requests(conn: Connection, address_space_bytes: int | None) -> None:
             return
         if request is None:
             return
-        path, settings, request_id, content_type, multipart = request
-        # None once dropped: the MemoryError handler frees both, whether or not they were made
-        body: bytes | None
-        outcome: dict[str, Any] | Reply | None
-        pieces: list[bytes | memoryview]
-        body = conn.recv_bytes()
-        try:
-            outcome = execute_document(path, body, settings, request_id, content_type)
-            del body  # a binary request's arrays were views on it, and went with its model
-            if isinstance(outcome, Reply):
-                head, pieces = outcome, [outcome.body]
-            elif multipart:
-                media_type, pieces = binary.reply(outcome)
-                head = Reply(200, b"", media_type)
-            else:
-                head, pieces = Reply(200, b""), list(dumps_chunks(outcome))
-        except MemoryError:
-            outcome = body = None
-            gc.collect()
-            head = _memory_reply(path, request_id, settings)
-            pieces = [head.body]
-        conn.send(_Head(head.status, head.media_type, head.headers, len(pieces)))
-        for piece in pieces:
-            conn.send_bytes(piece)
-        del outcome, pieces
+        path, settings, request_id, content_type, multipart, size = request
+        head, written = _answer(path, reduction.recv_handle(conn), size, settings, request_id, content_type, multipart)
+        conn.send(head)
+        reduction.send_handle(conn, written, os.getppid())
+        os.close(written)
         trim_heap()
         # Then how far the process stays above its idle size, for the parent to replace it if too far.
         now = resident_bytes()
         conn.send(None if now is None or idle is None else now - idle)
+
+
+def _answer(
+    path: str,
+    fd: int,
+    size: int,
+    settings: Settings,
+    request_id: str | None,
+    content_type: bytes | None,
+    multipart: bool,
+) -> tuple[_Head, int]:
+    """Run one request, whose body is the file ``fd``, in a pool process: the reply's head, and the anonymous
+    file that holds the reply's body."""
+    head: Reply | None = None
+    pieces: Iterable[bytes | memoryview] = ()
+    body: mmap.mmap | bytes = b""
+    try:
+        try:
+            body = _map(fd, size)
+        except OSError as error:  # no room to map the body under the address-space ceiling
+            raise MemoryError(str(error)) from None
+        head, pieces = _serialized(path, body, settings, request_id, content_type, multipart)
+    except MemoryError:
+        head = None  # and what the work held goes with the traceback, at the end of this block
+    _release(body)
+    written = _anonymous_file()
+    size = 0
+    if head is not None:
+        try:
+            size = _write_all(written, pieces)
+        except MemoryError:  # a file in memory counts against the ceiling as well
+            head = None
+    if head is None:
+        pieces = ()
+        gc.collect()
+        os.ftruncate(written, 0)
+        os.lseek(written, 0, os.SEEK_SET)
+        head = _memory_reply(path, request_id, settings)
+        size = _write_all(written, [head.body])
+    return _Head(head.status, head.media_type, head.headers, size), written
+
+
+def _serialized(
+    path: str,
+    body: mmap.mmap | bytes,
+    settings: Settings,
+    request_id: str | None,
+    content_type: bytes | None,
+    multipart: bool,
+) -> tuple[Reply, Iterable[bytes | memoryview]]:
+    """The reply's head and its body's pieces: JSON, multipart, or a problem."""
+    outcome = execute_document(path, body, settings, request_id, content_type)
+    _release(body)  # a binary request's arrays were views on it, and went with its model
+    if isinstance(outcome, Reply):
+        return outcome, [outcome.body]
+    if multipart:
+        media_type, pieces = binary.reply(outcome)
+        return Reply(200, b"", media_type), pieces
+    return Reply(200, b""), dumps_chunks(outcome)
 
 
 class _Worker:
@@ -191,19 +323,19 @@ class _Worker:
     def exchange(
         self,
         path: str,
-        body: bytes,
+        body: Body,
         settings: Settings,
         request_id: str | None,
         content_type: bytes | None,
         multipart: bool,
-    ) -> tuple[Reply, list[bytes], int | None]:
+    ) -> tuple[Reply, ReplyBody, int | None]:
         """Send one request and receive its reply (blocking: run in a thread)."""
-        self.conn.send((path, settings, request_id, content_type, multipart))
-        self.conn.send_bytes(body)
+        self.conn.send((path, settings, request_id, content_type, multipart, body.size))
+        reduction.send_handle(self.conn, body.fd, self.process.pid)
         head: _Head = self.conn.recv()
-        pieces = [self.conn.recv_bytes() for _ in range(head.pieces)]
+        reply_body = ReplyBody.mapped(reduction.recv_handle(self.conn), head.size)
         grown = self.conn.recv()
-        return Reply(head.status, b"", head.media_type, head.headers), pieces, grown
+        return Reply(head.status, b"", head.media_type, head.headers), reply_body, grown
 
     def stop(self) -> None:
         try:
@@ -291,13 +423,23 @@ class WorkerPool:
     async def execute(
         self,
         path: str,
-        body: bytes,
+        body: Body | bytes,
         settings: Settings,
         request_id: str | None,
         content_type: bytes | None = None,
         multipart: bool = False,
-    ) -> tuple[Reply, list[bytes]]:
-        """Run one reserved request in a pool process: the reply's head and its body in pieces."""
+    ) -> tuple[Reply, ReplyBody]:
+        """Run one reserved request in a pool process: the reply's head and its body.
+
+        ``body`` is the request's body file (which the caller closes), or its bytes. ``multipart`` asks for a
+        multipart reply (``service.binary``).
+        """
+        if isinstance(body, bytes):
+            file = Body(body)
+            try:
+                return await self.execute(path, file, settings, request_id, content_type, multipart)
+            finally:
+                file.close()
         idle = await self._idle_workers()
         worker = await idle.get()
         while not worker.process.is_alive():  # it died while idle (killed from outside): not this request's fault
@@ -305,10 +447,10 @@ class WorkerPool:
             self._retire(worker)
             worker = await idle.get()
         try:
-            reply, pieces, grown = await asyncio.to_thread(
+            reply, reply_body, grown = await asyncio.to_thread(
                 worker.exchange, path, body, settings, request_id, content_type, multipart
             )
-        except (EOFError, OSError):
+        except (EOFError, OSError, RuntimeError):  # RuntimeError: recv_handle found no descriptor
             status = await asyncio.to_thread(worker.kill)
             self._retire(worker)
             if status in _OUT_OF_MEMORY:
@@ -320,14 +462,14 @@ class WorkerPool:
                     f"Expected the pool process to answer, got its exit "
                     f"(status {status}); it is replaced, retry the request",
                 )
-            return reply, [reply.body]
+            return reply, ReplyBody.of(reply.body)
         if grown is not None and grown > RECYCLE_ABOVE_MIB * MIB:
             worker.stop()
             self._retire(worker)
             asyncio.get_running_loop().run_in_executor(None, worker.kill)
         else:
             idle.put_nowait(worker)
-        return reply, pieces
+        return reply, reply_body
 
     def _retire(self, worker: _Worker) -> None:
         """Replace a pool process that is gone or going, in the background."""
