@@ -18,7 +18,7 @@ from fastapi.middleware.cors import CORSMiddleware
 from fastapi.routing import APIRoute
 from starlette.middleware import Middleware
 
-from service.examples import add_examples
+from service.examples import add_binary_forms, add_examples
 from service.gateway import GatewayMiddleware
 from service.log import drain_access_log
 from service.middleware import GzipIfAcceptedMiddleware, HttpMetrics
@@ -107,6 +107,7 @@ def _document(app: FastAPI) -> None:
         add_problem_schema(document)
         title_split_schemas(document)
         add_examples(document)
+        add_binary_forms(document)
         return document
 
     app.openapi = openapi  # type: ignore[method-assign]

@@ -195,7 +195,8 @@ def _part_headers(raw: bytes) -> tuple[str, str | None]:
         elif field == b"content-type":
             kind = _media_type(value)[0]
         elif field == b"content-transfer-encoding" and value.strip().lower() not in (b"binary", b"8bit", b"7bit"):
-            raise _unsupported(f"Expected parts in binary, got Content-Transfer-Encoding {value.decode('latin-1')!r}")
+            shown = value.strip().decode("latin-1")
+            raise _unsupported(f"Expected parts in binary, got Content-Transfer-Encoding {shown!r}")
     if name is None:
         raise _malformed("Expected every part to have Content-Disposition: form-data; name=..., got a part without")
     if not _NAME.fullmatch(name):
@@ -237,7 +238,7 @@ def resolve(document: Any, parts: dict[str, memoryview]) -> Any:
         shown = ", ".join(repr(n) for n in unused)
         errors.append(_error((), f'Expected every array part referenced as {{"npy": name}}, got unreferenced {shown}'))
     if errors:
-        raise validation_problem(errors, prefix=("body",))
+        raise validation_problem(errors, prefix=("body",), tagged=False)
     return resolved
 
 
@@ -285,8 +286,7 @@ def _npy_header(text: str) -> dict[str, Any]:
 
 def reply(document: dict[str, Any]) -> tuple[str, list[bytes | memoryview]]:
     """The multipart reply of a JSON document: its Content-Type and its body in pieces (arrays not copied)."""
-    arrays: list[tuple[str, np.ndarray]] = []
-    envelope = _extract(document, (), arrays)
+    envelope, arrays = references(document)
     boundary = f"rotation-{secrets.token_hex(16)}"
     delimiter = f"--{boundary}\r\n".encode("ascii")
     pieces: list[bytes | memoryview] = [
@@ -311,6 +311,12 @@ def npy_header(array: np.ndarray) -> bytes:
     buffer = io.BytesIO()
     np.lib.format.write_array_header_1_0(buffer, np.lib.format.header_data_from_array_1_0(array))
     return buffer.getvalue()
+
+
+def references(document: dict[str, Any]) -> tuple[dict[str, Any], list[tuple[str, np.ndarray]]]:
+    """A reply's JSON part, and its arrays by part name, in order."""
+    arrays: list[tuple[str, np.ndarray]] = []
+    return _extract(document, (), arrays), arrays
 
 
 def _extract(item: Any, loc: tuple[str, ...], arrays: list[tuple[str, np.ndarray]]) -> Any:

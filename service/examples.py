@@ -35,8 +35,8 @@ from typing import Any
 import orjson
 
 import core
-from service import pipeline
-from service.fastjson import OrjsonResponse
+from service import binary, pipeline
+from service.fastjson import OrjsonResponse, dumps
 from service.middleware import read_body_headers
 from service.models import example_rotation
 from service.pipeline import JSON_MEDIA_TYPE, OPERATIONS, Operation, Reply, problem_reply
@@ -329,6 +329,93 @@ def add_examples(document: dict[str, Any]) -> None:
                 media.setdefault("examples", {})[example.name] = _entry(example, example.request)
             media = operation["responses"][str(example.status)]["content"][example.media_type]
             media.setdefault("examples", {})[example.name] = _entry(example, example.reply)
+
+
+def binary_request(document: Any, place: str = "") -> tuple[Any, list[str]]:
+    """A JSON request with each list of numbers made a reference to an .npy part named by its place."""
+    if _numbers(document):
+        return {"npy": place}, [place]
+    names: list[str] = []
+    if isinstance(document, dict):
+        out = {}
+        for key, value in document.items():
+            out[key], inner = binary_request(value, f"{place}.{key}" if place else key)
+            names += inner
+        return out, names
+    if isinstance(document, list):
+        items = []
+        for i, value in enumerate(document):
+            item, inner = binary_request(value, f"{place}.{i}")
+            items.append(item)
+            names += inner
+        return items, names
+    return document, names
+
+
+def _numbers(item: Any) -> bool:
+    """Whether ``item`` is a non-empty list of numbers, or of such lists."""
+    if not isinstance(item, list) or not item:
+        return False
+    return all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in item) or all(map(_numbers, item))
+
+
+_NPY_PART = {
+    "type": "string",
+    "format": "binary",
+    "description": "An .npy file (as np.save writes it) of little-endian float64 ('<f8'), in the shape of the field "
+    "that references it.",
+}
+
+
+def add_binary_forms(document: dict[str, Any]) -> None:
+    """Document the multipart (binary) form of each v1 operation's request and reply (``service.binary``)."""
+    for path, op in OPERATIONS.items():
+        operation = document["paths"][path]["post"]
+        envelope, names = binary_request(request_example(op))
+        request_part = {
+            "type": "object",
+            "description": f"The JSON request ({op.request.__name__}), in which any number array may be a reference "
+            '{"npy": "<part name>"} to an .npy part.',
+            "example": envelope,
+        }
+        operation["requestBody"]["content"][binary.MULTIPART_MEDIA_TYPE] = {
+            "schema": {
+                "type": "object",
+                "required": [binary.REQUEST_PART, *names],
+                "properties": {binary.REQUEST_PART: request_part, **{name: _NPY_PART for name in names}},
+                "additionalProperties": _NPY_PART,
+            },
+            "encoding": {
+                binary.REQUEST_PART: {"contentType": JSON_MEDIA_TYPE},
+                **{name: {"contentType": binary.NPY_MEDIA_TYPE} for name in names},
+            },
+        }
+        reply_part = {
+            "type": "object",
+            "description": f"The JSON reply ({op.response.__name__}), in which every array of numbers is a reference "
+            '{"npy": "<part name>"} named by its place (rotation.matrix, vectors, times), to the .npy part after it.',
+        }
+        operation["responses"]["200"]["content"][binary.MULTIPART_MEDIA_TYPE] = {
+            "examples": {"binary": _binary_reply_example(op)},
+            "schema": {
+                "type": "object",
+                "required": [binary.RESPONSE_PART],
+                "properties": {binary.RESPONSE_PART: reply_part},
+                "additionalProperties": _NPY_PART,
+            },
+            "encoding": {binary.RESPONSE_PART: {"contentType": JSON_MEDIA_TYPE}},
+        }
+
+
+def _binary_reply_example(op: Operation) -> dict[str, Any]:
+    """The multipart reply to the operation's first example: its JSON part as sent, and each array part's shape."""
+    document = pipeline.execute_document(op.path, orjson.dumps(request_example(op)), DEFAULT_SETTINGS)
+    assert not isinstance(document, Reply), document
+    envelope, arrays = binary.references(document)
+    value: dict[str, Any] = {binary.RESPONSE_PART: orjson.loads(dumps(envelope))}
+    for name, array in arrays:
+        value[name] = f"(.npy, float64, shape {array.shape})"
+    return {"summary": "With Accept: multipart/form-data, the reply to the first example", "value": value}
 
 
 def _entry(example: Example, value: Any) -> dict[str, Any]:

@@ -341,6 +341,8 @@ def _plural(count: int, noun: str) -> str:
 
 def _got(value: Any) -> str:
     """The input as a client wrote it in JSON, or its JSON type and size when that is too long to quote."""
+    if isinstance(getattr(value, "shape", None), tuple):  # a numpy array, from a binary body's .npy part
+        return f"an array of shape {value.shape}"
     if isinstance(value, str):
         text = repr(value)
     elif isinstance(value, float) and not math.isfinite(value):
@@ -538,19 +540,22 @@ def validation_problem(
     total: int | None = None,
     prefix: Sequence[str | int] = (),
     model: type[BaseModel] | None = None,
+    *,
+    tagged: bool = True,
 ) -> ProblemError:
     """The 422 problem of a validation failure: a detail and the located errors (at most ``MAX_ERRORS``).
 
     ``raw`` are pydantic's error dicts, ``total`` how many there were in all
     (``len(raw)`` by default), ``prefix`` the location they are relative to,
     ``model`` the model that raised them (for the lengths of its lists).
+    ``tagged`` locations hold pydantic's union tags, which are dropped; others are the request's own.
     """
     total = len(raw) if total is None else total
     if not raw:
         raw, total = [{"type": "missing", "loc": ()}], 1
     errors: list[dict[str, Any]] = []
     for error in raw[:MAX_ERRORS]:
-        loc = [*prefix, *public_loc(error.get("loc", ()))]
+        loc = [*prefix, *(public_loc(error.get("loc", ())) if tagged else error.get("loc", ()))]
         if error.get("type") in _TAG_ERRORS:
             loc.append(str((error.get("ctx") or {}).get("discriminator", "'format'")).strip("'"))
         errors.append({"loc": loc, "message": _error_message(error, loc, model)})

@@ -56,7 +56,7 @@ EXCLUDED_SECTIONS = {
 }
 #: At least this many examples per file and kind: a parser that stops finding them fails here.
 MIN_EXAMPLES = {
-    "README.md": {"json": 10, "inline": 2, "link": 3, "curl": 15},
+    "README.md": {"json": 10, "inline": 2, "link": 3, "curl": 18},
 }
 REQUEST_ID = re.compile(r"[0-9a-f]{32}")
 CURL_TIMEOUT = 10
@@ -145,7 +145,8 @@ def _shell_block(file: str, first: int, lines: list[str]) -> Iterator[Example]:
         while i < len(lines) and lines[i].startswith(("# {", "# [", "#  ")):
             shown.append(lines[i][2:] if lines[i].startswith(("# {", "# [")) else lines[i][3:])
             i += 1
-        yield Example(file, first + start, "curl", command, shown)
+        # A backslash at the end of a line continues the command, as in the shell.
+        yield Example(file, first + start, "curl", command.replace("\\\n", " "), shown)
         # An output separated from its command (by a blank line, say) would never be compared.
         assert i >= len(lines) or not lines[i].startswith(("# {", "# [")), (
             f"{file}:{first + i}: a shown output must follow its curl command directly"
@@ -299,13 +300,15 @@ def _run_curl(curl: str, example: Example, server: ServerProcess, tmp_path: Path
         argv = [arg.replace(old, address) for arg in argv]
     head, body = tmp_path / "head", tmp_path / "body"
     argv = [curl, *argv[1:], "--max-time", str(CURL_TIMEOUT), "--dump-header", str(head), "--output", str(body)]
-    done = subprocess.run(argv, capture_output=True, timeout=CURL_TIMEOUT + 5, check=False)
+    # From the repository root, where the docs' files (docs/examples/quaternions.npy) are.
+    done = subprocess.run(argv, capture_output=True, timeout=CURL_TIMEOUT + 5, check=False, cwd=REPO_ROOT)
     assert done.returncode == 0, f"curl exited {done.returncode}: {done.stderr.decode(errors='replace')}"
     # The last block of headers is the reply's (curl prints a 100 Continue block before it).
     block = head.read_text(encoding="latin-1").replace("\r\n", "\n").strip().split("\n\n")[-1].split("\n")
     status = int(block[0].split()[1])
     headers = {name.strip().lower(): value.strip() for name, _, value in (h.partition(":") for h in block[1:])}
-    return status, headers, body.read_text(encoding="utf-8")
+    # A multipart reply holds raw .npy bytes; only its text is compared.
+    return status, headers, body.read_bytes().decode("utf-8", errors="replace")
 
 
 def _sent_request_id(example: Example) -> str | None:

@@ -61,12 +61,27 @@ class Generated:
         return self.root / PACKAGE
 
 
+def json_forms_only(document: dict[str, Any]) -> dict[str, Any]:
+    """The document without the multipart (binary) forms, as the README tells generator users to make it.
+
+    openapi-python-client 0.29 writes a request with two body types as code that fails mypy (``Unset`` is not
+    imported) and sends a fixed boundary (``boundary=+++``); generated clients speak JSON, rotation_client both.
+    """
+    for item in document["paths"].values():
+        for operation in item.values():
+            for media in (operation.get("requestBody", {}), *operation.get("responses", {}).values()):
+                media.get("content", {}).pop("multipart/form-data", None)
+    return document
+
+
 @pytest.fixture(scope="module")
 def generated(tmp_path_factory: pytest.TempPathFactory) -> Generated:
     root = tmp_path_factory.mktemp("generated_client")
     config = root / "config.yaml"
     # No post hooks: they would run ruff from PATH, which the package does not need to type-check or run.
     config.write_text(f"package_name_override: {PACKAGE}\npost_hooks: []\n", encoding="utf-8")
+    document = root / "openapi.json"
+    document.write_text(json.dumps(json_forms_only(json.loads(OPENAPI_FILE.read_text(encoding="utf-8")))))
     result = subprocess.run(
         [
             sys.executable,
@@ -74,7 +89,7 @@ def generated(tmp_path_factory: pytest.TempPathFactory) -> Generated:
             "openapi_python_client",
             "generate",
             "--path",
-            str(OPENAPI_FILE),
+            str(document),
             "--meta",
             "none",
             "--config",
