@@ -9,7 +9,9 @@ back. The cost of a request is bounded before it is paid:
   over ``MAX_BODY_BYTES`` is a 413, a non-JSON Content-Type, a second one or
   a Content-Encoding a 415, all before a byte of the body is read;
 * a body above ``INLINE_BYTES`` (or of unknown length) must first fit the
-  worker pool's budget, or it is a 503 with ``Retry-After``, unread;
+  worker pool's budget, or it is a 503 with ``Retry-After``, which the
+  app never reads (the server drops it as it arrives, and the connection
+  stays open for the retry);
   then it is read, and parsed, validated, computed and serialized in a pool
   process, so the event loop only moves bytes;
 * a small body is parsed and validated here (a few milliseconds at most);
@@ -147,7 +149,9 @@ class GatewayMiddleware:
             cost = self.pool.cost(headers.limit if headers.chunked else headers.content_length or 0)
             refused = self.pool.reserve(cost)
             if refused is not None:
-                return await _send(send, busy_reply(op.path, request_id, refused), close=headers.has_body)
+                # No Connection: close. Closing with the body still arriving resets the connection, and the client
+                # loses the 503; left open, the server reads the unread body and drops it, piece by piece.
+                return await _send(send, busy_reply(op.path, request_id, refused))
             file = Body()
             try:
                 read = await self._read(receive, op.path, request_id, headers.limit, file.write)

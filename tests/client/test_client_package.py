@@ -25,15 +25,25 @@ def test_mypy_strict_passes_on_the_package() -> None:
     assert result.returncode == 0, result.stdout + result.stderr
 
 
-def test_the_package_imports_only_httpx_numpy_and_the_standard_library() -> None:
+def _imported_roots(path: Path) -> set[str]:
     roots = set()
-    for path in PACKAGE.rglob("*.py"):
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.Import):
-                roots |= {alias.name.split(".")[0] for alias in node.names}
-            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-                roots.add(node.module.split(".")[0])
-    assert roots - sys.stdlib_module_names == {"httpx", "numpy", "rotation_client"}
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            roots |= {alias.name.split(".")[0] for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            roots.add(node.module.split(".")[0])
+    return roots - sys.stdlib_module_names
+
+
+#: The command line's modules, which may use orjson (exact shortest floats for CSV) and tqdm (its progress bar).
+COMMAND_LINE = {"cli.py", "__main__.py"}
+
+
+def test_the_package_imports_only_httpx_numpy_and_the_standard_library() -> None:
+    library = [path for path in PACKAGE.rglob("*.py") if path.name not in COMMAND_LINE]
+    assert set().union(*map(_imported_roots, library)) == {"httpx", "numpy", "rotation_client"}
+    command_line = set().union(*(_imported_roots(PACKAGE / name) for name in COMMAND_LINE))
+    assert command_line <= {"httpx", "numpy", "orjson", "tqdm", "rotation_client"}
 
 
 def test_the_public_names() -> None:

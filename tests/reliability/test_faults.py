@@ -502,3 +502,37 @@ def test_concurrent_maximal_requests_fit_the_container(
         f"resident, over {MEMORY_HEADROOM:.0%} of the container limit of {limit / 1024:.0f} MiB: the pod is at risk "
         "of an OOM kill"
     )
+
+
+def test_a_body_refused_by_the_budget_gets_its_503_and_keeps_its_connection(
+    start_server: Callable[..., ServerProcess],
+) -> None:
+    """The 503 goes out before the body is read. Closing then, with the body still arriving, made the kernel
+    reset the connection (unread bytes in its buffer), and the client lost the reply: now the connection stays
+    open, the server drops the rest of the body as it arrives, and the next request on it is served."""
+    server = start_server(pool_budget_mib="1")
+    body = convert_body_bytes(200_000)
+    with socket.create_connection((LOOPBACK, server.port), timeout=10) as holder:
+        holder.sendall(request_head("/v1/convert", len(body)) + body[:1000])  # holds the budget while it trickles
+        time.sleep(0.3)
+        with socket.create_connection((LOOPBACK, server.port), timeout=10) as client:
+            client.sendall(request_head("/v1/convert", len(body)) + body[: len(body) // 2])
+            time.sleep(0.5)  # the 503 has been sent; the old server had closed (and reset) by now
+            head = client.recv(65536)
+            assert head.startswith(b"HTTP/1.1 503 "), head[:200]
+            assert b"connection: close" not in head.lower()
+            client.sendall(body[len(body) // 2 :])  # the rest of the refused body, then a small request
+            small = json.dumps({"rotation": {"format": "quaternion", "quaternion": [1, 0, 0, 0]}}).encode()
+            client.sendall(request_head("/v1/inverse", len(small)) + small)
+            replies = b""
+            while b'"warnings"' not in replies.split(b"\r\n\r\n", 1)[-1]:
+                chunk = client.recv(65536)
+                assert chunk, f"the connection closed before the second reply: {replies[:300]!r}"
+                replies += chunk
+            assert b"HTTP/1.1 200 " in replies
+    assert_healthy(server)
+
+
+def convert_body_bytes(count: int) -> bytes:
+    q = [[0.0, 0.0, 0.0, 1.0]] * count
+    return json.dumps({"rotation": {"format": "quaternion", "quaternion": q}, "to": {"format": "quaternion"}}).encode()

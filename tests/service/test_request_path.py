@@ -75,7 +75,9 @@ def test_a_big_body_beyond_the_budget_is_503_before_it_is_read(app: BodyCounter,
         pool.release(pool.budget)
     problem = assert_problem(response, 503, problem_type="urn:rotation-service:problem:busy")
     assert response.headers["retry-after"] == "1"
-    assert response.headers["connection"] == "close"
+    # Open: closing while the body still arrives would reset the connection, and lose the 503 (the server drops
+    # the unread body instead; tests/reliability has the concurrent case over TCP).
+    assert "connection" not in response.headers
     assert "POOL_BUDGET_MIB" in problem["detail"]
     assert app.bytes_received == 0
     again = post(client, "/v1/convert", body)
