@@ -171,11 +171,28 @@ def _parts(body: bytes | mmap.mmap, delimiter: bytes) -> Iterator[tuple[bytes, i
         if headers_end < 0:
             raise _malformed(f"Expected part {count}'s headers within {MAX_PART_HEADER_BYTES} bytes, got more or none")
         start = headers_end + 4
-        end = body.find(b"\r\n" + delimiter, start)
+        end = _npy_end(body, start, b"\r\n" + delimiter)
+        if end < 0:
+            end = body.find(b"\r\n" + delimiter, start)
         if end < 0:
             raise _malformed(f"Expected part {count} to end with the boundary delimiter, got the end of the body")
         yield body[line_end + 2 : headers_end], start, end
         position = end + 2
+
+
+def _npy_end(body: bytes | mmap.mmap, start: int, delimiter: bytes) -> int:
+    """Where an .npy part that starts at ``start`` ends, from its header, if its delimiter is there; else -1.
+
+    A search for the delimiter through a million matrices takes tens of milliseconds; this takes none.
+    """
+    if body[start : start + 6] != _NPY_MAGIC:
+        return -1
+    try:
+        offset, header = _npy_prefix(memoryview(body)[start : start + 12 + MAX_NPY_HEADER_BYTES])
+    except ValueError:
+        return -1  # npy_array will say what is wrong
+    end = start + offset + math.prod(header["shape"]) * 8
+    return end if body[end : end + len(delimiter)] == delimiter else -1
 
 
 def _part_headers(raw: bytes) -> tuple[str, str | None]:
@@ -248,6 +265,17 @@ def _error(loc: tuple[str | int, ...], message: str) -> dict[str, Any]:
 
 def npy_array(data: memoryview) -> np.ndarray:
     """The float64 array of an ``.npy`` file's bytes, a read-only view on them; ValueError says what is wrong."""
+    start, header = _npy_prefix(data)
+    shape, fortran = header["shape"], header["fortran_order"]
+    expected = math.prod(shape) * 8
+    if len(data) - start != expected:
+        raise ValueError(f"{len(data) - start} bytes of data for shape {tuple(shape)} ({expected} bytes)")
+    array = np.frombuffer(data, dtype=NPY_DTYPE, count=expected // 8, offset=start)
+    return array.reshape(shape[::-1]).T if fortran else array.reshape(shape)
+
+
+def _npy_prefix(data: memoryview) -> tuple[int, dict[str, Any]]:
+    """An .npy file's data offset and its checked header; ValueError says what is wrong."""
     if bytes(data[:6]) != _NPY_MAGIC or len(data) < 10:
         raise ValueError(f"a part that does not start as an .npy file does ({bytes(data[:8])!r})")
     major = data[6]
@@ -258,13 +286,7 @@ def npy_array(data: memoryview) -> np.ndarray:
     start = 8 + size_bytes + length
     if length > MAX_NPY_HEADER_BYTES or start > len(data):
         raise ValueError(f"an .npy header of {length} bytes (at most {MAX_NPY_HEADER_BYTES})")
-    header = _npy_header(bytes(data[8 + size_bytes : start]).decode("utf-8" if major == 3 else "latin-1"))
-    shape, fortran = header["shape"], header["fortran_order"]
-    expected = math.prod(shape) * 8
-    if len(data) - start != expected:
-        raise ValueError(f"{len(data) - start} bytes of data for shape {tuple(shape)} ({expected} bytes)")
-    array = np.frombuffer(data, dtype=NPY_DTYPE, count=expected // 8, offset=start)
-    return array.reshape(shape[::-1]).T if fortran else array.reshape(shape)
+    return start, _npy_header(bytes(data[8 + size_bytes : start]).decode("utf-8" if major == 3 else "latin-1"))
 
 
 def _npy_header(text: str) -> dict[str, Any]:
