@@ -43,7 +43,7 @@ from pathlib import Path
 
 import numpy as np
 import scipy
-from scipy.spatial.transform import Rotation
+from scipy.spatial.transform import Rotation, Slerp
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -373,6 +373,104 @@ def floors(n: int, repeat: int, results) -> None:
     print()
 
 
+def _anchor_operations(n: int) -> list[tuple[str, dict[str, Callable[[], object]], int]]:
+    """Each operation the peers share: its callables by library, and the bytes it reads plus writes."""
+    import quaternion as npq  # numpy-quaternion (C ufuncs); benchmark-only
+    import quaternionic  # numba; benchmark-only
+
+    rng = np.random.default_rng(11)
+    p, q = core.random(n, 3, 1), core.random(n, 3, 2)
+    m = core.matrix_from_quaternion(q)
+    v = rng.normal(size=(n, 3))
+    t = np.linspace(0.0, 1.0, n)
+    keys = np.stack([p[0], q[0]])
+    sp, sq = Rotation.from_quat(p[:, [1, 2, 3, 0]]), Rotation.from_quat(q[:, [1, 2, 3, 0]])
+    nq_p, nq_q = npq.from_float_array(p), npq.from_float_array(q)
+    qc_p, qc_q = quaternionic.array(p), quaternionic.array(q)
+    nq_v = npq.from_vector_part(v)
+    qc_v = quaternionic.array.from_vector_part(v)
+    slerp = core.make_interpolator("slerp", np.array([0.0, 1.0]), keys, dimension=3)
+    scipy_slerp = Slerp([0.0, 1.0], Rotation.from_quat(keys[:, [1, 2, 3, 0]]))
+    return [
+        (
+            "quaternion -> matrix",
+            {
+                "core": lambda: core.matrix_from_quaternion(q),
+                "scipy": lambda: sq.as_matrix(),
+                "numpy-quaternion": lambda: npq.as_rotation_matrix(nq_q),
+                "quaternionic": lambda: qc_q.to_rotation_matrix,
+            },
+            n * (32 + 72),
+        ),
+        (
+            "matrix -> quaternion",
+            {
+                "core": lambda: core.quaternion_from_matrix(m),
+                "scipy": lambda: Rotation.from_matrix(m),
+                "numpy-quaternion": lambda: npq.from_rotation_matrix(m),
+                # quaternionic's from_rotation_matrix runs a Python loop of eig calls: minutes at this N
+            },
+            n * (72 + 32),
+        ),
+        (
+            "compose N with N",
+            {
+                "core": lambda: core.compose([q, p], 3),
+                "scipy": lambda: sp * sq,
+                "numpy-quaternion": lambda: nq_p * nq_q,
+                "quaternionic": lambda: qc_p * qc_q,
+            },
+            n * (32 + 32 + 32),
+        ),
+        (
+            "apply N with N",
+            {
+                "core": lambda: core.apply(q, v, 3),
+                "scipy": lambda: sq.apply(v),
+                "numpy-quaternion": lambda: npq.as_vector_part(nq_q * nq_v * nq_q.conj()),
+                "quaternionic": lambda: (qc_q * qc_v * qc_q.conj()).vector,  # its rotate() is all pairs
+            },
+            n * (32 + 24 + 24),
+        ),
+        (
+            "slerp at N times",
+            {
+                "core": lambda: slerp(t),
+                "scipy": lambda: scipy_slerp(t),
+                "numpy-quaternion": lambda: npq.slerp(nq_p[0], nq_q[0], 0.0, 1.0, t),
+                "quaternionic": lambda: quaternionic.slerp(qc_p[0], qc_q[0], t),
+            },
+            n * (8 + 32),
+        ),
+    ]
+
+
+def anchors(n: int, repeat: int) -> None:
+    """The core against scipy, numpy-quaternion and quaternionic, and each operation's memory floor.
+
+    The floor is a copy that moves the operation's bytes (what it reads plus what it writes) into a fresh array,
+    as each kernel writes a fresh output.
+    """
+    print(f"## Against the C-backed peers, N = {n:,} (best of {repeat}; ms)")
+    print(f"kernels: {core.KERNELS}")
+    libraries = ("core", "scipy", "numpy-quaternion", "quaternionic")
+    print(
+        f"{'operation':<22}" + "".join(f"{name:>18}" for name in libraries) + f"{'floor':>9}"
+        f"{'core vs fastest other':>23}{'core / floor':>14}"
+    )
+    for name, calls, moved in _anchor_operations(n):
+        times = {library: best_seconds(call, repeat) for library, call in calls.items()}
+        source = np.ones(moved // 16)
+        floor = best_seconds(lambda: np.copyto(np.empty_like(source), source), repeat)  # noqa: B023
+        fastest = min(seconds for library, seconds in times.items() if library != "core")
+        cells = "".join(f"{times[lib] * 1e3:18.1f}" if lib in times else f"{'-':>18}" for lib in libraries)
+        print(
+            f"{name:<22}{cells}{floor * 1e3:9.1f}{fastest / times['core']:22.2f}x{times['core'] / floor:13.1f}x",
+            flush=True,
+        )
+    print()
+
+
 def memory(n: int) -> None:
     """Peak traced allocation of each 1M conversion, against input + output bytes."""
     print(f"## Peak extra memory, N = {n:,} (tracemalloc peak during the call / (input + output bytes))")
@@ -444,6 +542,8 @@ def main() -> None:
                 print_table(f"Euler, every convention, N = {n:,}", euler)
         if n == max(sizes) and n >= 100_000:
             floors(n, repeat, results)
+    if max(sizes) >= 100_000:
+        anchors(max(sizes), args.repeat or 3)
     if not args.no_memory and max(sizes) >= 100_000:
         memory(max(sizes))
 

@@ -48,6 +48,7 @@ from ._euler import (
     quaternion_from_euler,
 )
 from ._matrix import MATRIX_CONVENTIONS, orthogonality_defect, project_to_rotation, quaternion_from_matrix
+from ._native import KERNELS
 from ._operations import (
     DIMENSIONS,
     MAX_SEED,
@@ -108,6 +109,7 @@ __all__ = [
     "FRAMES",
     "Format",
     "GIMBAL_LOCK_TOLERANCE",
+    "KERNELS",
     "HALF_TURN_TOLERANCE",
     "INTERPOLATION_METHODS",
     "InterpolationError",

@@ -21,6 +21,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from . import _native
 from ._arrays import (
     BLOCK_ROWS,
     DEFAULT_TOLERANCE,
@@ -303,7 +304,14 @@ def components_from_quaternion(q: np.ndarray, *, order: str = "wxyz") -> np.ndar
 
 
 def quaternion_multiply(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Hamilton product ``p q`` of (N, 4) or (1, 4) arrays; ``q`` is applied first.
+    """Hamilton product ``p q`` of (N, 4) or (1, 4) arrays; ``q`` is applied first. A length-1 operand broadcasts."""
+    if _native.KERNELS == "c":
+        return _native.compose(p, q)
+    return quaternion_multiply_reference(p, q)
+
+
+def quaternion_multiply_reference(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """``quaternion_multiply`` in numpy: the reference of the C kernel, and its fallback.
 
     Per block: the 16 products ``p_a q_b`` (two gathers, one multiply) times a
     constant (16, 4) sign table. A length-1 operand broadcasts.
@@ -332,6 +340,14 @@ def matrix_from_quaternion(q: np.ndarray, *, convention: str = "column_vectors")
 
     ``convention='column_vectors'`` gives ``M`` with ``v' = M v``;
     ``'row_vectors'`` gives its transpose, with ``v' = v M``.
+    """
+    if _native.KERNELS == "c":
+        return _native.matrix_from_quaternion(q, check_convention(convention) == "row_vectors")
+    return matrix_from_quaternion_reference(q, convention=convention)
+
+
+def matrix_from_quaternion_reference(q: np.ndarray, *, convention: str = "column_vectors") -> np.ndarray:
+    """``matrix_from_quaternion`` in numpy: the reference of the C kernel, and its fallback.
     Every entry is quadratic in ``q`` (``w^2 + x^2 - y^2 - z^2``, ``2 (xy - wz)``, ...),
     so per block the 10 products ``q_a q_b`` meet a constant (10, 9) table.
     """
@@ -358,17 +374,25 @@ def rotate_vectors(q: np.ndarray, vectors: np.ndarray) -> np.ndarray:
     """Rotate 3D vectors by unit quaternions: ``v' = R(q) v``.
 
     ``q`` (N, 4) and ``vectors`` (N, 3) pair up one to one; either may have
-    length 1 and broadcasts against the other. Per block the rotations become
-    matrices, which then meet the vectors.
+    length 1 and broadcasts against the other.
+    """
+    if _native.KERNELS == "c":
+        return _native.rotate(q, vectors)
+    return rotate_vectors_reference(q, vectors)
+
+
+def rotate_vectors_reference(q: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """``rotate_vectors`` in numpy: the reference of the C kernel, and its fallback. Per block the rotations
+    become matrices, which then meet the vectors.
     """
     if q.shape[0] == 1:
         # (3, 3) @ (3, N): BLAS runs this layout far faster than (N, 3) @ (3, 3)
-        rotated: np.ndarray = (matrix_from_quaternion(q)[0] @ vectors.T).T
+        rotated: np.ndarray = (matrix_from_quaternion_reference(q)[0] @ vectors.T).T
         return rotated
     n = max(q.shape[0], vectors.shape[0])
     out = np.empty((n, 3))
     for rows in row_blocks(n):
-        m = matrix_from_quaternion(q[rows])
+        m = matrix_from_quaternion_reference(q[rows])
         if vectors.shape[0] == 1:
             np.matmul(m, vectors[0], out=out[rows])
         else:

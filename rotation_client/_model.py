@@ -216,3 +216,5 @@ class Catalogue:
     formats: Mapping[str, FormatInfo]
     interpolation_methods: tuple[str, ...]
     limits: Limits
+    #: The server's rotation kernels: "c" (fused) or "numpy" (the reference); "unknown" from an older server.
+    kernels: str = "unknown"

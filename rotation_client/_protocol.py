@@ -217,6 +217,7 @@ def parse_catalogue(document: dict[str, Any]) -> Catalogue:
             int(limits["max_binary_body_bytes"]),
             float(limits["tolerance"]),
         ),
+        str(document.get("kernels", "unknown")),
     )
 
 

@@ -399,6 +399,7 @@ def formats(client: RotationClient, args: argparse.Namespace, options: list[Any]
         f"limits: {limits.max_batch} rotations per batch, {limits.max_body_bytes} bytes of JSON, "
         f"{limits.max_binary_body_bytes} bytes of binary, tolerance {limits.tolerance:g}"
     )
+    print(f"kernels: {catalogue.kernels}")
     return EXIT_OK
 
 

@@ -691,6 +691,10 @@ class FormatsResponse(_Model):
     formats: list[FormatInfo]
     interpolation_methods: list[str]
     limits: Limits
+    kernels: str = Field(
+        description="The core's kernels in this server: `c` (the fused C ones), or `numpy` (the reference, where "
+        "the install had no C compiler or ROTATION_KERNELS=numpy)."
+    )
 
 
 # Interpolation

@@ -326,7 +326,7 @@ def catalogue(settings: Settings) -> dict[str, Any]:
         "max_binary_body_bytes": settings.binary_body_bytes,
         "tolerance": settings.tolerance,
     }
-    return {**_CATALOGUE, "limits": limits}
+    return {**_CATALOGUE, "limits": limits, "kernels": core.KERNELS}
 
 
 def _catalogue() -> dict[str, Any]:

@@ -157,6 +157,29 @@ def test_convert_examples_menu_lists_every_format_and_its_example_runs(
     assert_offline_and_clean(watch, server)
 
 
+def test_swagger_ui_offers_the_binary_form_with_a_file_per_array(
+    server: ServerProcess, page: tuple[Page, PageWatch]
+) -> None:
+    tab, watch = page
+    tab.goto(f"{server.base_url}/docs")
+    operation = tab.locator("#operations-rotations-convert")
+    operation.locator(".opblock-summary").click()
+    operation.locator("button.try-out__btn").click()
+    kinds = operation.locator(".opblock-section-request-body select.content-type")
+    assert kinds.locator("option").evaluate_all("o => o.map(x => x.value)") == [
+        "application/json",
+        "multipart/form-data",
+    ]
+    kinds.select_option("multipart/form-data")
+    form = operation.locator(".opblock-section-request-body")
+    form.locator("input[type=file]").first.wait_for(state="visible")
+    assert form.locator("input[type=file]").count() == 1  # rotation.quaternion, the example's one array
+    assert "rotation.quaternion" in form.inner_text() and "request" in form.inner_text()
+    replies = operation.locator("tr.response[data-code='200'] select.content-type option")
+    assert "multipart/form-data" in replies.evaluate_all("o => o.map(x => x.value)")
+    assert_offline_and_clean(watch, server)
+
+
 def test_docs_description_links_the_playground(server: ServerProcess, page: tuple[Page, PageWatch]) -> None:
     tab, watch = page
     tab.goto(f"{server.base_url}/docs")

@@ -42,7 +42,11 @@ def catalogue(api: Api) -> dict[str, Any]:
 
 
 def test_top_level_keys(catalogue: dict[str, Any]) -> None:
-    assert set(catalogue) == {"formats", "interpolation_methods", "limits"}
+    assert set(catalogue) == {"formats", "interpolation_methods", "limits", "kernels"}
+
+
+def test_the_catalogue_names_the_kernels_in_use(catalogue: dict[str, Any]) -> None:
+    assert catalogue["kernels"] == core.KERNELS == "c"
 
 
 def test_the_limits_are_the_servers_settings(catalogue: dict[str, Any]) -> None:

@@ -1,0 +1,74 @@
+/* Fused kernels of the core: each reads its inputs once and writes its output once.
+ *
+ * Plain C over raw float64 buffers, with no Python API: core/_native.py loads the
+ * library with ctypes (which releases the GIL for the call) and passes each array's
+ * address. Arrays are C-contiguous rows; a row stride of 0 broadcasts one row. The
+ * arithmetic is that of the numpy reference kernels, term for term, in the same order,
+ * so the two agree to the last bit unless the compiler contracts a * b + c into a fused
+ * multiply-add (-ffp-contract=off forbids it).
+ */
+#include <stdint.h>
+
+typedef int64_t i64;
+
+/* Hamilton products r = p q, quaternions as (w, x, y, z). */
+void rs_compose(const double *restrict p, i64 p_stride, const double *restrict q, i64 q_stride,
+                double *restrict r, i64 n) {
+    for (i64 i = 0; i < n; i++) {
+        const double *a = p + i * p_stride, *b = q + i * q_stride;
+        double aw = a[0], ax = a[1], ay = a[2], az = a[3];
+        double bw = b[0], bx = b[1], by = b[2], bz = b[3];
+        double *out = r + 4 * i;
+        out[0] = aw * bw - ax * bx - ay * by - az * bz;
+        out[1] = aw * bx + ax * bw + ay * bz - az * by;
+        out[2] = aw * by - ax * bz + ay * bw + az * bx;
+        out[3] = aw * bz + ax * by - ay * bx + az * bw;
+    }
+}
+
+/* The matrix of one unit quaternion, row-major, column-vector convention (v' = M v). */
+static inline void matrix_of(const double *a, double m[9]) {
+    double w = a[0], x = a[1], y = a[2], z = a[3];
+    double ww = w * w, xx = x * x, yy = y * y, zz = z * z;
+    double xy = x * y, xz = x * z, yz = y * z, wx = w * x, wy = w * y, wz = w * z;
+    m[0] = ww + xx - yy - zz;
+    m[1] = 2.0 * xy - 2.0 * wz;
+    m[2] = 2.0 * xz + 2.0 * wy;
+    m[3] = 2.0 * xy + 2.0 * wz;
+    m[4] = ww - xx + yy - zz;
+    m[5] = 2.0 * yz - 2.0 * wx;
+    m[6] = 2.0 * xz - 2.0 * wy;
+    m[7] = 2.0 * yz + 2.0 * wx;
+    m[8] = ww - xx - yy + zz;
+}
+
+/* Rotation matrices (n, 3, 3) of unit quaternions; rows != 0 gives the transpose (v' = v M). */
+void rs_matrix_from_quaternion(const double *restrict q, double *restrict out, i64 n, int rows) {
+    for (i64 i = 0; i < n; i++) {
+        double m[9];
+        matrix_of(q + 4 * i, m);
+        double *o = out + 9 * i;
+        if (rows) {
+            o[0] = m[0]; o[1] = m[3]; o[2] = m[6];
+            o[3] = m[1]; o[4] = m[4]; o[5] = m[7];
+            o[6] = m[2]; o[7] = m[5]; o[8] = m[8];
+        } else {
+            for (int k = 0; k < 9; k++) o[k] = m[k];
+        }
+    }
+}
+
+/* v' = R(q) v for 3D vectors, through the matrix of q. */
+void rs_rotate(const double *restrict q, i64 q_stride, const double *restrict v, i64 v_stride,
+               double *restrict out, i64 n) {
+    double m[9];
+    if (q_stride == 0 && n > 0) matrix_of(q, m);
+    for (i64 i = 0; i < n; i++) {
+        if (q_stride != 0) matrix_of(q + i * q_stride, m);
+        const double *u = v + i * v_stride;
+        double *o = out + 3 * i;
+        o[0] = m[0] * u[0] + m[1] * u[1] + m[2] * u[2];
+        o[1] = m[3] * u[0] + m[4] * u[1] + m[5] * u[2];
+        o[2] = m[6] * u[0] + m[7] * u[1] + m[8] * u[2];
+    }
+}

@@ -1,0 +1,83 @@
+"""The fused C kernels (``core/_kernels.c``), when the install could build them, and the numpy fallback.
+
+The library is plain C over float64 buffers, loaded with ctypes, which releases the GIL for each call. Each
+kernel reads its inputs once and writes its output once; numpy's kernels (the reference) make a temporary per
+step. ``KERNELS`` names the backend in use: ``"c"``, or ``"numpy"`` where the library is missing (an install
+with no C compiler) or ``ROTATION_KERNELS=numpy`` asks for the reference.
+
+Every wrapper takes C-contiguous float64 rows (it makes them so, without a copy when they are) and broadcasts a
+batch of one with a row stride of 0.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import importlib.machinery
+import os
+from pathlib import Path
+
+import numpy as np
+
+_I64 = ctypes.c_int64
+_PTR = ctypes.c_void_p
+
+
+def _load() -> ctypes.CDLL | None:
+    if os.environ.get("ROTATION_KERNELS", "").strip().lower() == "numpy":
+        return None
+    here = Path(__file__).resolve().parent
+    for suffix in importlib.machinery.EXTENSION_SUFFIXES:
+        path = here / f"_kernels{suffix}"
+        if path.is_file():
+            library = ctypes.CDLL(str(path))
+            for name, arguments in _SIGNATURES.items():
+                function = getattr(library, name)
+                function.argtypes = arguments
+                function.restype = None
+            return library
+    return None
+
+
+_SIGNATURES = {
+    "rs_compose": [_PTR, _I64, _PTR, _I64, _PTR, _I64],
+    "rs_matrix_from_quaternion": [_PTR, _PTR, _I64, ctypes.c_int],
+    "rs_rotate": [_PTR, _I64, _PTR, _I64, _PTR, _I64],
+}
+_LIBRARY = _load()
+#: The backend of the hot kernels: "c" (core/_kernels.c) or "numpy" (the reference).
+KERNELS = "c" if _LIBRARY is not None else "numpy"
+
+
+def _rows(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+def compose(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Hamilton products ``p q`` of (N, 4) or (1, 4) quaternions (w, x, y, z)."""
+    assert _LIBRARY is not None
+    p, q = _rows(p), _rows(q)
+    n = max(p.shape[0], q.shape[0])
+    out = np.empty((n, 4))
+    _LIBRARY.rs_compose(p.ctypes.data, 4 * (p.shape[0] > 1), q.ctypes.data, 4 * (q.shape[0] > 1), out.ctypes.data, n)
+    return out
+
+
+def matrix_from_quaternion(q: np.ndarray, rows: bool) -> np.ndarray:
+    """Matrices (N, 3, 3) of unit quaternions (N, 4); ``rows``: the transpose, for row vectors."""
+    assert _LIBRARY is not None
+    q = _rows(q)
+    out = np.empty((q.shape[0], 3, 3))
+    _LIBRARY.rs_matrix_from_quaternion(q.ctypes.data, out.ctypes.data, q.shape[0], int(rows))
+    return out
+
+
+def rotate(q: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """``v' = R(q) v`` for (N, 4) or (1, 4) quaternions and (N, 3) or (1, 3) vectors."""
+    assert _LIBRARY is not None
+    q, vectors = _rows(q), _rows(vectors)
+    n = max(q.shape[0], vectors.shape[0])
+    out = np.empty((n, 3))
+    _LIBRARY.rs_rotate(
+        q.ctypes.data, 4 * (q.shape[0] > 1), vectors.ctypes.data, 3 * (vectors.shape[0] > 1), out.ctypes.data, n
+    )
+    return out

@@ -1,0 +1,118 @@
+"""The fused C kernels against their numpy references, on random and edge-case inputs, at most 1e-15 apart.
+
+The C kernels repeat the references' arithmetic term for term (and forbid fused multiply-adds), so on this
+machine they agree to the last bit; 1e-15 leaves room for a BLAS that sums the reference's products otherwise.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
+
+import core
+from core import _native
+from core._quaternion import (
+    matrix_from_quaternion_reference,
+    quaternion_multiply_reference,
+    rotate_vectors_reference,
+)
+
+TOLERANCE = 1e-15
+
+
+def test_the_c_kernels_are_built_and_in_use() -> None:
+    # A gate, not a skip: an install that could not compile core/_kernels.c runs numpy's kernels, and this fails.
+    assert core.KERNELS == "c", "core/_kernels.c was not built: install a C compiler and reinstall"
+
+
+def test_rotation_kernels_numpy_selects_the_reference() -> None:
+    command = [sys.executable, "-c", "import core; print(core.KERNELS)"]
+    done = subprocess.run(command, capture_output=True, text=True, env={"ROTATION_KERNELS": "numpy"}, check=True)
+    assert done.stdout.strip() == "numpy"
+
+
+def unit_rows(n: int, seed: int) -> np.ndarray:
+    q = np.random.default_rng(seed).normal(size=(n, 4))
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+EDGES = np.array(
+    [
+        [1.0, 0.0, 0.0, 0.0],
+        [-1.0, 0.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0, 0.0],
+        [0.0, 0.0, 0.0, -1.0],
+        [0.5, 0.5, 0.5, 0.5],
+        [np.sqrt(0.5), 0.0, np.sqrt(0.5), 0.0],
+        [1.0 - 1e-16, 1e-8, -1e-8, 1e-300],
+        [5e-324, 1.0, 0.0, 0.0],
+    ]
+)
+
+
+def close(a: np.ndarray, b: np.ndarray) -> None:
+    assert a.shape == b.shape and a.dtype == b.dtype == np.float64
+    np.testing.assert_allclose(a, b, rtol=0, atol=TOLERANCE)
+
+
+@pytest.mark.parametrize("n", [0, 1, 2, 7, 64, 10_000])
+def test_compose_matches_the_reference(n: int) -> None:
+    p, q = unit_rows(n, 1), unit_rows(n, 2)
+    close(_native.compose(p, q), quaternion_multiply_reference(p, q))
+    if n:
+        close(_native.compose(p[:1], q), quaternion_multiply_reference(p[:1], q))  # one broadcasts
+        close(_native.compose(p, q[:1]), quaternion_multiply_reference(p, q[:1]))
+
+
+def test_compose_matches_on_edge_cases_and_strided_inputs() -> None:
+    every = np.array([[a, b] for a in range(len(EDGES)) for b in range(len(EDGES))])
+    p, q = EDGES[every[:, 0]], EDGES[every[:, 1]]
+    close(_native.compose(p, q), quaternion_multiply_reference(p, q))
+    wide = unit_rows(50, 3)
+    strided = np.asfortranarray(wide)[::2]
+    close(_native.compose(strided, strided), quaternion_multiply_reference(strided, strided))
+
+
+@pytest.mark.parametrize("convention", ["column_vectors", "row_vectors"])
+@pytest.mark.parametrize("n", [0, 1, 5, 10_000])
+def test_matrices_match_the_reference(n: int, convention: str) -> None:
+    q = np.concatenate([unit_rows(n, 4), EDGES]) if n else unit_rows(0, 4)
+    expected = matrix_from_quaternion_reference(q, convention=convention)
+    close(_native.matrix_from_quaternion(q, convention == "row_vectors"), expected)
+    close(core.matrix_from_quaternion(q, convention=convention), expected)
+
+
+@pytest.mark.parametrize(("nq", "nv"), [(1, 1), (1, 500), (500, 1), (500, 500), (0, 0)])
+def test_rotation_of_vectors_matches_the_reference(nq: int, nv: int) -> None:
+    q = unit_rows(nq, 5)
+    vectors = np.random.default_rng(6).normal(size=(nv, 3)) * 10.0 ** np.random.default_rng(7).integers(-5, 5, (nv, 1))
+    expected = rotate_vectors_reference(q, vectors)
+    got = _native.rotate(q, vectors)
+    scale = np.maximum(np.abs(vectors).max(axis=1, initial=0.0), 1.0)[:, None] if nv else 1.0
+    np.testing.assert_allclose(got / scale, expected / scale, rtol=0, atol=4 * TOLERANCE)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    hnp.arrays(np.float64, (3, 4), elements=st.floats(-1, 1, allow_subnormal=True)),
+    hnp.arrays(np.float64, (3, 4), elements=st.floats(-1, 1, allow_subnormal=True)),
+)
+def test_compose_and_matrices_match_on_any_numbers(p: np.ndarray, q: np.ndarray) -> None:
+    close(_native.compose(p, q), quaternion_multiply_reference(p, q))
+    close(_native.matrix_from_quaternion(p, False), matrix_from_quaternion_reference(p))
+
+
+def test_the_core_operations_give_the_same_answers_with_either_backend() -> None:
+    """compose, apply and the matrix encoder through the public core, against the reference in numpy."""
+    q = unit_rows(2000, 8)
+    vectors = np.random.default_rng(9).normal(size=(2000, 3))
+    close(core.compose([q, q[::-1].copy()], 3), quaternion_multiply_reference(q[::-1].copy(), q))
+    np.testing.assert_allclose(core.apply(q, vectors, 3), rotate_vectors_reference(q, vectors), rtol=0, atol=4e-15)
+    encoded = core.encode(q, 3, "matrix").values["matrix"]
+    close(encoded, matrix_from_quaternion_reference(q))
