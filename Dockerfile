@@ -14,6 +14,15 @@ ENV PIP_NO_CACHE_DIR=1 \
 
 RUN python3 -m venv /opt/venv
 
+# A C compiler for the core's fused kernels (core/_kernels.c, plain C with no Python headers), in this stage
+# only: the runtime image gets the built library and no compiler. Debian's own, at the base's version.
+# hadolint ignore=DL3008
+RUN if ! command -v cc >/dev/null 2>&1; then \
+        apt-get update \
+        && apt-get install -y --no-install-recommends gcc libc6-dev \
+        && rm -rf /var/lib/apt/lists/*; \
+    fi
+
 WORKDIR /src
 
 # Dependencies get their own layer, keyed on pyproject.toml alone, so that a

@@ -7,6 +7,7 @@
  * so the two agree to the last bit unless the compiler contracts a * b + c into a fused
  * multiply-add (-ffp-contract=off forbids it).
  */
+#include <math.h>
 #include <stdint.h>
 
 typedef int64_t i64;
@@ -61,7 +62,7 @@ void rs_matrix_from_quaternion(const double *restrict q, double *restrict out, i
 /* v' = R(q) v for 3D vectors, through the matrix of q. */
 void rs_rotate(const double *restrict q, i64 q_stride, const double *restrict v, i64 v_stride,
                double *restrict out, i64 n) {
-    double m[9];
+    double m[9] = {0.0};
     if (q_stride == 0 && n > 0) matrix_of(q, m);
     for (i64 i = 0; i < n; i++) {
         if (q_stride != 0) matrix_of(q + i * q_stride, m);
@@ -70,5 +71,64 @@ void rs_rotate(const double *restrict q, i64 q_stride, const double *restrict v,
         o[0] = m[0] * u[0] + m[1] * u[1] + m[2] * u[2];
         o[1] = m[3] * u[0] + m[4] * u[1] + m[5] * u[2];
         o[2] = m[6] * u[0] + m[7] * u[1] + m[8] * u[2];
+    }
+}
+
+/* Shepperd's unit quaternions of 3x3 matrices, with each matrix's determinant and orthogonality defect
+ * |M^T M - I|_F, in one pass. rows != 0 reads each matrix as its transpose (row-vector convention). Of the four
+ * formulas for q, each row uses the one of the largest pivot (the first largest), as the numpy reference does. */
+void rs_shepperd(const double *restrict in, double *restrict q, double *restrict det, double *restrict defect,
+                 i64 n, int rows) {
+    static const int shepperd[4][4] = {{0, 4, 5, 6}, {4, 1, 7, 8}, {5, 7, 2, 9}, {6, 8, 9, 3}};
+    for (i64 i = 0; i < n; i++) {
+        const double *a = in + 9 * i;
+        double m[9];
+        for (int r = 0; r < 3; r++)
+            for (int c = 0; c < 3; c++) m[3 * r + c] = rows ? a[3 * c + r] : a[3 * r + c];
+        double d = m[4] * m[8];
+        d -= m[7] * m[5];
+        d *= m[0];
+        double t = m[7] * m[2];
+        t -= m[1] * m[8];
+        t *= m[3];
+        d += t;
+        t = m[1] * m[5];
+        t -= m[4] * m[2];
+        t *= m[6];
+        d += t;
+        det[i] = d;
+        /* columns k of M: (m[k], m[3 + k], m[6 + k]) */
+        double diagonal = 0.0, total;
+        for (int k = 0; k < 3; k++) {
+            double e = m[k] * m[k] + m[3 + k] * m[3 + k] + m[6 + k] * m[6 + k] - 1.0;
+            diagonal = k ? diagonal + e * e : e * e;
+        }
+        total = diagonal;
+        static const int pairs[3][2] = {{0, 1}, {0, 2}, {1, 2}};
+        for (int k = 0; k < 3; k++) {
+            int u = pairs[k][0], v = pairs[k][1];
+            double e = m[u] * m[v] + m[3 + u] * m[3 + v] + m[6 + u] * m[6 + v];
+            e *= e;
+            total += e + e;
+        }
+        /* entries beyond the float range can make a product inf - inf = NaN: the diagonal then is inf */
+        defect[i] = sqrt(fmax(total, diagonal));
+        double s[10];
+        s[0] = m[0] + m[4] + m[8] + 1.0;
+        s[1] = m[0] - m[4] - m[8] + 1.0;
+        s[2] = -m[0] + m[4] - m[8] + 1.0;
+        s[3] = -m[0] - m[4] + m[8] + 1.0;
+        s[4] = -m[5] + m[7];
+        s[5] = m[2] - m[6];
+        s[6] = -m[1] + m[3];
+        s[7] = m[1] + m[3];
+        s[8] = m[2] + m[6];
+        s[9] = m[5] + m[7];
+        double low = s[0] > s[1] ? s[0] : s[1], high = s[2] > s[3] ? s[2] : s[3];
+        int pivot = high > low ? (s[3] > s[2] ? 3 : 2) : (s[1] > s[0] ? 1 : 0);
+        double *out = q + 4 * i;
+        for (int j = 0; j < 4; j++) out[j] = s[shepperd[pivot][j]];
+        double scale = 1.0 / sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2] + out[3] * out[3]);
+        for (int j = 0; j < 4; j++) out[j] *= scale;
     }
 }

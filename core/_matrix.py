@@ -16,6 +16,7 @@ import itertools
 import numpy as np
 import numpy.typing as npt
 
+from . import _native
 from ._arrays import (
     DEFAULT_TOLERANCE,
     SMALL_BATCH,
@@ -283,6 +284,13 @@ def _shepperd_with_checks(flat: np.ndarray, layout: np.ndarray) -> tuple[np.ndar
     All three are computed block by block, on the block's gathered copy (in
     either layout: later passes run faster on it than on a view of the input).
     """
+    if _native.KERNELS == "c":
+        return _native.shepperd(flat, layout is _LAYOUT["row_vectors"])
+    return shepperd_with_checks_reference(flat, layout)
+
+
+def shepperd_with_checks_reference(flat: np.ndarray, layout: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``_shepperd_with_checks`` in numpy: the reference of the C kernel, and its fallback."""
     n = flat.shape[0]
     q = np.empty((n, 4))
     det = np.empty(n)

@@ -42,6 +42,7 @@ _SIGNATURES = {
     "rs_compose": [_PTR, _I64, _PTR, _I64, _PTR, _I64],
     "rs_matrix_from_quaternion": [_PTR, _PTR, _I64, ctypes.c_int],
     "rs_rotate": [_PTR, _I64, _PTR, _I64, _PTR, _I64],
+    "rs_shepperd": [_PTR, _PTR, _PTR, _PTR, _I64, ctypes.c_int],
 }
 _LIBRARY = _load()
 #: The backend of the hot kernels: "c" (core/_kernels.c) or "numpy" (the reference).
@@ -81,3 +82,14 @@ def rotate(q: np.ndarray, vectors: np.ndarray) -> np.ndarray:
         q.ctypes.data, 4 * (q.shape[0] > 1), vectors.ctypes.data, 3 * (vectors.shape[0] > 1), out.ctypes.data, n
     )
     return out
+
+
+def shepperd(flat: np.ndarray, rows: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Shepperd's unit quaternions (N, 4), determinants (N,) and orthogonality defects (N,) of flat matrices
+    (N, 9); ``rows``: the matrices are in the row-vector convention."""
+    assert _LIBRARY is not None
+    flat = _rows(flat)
+    n = flat.shape[0]
+    q, det, defect = np.empty((n, 4)), np.empty(n), np.empty(n)
+    _LIBRARY.rs_shepperd(flat.ctypes.data, q.ctypes.data, det.ctypes.data, defect.ctypes.data, n, int(rows))
+    return q, det, defect

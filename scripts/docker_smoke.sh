@@ -9,7 +9,7 @@
 #      change to check that the dependency layer comes from the cache;
 #   4. runs the image read-only (no tmpfs), with all capabilities dropped, as non-root;
 #   5. waits for the Docker health check to report healthy;
-#   6. calls /healthz, /readyz and /v1/convert (a valid body and an error);
+#   6. calls /healthz, /readyz, /v1/formats (the C kernels in use) and /v1/convert (a valid body and an error);
 #   7. loads /docs and checks that its assets come from the container itself;
 #   8. stops the container with SIGTERM and checks it exits 0 within 10 s.
 # Everything it starts is stopped by PID, and its scratch folder is removed.
@@ -359,6 +359,11 @@ if check(status == 200 and ctype.startswith("application/json") and isinstance(b
     check(rotation.get("format") == "matrix" and close,
           f"Expected an identity matrix rotation, got {rotation!r}")
     check(body.get("warnings") == [], f"Expected no warnings, got {body.get('warnings')!r}")
+
+status, ctype, raw = request("GET", "/v1/formats")
+catalogue = json_of(raw) or {}
+check(status == 200 and catalogue.get("kernels") == "c",
+      f"Expected the image to run the core's C kernels (kernels: c in /v1/formats), got {catalogue.get('kernels')!r}")
 
 zero = {"rotation": {"format": "quaternion", "quaternion": [0, 0, 0, 0]}, "to": {"format": "matrix"}}
 status, ctype, raw = request("POST", "/v1/convert", zero)

@@ -116,3 +116,31 @@ def test_the_core_operations_give_the_same_answers_with_either_backend() -> None
     np.testing.assert_allclose(core.apply(q, vectors, 3), rotate_vectors_reference(q, vectors), rtol=0, atol=4e-15)
     encoded = core.encode(q, 3, "matrix").values["matrix"]
     close(encoded, matrix_from_quaternion_reference(q))
+
+
+@pytest.mark.parametrize("convention", ["column_vectors", "row_vectors"])
+def test_shepperd_with_its_checks_matches_the_reference(convention: str) -> None:
+    from scipy.spatial.transform import Rotation as ScipyRotation
+
+    from core._matrix import _LAYOUT, shepperd_with_checks_reference
+
+    rotations = ScipyRotation.random(5000, random_state=12).as_matrix()
+    noisy = rotations + np.random.default_rng(13).normal(scale=1e-7, size=rotations.shape)
+    reflections = rotations * np.array([1.0, 1.0, -1.0])  # det -1
+    edges = np.array([np.eye(3), -np.eye(3), np.diag([1.0, -1.0, -1.0]), np.zeros((3, 3)), np.full((3, 3), 1e200)])
+    flat = np.concatenate([rotations, noisy, reflections, edges]).reshape(-1, 9)
+    got = _native.shepperd(flat, convention == "row_vectors")
+    with np.errstate(over="ignore", invalid="ignore"):  # 1e200 squared (the decoder rescales such matrices first)
+        expected = shepperd_with_checks_reference(flat, _LAYOUT[convention])
+    for a, b in zip(got, expected, strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-15, atol=TOLERANCE)
+
+
+def test_the_matrix_decoder_gives_the_same_answers_with_either_backend() -> None:
+    from core._matrix import _LAYOUT, shepperd_with_checks_reference
+
+    m = core.matrix_from_quaternion(unit_rows(3000, 14))
+    q, defect, _ = core.quaternion_from_matrix(m)
+    q_reference, _, defect_reference = shepperd_with_checks_reference(m.reshape(-1, 9), _LAYOUT["column_vectors"])
+    close(q, q_reference)
+    close(defect, defect_reference)
