@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from . import _native
 from ._errors import ConventionError, NonFiniteError, ShapeError
 
 #: Default tolerance on unit norms (``| |q| - 1 |``) and on orthogonality
@@ -26,10 +27,12 @@ def _shape_text(shape: tuple[int, ...]) -> str:
     return "(" + ", ".join(str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
 
 
-def as_batch(value: npt.ArrayLike, trailing: tuple[int, ...], name: str) -> tuple[np.ndarray, bool]:
+def as_batch(
+    value: npt.ArrayLike, trailing: tuple[int, ...], name: str, *, finite: bool = True
+) -> tuple[np.ndarray, bool]:
     """Return ``(array of shape (N, *trailing), single)`` as float64.
 
-    Refuses other shapes, empty batches and non-finite values.
+    Refuses other shapes, empty batches and (unless ``finite`` is False: the caller checks) non-finite values.
     """
     try:
         arr = np.asarray(value, dtype=np.float64)
@@ -52,12 +55,15 @@ def as_batch(value: npt.ArrayLike, trailing: tuple[int, ...], name: str) -> tupl
             f"Expected `{name}` to have shape {_shape_text(trailing)} or {batch}, got {_shape_text(arr.shape)}",
             field=name,
         )
-    require_finite(arr, name)
+    if finite:
+        require_finite(arr, name)
     return arr, single
 
 
 def require_finite(arr: np.ndarray, name: str) -> None:
     """Raise NonFiniteError naming the first batch index that holds NaN or an infinity."""
+    if _native.all_finite(arr):  # one pass and no temporary; numpy below finds the culprit
+        return
     finite = np.isfinite(arr)
     if not finite.all():
         bad = ~finite.reshape(arr.shape[0], -1).all(axis=1) if arr.ndim else ~finite

@@ -76,15 +76,23 @@ void rs_rotate(const double *restrict q, i64 q_stride, const double *restrict v,
 
 /* Shepperd's unit quaternions of 3x3 matrices, with each matrix's determinant and orthogonality defect
  * |M^T M - I|_F, in one pass. rows != 0 reads each matrix as its transpose (row-vector convention). Of the four
- * formulas for q, each row uses the one of the largest pivot (the first largest), as the numpy reference does. */
-void rs_shepperd(const double *restrict in, double *restrict q, double *restrict det, double *restrict defect,
-                 i64 n, int rows) {
+ * formulas for q, each row uses the one of the largest pivot (the first largest), as the numpy reference does.
+ * Returns 0, or bit 1 when a number is not finite and bit 2 when a matrix needs rescaling (an entry beyond 1e100,
+ * or a first entry below 1e-100 in size): then the outputs are void, and the caller takes the careful path. */
+int rs_shepperd(const double *restrict in, double *restrict q, double *restrict det, double *restrict defect,
+                i64 n, int rows) {
     static const int shepperd[4][4] = {{0, 4, 5, 6}, {4, 1, 7, 8}, {5, 7, 2, 9}, {6, 8, 9, 3}};
+    int not_finite = 0, out_of_range = 0;
     for (i64 i = 0; i < n; i++) {
         const double *a = in + 9 * i;
         double m[9];
         for (int r = 0; r < 3; r++)
             for (int c = 0; c < 3; c++) m[3 * r + c] = rows ? a[3 * c + r] : a[3 * r + c];
+        out_of_range |= !(fabs(a[0]) >= 1e-100);
+        for (int k = 0; k < 9; k++) {
+            not_finite |= !(fabs(a[k]) <= 1.7976931348623157e308);
+            out_of_range |= !(fabs(a[k]) <= 1e100);
+        }
         double d = m[4] * m[8];
         d -= m[7] * m[5];
         d *= m[0];
@@ -131,4 +139,17 @@ void rs_shepperd(const double *restrict in, double *restrict q, double *restrict
         double scale = 1.0 / sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2] + out[3] * out[3]);
         for (int j = 0; j < 4; j++) out[j] *= scale;
     }
+    return not_finite | (out_of_range << 1);
+}
+
+/* 1 when every one of count numbers is finite, else 0. Blocks of 512 without a branch, then one test each:
+ * the compiler vectorizes the blocks, and a bad block ends the scan. */
+int rs_all_finite(const double *restrict a, i64 count) {
+    for (i64 start = 0; start < count; start += 512) {
+        i64 end = start + 512 < count ? start + 512 : count;
+        int bad = 0;
+        for (i64 i = start; i < end; i++) bad |= !(fabs(a[i]) <= 1.7976931348623157e308);
+        if (bad) return 0;
+    }
+    return 1;
 }

@@ -22,6 +22,7 @@ from ._arrays import (
     SMALL_BATCH,
     as_batch,
     first_index,
+    require_finite,
     row_blocks,
     row_norms,
     scale_columns,
@@ -260,13 +261,19 @@ def quaternion_from_matrix(
     the tolerance refused or projected, and those with a measurable defect
     refined onto their polar factor.
     """
-    m, single = as_batch(matrix, (3, 3), name)
-    m, extreme, true_defect = _rescale_extreme(m)
+    m, single = as_batch(matrix, (3, 3), name, finite=_native.KERNELS == "numpy")
     layout = _LAYOUT[check_convention(convention)]
-    flat = m.reshape(-1, 9)
-    q, det, defect = _shepperd_with_checks(flat, layout)
-    if true_defect is not None:
-        defect[extreme] = true_defect
+    fused = _native.shepperd(m.reshape(-1, 9), layout is _LAYOUT["row_vectors"]) if _native.KERNELS == "c" else None
+    if fused is not None:  # all finite and in range, checked in the same pass
+        flat = m.reshape(-1, 9)
+        q, det, defect = fused
+    else:
+        require_finite(m, name)
+        m, extreme, true_defect = _rescale_extreme(m)
+        flat = m.reshape(-1, 9)
+        q, det, defect = shepperd_with_checks_reference(flat, layout)
+        if true_defect is not None:
+            defect[extreme] = true_defect
     beyond = _refuse_invalid(det, defect, name=name, tolerance=tolerance, normalize=normalize)
     if beyond.any():
         projected = project_to_rotation(flat[beyond][:, layout].reshape(-1, 3, 3))
@@ -277,20 +284,14 @@ def quaternion_from_matrix(
     return q, defect, single
 
 
-def _shepperd_with_checks(flat: np.ndarray, layout: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Shepperd's quaternions (N, 4), determinants (N,) and orthogonality defects (N,) of flat matrices (N, 9).
+def shepperd_with_checks_reference(flat: np.ndarray, layout: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Shepperd's quaternions (N, 4), determinants (N,) and orthogonality defects (N,) of flat matrices (N, 9),
+    in numpy: the reference of the C kernel (``core._native.shepperd``), and the path for matrices it declines.
 
     ``layout`` gathers the entries of column-vector matrices from each row.
     All three are computed block by block, on the block's gathered copy (in
     either layout: later passes run faster on it than on a view of the input).
     """
-    if _native.KERNELS == "c":
-        return _native.shepperd(flat, layout is _LAYOUT["row_vectors"])
-    return shepperd_with_checks_reference(flat, layout)
-
-
-def shepperd_with_checks_reference(flat: np.ndarray, layout: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``_shepperd_with_checks`` in numpy: the reference of the C kernel, and its fallback."""
     n = flat.shape[0]
     q = np.empty((n, 4))
     det = np.empty(n)

@@ -33,7 +33,7 @@ def _load() -> ctypes.CDLL | None:
             for name, arguments in _SIGNATURES.items():
                 function = getattr(library, name)
                 function.argtypes = arguments
-                function.restype = None
+                function.restype = ctypes.c_int if name in _TESTS else None
             return library
     return None
 
@@ -43,7 +43,10 @@ _SIGNATURES = {
     "rs_matrix_from_quaternion": [_PTR, _PTR, _I64, ctypes.c_int],
     "rs_rotate": [_PTR, _I64, _PTR, _I64, _PTR, _I64],
     "rs_shepperd": [_PTR, _PTR, _PTR, _PTR, _I64, ctypes.c_int],
+    "rs_all_finite": [_PTR, _I64],
 }
+#: The kernels that answer yes (1) or no (0).
+_TESTS = {"rs_all_finite", "rs_shepperd"}
 _LIBRARY = _load()
 #: The backend of the hot kernels: "c" (core/_kernels.c) or "numpy" (the reference).
 KERNELS = "c" if _LIBRARY is not None else "numpy"
@@ -84,12 +87,21 @@ def rotate(q: np.ndarray, vectors: np.ndarray) -> np.ndarray:
     return out
 
 
-def shepperd(flat: np.ndarray, rows: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def shepperd(flat: np.ndarray, rows: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """Shepperd's unit quaternions (N, 4), determinants (N,) and orthogonality defects (N,) of flat matrices
-    (N, 9); ``rows``: the matrices are in the row-vector convention."""
+    (N, 9); ``rows``: the matrices are in the row-vector convention. None when a number is not finite or a
+    matrix needs rescaling (``core._matrix._rescale_extreme``): the caller takes the careful path."""
     assert _LIBRARY is not None
     flat = _rows(flat)
     n = flat.shape[0]
     q, det, defect = np.empty((n, 4)), np.empty(n), np.empty(n)
-    _LIBRARY.rs_shepperd(flat.ctypes.data, q.ctypes.data, det.ctypes.data, defect.ctypes.data, n, int(rows))
-    return q, det, defect
+    status = _LIBRARY.rs_shepperd(flat.ctypes.data, q.ctypes.data, det.ctypes.data, defect.ctypes.data, n, int(rows))
+    return None if status else (q, det, defect)
+
+
+def all_finite(a: np.ndarray) -> bool | None:
+    """Whether every number of ``a`` is finite, in one pass with no temporary; None when ``a`` is not contiguous
+    float64 (the caller asks numpy then)."""
+    if _LIBRARY is None or a.dtype != np.float64 or not a.flags.c_contiguous:
+        return None
+    return bool(_LIBRARY.rs_all_finite(a.ctypes.data, a.size))

@@ -127,13 +127,22 @@ def test_shepperd_with_its_checks_matches_the_reference(convention: str) -> None
     rotations = ScipyRotation.random(5000, random_state=12).as_matrix()
     noisy = rotations + np.random.default_rng(13).normal(scale=1e-7, size=rotations.shape)
     reflections = rotations * np.array([1.0, 1.0, -1.0])  # det -1
-    edges = np.array([np.eye(3), -np.eye(3), np.diag([1.0, -1.0, -1.0]), np.zeros((3, 3)), np.full((3, 3), 1e200)])
+    edges = np.array([np.eye(3), -np.eye(3), np.diag([1.0, -1.0, -1.0]), np.full((3, 3), 1e50)])
     flat = np.concatenate([rotations, noisy, reflections, edges]).reshape(-1, 9)
     got = _native.shepperd(flat, convention == "row_vectors")
-    with np.errstate(over="ignore", invalid="ignore"):  # 1e200 squared (the decoder rescales such matrices first)
-        expected = shepperd_with_checks_reference(flat, _LAYOUT[convention])
+    assert got is not None
+    expected = shepperd_with_checks_reference(flat, _LAYOUT[convention])
     for a, b in zip(got, expected, strict=True):
         np.testing.assert_allclose(a, b, rtol=1e-15, atol=TOLERANCE)
+
+
+@pytest.mark.parametrize("odd", [np.nan, np.inf, 1e101, -1e101], ids=["nan", "inf", "above 1e100", "below -1e100"])
+def test_shepperd_declines_what_needs_the_careful_path(odd: float) -> None:
+    flat = np.tile(np.eye(3).ravel(), (100, 1))
+    flat[57, 4] = odd
+    assert _native.shepperd(flat, False) is None
+    tiny = np.tile(np.eye(3).ravel() * 1e-101, (3, 1))  # all tiny: rescaled first
+    assert _native.shepperd(tiny, False) is None
 
 
 def test_the_matrix_decoder_gives_the_same_answers_with_either_backend() -> None:
