@@ -153,3 +153,17 @@ int rs_all_finite(const double *restrict a, i64 count) {
     }
     return 1;
 }
+
+/* Points cos(f a) p + sin(f a) u of great circles, for slerp: sample i takes row k = index[i] (k = 0 for all when
+ * index is NULL, one segment) of start p, direction u and angle a, at fraction f[i]. Rows are width 4 (3D) or 2. */
+void rs_arc(const double *restrict start, const double *restrict direction, const double *restrict angle,
+            const int64_t *restrict index, const double *restrict fraction, double *restrict out, i64 n, int width) {
+    for (i64 i = 0; i < n; i++) {
+        i64 k = index ? index[i] : 0;
+        double theta = fraction[i] * angle[k];
+        double c = cos(theta), s = sin(theta);
+        const double *p = start + width * k, *u = direction + width * k;
+        double *o = out + width * i;
+        for (int j = 0; j < width; j++) o[j] = c * p[j] + s * u[j];
+    }
+}

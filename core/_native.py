@@ -44,6 +44,7 @@ _SIGNATURES = {
     "rs_rotate": [_PTR, _I64, _PTR, _I64, _PTR, _I64],
     "rs_shepperd": [_PTR, _PTR, _PTR, _PTR, _I64, ctypes.c_int],
     "rs_all_finite": [_PTR, _I64],
+    "rs_arc": [_PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _I64, ctypes.c_int],
 }
 #: The kernels that answer yes (1) or no (0).
 _TESTS = {"rs_all_finite", "rs_shepperd"}
@@ -105,3 +106,25 @@ def all_finite(a: np.ndarray) -> bool | None:
     if _LIBRARY is None or a.dtype != np.float64 or not a.flags.c_contiguous:
         return None
     return bool(_LIBRARY.rs_all_finite(a.ctypes.data, a.size))
+
+
+def arc(
+    start: np.ndarray, direction: np.ndarray, angle: np.ndarray, index: np.ndarray | None, fraction: np.ndarray
+) -> np.ndarray:
+    """``cos(f a) p + sin(f a) u`` per sample, of segment ``index`` (None: the one segment) at ``fraction``."""
+    assert _LIBRARY is not None
+    start, direction, angle, fraction = _rows(start), _rows(direction), _rows(angle), _rows(fraction)
+    positions = None if index is None else np.ascontiguousarray(index, dtype=np.int64)
+    width = start.shape[1]
+    out = np.empty((fraction.shape[0], width))
+    _LIBRARY.rs_arc(
+        start.ctypes.data,
+        direction.ctypes.data,
+        angle.ctypes.data,
+        None if positions is None else positions.ctypes.data,
+        fraction.ctypes.data,
+        out.ctypes.data,
+        fraction.shape[0],
+        width,
+    )
+    return out

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import _native
 from .._arrays import row_norms
 from ._base import Interpolator, _locate, _take
 
@@ -114,4 +115,6 @@ class _Slerp(Interpolator):
 
     def _evaluate(self, t: np.ndarray) -> np.ndarray:
         index, fraction = _locate(self.times, t)
+        if _native.KERNELS == "c":  # one pass: no gathered rows, no cosines and sines as arrays
+            return _native.arc(self._start, self._direction, np.atleast_1d(self._angle), index, fraction)
         return _arc(_take(self._start, index), _take(self._direction, index), _take(self._angle, index), fraction)

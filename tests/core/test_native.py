@@ -153,3 +153,26 @@ def test_the_matrix_decoder_gives_the_same_answers_with_either_backend() -> None
     q_reference, _, defect_reference = shepperd_with_checks_reference(m.reshape(-1, 9), _LAYOUT["column_vectors"])
     close(q, q_reference)
     close(defect, defect_reference)
+
+
+@pytest.mark.parametrize("dimension", [3, 2])
+@pytest.mark.parametrize("keys", [2, 7])
+def test_slerp_matches_the_reference(dimension: int, keys: int) -> None:
+    from core.interpolate import geodesic
+
+    rotations = core.random(keys, dimension, 15)
+    times = np.cumsum(np.random.default_rng(16).uniform(0.1, 1.0, keys))
+    interpolator = core.make_interpolator("slerp", times, rotations, dimension=dimension)
+    t = np.concatenate([np.linspace(times[0], times[-1], 4001), times])
+    got = interpolator(t)
+    index, fraction = geodesic._locate(times, t)
+    expected = geodesic._arc(
+        geodesic._take(interpolator._start, index),
+        geodesic._take(interpolator._direction, index),
+        geodesic._take(interpolator._angle, index),
+        fraction,
+    )
+    np.testing.assert_allclose(got, expected, rtol=0, atol=2 * TOLERANCE)
+    np.testing.assert_allclose(
+        got[-keys:], rotations * np.sign(np.sum(got[-keys:] * rotations, axis=1))[:, None], atol=1e-15
+    )
