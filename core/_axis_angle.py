@@ -23,6 +23,7 @@ from typing import Literal, overload
 
 import numpy as np
 
+from . import _native
 from ._arrays import STREAM_BLOCK_ROWS, cos_sin, row_blocks, row_norms, scale_columns, sum_squares, unit_rows
 from ._quaternion import canonical_sign
 
@@ -118,6 +119,9 @@ def quaternion_from_rotation_vector(
     the norms (N,) it computed anyway. A norm beyond the float range gives an
     angle and a quaternion of NaN, for the caller to refuse.
     """
+    fused = _native.quaternion_from_rotation_vector(rotvec) if _native.KERNELS == "c" else None
+    if fused is not None:
+        return fused if with_angle else fused[0]
     n = rotvec.shape[0]
     q = np.empty((n, 4))
     angles = np.empty(n)
@@ -164,6 +168,9 @@ def quaternion_from_mrp(mrp: np.ndarray) -> np.ndarray:
     ``q = ((1 - |p|^2), 2 p) / (1 + |p|^2)``; where ``|p|^2`` would pass 1e300
     the shadow set is used instead, in terms of ``m = 1 / |p|``, so nothing overflows.
     """
+    fused = _native.quaternion_from_mrp(mrp) if _native.KERNELS == "c" else None
+    if fused is not None:
+        return fused
     s = np.einsum("ij,ij->i", mrp, mrp)
     if s.max() < 1e300:
         q = np.empty((mrp.shape[0], 4))

@@ -167,3 +167,44 @@ void rs_arc(const double *restrict start, const double *restrict direction, cons
         for (int j = 0; j < width; j++) o[j] = c * p[j] + s * u[j];
     }
 }
+
+/* Unit quaternions of rotation vectors (radians), and their angles |r|. The cosine and sine of the half angle
+ * come from one tangent of the quarter angle, as in the numpy reference (core._arrays.cos_sin). Returns 1 when
+ * an angle reaches 1e150 (|r|^2 near overflow): the outputs are void, and the caller takes the careful path. */
+int rs_quaternion_from_rotation_vector(const double *restrict r, double *restrict q, double *restrict angles, i64 n) {
+    int big = 0;
+    for (i64 i = 0; i < n; i++) {
+        const double *v = r + 3 * i;
+        double angle = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        angles[i] = angle;
+        big |= !(angle < 1e150);
+        double t = tan(angle * 0.5 * 0.5), t2 = t * t, inv = 1.0 / (1.0 + t2);
+        double c = (1.0 - t2) * inv, s = inv * 2.0 * t;
+        double scale = angle > 0.0 ? s / angle : 0.5; /* sin(theta/2) / theta, 1/2 at the identity */
+        double *o = q + 4 * i;
+        o[0] = c;
+        o[1] = v[0] * scale;
+        o[2] = v[1] * scale;
+        o[3] = v[2] * scale;
+    }
+    return big;
+}
+
+/* Unit quaternions of modified Rodrigues parameters: ((1 - |p|^2), 2 p) / (1 + |p|^2). Returns 1 when |p|^2
+ * reaches 1e300: the outputs are void, and the caller takes the shadow-set path. */
+int rs_quaternion_from_mrp(const double *restrict p, double *restrict q, i64 n) {
+    int big = 0;
+    for (i64 i = 0; i < n; i++) {
+        const double *v = p + 3 * i;
+        double s = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+        big |= !(s < 1e300);
+        double inv = 1.0 / (1.0 + s);
+        double *o = q + 4 * i;
+        o[0] = (1.0 - s) * inv;
+        inv *= 2.0;
+        o[1] = v[0] * inv;
+        o[2] = v[1] * inv;
+        o[3] = v[2] * inv;
+    }
+    return big;
+}

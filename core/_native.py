@@ -44,10 +44,12 @@ _SIGNATURES = {
     "rs_rotate": [_PTR, _I64, _PTR, _I64, _PTR, _I64],
     "rs_shepperd": [_PTR, _PTR, _PTR, _PTR, _I64, ctypes.c_int],
     "rs_all_finite": [_PTR, _I64],
+    "rs_quaternion_from_rotation_vector": [_PTR, _PTR, _PTR, _I64],
+    "rs_quaternion_from_mrp": [_PTR, _PTR, _I64],
     "rs_arc": [_PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _I64, ctypes.c_int],
 }
 #: The kernels that answer yes (1) or no (0).
-_TESTS = {"rs_all_finite", "rs_shepperd"}
+_TESTS = {"rs_all_finite", "rs_shepperd", "rs_quaternion_from_rotation_vector", "rs_quaternion_from_mrp"}
 _LIBRARY = _load()
 #: The backend of the hot kernels: "c" (core/_kernels.c) or "numpy" (the reference).
 KERNELS = "c" if _LIBRARY is not None else "numpy"
@@ -128,3 +130,20 @@ def arc(
         width,
     )
     return out
+
+
+def quaternion_from_rotation_vector(rotvec: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Unit quaternions (N, 4) and angles (N,) of rotation vectors (N, 3); None when an angle reaches 1e150."""
+    assert _LIBRARY is not None
+    rotvec = _rows(rotvec)
+    q, angles = np.empty((rotvec.shape[0], 4)), np.empty(rotvec.shape[0])
+    big = _LIBRARY.rs_quaternion_from_rotation_vector(rotvec.ctypes.data, q.ctypes.data, angles.ctypes.data, len(q))
+    return None if big else (q, angles)
+
+
+def quaternion_from_mrp(mrp: np.ndarray) -> np.ndarray | None:
+    """Unit quaternions (N, 4) of MRPs (N, 3); None when ``|p|^2`` reaches 1e300 (the shadow set's path)."""
+    assert _LIBRARY is not None
+    mrp = _rows(mrp)
+    q = np.empty((mrp.shape[0], 4))
+    return None if _LIBRARY.rs_quaternion_from_mrp(mrp.ctypes.data, q.ctypes.data, len(q)) else q
