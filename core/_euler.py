@@ -34,6 +34,7 @@ from functools import cache
 
 import numpy as np
 
+from . import _native
 from ._arrays import STREAM_BLOCK_ROWS, cos_sin, row_blocks
 from ._errors import ConventionError
 from ._quaternion import quaternion_multiply
@@ -118,6 +119,8 @@ def quaternion_from_euler(angles: np.ndarray, sequence: str, frame: str) -> np.n
 def quaternion_of_spec(angles: np.ndarray, sequence: str, frame: str) -> np.ndarray:
     """:func:`quaternion_from_euler` for a checked, upper-case ``sequence`` and ``frame`` (a resolved spec)."""
     table = _product_table(sequence, frame)
+    if _native.KERNELS == "c":
+        return _native.quaternion_from_euler(angles, table)
     a, b, c = _TRIG_COLUMNS
     n = angles.shape[0]
     out = np.empty((n, 4))

@@ -208,3 +208,28 @@ int rs_quaternion_from_mrp(const double *restrict p, double *restrict q, i64 n) 
     }
     return big;
 }
+
+/* Unit quaternions of Euler angles (radians, n rows of 3) through the (8, 4) table of their convention
+ * (core._euler._product_table): q = t T with t the 8 products of the half angles' cosines and sines, index
+ * 4 a + 2 b + c for (cos or sin) of angles 0, 1, 2. The cosines and sines come from one tangent of the quarter
+ * angle, as in the numpy reference. */
+void rs_quaternion_from_euler(const double *restrict angles, const double *restrict table, double *restrict q,
+                              i64 n) {
+    for (i64 i = 0; i < n; i++) {
+        double trig[2][3];
+        for (int k = 0; k < 3; k++) {
+            double t = tan(angles[3 * i + k] * 0.5 * 0.5), t2 = t * t, inv = 1.0 / (1.0 + t2);
+            trig[0][k] = (1.0 - t2) * inv;
+            trig[1][k] = inv * 2.0 * t;
+        }
+        double *o = q + 4 * i;
+        for (int j = 0; j < 4; j++) o[j] = 0.0;
+        for (int a = 0; a < 2; a++)
+            for (int b = 0; b < 2; b++)
+                for (int c = 0; c < 2; c++) {
+                    double product = trig[a][0] * trig[b][1] * trig[c][2];
+                    const double *row = table + 4 * (4 * a + 2 * b + c);
+                    for (int j = 0; j < 4; j++) o[j] += product * row[j];
+                }
+    }
+}

@@ -46,6 +46,7 @@ _SIGNATURES = {
     "rs_all_finite": [_PTR, _I64],
     "rs_quaternion_from_rotation_vector": [_PTR, _PTR, _PTR, _I64],
     "rs_quaternion_from_mrp": [_PTR, _PTR, _I64],
+    "rs_quaternion_from_euler": [_PTR, _PTR, _PTR, _I64],
     "rs_arc": [_PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _I64, ctypes.c_int],
 }
 #: The kernels that answer yes (1) or no (0).
@@ -147,3 +148,12 @@ def quaternion_from_mrp(mrp: np.ndarray) -> np.ndarray | None:
     mrp = _rows(mrp)
     q = np.empty((mrp.shape[0], 4))
     return None if _LIBRARY.rs_quaternion_from_mrp(mrp.ctypes.data, q.ctypes.data, len(q)) else q
+
+
+def quaternion_from_euler(angles: np.ndarray, table: np.ndarray) -> np.ndarray:
+    """Unit quaternions (N, 4) of Euler angles (N, 3) through their convention's (8, 4) product table."""
+    assert _LIBRARY is not None
+    angles, table = _rows(angles), _rows(table)
+    q = np.empty((angles.shape[0], 4))
+    _LIBRARY.rs_quaternion_from_euler(angles.ctypes.data, table.ctypes.data, q.ctypes.data, angles.shape[0])
+    return q

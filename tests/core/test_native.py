@@ -216,3 +216,20 @@ def test_the_decoders_leave_huge_vectors_to_the_careful_path() -> None:
     assert _native.quaternion_from_mrp(np.array([[1e151, 0.0, 0.0]])) is None
     q = core.decode("mrp", {"mrp": [[1e200, 0.0, 0.0], [0.0, 0.0, 1.0]]}).hub  # the shadow set
     np.testing.assert_allclose(np.abs(q[0]), [1.0, 0.0, 0.0, 0.0], atol=1e-15)  # a turn of 4 atan(1e200): 2 pi
+
+
+@pytest.mark.parametrize("frame", core.FRAMES)
+@pytest.mark.parametrize("sequence", core.SEQUENCES)
+def test_euler_angles_decode_as_the_reference_does(sequence: str, frame: str) -> None:
+    from core import _euler
+
+    rng = np.random.default_rng(18)
+    angles = rng.uniform(-4.0, 4.0, size=(3000, 3))
+    angles[:8] = [[0, 0, 0], [np.pi, 0, 0], [0, np.pi / 2, 0], [0, -np.pi / 2, 0], [1e-9, 0, -1e-9], [3, 3, 3]] + [
+        [0.5, -np.pi / 2, 2.0]
+    ] * 2
+    got = _euler.quaternion_of_spec(angles, sequence, frame)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(_native, "KERNELS", "numpy")
+        expected = _euler.quaternion_of_spec(angles, sequence, frame)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=2 * TOLERANCE)  # tangents from libm and numpy
