@@ -201,6 +201,8 @@ def euler_of_spec(q: np.ndarray, sequence: str, frame: str) -> tuple[np.ndarray,
     n = q.shape[0]
     if n == 1:
         return _euler_of_one(q[0].tolist(), linear, outer, proper, extrinsic, third_sign)
+    # No C kernel here: numpy's arctan2 is vectorised, and three of them per row in C (libm's, one at a time)
+    # took 75 ms for 1M rows against numpy's 25.
     angles = np.empty((n, 3))
     locked = np.empty(n, dtype=bool)
     # Component-major (4, B) and (2, B) blocks: each row is contiguous, which numpy's

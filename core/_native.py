@@ -30,10 +30,13 @@ def _load() -> ctypes.CDLL | None:
         path = here / f"_kernels{suffix}"
         if path.is_file():
             library = ctypes.CDLL(str(path))
-            for name, arguments in _SIGNATURES.items():
-                function = getattr(library, name)
-                function.argtypes = arguments
-                function.restype = ctypes.c_int if name in _TESTS else None
+            try:
+                for name, arguments in _SIGNATURES.items():
+                    function = getattr(library, name)
+                    function.argtypes = arguments
+                    function.restype = ctypes.c_int if name in _TESTS else None
+            except AttributeError:  # a library built from older sources: reinstall to rebuild it
+                return None
             return library
     return None
 
