@@ -233,3 +233,23 @@ void rs_quaternion_from_euler(const double *restrict angles, const double *restr
                 }
     }
 }
+
+/* Unit rows of width 2 to 4, each divided by its norm, and their defects | |v| - 1 |, in one pass; column k of
+ * the output is input column columns[k] (NULL: the same order). Returns 1 when some defect passes tolerance
+ * (or is NaN): the outputs are void, and the caller takes the careful path (refuse, project or rescale). */
+int rs_unit_rows(const double *restrict in, double *restrict out, double *restrict defect, i64 n, int width,
+                 const int64_t *restrict columns, double tolerance) {
+    int beyond = 0;
+    for (i64 i = 0; i < n; i++) {
+        const double *v = in + (i64)width * i;
+        double squares = 0.0;
+        for (int k = 0; k < width; k++) squares += v[k] * v[k];
+        double norm = sqrt(squares), off = fabs(norm - 1.0);
+        defect[i] = off;
+        beyond |= !(off <= tolerance);
+        double inverse = 1.0 / norm;
+        double *o = out + (i64)width * i;
+        for (int k = 0; k < width; k++) o[k] = v[columns ? columns[k] : k] * inverse;
+    }
+    return beyond;
+}

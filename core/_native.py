@@ -50,10 +50,17 @@ _SIGNATURES = {
     "rs_quaternion_from_rotation_vector": [_PTR, _PTR, _PTR, _I64],
     "rs_quaternion_from_mrp": [_PTR, _PTR, _I64],
     "rs_quaternion_from_euler": [_PTR, _PTR, _PTR, _I64],
+    "rs_unit_rows": [_PTR, _PTR, _PTR, _I64, ctypes.c_int, _PTR, ctypes.c_double],
     "rs_arc": [_PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _I64, ctypes.c_int],
 }
 #: The kernels that answer yes (1) or no (0).
-_TESTS = {"rs_all_finite", "rs_shepperd", "rs_quaternion_from_rotation_vector", "rs_quaternion_from_mrp"}
+_TESTS = {
+    "rs_all_finite",
+    "rs_shepperd",
+    "rs_quaternion_from_rotation_vector",
+    "rs_quaternion_from_mrp",
+    "rs_unit_rows",
+}
 _LIBRARY = _load()
 #: The backend of the hot kernels: "c" (core/_kernels.c) or "numpy" (the reference).
 KERNELS = "c" if _LIBRARY is not None else "numpy"
@@ -160,3 +167,23 @@ def quaternion_from_euler(angles: np.ndarray, table: np.ndarray) -> np.ndarray:
     q = np.empty((angles.shape[0], 4))
     _LIBRARY.rs_quaternion_from_euler(angles.ctypes.data, table.ctypes.data, q.ctypes.data, angles.shape[0])
     return q
+
+
+def unit_rows(values: np.ndarray, columns: np.ndarray | None, tolerance: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """Rows (N, 2 to 4) divided by their norms, reordered by ``columns``, and their defects ``| |v| - 1 |``;
+    None when some defect passes ``tolerance`` (the caller's careful path refuses, projects or rescales)."""
+    assert _LIBRARY is not None
+    values = _rows(values)
+    n, width = values.shape
+    out, defect = np.empty((n, width)), np.empty(n)
+    order = None if columns is None else np.ascontiguousarray(columns, dtype=np.int64)
+    beyond = _LIBRARY.rs_unit_rows(
+        values.ctypes.data,
+        out.ctypes.data,
+        defect.ctypes.data,
+        n,
+        width,
+        None if order is None else order.ctypes.data,
+        tolerance,
+    )
+    return None if beyond else (out, defect)

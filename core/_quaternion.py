@@ -135,6 +135,10 @@ def normalize_rows(
         defect = np.abs(norm - 1.0)
         if defect.max() <= tolerance:
             return (values if columns is None else values[:, columns]) / norm[:, None], defect
+    elif tolerance < 1 and _native.KERNELS == "c":  # one pass: norm, check, scale
+        fused = _native.unit_rows(values, columns, tolerance)
+        if fused is not None:
+            return fused
     elif tolerance < 1:  # block by block: norm, check, scale, while the block is in cache
         unit = np.empty(values.shape)
         defect = np.empty(n)

@@ -233,3 +233,25 @@ def test_euler_angles_decode_as_the_reference_does(sequence: str, frame: str) ->
         patch.setattr(_native, "KERNELS", "numpy")
         expected = _euler.quaternion_of_spec(angles, sequence, frame)
     np.testing.assert_allclose(got, expected, rtol=0, atol=2 * TOLERANCE)  # tangents from libm and numpy
+
+
+@pytest.mark.parametrize(("width", "columns"), [(4, None), (4, np.array([3, 0, 1, 2])), (2, None), (3, None)])
+def test_unit_rows_match_the_reference(width: int, columns: np.ndarray | None) -> None:
+    from core._quaternion import normalize_rows
+
+    rng = np.random.default_rng(20)
+    rows = rng.normal(size=(5000, width))
+    rows /= np.linalg.norm(rows, axis=1, keepdims=True)
+    rows *= 1 + rng.uniform(-1e-7, 1e-7, size=(5000, 1))  # within the tolerance, and not exactly unit
+    got = _native.unit_rows(rows, columns, 1e-6)
+    assert got is not None
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(_native, "KERNELS", "numpy")
+        expected = normalize_rows(rows, name="q", what="quaternion", tolerance=1e-6, normalize=False, columns=columns)
+    for a, b in zip(got, expected, strict=True):
+        np.testing.assert_allclose(a, b, rtol=0, atol=TOLERANCE)
+    rows[4321] *= 1.01  # beyond the tolerance: the careful path's to refuse or project
+    assert _native.unit_rows(rows, columns, 1e-6) is None
+    with pytest.raises(core.InvalidRotationError) as refused:
+        normalize_rows(rows, name="q", what="quaternion", tolerance=1e-6, normalize=False, columns=columns)
+    assert refused.value.index == 4321
