@@ -119,9 +119,11 @@ def quaternion_from_rotation_vector(
     the norms (N,) it computed anyway. A norm beyond the float range gives an
     angle and a quaternion of NaN, for the caller to refuse.
     """
-    fused = _native.quaternion_from_rotation_vector(rotvec) if _native.KERNELS == "c" else None
-    if fused is not None:
-        return fused if with_angle else fused[0]
+    if _native.KERNELS == "c":
+        angles = np.sqrt(sum_squares(rotvec))
+        if angles.max(initial=0.0) < 1e150:  # else |r|^2 overflowed: the careful path below
+            q = _native.quaternion_from_rotation_vector(rotvec, angles)
+            return (q, angles) if with_angle else q
     n = rotvec.shape[0]
     q = np.empty((n, 4))
     angles = np.empty(n)

@@ -168,17 +168,14 @@ void rs_arc(const double *restrict start, const double *restrict direction, cons
     }
 }
 
-/* Unit quaternions of rotation vectors (radians), and their angles |r|. The cosine and sine of the half angle
- * come from one tangent of the quarter angle, as in the numpy reference (core._arrays.cos_sin). Returns 1 when
- * an angle reaches 1e150 (|r|^2 near overflow): the outputs are void, and the caller takes the careful path. */
-int rs_quaternion_from_rotation_vector(const double *restrict r, double *restrict q, double *restrict angles, i64 n) {
-    int big = 0;
+/* Unit quaternions of rotation vectors (radians), given their angles |r| and the tangents of their quarter
+ * angles (numpy's tangent is vectorised): the cosine and sine of the half angle follow as in the numpy reference
+ * (core._arrays.cos_sin). */
+void rs_quaternion_from_rotation_vector(const double *restrict r, const double *restrict angles,
+                                        const double *restrict tangents, double *restrict q, i64 n) {
     for (i64 i = 0; i < n; i++) {
         const double *v = r + 3 * i;
-        double angle = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-        angles[i] = angle;
-        big |= !(angle < 1e150);
-        double t = tan(angle * 0.5 * 0.5), t2 = t * t, inv = 1.0 / (1.0 + t2);
+        double angle = angles[i], t = tangents[i], t2 = t * t, inv = 1.0 / (1.0 + t2);
         double c = (1.0 - t2) * inv, s = inv * 2.0 * t;
         double scale = angle > 0.0 ? s / angle : 0.5; /* sin(theta/2) / theta, 1/2 at the identity */
         double *o = q + 4 * i;
@@ -187,7 +184,6 @@ int rs_quaternion_from_rotation_vector(const double *restrict r, double *restric
         o[2] = v[1] * scale;
         o[3] = v[2] * scale;
     }
-    return big;
 }
 
 /* Unit quaternions of modified Rodrigues parameters: ((1 - |p|^2), 2 p) / (1 + |p|^2). Returns 1 when |p|^2
@@ -209,16 +205,17 @@ int rs_quaternion_from_mrp(const double *restrict p, double *restrict q, i64 n) 
     return big;
 }
 
-/* Unit quaternions of Euler angles (radians, n rows of 3) through the (8, 4) table of their convention
+/* Unit quaternions of Euler angles (n rows of 3) through the (8, 4) table of their convention
  * (core._euler._product_table): q = t T with t the 8 products of the half angles' cosines and sines, index
- * 4 a + 2 b + c for (cos or sin) of angles 0, 1, 2. The cosines and sines come from one tangent of the quarter
- * angle, as in the numpy reference. */
-void rs_quaternion_from_euler(const double *restrict angles, const double *restrict table, double *restrict q,
+ * 4 a + 2 b + c for (cos or sin) of angles 0, 1, 2. The caller passes the tangents of the quarter angles
+ * (numpy's tangent is vectorised; libm's, one at a time, costs ten times as much); the cosines and sines follow
+ * from them as in the numpy reference (core._arrays.cos_sin). */
+void rs_quaternion_from_euler(const double *restrict tangents, const double *restrict table, double *restrict q,
                               i64 n) {
     for (i64 i = 0; i < n; i++) {
         double trig[2][3];
         for (int k = 0; k < 3; k++) {
-            double t = tan(angles[3 * i + k] * 0.5 * 0.5), t2 = t * t, inv = 1.0 / (1.0 + t2);
+            double t = tangents[3 * i + k], t2 = t * t, inv = 1.0 / (1.0 + t2);
             trig[0][k] = (1.0 - t2) * inv;
             trig[1][k] = inv * 2.0 * t;
         }

@@ -47,7 +47,7 @@ _SIGNATURES = {
     "rs_rotate": [_PTR, _I64, _PTR, _I64, _PTR, _I64],
     "rs_shepperd": [_PTR, _PTR, _PTR, _PTR, _I64, ctypes.c_int],
     "rs_all_finite": [_PTR, _I64],
-    "rs_quaternion_from_rotation_vector": [_PTR, _PTR, _PTR, _I64],
+    "rs_quaternion_from_rotation_vector": [_PTR, _PTR, _PTR, _PTR, _I64],
     "rs_quaternion_from_mrp": [_PTR, _PTR, _I64],
     "rs_quaternion_from_euler": [_PTR, _PTR, _PTR, _I64],
     "rs_unit_rows": [_PTR, _PTR, _PTR, _I64, ctypes.c_int, _PTR, ctypes.c_double],
@@ -57,7 +57,6 @@ _SIGNATURES = {
 _TESTS = {
     "rs_all_finite",
     "rs_shepperd",
-    "rs_quaternion_from_rotation_vector",
     "rs_quaternion_from_mrp",
     "rs_unit_rows",
 }
@@ -143,13 +142,16 @@ def arc(
     return out
 
 
-def quaternion_from_rotation_vector(rotvec: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """Unit quaternions (N, 4) and angles (N,) of rotation vectors (N, 3); None when an angle reaches 1e150."""
+def quaternion_from_rotation_vector(rotvec: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Unit quaternions (N, 4) of rotation vectors (N, 3) and their norms ``angles`` (N,), each below 1e150."""
     assert _LIBRARY is not None
-    rotvec = _rows(rotvec)
-    q, angles = np.empty((rotvec.shape[0], 4)), np.empty(rotvec.shape[0])
-    big = _LIBRARY.rs_quaternion_from_rotation_vector(rotvec.ctypes.data, q.ctypes.data, angles.ctypes.data, len(q))
-    return None if big else (q, angles)
+    rotvec, angles = _rows(rotvec), _rows(angles)
+    tangents = np.tan(angles * 0.25)  # of the quarter angles: one vectorised numpy call
+    q = np.empty((rotvec.shape[0], 4))
+    _LIBRARY.rs_quaternion_from_rotation_vector(
+        rotvec.ctypes.data, angles.ctypes.data, tangents.ctypes.data, q.ctypes.data, len(q)
+    )
+    return q
 
 
 def quaternion_from_mrp(mrp: np.ndarray) -> np.ndarray | None:
@@ -163,9 +165,10 @@ def quaternion_from_mrp(mrp: np.ndarray) -> np.ndarray | None:
 def quaternion_from_euler(angles: np.ndarray, table: np.ndarray) -> np.ndarray:
     """Unit quaternions (N, 4) of Euler angles (N, 3) through their convention's (8, 4) product table."""
     assert _LIBRARY is not None
-    angles, table = _rows(angles), _rows(table)
+    tangents = np.tan(angles * 0.25)  # of the quarter angles: one vectorised numpy call
+    table = _rows(table)
     q = np.empty((angles.shape[0], 4))
-    _LIBRARY.rs_quaternion_from_euler(angles.ctypes.data, table.ctypes.data, q.ctypes.data, angles.shape[0])
+    _LIBRARY.rs_quaternion_from_euler(tangents.ctypes.data, table.ctypes.data, q.ctypes.data, angles.shape[0])
     return q
 
 

@@ -202,17 +202,17 @@ def test_rotation_vectors_and_mrps_decode_as_the_reference_does(n: int) -> None:
     rng = np.random.default_rng(17)
     vectors = rng.normal(size=(n, 3)) * rng.choice([1e-9, 1.0, 3.0, 50.0], size=(n, 1))
     vectors[0] = 0.0  # the identity: sin(theta/2) / theta is 1/2 there
-    fused = _native.quaternion_from_rotation_vector(vectors)
-    assert fused is not None
+    from core import _axis_angle
+
+    fused = _axis_angle.quaternion_from_rotation_vector(vectors, with_angle=True)
     for a, b in zip(fused, rotvec_reference(vectors), strict=True):  # type: ignore[operator]
-        np.testing.assert_allclose(a, b, rtol=0, atol=2 * TOLERANCE)  # tangents from libm and numpy: an ulp or two
+        np.testing.assert_allclose(a, b, rtol=0, atol=TOLERANCE)
     mrp = _native.quaternion_from_mrp(vectors)
     assert mrp is not None
     np.testing.assert_allclose(mrp, mrp_reference(vectors), rtol=0, atol=TOLERANCE)  # type: ignore[operator]
 
 
 def test_the_decoders_leave_huge_vectors_to_the_careful_path() -> None:
-    assert _native.quaternion_from_rotation_vector(np.array([[1e151, 0.0, 0.0]])) is None
     assert _native.quaternion_from_mrp(np.array([[1e151, 0.0, 0.0]])) is None
     q = core.decode("mrp", {"mrp": [[1e200, 0.0, 0.0], [0.0, 0.0, 1.0]]}).hub  # the shadow set
     np.testing.assert_allclose(np.abs(q[0]), [1.0, 0.0, 0.0, 0.0], atol=1e-15)  # a turn of 4 atan(1e200): 2 pi
