@@ -207,11 +207,24 @@ int rs_quaternion_from_mrp(const double *restrict p, double *restrict q, i64 n) 
 
 /* Unit quaternions of Euler angles (n rows of 3) through the (8, 4) table of their convention
  * (core._euler._product_table): q = t T with t the 8 products of the half angles' cosines and sines, index
- * 4 a + 2 b + c for (cos or sin) of angles 0, 1, 2. The caller passes the tangents of the quarter angles
+ * 4 a + 2 b + c for (cos or sin) of angles 0, 1, 2; every table row holds one entry, +-1. The caller passes the tangents of the quarter angles
  * (numpy's tangent is vectorised; libm's, one at a time, costs ten times as much); the cosines and sines follow
  * from them as in the numpy reference (core._arrays.cos_sin). */
 void rs_quaternion_from_euler(const double *restrict tangents, const double *restrict table, double *restrict q,
                               i64 n) {
+    /* Each row of the table has one entry, +-1: product p goes to component slot[p] with sign[p]. In index order,
+     * as the reference's matrix product adds them (its zero terms change nothing). */
+    int slot[8];
+    double sign[8];
+    for (int p = 0; p < 8; p++) {
+        slot[p] = 0;
+        sign[p] = 0.0;
+        for (int j = 0; j < 4; j++)
+            if (table[4 * p + j] != 0.0) {
+                slot[p] = j;
+                sign[p] = table[4 * p + j];
+            }
+    }
     for (i64 i = 0; i < n; i++) {
         double trig[2][3];
         for (int k = 0; k < 3; k++) {
@@ -219,15 +232,10 @@ void rs_quaternion_from_euler(const double *restrict tangents, const double *res
             trig[0][k] = (1.0 - t2) * inv;
             trig[1][k] = inv * 2.0 * t;
         }
-        double *o = q + 4 * i;
-        for (int j = 0; j < 4; j++) o[j] = 0.0;
-        for (int a = 0; a < 2; a++)
-            for (int b = 0; b < 2; b++)
-                for (int c = 0; c < 2; c++) {
-                    double product = trig[a][0] * trig[b][1] * trig[c][2];
-                    const double *row = table + 4 * (4 * a + 2 * b + c);
-                    for (int j = 0; j < 4; j++) o[j] += product * row[j];
-                }
+        double o[4] = {0.0, 0.0, 0.0, 0.0};
+        for (int p = 0; p < 8; p++) o[slot[p]] += sign[p] * (trig[p >> 2][0] * trig[(p >> 1) & 1][1] * trig[p & 1][2]);
+        double *out = q + 4 * i;
+        for (int j = 0; j < 4; j++) out[j] = o[j];
     }
 }
 
