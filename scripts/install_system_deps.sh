@@ -4,12 +4,12 @@
 # Usage: scripts/install_system_deps.sh [PACKAGE...]
 #
 # With no argument it installs the full set (browser, browser driver, container
-# engine, debootstrap, load generator). It is idempotent: packages already
+# engine, debootstrap, load generator, and a C compiler for the core's kernels). It is idempotent: packages already
 # installed are skipped, and `apt-get update` runs once, only when something is
 # missing. It uses sudo only when not run as root.
 set -euo pipefail
 
-DEFAULT_PACKAGES=(chromium chromium-driver docker.io debootstrap wrk)
+DEFAULT_PACKAGES=(chromium chromium-driver docker.io debootstrap wrk gcc libc6-dev)
 
 if (($# > 0)); then
     packages=("$@")
