@@ -6,6 +6,8 @@ Three ways, each best of ``--repeat``:
   matrices: the floor that the service adds HTTP to;
 * **binary**: a multipart body with one ``.npy`` part, ``Accept: multipart/form-data``, the reply's
   matrices read with ``np.frombuffer``; client time included;
+* **base64 (no HTTP)**: the other candidate wire, in process: the arrays as base64 in JSON, encoded and
+  decoded both ways around the same conversion, with no HTTP at all;
 * **JSON**: the same batch as JSON (``orjson`` with numpy, full precision) both ways, read back into an
   array.
 
@@ -31,6 +33,7 @@ import secrets
 import sys
 import threading
 import time
+from base64 import b64decode, b64encode
 from collections.abc import Callable
 from pathlib import Path
 
@@ -59,6 +62,20 @@ def in_process(q_bytes: bytes) -> bytes:
     q = np.frombuffer(q_bytes, dtype="<f8").reshape(-1, 4)
     matrices = core.convert("quaternion", {"quaternion": q}, "matrix").values["matrix"]
     return matrices.tobytes()
+
+
+def base64_in_json(q_bytes: bytes) -> bytes:
+    """The other wire design the issue names, in process and with no HTTP: the arrays as base64 strings in JSON.
+
+    Its cost beside ``in_process`` is the cost of the encoding alone, which multipart does not pay.
+    """
+    body = orjson.dumps(
+        {"rotation": {"quaternion": {"dtype": "<f8", "shape": [-1, 4], "data": b64encode(q_bytes).decode()}}}
+    )
+    data = orjson.loads(body)["rotation"]["quaternion"]["data"]
+    q = np.frombuffer(b64decode(data), dtype="<f8").reshape(-1, 4)
+    matrices = core.convert("quaternion", {"quaternion": q}, "matrix").values["matrix"]
+    return orjson.dumps({"rotation": {"matrix": {"data": b64encode(matrices.tobytes()).decode()}}})
 
 
 def multipart_body(q: np.ndarray) -> tuple[str, list[bytes | memoryview]]:
@@ -170,6 +187,7 @@ def main() -> None:
 
     local_s, local = best(args.repeat, lambda: in_process(q_bytes))
     assert local == expected.tobytes()
+    base64_s, _ = best(args.repeat, lambda: base64_in_json(q_bytes))
     settings = {"MAX_BODY_BYTES": str(1 << 30), "MEMORY_LIMIT_MIB": "0"}
     with ServerProcess(settings) as server, httpx.Client(base_url=server.base_url, timeout=600) as client:
         binary(client, q[:1000])  # warm the connection and the pool process
@@ -179,12 +197,17 @@ def main() -> None:
         assert np.array_equal(got, expected), "JSON reply differs from the core's result"
 
     print(f"1 x {n:,} quaternions -> matrices (best of {args.repeat}; JSON once above 200,000)")
-    print(f"{'path':<12} {'seconds':>9} {'vs binary':>10} {'peak MiB':>9} {'B/rotation':>11} {'extra B':>8}")
-    rows = (("in process", local_s, None), ("binary", binary_s, binary_bytes), ("JSON", json_s, json_bytes))
+    print(f"{'path':<16} {'seconds':>9} {'vs binary':>10} {'peak MiB':>9} {'B/rotation':>11} {'extra B':>8}")
+    rows = (
+        ("in process", local_s, None),
+        ("base64 (no HTTP)", base64_s, None),
+        ("binary", binary_s, binary_bytes),
+        ("JSON", json_s, json_bytes),
+    )
     for name, seconds, peak in rows:
         per = "" if peak is None else f"{peak / n:11.0f} {peak / n - INPUT_BYTES - OUTPUT_BYTES:8.0f}"
         mib = "" if peak is None else f"{peak / 2**20:9.1f}"
-        print(f"{name:<12} {seconds:9.3f} {seconds / binary_s:9.2f}x {mib:>9} {per}")
+        print(f"{name:<16} {seconds:9.3f} {seconds / binary_s:9.2f}x {mib:>9} {per}")
     print(
         f"binary vs JSON: {json_s / binary_s:.1f}x faster (target >= 10x); binary vs in process: "
         f"{binary_s / local_s:.2f}x (target <= 3x); extra memory {binary_bytes / n - INPUT_BYTES - OUTPUT_BYTES:.0f} "
