@@ -262,8 +262,9 @@ def quaternion_from_matrix(
     refined onto their polar factor.
     """
     m, single = as_batch(matrix, (3, 3), name, finite=_native.KERNELS == "numpy")
-    layout = _LAYOUT[check_convention(convention)]
-    fused = _native.shepperd(m.reshape(-1, 9), layout is _LAYOUT["row_vectors"]) if _native.KERNELS == "c" else None
+    convention = check_convention(convention)
+    layout = _LAYOUT[convention]
+    fused = _native.shepperd(m.reshape(-1, 9), convention == "row_vectors") if _native.KERNELS == "c" else None
     if fused is not None:  # all finite and in range, checked in the same pass
         flat = m.reshape(-1, 9)
         q, det, defect = fused

@@ -31,34 +31,29 @@ def _load() -> ctypes.CDLL | None:
         if path.is_file():
             library = ctypes.CDLL(str(path))
             try:
-                for name, arguments in _SIGNATURES.items():
+                for name, (arguments, result) in _SIGNATURES.items():
                     function = getattr(library, name)
                     function.argtypes = arguments
-                    function.restype = ctypes.c_int if name in _TESTS else None
+                    function.restype = result
             except AttributeError:  # a library built from older sources: reinstall to rebuild it
                 return None
             return library
     return None
 
 
-_SIGNATURES = {
-    "rs_compose": [_PTR, _I64, _PTR, _I64, _PTR, _I64],
-    "rs_matrix_from_quaternion": [_PTR, _PTR, _I64, ctypes.c_int],
-    "rs_rotate": [_PTR, _I64, _PTR, _I64, _PTR, _I64],
-    "rs_shepperd": [_PTR, _PTR, _PTR, _PTR, _I64, ctypes.c_int],
-    "rs_all_finite": [_PTR, _I64],
-    "rs_quaternion_from_rotation_vector": [_PTR, _PTR, _PTR, _PTR, _I64],
-    "rs_quaternion_from_mrp": [_PTR, _PTR, _I64],
-    "rs_quaternion_from_euler": [_PTR, _PTR, _PTR, _I64],
-    "rs_unit_rows": [_PTR, _PTR, _PTR, _I64, ctypes.c_int, _PTR, ctypes.c_double],
-    "rs_arc": [_PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _I64, ctypes.c_int],
-}
-#: The kernels that answer yes (1) or no (0).
-_TESTS = {
-    "rs_all_finite",
-    "rs_shepperd",
-    "rs_quaternion_from_mrp",
-    "rs_unit_rows",
+_INT = ctypes.c_int
+#: Each kernel's argument types and its result: None, or an int status (0 for done; see core/_kernels.c).
+_SIGNATURES: dict[str, tuple[list[type], type[ctypes.c_int] | None]] = {
+    "rs_compose": ([_PTR, _I64, _PTR, _I64, _PTR, _I64], None),
+    "rs_matrix_from_quaternion": ([_PTR, _PTR, _I64, _INT], None),
+    "rs_rotate": ([_PTR, _I64, _PTR, _I64, _PTR, _I64], None),
+    "rs_shepperd": ([_PTR, _PTR, _PTR, _PTR, _I64, _INT], _INT),
+    "rs_all_finite": ([_PTR, _I64], _INT),
+    "rs_quaternion_from_rotation_vector": ([_PTR, _PTR, _PTR, _PTR, _I64], None),
+    "rs_quaternion_from_mrp": ([_PTR, _PTR, _I64], _INT),
+    "rs_quaternion_from_euler": ([_PTR, _PTR, _PTR, _I64], None),
+    "rs_unit_rows": ([_PTR, _PTR, _PTR, _I64, _INT, _PTR, ctypes.c_double], _INT),
+    "rs_arc": ([_PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _I64, _INT], None),
 }
 _LIBRARY = _load()
 #: The backend of the hot kernels: "c" (core/_kernels.c) or "numpy" (the reference).
