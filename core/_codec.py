@@ -17,6 +17,7 @@ from typing import Any, cast
 import numpy as np
 import numpy.typing as npt
 
+from . import _one
 from ._arrays import DEFAULT_TOLERANCE, UNITS, as_batch, from_radians, row_norms, to_radians
 from ._axis_angle import (
     HALF_TURN_TOLERANCE,
@@ -88,6 +89,9 @@ def _decode_matrix_2d(values: Mapping[str, Any], spec: Spec, tolerance: float, n
 
 
 def _decode_quaternion(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
+    one = _one.decode_quaternion(values["quaternion"], spec["order"], tolerance)
+    if one is not None:
+        return one
     q, defect, single = quaternion_from_components(
         values["quaternion"], order=spec["order"], tolerance=tolerance, normalize=normalize
     )
@@ -102,6 +106,9 @@ def _decode_matrix(values: Mapping[str, Any], spec: Spec, tolerance: float, norm
 
 
 def _decode_euler(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
+    one = _one.decode_euler(values["angles"], spec["sequence"], spec["frame"], spec["unit"])
+    if one is not None:
+        return one
     angles, single = as_batch(values["angles"], (3,), "angles")
     unit = spec["unit"]
     q = quaternion_of_spec(to_radians(angles, unit), spec["sequence"], spec["frame"])
@@ -111,6 +118,9 @@ def _decode_euler(values: Mapping[str, Any], spec: Spec, tolerance: float, norma
 
 
 def _decode_axis_angle(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
+    one = _one.decode_axis_angle(values["axis"], values["angle"], spec["unit"], tolerance)
+    if one is not None:
+        return one
     axis, single = as_batch(values["axis"], (3,), "axis")
     angle, single_angle = as_batch(values["angle"], (), "angle")
     if single != single_angle or axis.shape[0] != angle.shape[0]:
@@ -126,6 +136,9 @@ def _decode_axis_angle(values: Mapping[str, Any], spec: Spec, tolerance: float, 
 
 
 def _decode_rotation_vector(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
+    one = _one.decode_rotation_vector(values["rotation_vector"], spec["unit"])
+    if one is not None:
+        return one
     rotvec, single = as_batch(values["rotation_vector"], (3,), "rotation_vector")
     unit = spec["unit"]
     q, angle = quaternion_from_rotation_vector(to_radians(rotvec, unit), with_angle=True)
@@ -141,6 +154,9 @@ def _decode_rotation_vector(values: Mapping[str, Any], spec: Spec, tolerance: fl
 
 
 def _decode_mrp(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
+    one = _one.decode_mrp(values["mrp"])
+    if one is not None:
+        return one
     mrp, single = as_batch(values["mrp"], (3,), "mrp")
     return quaternion_from_mrp(mrp), single, None, None
 
@@ -165,6 +181,8 @@ def _encode_matrix_2d(z: np.ndarray, spec: Spec) -> Encoding:
 
 
 def _encode_quaternion(q: np.ndarray, spec: Spec) -> Encoding:
+    if q.shape[0] == 1:
+        return _one.encode_quaternion(q, spec["order"])
     return {"quaternion": components_from_quaternion(q, order=spec["order"])}, None
 
 
@@ -173,20 +191,29 @@ def _encode_matrix(q: np.ndarray, spec: Spec) -> Encoding:
 
 
 def _encode_euler(q: np.ndarray, spec: Spec) -> Encoding:
+    if q.shape[0] == 1:
+        return _one.encode_euler(q, spec["sequence"], spec["frame"], spec["unit"])
     angles, locked = euler_of_spec(q, spec["sequence"], spec["frame"])
     return {"angles": from_radians(angles, spec["unit"])}, locked
 
 
 def _encode_axis_angle(q: np.ndarray, spec: Spec) -> Encoding:
+    one = _one.encode_axis_angle(q, spec["unit"]) if q.shape[0] == 1 else None
+    if one is not None:
+        return one
     axis, angle = axis_angle_from_quaternion(q)
     return {"axis": axis, "angle": from_radians(angle, spec["unit"])}, None
 
 
 def _encode_rotation_vector(q: np.ndarray, spec: Spec) -> Encoding:
+    if q.shape[0] == 1:
+        return _one.encode_rotation_vector(q, spec["unit"])
     return {"rotation_vector": from_radians(rotation_vector_from_quaternion(q), spec["unit"])}, None
 
 
 def _encode_mrp(q: np.ndarray, spec: Spec) -> Encoding:
+    if q.shape[0] == 1:
+        return _one.encode_mrp(q)
     return {"mrp": mrp_from_quaternion(q)}, None
 
 

@@ -200,7 +200,7 @@ def euler_of_spec(q: np.ndarray, sequence: str, frame: str) -> tuple[np.ndarray,
     linear, outer, proper, extrinsic, third_sign = _angle_tables(sequence, frame)
     n = q.shape[0]
     if n == 1:
-        return _euler_of_one(q[0].tolist(), linear, outer, proper, extrinsic, third_sign)
+        return _euler_of_one(q[0].tolist(), sequence, frame)
     # No C kernel here: numpy's arctan2 is vectorised, and three of them per row in C (libm's, one at a time)
     # took 75 ms for 1M rows against numpy's 25.
     angles = np.empty((n, 3))
@@ -244,9 +244,16 @@ def euler_of_spec(q: np.ndarray, sequence: str, frame: str) -> tuple[np.ndarray,
     return angles, locked
 
 
-def _euler_of_one(
-    q: list[float], linear: np.ndarray, outer: np.ndarray, proper: bool, extrinsic: bool, third_sign: float
-) -> tuple[np.ndarray, np.ndarray]:
+@cache
+def _tables_of_one(sequence: str, frame: str) -> tuple[tuple[tuple[tuple[int, float], ...], ...], tuple[float, ...]]:
+    """:func:`_angle_tables` as Python numbers: each of ``(b, d, a, c)`` as its (component, coefficient)
+    terms, and ``outer`` row-major."""
+    linear, outer, *_ = _angle_tables(sequence, frame)
+    terms = tuple(tuple((i, float(linear[i, k])) for i in range(4) if linear[i, k]) for k in range(4))
+    return terms, tuple(outer.ravel().tolist())
+
+
+def _euler_of_one(q: list[float], sequence: str, frame: str) -> tuple[np.ndarray, np.ndarray]:
     """:func:`euler_from_quaternion`'s steps for one quaternion, in Python floats.
 
     A dozen numpy calls on arrays of one row cost several times the same
@@ -254,14 +261,13 @@ def _euler_of_one(
     are 0 and +-1, so the sums are exact either way; only ``atan2`` may round
     its last bit differently.
     """
-    b, d, a, c = (
-        sum(coefficient * value for coefficient, value in zip(column, q, strict=True) if coefficient)
-        for column in _columns(linear)
-    )
+    _, _, proper, extrinsic, third_sign = _angle_tables(sequence, frame)
+    terms, (o00, o01, o10, o11) = _tables_of_one(sequence, frame)
+    b, d, a, c = (sum(coefficient * q[i] for i, coefficient in column) for column in terms)
     middle = 2.0 * math.atan2(math.sqrt(d * d + c * c), math.sqrt(b * b + a * a))
     half_sum, half_diff = math.atan2(b, a), math.atan2(d, c)
-    first = outer[0, 0] * half_sum + outer[1, 0] * half_diff
-    third = outer[0, 1] * half_sum + outer[1, 1] * half_diff
+    first = o00 * half_sum + o10 * half_diff
+    third = o01 * half_sum + o11 * half_diff
     at_zero, at_pi = middle <= GIMBAL_LOCK_TOLERANCE, middle >= math.pi - GIMBAL_LOCK_TOLERANCE
     locked = at_zero or at_pi
     if locked:
@@ -274,15 +280,6 @@ def _euler_of_one(
     first, third = (_wrap_one(first), _wrap_one(third))
     second = middle if proper else middle - math.pi / 2
     return np.array([[first, second, third]]), np.array([locked])
-
-
-@cache
-def _columns_cached(key: bytes) -> tuple[tuple[float, ...], ...]:
-    return tuple(map(tuple, np.frombuffer(key).reshape(4, 4).T.tolist()))
-
-
-def _columns(linear: np.ndarray) -> tuple[tuple[float, ...], ...]:
-    return _columns_cached(linear.tobytes())
 
 
 def _wrap_one(angle: float) -> float:

@@ -16,8 +16,6 @@ Conventions
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import numpy.typing as npt
 
@@ -208,9 +206,6 @@ def quaternion_from_components(
         True when the input was one quaternion of shape (4,).
     """
     check_order(order)
-    one = _unit_of_one(components, order, tolerance)
-    if one is not None:
-        return one[0], one[1], True
     q, single = as_batch(components, (4,), name)
     unit, defect = normalize_rows(
         q,
@@ -221,28 +216,6 @@ def quaternion_from_components(
         columns=_WXYZ if order == "xyzw" else None,
     )
     return unit, defect, single
-
-
-def _unit_of_one(components: object, order: str, tolerance: float) -> tuple[np.ndarray, np.ndarray] | None:
-    """The common single quaternion in Python floats: four plain numbers whose norm is within the tolerance.
-
-    Returns ``(unit, defect)`` as :func:`normalize_rows` would, or None for anything else (a batch, an
-    array, a bool, a non-finite or extreme value, a norm beyond the tolerance), which the array path then
-    checks and refuses or projects. It spares one quaternion the dozen numpy calls of the array path.
-    """
-    if type(components) is not list or len(components) != 4:
-        return None
-    if not all(type(value) is float or type(value) is int for value in components):
-        return None  # bools, strings, None: the array path names them
-    w, x, y, z = components if order == "wxyz" else (components[3], components[0], components[1], components[2])
-    squares = w * w + x * x + y * y + z * z
-    if not 1e-300 < squares < 1e300:  # non-finite, zero or extreme: the careful path
-        return None
-    norm = math.sqrt(squares)
-    defect = abs(norm - 1.0)
-    if not defect <= tolerance:
-        return None
-    return np.array([[w / norm, x / norm, y / norm, z / norm]]), np.array([defect])
 
 
 def canonical_sign(q: np.ndarray) -> np.ndarray:

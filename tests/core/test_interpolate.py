@@ -217,7 +217,9 @@ def test_slerp_2d_turns_by_the_wrapped_difference():
     out = make_interpolator("slerp", [0, 1, 2, 3], keys, dimension=2)(np.array([0.5, 1.5, 2.5]))
     # 170 -> 190 (through 180), -170 -> 10 (counter-clockwise, 180 degrees: the tie goes counter-clockwise)
     # 10 -> 190 = -170: exactly 180 degrees again, counter-clockwise
-    np.testing.assert_allclose(np.rad2deg(np.arctan2(out[:, 1], out[:, 0])), [180.0, -80.0, 100.0], atol=1e-12)
+    # compared on the circle: at exactly 180 degrees, +-180 is the last bit of libm's sine (CPU-dependent)
+    difference = np.angle((out[:, 0] + 1j * out[:, 1]) * np.exp(-1j * np.deg2rad([180.0, -80.0, 100.0])))
+    np.testing.assert_allclose(difference, 0.0, atol=1e-12)
 
 
 def test_slerp_rows_and_exp_log_primitives():

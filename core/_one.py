@@ -1,0 +1,249 @@
+"""One rotation in Python floats: the codec's scalar path.
+
+A dozen numpy calls on arrays of one row cost 1 to 3 us each, several times the same arithmetic on floats
+(docs/benchmarks.md, N = 1). Each function here takes one rotation's value, as a list (JSON) or an array of one
+row, and returns what the codec's array path returns for it: the same formulas in the same order, so the two
+agree to an ulp or two (libm's sine and cosine against numpy's tangent-based ones), and exactly where no
+transcendental function is involved. ``tests/core/test_one.py`` compares them.
+
+Anything unusual returns None and takes the array path, which refuses or projects it with the full error: a
+batch of more than one, a value that is not plain numbers, a non-finite or extreme number, a norm beyond the
+tolerance. So the scalar path never decides an error.
+
+Conventions are those of the array path: hub quaternions are ``(w, x, y, z)``, unit, not canonicalised;
+output is canonical (``w > 0``, or the first non-zero of ``x, y, z`` positive at ``w = 0``), with half turns
+snapped as in :mod:`core._axis_angle`.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import cache
+
+import numpy as np
+
+from ._axis_angle import _HALF_TURN_W, HALF_TURN_TOLERANCE
+from ._euler import _euler_of_one, _product_table
+from ._table import Decoding, Encoding
+
+_DEG = math.pi / 180.0  # numpy's deg2rad multiplies by this constant, and rad2deg by its converse
+_RAD = 180.0 / math.pi
+_DEGREES_HINT = 2 * math.pi
+#: Beyond this, squares and sums may overflow: such input takes the array path's rescaled, careful route.
+_LARGE = 1e150
+
+
+def _numbers(value: object, width: int) -> list[float] | None:
+    if type(value) is not list or len(value) != width:
+        return None
+    for item in value:
+        if (type(item) is not float and type(item) is not int) or not -_LARGE < item < _LARGE:
+            return None  # bools, strings, None, NaN, infinities, huge numbers: the array path names them
+    return value
+
+
+def row(value: object, width: int) -> tuple[list[float], bool] | None:
+    """One rotation's ``width`` numbers, and whether they came as one rotation (True) or a batch of one.
+
+    Takes ``[a, b, ...]``, ``[[a, b, ...]]``, or a float64 array of shape ``(width,)`` or ``(1, width)``;
+    anything else (and any number that is not finite, or beyond 1e150 in size) gives None.
+    """
+    if type(value) is list:
+        numbers = _numbers(value, width)
+        if numbers is not None:
+            return numbers, True
+        if len(value) == 1:
+            numbers = _numbers(value[0], width)
+            return None if numbers is None else (numbers, False)
+        return None
+    if isinstance(value, np.ndarray) and value.dtype == np.float64 and value.size == width and value.ndim <= 2:
+        if value.shape == (width,) or value.shape == (1, width):
+            numbers = value.ravel().tolist()
+            return (numbers, value.ndim == 1) if _numbers(numbers, width) is not None else None
+    return None
+
+
+def _number(value: object) -> tuple[float, bool] | None:
+    """One angle: a number, or an array of shape () or (1,), finite and within 1e150 in size."""
+    if type(value) is float or type(value) is int:
+        return (value, True) if -_LARGE < value < _LARGE else None
+    if isinstance(value, np.ndarray) and value.dtype == np.float64 and value.shape in ((), (1,)):
+        angle = float(value.reshape(-1)[0])
+        return (angle, value.ndim == 0) if -_LARGE < angle < _LARGE else None
+    if type(value) is list and len(value) == 1:
+        inner = _number(value[0])
+        return None if inner is None or not inner[1] else (inner[0], False)
+    return None
+
+
+def _hub(w: float, x: float, y: float, z: float) -> np.ndarray:
+    return np.array([[w, x, y, z]])
+
+
+def _hint(angle: float, unit: str) -> np.ndarray | None:
+    return np.array([abs(angle) > _DEGREES_HINT]) if unit == "rad" else None
+
+
+# Decoders: (value(s), conventions, tolerance) -> core._table.Decoding, or None for the array path.
+
+
+def decode_quaternion(value: object, order: str, tolerance: float) -> Decoding | None:
+    """Unit ``(w, x, y, z)`` of one quaternion given in ``order``, within ``tolerance`` of unit norm."""
+    got = row(value, 4)
+    if got is None:
+        return None
+    (a, b, c, d), single = got
+    w, x, y, z = (a, b, c, d) if order == "wxyz" else (d, a, b, c)
+    squares = w * w + x * x + y * y + z * z
+    if not 1e-300 < squares < 1e300:  # zero or extreme: the careful path
+        return None
+    norm = math.sqrt(squares)
+    defect = abs(norm - 1.0)
+    if not defect <= tolerance:
+        return None
+    return _hub(w / norm, x / norm, y / norm, z / norm), single, np.array([defect]), None
+
+
+def decode_axis_angle(axis_value: object, angle_value: object, unit: str, tolerance: float) -> Decoding | None:
+    """``(cos h, sin h axis)`` with ``h`` half the angle, for a unit axis within ``tolerance``."""
+    got, angle_got = row(axis_value, 3), _number(angle_value)
+    if got is None or angle_got is None or got[1] != angle_got[1]:
+        return None
+    (x, y, z), single = got
+    squares = x * x + y * y + z * z
+    if not 1e-300 < squares < 1e300:
+        return None
+    norm = math.sqrt(squares)
+    defect = abs(norm - 1.0)
+    if not defect <= tolerance:
+        return None
+    angle = angle_got[0]
+    half = (angle * _DEG if unit == "deg" else angle) * 0.5
+    sin = math.sin(half)
+    return (
+        _hub(math.cos(half), x / norm * sin, y / norm * sin, z / norm * sin),
+        single,
+        np.array([defect]),
+        _hint(angle, unit),
+    )
+
+
+def decode_rotation_vector(value: object, unit: str) -> Decoding | None:
+    """``(cos h, sin h r / |r|)`` with ``h = |r| / 2``, the rotation vector ``r`` taken to radians."""
+    got = row(value, 3)
+    if got is None:
+        return None
+    (x, y, z), single = got
+    if unit == "deg":
+        x, y, z = x * _DEG, y * _DEG, z * _DEG
+    angle = math.sqrt(x * x + y * y + z * z)
+    half = angle * 0.5
+    scale = math.sin(half) / angle if angle > 0 else 0.5  # sin(h) / |r|, 1/2 at the identity
+    return _hub(math.cos(half), x * scale, y * scale, z * scale), single, None, _hint(angle, unit)
+
+
+def decode_mrp(value: object) -> Decoding | None:
+    """``((1 - |p|^2), 2 p) / (1 + |p|^2)`` of one set of modified Rodrigues parameters."""
+    got = row(value, 3)
+    if got is None:
+        return None
+    (x, y, z), single = got
+    s = x * x + y * y + z * z
+    if not s < 1e300:  # the shadow set's path of the array form
+        return None
+    inv = 1 / (1 + s)
+    w = (1 - s) * inv
+    inv *= 2
+    return _hub(w, x * inv, y * inv, z * inv), single, None, None
+
+
+@cache
+def _euler_terms(sequence: str, frame: str) -> tuple[tuple[int, float], ...]:
+    """For each of the 8 triple products of half-angle cosines and sines, its component and sign in ``q``."""
+    table = _product_table(sequence, frame)
+    return tuple((int(np.flatnonzero(r)[0]), float(r[np.flatnonzero(r)[0]])) for r in table)
+
+
+def decode_euler(value: object, sequence: str, frame: str, unit: str) -> Decoding | None:
+    """The quaternion of three Euler angles, through their convention's product table (core._euler)."""
+    got = row(value, 3)
+    if got is None:
+        return None
+    angles, single = got
+    if unit == "deg":
+        angles = [angle * _DEG for angle in angles]
+    c0, c1, c2 = (math.cos(angle * 0.5) for angle in angles)
+    s0, s1, s2 = (math.sin(angle * 0.5) for angle in angles)
+    products = (c0 * c1 * c2, c0 * c1 * s2, c0 * s1 * c2, c0 * s1 * s2, s0 * c1 * c2, s0 * c1 * s2, s0 * s1 * c2)
+    q = [0.0, 0.0, 0.0, 0.0]
+    for (component, sign), product in zip(_euler_terms(sequence, frame), (*products, s0 * s1 * s2), strict=True):
+        q[component] += sign * product  # the 8 terms, not rotations; each component sums two of them
+    hint = np.array([max(map(abs, angles)) > _DEGREES_HINT]) if unit == "rad" else None
+    return _hub(*q), single, None, hint
+
+
+# Encoders: the hub (1, 4) and conventions -> core._table.Encoding, with values of one row (shape (1, ...)).
+
+
+def _canonical(w: float, x: float, y: float, z: float) -> tuple[float, float, float, float]:
+    """``q`` with its canonical sign (core._quaternion.canonical_sign); a zero ``w`` reads as +0.0."""
+    if w == 0:
+        lead = x if x != 0 else y if y != 0 else z
+        sign = -1.0 if lead < 0 else 1.0
+        return 0.0, x * sign, y * sign, z * sign
+    sign = math.copysign(1.0, w)
+    return w * sign, x * sign, y * sign, z * sign
+
+
+def _canonical_vector(q: np.ndarray) -> tuple[float, float, float, float, float]:
+    """``(sign, |w|, x, y, z)`` of a unit quaternion, half turns snapped as core._axis_angle._snap_half_turns."""
+    w, x, y, z = q[0].tolist()
+    if w == 0:
+        lead = x if x != 0 else y if y != 0 else z
+        sign = -1.0 if lead < 0 else 1.0
+    else:
+        sign = math.copysign(1.0, w)
+    w = abs(w)
+    if w <= _HALF_TURN_W:
+        lead = x
+        for component in (y, z):
+            if abs(lead) <= HALF_TURN_TOLERANCE:
+                lead = component
+        flip = -1.0 if lead < 0 else 1.0
+        x, y, z = x * flip + 0.0, y * flip + 0.0, z * flip + 0.0
+        w, sign = 0.0, 1.0
+    return sign, w, x, y, z
+
+
+def encode_quaternion(q: np.ndarray, order: str) -> Encoding:
+    w, x, y, z = _canonical(*q[0].tolist())
+    return {"quaternion": np.array([[w, x, y, z] if order == "wxyz" else [x, y, z, w]])}, None
+
+
+def encode_axis_angle(q: np.ndarray, unit: str) -> Encoding | None:
+    sign, w, x, y, z = _canonical_vector(q)
+    norm = math.sqrt(x * x + y * y + z * z)
+    if 0 < norm < 1e-150:  # |v|^2 underflows: the array path's rescaled norm
+        return None
+    angle = 2 * math.atan2(norm, w)
+    axis = [1.0, 0.0, 0.0] if norm == 0 else [x * (sign / norm), y * (sign / norm), z * (sign / norm)]
+    return {"axis": np.array([axis]), "angle": np.array([angle * _RAD if unit == "deg" else angle])}, None
+
+
+def encode_rotation_vector(q: np.ndarray, unit: str) -> Encoding:
+    sign, w, x, y, z = _canonical_vector(q)
+    norm = math.sqrt(x * x + y * y + z * z)
+    scale = (2 * math.atan2(norm, w) / norm if norm > 0 else 0.0) * sign
+    rotvec = [x * scale, y * scale, z * scale]
+    return {"rotation_vector": np.array([[r * _RAD for r in rotvec] if unit == "deg" else rotvec])}, None
+
+
+def encode_mrp(q: np.ndarray) -> Encoding:
+    sign, w, x, y, z = _canonical_vector(q)
+    scale = sign / (w + 1)
+    return {"mrp": np.array([[x * scale, y * scale, z * scale]])}, None
+
+
+def encode_euler(q: np.ndarray, sequence: str, frame: str, unit: str) -> Encoding:
+    angles, locked = _euler_of_one(q[0].tolist(), sequence, frame)
+    return {"angles": angles * _RAD if unit == "deg" else angles}, locked

@@ -1,0 +1,195 @@
+"""The scalar path for one rotation (core._one) against the array path, which a batch of two takes.
+
+Each case decodes (or encodes) one rotation alone, and the same rotation as the first row of a batch of two:
+the results must agree to an ulp or two (1e-15, relative above 1), and exactly where no transcendental
+function is involved. The one-rotation forms (a list, a nested list, an array of one row or of the bare shape)
+must also agree with each other and report ``single`` as given.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import core
+from core import _one
+from core._axis_angle import HALF_TURN_TOLERANCE
+from core._euler import FRAMES, SEQUENCES
+
+TOLERANCE = 1e-15
+EULER = [(seq, frame) for seq in SEQUENCES for frame in FRAMES]
+#: The 3D formats with a scalar path, with one set of conventions each beyond their defaults.
+ONE_PATH = [
+    ("quaternion", {"order": "wxyz"}),
+    ("quaternion", {"order": "xyzw"}),
+    ("axis_angle", {"unit": "rad"}),
+    ("axis_angle", {"unit": "deg"}),
+    ("rotation_vector", {"unit": "rad"}),
+    ("rotation_vector", {"unit": "deg"}),
+    ("mrp", {}),
+    *[("euler", {"sequence": s, "frame": f, "unit": u}) for s, f in EULER for u in ("rad", "deg")],
+]
+IDS = [f"{name}-{'-'.join(conventions.values())}" for name, conventions in ONE_PATH]
+
+
+def close(one: np.ndarray, batch: np.ndarray) -> None:
+    assert one.shape == batch.shape
+    np.testing.assert_allclose(one, batch, rtol=TOLERANCE, atol=TOLERANCE)
+
+
+def random_quaternions(n: int, seed: int) -> np.ndarray:
+    q = np.random.default_rng(seed).normal(size=(n, 4))
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+#: Quaternions where the encoders branch: identity, half turns (w = 0, and within the snap), signs of zero,
+#: tiny turns, gimbal locks of ZYX and ZYZ, and w < 0.
+EDGES = np.array(
+    [
+        [1.0, 0.0, 0.0, 0.0],
+        [-1.0, 0.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0, 0.0],
+        [0.0, -1.0, 0.0, 0.0],
+        [0.0, 0.0, 0.0, -1.0],
+        [0.0, -0.0, 0.6, -0.8],
+        [1e-17, 1e-17, -0.6, 0.8],
+        [-1e-15, -1.0, 0.0, 0.0],
+        [0.5, -0.5, 0.5, -0.5],
+        [np.sqrt(0.5), 0.0, np.sqrt(0.5), 0.0],
+        [np.sqrt(0.5), 0.0, 0.0, np.sqrt(0.5)],
+        [1.0 - 1e-16, 1e-9, -1e-9, 1e-12],
+        [-0.3, 0.1, -0.9, np.sqrt(1 - 0.09 - 0.01 - 0.81)],
+    ]
+)
+
+
+def values_of(name: str, conventions: dict[str, str], q: np.ndarray) -> dict[str, np.ndarray]:
+    """Values (batch of N) of the rotations ``q`` in ``name``, through the array path."""
+    encoded = core.encode(np.vstack([q, q[:1]]) if len(q) == 1 else q, 3, name, conventions)
+    return {field: value[: len(q)] for field, value in encoded.values.items()}
+
+
+def decode_both(name: str, conventions: dict[str, str], values: dict[str, np.ndarray]) -> None:
+    """Row 0 of ``values`` decoded alone, in each one-rotation form, against the batch of two."""
+    pair = {field: np.concatenate([value[:1], value[:1]]) for field, value in values.items()}
+    batch = core.decode(name, pair, conventions)
+    forms: list[tuple[dict[str, Any], bool]] = [
+        ({field: value[0] for field, value in values.items()}, True),
+        ({field: value[0].tolist() for field, value in values.items()}, True),
+        ({field: value[:1] for field, value in values.items()}, False),
+        ({field: value[:1].tolist() for field, value in values.items()}, False),
+    ]
+    for form, single in forms:
+        one = core.decode(name, form, conventions)
+        assert one.single is single
+        close(one.hub, batch.hub[:1])
+        assert (one.defect is None) == (batch.defect is None)
+        if one.defect is not None and batch.defect is not None:
+            close(one.defect, batch.defect[:1])  # the norm's three or four squares may be summed in another order
+        hint, expected = one.radians_look_like_degrees, batch.radians_look_like_degrees
+        assert (hint is None) == (expected is None)
+        if hint is not None and expected is not None:
+            np.testing.assert_array_equal(hint, expected[:1])
+
+
+def encode_both(name: str, conventions: dict[str, str], q: np.ndarray) -> None:
+    one = core.encode(q[:1], 3, name, conventions)
+    batch = core.encode(np.vstack([q[:1], q[:1]]), 3, name, conventions)
+    assert one.values.keys() == batch.values.keys()
+    for field, value in one.values.items():
+        close(value, batch.values[field][:1])
+    assert (one.gimbal_locked is None) == (batch.gimbal_locked is None)
+    if one.gimbal_locked is not None and batch.gimbal_locked is not None:
+        np.testing.assert_array_equal(one.gimbal_locked, batch.gimbal_locked[:1])
+
+
+@pytest.mark.parametrize(("name", "conventions"), ONE_PATH, ids=IDS)
+def test_one_rotation_decodes_as_a_batch_does(name: str, conventions: dict[str, str]) -> None:
+    q = np.vstack([EDGES, random_quaternions(40, 7)])
+    values = values_of(name, conventions, q)
+    for k in range(len(q)):
+        decode_both(name, conventions, {field: value[k : k + 1] for field, value in values.items()})
+
+
+@pytest.mark.parametrize(("name", "conventions"), ONE_PATH, ids=IDS)
+def test_one_rotation_encodes_as_a_batch_does(name: str, conventions: dict[str, str]) -> None:
+    for q in np.vstack([EDGES, -EDGES, random_quaternions(40, 8)]):
+        encode_both(name, conventions, q[None, :])
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.sampled_from(ONE_PATH),
+    st.lists(st.floats(-4.0, 4.0, allow_subnormal=True), min_size=4, max_size=4),
+)
+def test_one_rotation_round_trips_as_a_batch_does(case: tuple[str, dict[str, str]], numbers: list[float]) -> None:
+    name, conventions = case
+    q = np.array([numbers])
+    norm = np.linalg.norm(q)
+    if norm < 1e-3:
+        return
+    q = q / norm
+    encode_both(name, conventions, q)
+    decode_both(name, conventions, values_of(name, conventions, q))
+
+
+def test_encoders_with_no_transcendental_function_are_exact() -> None:
+    # (The decoders' norms are sums of squares, which numpy's einsum may add in another order: an ulp apart.)
+    q = np.vstack([EDGES, -EDGES, random_quaternions(200, 9)])
+    for name, conventions in [("quaternion", {"order": "wxyz"}), ("quaternion", {"order": "xyzw"}), ("mrp", {})]:
+        for k in range(len(q)):
+            encoded = core.encode(q[k : k + 1], 3, name, conventions).values
+            batch = core.encode(np.vstack([q[k : k + 1]] * 2), 3, name, conventions).values
+            for field, value in encoded.items():
+                np.testing.assert_array_equal(value, batch[field][:1])
+
+
+def test_half_turns_get_the_canonical_axis_on_the_scalar_path() -> None:
+    # An axis and its negation at pi are one rotation: one reply, first component beyond the tolerance positive.
+    for axis in ([1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, -0.6, 0.8], [1e-17, 0.6, -0.8]):
+        hub = core.decode("axis_angle", {"axis": axis, "angle": np.pi}).hub
+        out = core.encode(hub, 3, "axis_angle").values
+        lead = next(c for c in out["axis"][0] if abs(c) > HALF_TURN_TOLERANCE)
+        assert lead > 0
+        assert out["angle"][0] == np.pi
+
+
+@pytest.mark.parametrize(
+    ("name", "values", "conventions"),
+    [
+        ("quaternion", {"quaternion": [1.0, 0.0, 0.0]}, {}),
+        ("quaternion", {"quaternion": [0.0, 0.0, 0.0, 0.0]}, {}),
+        ("quaternion", {"quaternion": [2.0, 0.0, 0.0, 0.0]}, {}),
+        ("quaternion", {"quaternion": [float("nan"), 0.0, 0.0, 1.0]}, {}),
+        ("quaternion", {"quaternion": [True, 0.0, 0.0, 0.0]}, {}),
+        ("quaternion", {"quaternion": ["1", 0.0, 0.0, 0.0]}, {}),
+        ("quaternion", {"quaternion": [1e200, 0.0, 0.0, 0.0]}, {}),
+        ("rotation_vector", {"rotation_vector": [float("inf"), 0.0, 0.0]}, {}),
+        ("rotation_vector", {"rotation_vector": [[0.1, 0.0, 0.0], [0.2, 0.0, 0.0]]}, {}),
+        ("mrp", {"mrp": [6e149, 6e149, 6e149]}, {}),
+        ("axis_angle", {"axis": [0.0, 0.0, 0.0], "angle": 1.0}, {}),
+        ("axis_angle", {"axis": [1.0, 0.0, 0.0], "angle": [1.0]}, {}),
+        ("euler", {"angles": np.array([1.0, 2.0, 3.0], dtype=np.float32)}, {"sequence": "ZYX", "frame": "intrinsic"}),
+    ],
+)
+def test_what_the_scalar_path_declines_goes_to_the_array_path(
+    name: str, values: dict[str, Any], conventions: dict[str, str]
+) -> None:
+    # The scalar path decides no error: it declines, and the array path refuses or handles the input.
+    resolved = core.spec(name, conventions)
+    declined = {
+        "quaternion": lambda: _one.decode_quaternion(values["quaternion"], resolved["order"], 1e-6),
+        "rotation_vector": lambda: _one.decode_rotation_vector(values["rotation_vector"], "rad"),
+        "mrp": lambda: _one.decode_mrp(values["mrp"]),
+        "axis_angle": lambda: _one.decode_axis_angle(values["axis"], values["angle"], "rad", 1e-6),
+        "euler": lambda: _one.decode_euler(values["angles"], "ZYX", "intrinsic", "rad"),
+    }[name]()
+    assert declined is None
+    try:
+        core.decode(name, values, conventions)
+    except core.RotationError as error:
+        assert error.field  # the array path's full error names the field
