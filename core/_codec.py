@@ -99,6 +99,9 @@ def _decode_quaternion(values: Mapping[str, Any], spec: Spec, tolerance: float, 
 
 
 def _decode_matrix(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
+    one = _one.decode_matrix(values["matrix"], spec["convention"], tolerance)
+    if one is not None:
+        return one
     q, defect, single = quaternion_from_matrix(
         values["matrix"], convention=spec["convention"], tolerance=tolerance, normalize=normalize
     )
@@ -187,6 +190,8 @@ def _encode_quaternion(q: np.ndarray, spec: Spec) -> Encoding:
 
 
 def _encode_matrix(q: np.ndarray, spec: Spec) -> Encoding:
+    if q.shape[0] == 1:
+        return _one.encode_matrix(q, spec["convention"])
     return {"matrix": matrix_from_quaternion(q, convention=spec["convention"])}, None
 
 

@@ -24,6 +24,7 @@ import numpy as np
 
 from ._axis_angle import _HALF_TURN_W, HALF_TURN_TOLERANCE
 from ._euler import _euler_of_one, _product_table
+from ._matrix import _REFINE_DEFECT
 from ._table import Decoding, Encoding
 
 _DEG = math.pi / 180.0  # numpy's deg2rad multiplies by this constant, and rad2deg by its converse
@@ -157,6 +158,71 @@ def decode_mrp(value: object) -> Decoding | None:
     return _hub(w, x * inv, y * inv, z * inv), single, None, None
 
 
+_SHEPPERD = ((0, 4, 5, 6), (4, 1, 7, 8), (5, 7, 2, 9), (6, 8, 9, 3))
+
+
+def _matrix_entries(value: object) -> tuple[list[float], bool] | None:
+    """One 3x3 matrix's 9 entries, row-major, as :func:`row` reads a vector (nested lists or an array)."""
+    if type(value) is list and len(value) == 1 and type(value[0]) is list and len(value[0]) == 3:
+        inner = _matrix_entries(value[0])
+        return None if inner is None or not inner[1] else (inner[0], False)
+    if type(value) is list and len(value) == 3:
+        entries: list[float] = []
+        for line in value:
+            numbers = _numbers(line, 3)
+            if numbers is None:
+                return None
+            entries += numbers
+        return entries, True
+    if isinstance(value, np.ndarray) and value.shape in ((3, 3), (1, 3, 3)):
+        got = row(value.reshape(9), 9) if value.dtype == np.float64 else None
+        return None if got is None else (got[0], value.ndim == 2)
+    return None
+
+
+def decode_matrix(value: object, convention: str, tolerance: float) -> Decoding | None:
+    """Shepperd's unit quaternion of one rotation matrix, with its determinant and orthogonality defect:
+    core/_kernels.c's ``rs_shepperd``, term for term. Declines what the array path must refuse, project,
+    rescale or refine (a defect above 1e-14)."""
+    got = _matrix_entries(value)
+    if got is None:
+        return None
+    a, single = got
+    if not max(map(abs, a)) <= 1e100 or not max(map(abs, a)) >= 1e-100:
+        return None
+    m = a if convention == "column_vectors" else [a[0], a[3], a[6], a[1], a[4], a[7], a[2], a[5], a[8]]
+    det = (m[4] * m[8] - m[7] * m[5]) * m[0] + (m[7] * m[2] - m[1] * m[8]) * m[3] + (m[1] * m[5] - m[4] * m[2]) * m[6]
+    diagonal = 0.0
+    for k in range(3):  # the columns, not rotations
+        e = m[k] * m[k] + m[3 + k] * m[3 + k] + m[6 + k] * m[6 + k] - 1.0
+        diagonal = diagonal + e * e if k else e * e
+    total = diagonal
+    for u, v in ((0, 1), (0, 2), (1, 2)):
+        e = m[u] * m[v] + m[3 + u] * m[3 + v] + m[6 + u] * m[6 + v]
+        e *= e
+        total += e + e
+    defect = math.sqrt(max(total, diagonal))
+    if not det > 0 or not defect <= min(tolerance, _REFINE_DEFECT):
+        return None
+    s = (
+        m[0] + m[4] + m[8] + 1.0,
+        m[0] - m[4] - m[8] + 1.0,
+        -m[0] + m[4] - m[8] + 1.0,
+        -m[0] - m[4] + m[8] + 1.0,
+        -m[5] + m[7],
+        m[2] - m[6],
+        -m[1] + m[3],
+        m[1] + m[3],
+        m[2] + m[6],
+        m[5] + m[7],
+    )
+    low, high = max(s[0], s[1]), max(s[2], s[3])
+    pivot = (3 if s[3] > s[2] else 2) if high > low else (1 if s[1] > s[0] else 0)
+    w, x, y, z = (s[k] for k in _SHEPPERD[pivot])
+    scale = 1.0 / math.sqrt(w * w + x * x + y * y + z * z)
+    return _hub(w * scale, x * scale, y * scale, z * scale), single, np.array([defect]), None
+
+
 @cache
 def _euler_terms(sequence: str, frame: str) -> tuple[tuple[int, float], ...]:
     """For each of the 8 triple products of half-angle cosines and sines, its component and sign in ``q``."""
@@ -223,7 +289,7 @@ def encode_quaternion(q: np.ndarray, order: str) -> Encoding:
 def encode_axis_angle(q: np.ndarray, unit: str) -> Encoding | None:
     sign, w, x, y, z = _canonical_vector(q)
     norm = math.sqrt(x * x + y * y + z * z)
-    if 0 < norm < 1e-150:  # |v|^2 underflows: the array path's rescaled norm
+    if norm < 1e-150 and (x or y or z):  # |v|^2 underflows: the array path's rescaled norm
         return None
     angle = 2 * math.atan2(norm, w)
     axis = [1.0, 0.0, 0.0] if norm == 0 else [x * (sign / norm), y * (sign / norm), z * (sign / norm)]
@@ -247,3 +313,38 @@ def encode_mrp(q: np.ndarray) -> Encoding:
 def encode_euler(q: np.ndarray, sequence: str, frame: str, unit: str) -> Encoding:
     angles, locked = _euler_of_one(q[0].tolist(), sequence, frame)
     return {"angles": angles * _RAD if unit == "deg" else angles}, locked
+
+
+def matrix_of(q: np.ndarray) -> list[float]:
+    """The 9 entries, row-major, of the matrix of one unit quaternion (1, 4), column-vector convention
+    (``v' = M v``): core/_kernels.c's ``matrix_of``, term for term."""
+    w, x, y, z = q[0].tolist()
+    ww, xx, yy, zz = w * w, x * x, y * y, z * z
+    xy, xz, yz, wx, wy, wz = x * y, x * z, y * z, w * x, w * y, w * z
+    return [
+        ww + xx - yy - zz,
+        2.0 * xy - 2.0 * wz,
+        2.0 * xz + 2.0 * wy,
+        2.0 * xy + 2.0 * wz,
+        ww - xx + yy - zz,
+        2.0 * yz - 2.0 * wx,
+        2.0 * xz - 2.0 * wy,
+        2.0 * yz + 2.0 * wx,
+        ww - xx - yy + zz,
+    ]
+
+
+def encode_matrix(q: np.ndarray, convention: str) -> Encoding:
+    m = matrix_of(q)
+    if convention == "row_vectors":  # v' = v M: the transpose
+        m = [m[0], m[3], m[6], m[1], m[4], m[7], m[2], m[5], m[8]]
+    return {"matrix": np.array(m).reshape(1, 3, 3)}, None
+
+
+def rotate(q: np.ndarray, vector: np.ndarray) -> np.ndarray | None:
+    """``R(q) v`` for one rotation (1, 4) and one vector (1, 3); None where a sum is not finite (the caller's
+    careful path rescales)."""
+    m = matrix_of(q)
+    x, y, z = vector[0].tolist()
+    out = [m[0] * x + m[1] * y + m[2] * z, m[3] * x + m[4] * y + m[5] * z, m[6] * x + m[7] * y + m[8] * z]
+    return np.array([out]) if math.isfinite(out[0] * out[0] + out[1] * out[1] + out[2] * out[2]) else None

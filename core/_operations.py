@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from . import _one
 from ._arrays import as_batch, first_index, row_norms, same_length, unit_rows
 from ._errors import DimensionError, InvalidRotationError, RotationError, ShapeError
 from ._planar import (
@@ -81,7 +82,12 @@ def check_vectors(vectors: npt.ArrayLike, dimension: int, name: str = "vectors")
 def apply(rotation: np.ndarray, vectors: np.ndarray, dimension: int) -> np.ndarray:
     """Rotate vectors (N, d): one rotation with N vectors, N with N, or N with one."""
     same_length("rotation", rotation, "vectors", vectors)
-    rotate = rotate_vectors if _check_dimension(dimension) == 3 else rotate_points
+    three = _check_dimension(dimension) == 3
+    if three and rotation.shape[0] == 1 and vectors.shape[0] == 1 and vectors.dtype == np.float64:
+        one = _one.rotate(rotation, vectors)  # one rotation, one vector: Python floats
+        if one is not None:
+            return one
+    rotate = rotate_vectors if three else rotate_points
     with np.errstate(over="ignore", invalid="ignore"):
         rotated = rotate(rotation, vectors)
         # Components near the float limit overflow a sum and leave an inf or NaN, and then so

@@ -31,6 +31,8 @@ ONE_PATH = [
     ("rotation_vector", {"unit": "rad"}),
     ("rotation_vector", {"unit": "deg"}),
     ("mrp", {}),
+    ("matrix", {"convention": "column_vectors"}),
+    ("matrix", {"convention": "row_vectors"}),
     *[("euler", {"sequence": s, "frame": f, "unit": u}) for s, f in EULER for u in ("rad", "deg")],
 ]
 IDS = [f"{name}-{'-'.join(conventions.values())}" for name, conventions in ONE_PATH]
@@ -62,6 +64,7 @@ EDGES = np.array(
         [np.sqrt(0.5), 0.0, np.sqrt(0.5), 0.0],
         [np.sqrt(0.5), 0.0, 0.0, np.sqrt(0.5)],
         [1.0 - 1e-16, 1e-9, -1e-9, 1e-12],
+        [1.0, 0.0, 0.0, 1e-200],
         [-0.3, 0.1, -0.9, np.sqrt(1 - 0.09 - 0.01 - 0.81)],
     ]
 )
@@ -174,6 +177,10 @@ def test_half_turns_get_the_canonical_axis_on_the_scalar_path() -> None:
         ("axis_angle", {"axis": [0.0, 0.0, 0.0], "angle": 1.0}, {}),
         ("axis_angle", {"axis": [1.0, 0.0, 0.0], "angle": [1.0]}, {}),
         ("euler", {"angles": np.array([1.0, 2.0, 3.0], dtype=np.float32)}, {"sequence": "ZYX", "frame": "intrinsic"}),
+        ("matrix", {"matrix": [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]}, {}),  # a reflection
+        ("matrix", {"matrix": [[0.866, -0.5, 0.0], [0.5, 0.866, 0.0], [0.0, 0.0, 1.0]]}, {}),  # refined or refused
+        ("matrix", {"matrix": [[1e101, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]}, {}),
+        ("matrix", {"matrix": [[1.0, 0.0], [0.0, 1.0]]}, {}),
     ],
 )
 def test_what_the_scalar_path_declines_goes_to_the_array_path(
@@ -187,9 +194,34 @@ def test_what_the_scalar_path_declines_goes_to_the_array_path(
         "mrp": lambda: _one.decode_mrp(values["mrp"]),
         "axis_angle": lambda: _one.decode_axis_angle(values["axis"], values["angle"], "rad", 1e-6),
         "euler": lambda: _one.decode_euler(values["angles"], "ZYX", "intrinsic", "rad"),
+        "matrix": lambda: _one.decode_matrix(values["matrix"], "column_vectors", 1e-6),
     }[name]()
     assert declined is None
     try:
         core.decode(name, values, conventions)
     except core.RotationError as error:
         assert error.field  # the array path's full error names the field
+
+
+@pytest.mark.parametrize("convention", ["column_vectors", "row_vectors"])
+def test_one_matrix_is_the_batch_kernels_to_the_last_bit(convention: str) -> None:
+    for q in np.vstack([EDGES, random_quaternions(100, 10)]):
+        one = core.encode(q[None, :], 3, "matrix", {"convention": convention}).values["matrix"]
+        batch = core.encode(np.vstack([q, q]), 3, "matrix", {"convention": convention}).values["matrix"]
+        np.testing.assert_array_equal(one, batch[:1])
+
+
+def test_one_rotation_applied_to_one_vector_as_a_batch_is() -> None:
+    rng = np.random.default_rng(11)
+    for q, v in zip(
+        np.vstack([EDGES, random_quaternions(100, 12)]), rng.normal(size=(len(EDGES) + 100, 3)) * 10, strict=True
+    ):
+        one = core.apply(q[None, :], v[None, :], 3)
+        batch = core.apply(np.vstack([q, q]), np.vstack([v, v]), 3)
+        close(one, batch[:1])
+
+
+def test_one_vector_near_the_float_limit_takes_the_careful_path() -> None:
+    q = np.array([[np.sqrt(0.5), 0.0, 0.0, np.sqrt(0.5)]])  # a quarter turn about z
+    v = np.array([[1e308, 1e308, 0.0]])
+    np.testing.assert_allclose(core.apply(q, v, 3), [[-1e308, 1e308, 0.0]], rtol=1e-15)
