@@ -86,6 +86,11 @@ def _target(row: core.Format) -> dict[str, Any]:
     return {"format": row.name, **{c.name: row.example[c.name] for c in row.conventions if c.name in row.example}}
 
 
+def _targets(dimension: int) -> list[dict[str, Any]]:
+    """Every format of ``dimension`` as a target, with its example's conventions."""
+    return [_target(row) for row in core.FORMATS.values() if row.dimension == dimension]
+
+
 def _next_target(row: core.Format) -> dict[str, Any]:
     """The target of the row after ``row`` among those of its dimension (cyclically), with its example's conventions."""
     rows = [r for r in core.FORMATS.values() if r.dimension == row.dimension]
@@ -106,6 +111,14 @@ REQUESTS: dict[str, Requests] = {
         {"validation_error": (("to", "unit"), "grad"), "invalid_rotation": (("rotation", "quaternion"), _NOT_UNIT)},
         lambda n: {"rotation": _angles(n), "to": {"format": "quaternion"}},
         lambda row: {"rotation": example_rotation(row), "to": _next_target(row)},
+    ),
+    "/v1/convert-many": Requests(
+        {
+            "validation_error": (("to", 1, "unit"), "grad"),
+            "invalid_rotation": (("rotation", "quaternion"), _NOT_UNIT),
+        },
+        lambda n: {"rotation": _angles(n), "to": [{"format": "quaternion"}]},
+        lambda row: {"rotation": example_rotation(row), "to": _targets(row.dimension)},
     ),
     "/v1/compose": Requests(
         {

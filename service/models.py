@@ -474,6 +474,31 @@ class ConvertRequest(_Model):
     )
 
 
+#: Most targets of one convert-many request.
+MAX_TARGETS = 32
+
+
+class ConvertManyRequest(_Model):
+    rotation: Rotation
+    to: Annotated[list[Target], Len(1, MAX_TARGETS), FAIL_FAST] = Field(
+        description=f"1 to {MAX_TARGETS} target formats and conventions. The rotations times the targets are at most "
+        "MAX_BATCH."
+    )
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "rotation": {"format": "quaternion", "quaternion": [0.7071067811865476, 0, 0, 0.7071067811865476]},
+                    "to": [
+                        {"format": "euler", "sequence": "ZYX", "frame": "intrinsic", "unit": "deg"},
+                        {"format": "angle_2d", "unit": "deg"},
+                    ],
+                }
+            ]
+        }
+    )
+
+
 class ComposeRequest(_Model):
     rotations: Annotated[list[Rotation], Len(1, None), FAIL_FAST] = Field(
         description="Applied in list order: rotations[0] first. Each holds one rotation or a batch of one common N; "
@@ -639,6 +664,38 @@ class ReplyWarning(_Model):
 class RotationResponse(_Model):
     rotation: Rotation
     warnings: list[ReplyWarning]
+
+
+class TargetError(_Model):
+    """One offending input of a target's problem (as a problem's `errors`)."""
+
+    loc: list[str | int]
+    message: str
+
+
+class TargetProblem(_Model):
+    """Why one target of a convert-many request has no result: the problem a convert to it alone would send."""
+
+    type: str
+    title: str
+    status: int
+    detail: str
+    errors: list[TargetError]
+
+
+class TargetResult(_Model):
+    """One target's result: its rotation and warnings, or its problem."""
+
+    rotation: Rotation | None = Field(description="The rotations in this target, or null when it has a problem.")
+    warnings: list[ReplyWarning] = Field(description="This target's own warnings, such as `gimbal_lock`.")
+    problem: TargetProblem | None = Field(description="Why this target has no result, or null.")
+
+
+class ConvertManyResponse(_Model):
+    results: list[TargetResult] = Field(description="One per target, in the order of `to`.")
+    warnings: list[ReplyWarning] = Field(
+        description="The input's warnings (`normalized`, `angle_looks_like_degrees`), once for every target."
+    )
 
 
 class RandomResponse(_Model):

@@ -25,6 +25,8 @@ from service.models import (
     ApplyRequest,
     ApplyResponse,
     ComposeRequest,
+    ConvertManyRequest,
+    ConvertManyResponse,
     ConvertRequest,
     DistanceRequest,
     DistanceResponse,
@@ -45,7 +47,7 @@ from service.problems import BATCH_TOO_LARGE, ProblemError, invalid_problem, val
 from service.settings import Settings
 
 if TYPE_CHECKING:
-    from service.models import Rotation
+    from service.models import Rotation, Target
 
 #: Bezier's work budget, in slerps per sample-sized unit of MAX_BATCH.
 BEZIER_WORK_PER_BATCH = 20
@@ -96,6 +98,42 @@ def convert(body: ConvertRequest, settings: Settings) -> dict[str, Any]:
     """
     decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
     return _reply_to_one(body.rotation, decoded, decoded.hub, glue.spec_of(body.to), settings)
+
+
+@operation(
+    "/v1/convert-many",
+    ConvertManyRequest,
+    ConvertManyResponse,
+    tags=("rotations",),
+    summary="Convert rotations to several formats at once",
+    sizes=lambda b: [(("rotation",), b.rotation.count()), (("to",), b.rotation.count() * len(b.to))],
+)
+def convert_many(body: ConvertManyRequest, settings: Settings) -> dict[str, Any]:
+    """Convert one rotation or a batch to each target of `to`, decoding it once: one request where a page would
+    send one convert per format.
+
+    The input's own warnings (`normalized`, `angle_looks_like_degrees`) come once, beside the results. Each
+    result has its target's rotation and warnings (`gimbal_lock`), or the problem that a convert to that target
+    alone would send (a 3D rotation not about z has no 2D form), located at the target (`body.to[i]`), while the
+    other targets still convert. An invalid input fails the whole request, as in convert.
+    """
+    decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
+    results = [_convert_to(decoded, target, ["body", "to", i], settings) for i, target in enumerate(body.to)]
+    return {"results": results, "warnings": glue.input_warnings(decoded, body.rotation.format, settings)}
+
+
+def _convert_to(decoded: core.Decoded, target: Target, loc: list[str | int], settings: Settings) -> dict[str, Any]:
+    """One target's result of convert-many: its rotation and warnings, or its problem."""
+    try:
+        encoded = glue.encode(
+            decoded.hub, decoded.dimension, glue.spec_of(target), single=decoded.single, loc=loc, settings=settings
+        )
+        rotation = glue.rotation_json(encoded, loc)
+    except ProblemError as error:
+        problem = {"type": error.type, "title": error.title, "status": error.status, "detail": error.detail}
+        return {"rotation": None, "warnings": [], "problem": {**problem, "errors": error.errors or []}}
+    warnings = glue.cap_warnings(glue.output_warnings(encoded, decoded.single))
+    return {"rotation": rotation, "warnings": warnings, "problem": None}
 
 
 @operation(

@@ -56,7 +56,7 @@ EXCLUDED_SECTIONS = {
 }
 #: At least this many examples per file and kind: a parser that stops finding them fails here.
 MIN_EXAMPLES = {
-    "README.md": {"json": 10, "inline": 2, "link": 3, "curl": 18},
+    "README.md": {"json": 10, "inline": 2, "link": 3, "curl": 19},
 }
 REQUEST_ID = re.compile(r"[0-9a-f]{32}")
 CURL_TIMEOUT = 10
