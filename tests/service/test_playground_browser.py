@@ -7,6 +7,7 @@ the canvases back in the page: the WebGL renderer keeps its drawing buffer.
 
 from __future__ import annotations
 
+import json
 import re
 import time
 from collections.abc import Iterator
@@ -134,6 +135,19 @@ def show(tab: Page, view: str) -> None:
     expect(tab.locator(f"#{view}")).to_be_visible()
 
 
+def fill_components(tab: Page, labels: list[str], values: list[str]) -> None:
+    """Type every component of a field at once (one input event), as a paste would: no half-typed states."""
+    tab.evaluate(
+        """([label, values]) => {
+          const inputs = values.map(
+            (_, i) => document.querySelector(`#converter-input input[aria-label="${label[i]}"]`));
+          inputs.forEach((input, i) => { input.value = values[i]; });
+          inputs[inputs.length - 1].dispatchEvent(new Event("input", { bubbles: true }));
+        }""",
+        [labels, values],
+    )
+
+
 def choose_format(tab: Page, form: str, format_name: str) -> None:
     tab.select_option(f"{form} select[name=format]", format_name)
     tab.wait_for_selector("body[data-converter=ok]")
@@ -208,8 +222,7 @@ def test_every_view_loads_offline_without_console_errors(server: ServerProcess, 
 def test_quaternion_shows_euler_zyx_intrinsic_degrees(page: tuple[Page, PageWatch]) -> None:
     tab, watch = page
     choose_format(tab, "#converter-input", "quaternion")
-    for component, value in zip("wxyz", ["0.7071068", "0", "0", "0.7071068"], strict=True):
-        tab.fill(f'#converter-input input[aria-label="quaternion {component}"]', value)
+    fill_components(tab, [f"quaternion {c}" for c in "wxyz"], ["0.7071068", "0", "0", "0.7071068"])
     euler = tab.locator("#converter-outputs .card[data-format=euler]")
     expect(euler.locator("[data-field=angles] output")).to_have_text("(90, 0, 0)")
     assert euler.locator("select[name=sequence]").input_value() == "ZYX"
@@ -348,3 +361,305 @@ def test_2d_view_shows_both_spinors(page: tuple[Page, PageWatch]) -> None:
     tab.fill("#plane-angle", "ninety")
     expect(tab.locator("#plane-error")).to_contain_text("Expected a number")
     assert watch.unexpected_errors() == []
+
+
+# Bad input, phones and accessibility.
+
+#: In the page: the boxes of a canvas's text labels (data-labels) that overlap another.
+OVERLAPPING_LABELS_JS = """(selector) => {
+  const boxes = JSON.parse(document.querySelector(selector).dataset.labels || "[]");
+  const hits = [];
+  boxes.forEach((a, i) => boxes.slice(i + 1).forEach((b) => {
+    if (a.left < b.right && b.left < a.right && a.top < b.bottom && b.top < a.bottom) hits.push([a.text, b.text]);
+  }));
+  return { count: boxes.length, texts: boxes.map((box) => box.text), hits };
+}"""
+
+#: In the page: every visible element with its own text whose contrast with its background is below `minimum`.
+LOW_CONTRAST_JS = """(minimum) => {
+  const rgba = (text) => (text.match(/[\\d.]+/g) || []).map(Number);
+  const luminance = ([r, g, b]) => {
+    const linear = [r, g, b].map((c) => { c /= 255; return c <= 0.03928 ? c / 12.92 : ((c + 0.055) / 1.055) ** 2.4; });
+    return 0.2126 * linear[0] + 0.7152 * linear[1] + 0.0722 * linear[2];
+  };
+  const background = (node) => {
+    for (let at = node; at; at = at.parentElement) {
+      const [r, g, b, a = 1] = rgba(getComputedStyle(at).backgroundColor);
+      if (a > 0.5) return [r, g, b];
+    }
+    return [255, 255, 255];
+  };
+  const failures = [];
+  for (const node of document.querySelectorAll("body *")) {
+    const own = [...node.childNodes].some((c) => c.nodeType === Node.TEXT_NODE && c.textContent.trim());
+    if (!own || !node.getClientRects().length || node.closest("[hidden], .visually-hidden")) continue;
+    const style = getComputedStyle(node);
+    if (style.visibility === "hidden") continue;
+    const [r, g, b, a = 1] = rgba(style.color);
+    const under = background(node);
+    const ink = [r, g, b].map((c, i) => c * a + under[i] * (1 - a));
+    const [hi, lo] = [luminance(ink), luminance(under)].sort((x, y) => y - x);
+    const ratio = (hi + 0.05) / (lo + 0.05);
+    const text = node.textContent.trim().slice(0, 20);
+    const what = `${node.tagName}.${node.className} "${text}" ${style.color}`;
+    if (ratio < minimum) failures.push(`${what} ${ratio.toFixed(2)}:1`);
+  }
+  return failures;
+}"""
+
+
+def v1_requests(watch: PageWatch) -> list[str]:
+    return [url for url in watch.urls if "/v1/" in url and not url.endswith("/v1/formats")]
+
+
+@pytest.mark.browser
+def test_2d_view_draws_a_huge_angle_wrapped_with_its_turns(page: tuple[Page, PageWatch]) -> None:
+    tab, watch = page
+    show(tab, "plane")
+    values = tab.locator("#plane-values")
+    # The drawing's cost does not grow with the angle: 1e8 degrees shows at once (it once froze the tab for 60 s).
+    tab.fill("#plane-angle", "1e8")
+    expect(values.locator("[data-value=angle]")).to_have_text("-80° (typed 100000000°)", timeout=5_000)
+    expect(values.locator("[data-value=turns]")).to_have_text("277778")
+    tab.wait_for_selector("#plane[data-state=ok]")
+    labels = tab.evaluate(OVERLAPPING_LABELS_JS, "#plane-canvas")
+    assert "θ + 277778 turns" in labels["texts"], labels
+    assert labels["hits"] == [], labels
+    # At 0 and 720 the complex number, +s and the matrix's first column all point along +x: no label on another.
+    for angle, turns in (("0", "0"), ("720", "2"), ("-360", "-1"), ("390", "1")):
+        tab.fill("#plane-angle", angle)
+        expect(values.locator("[data-value=turns]")).to_have_text(turns)
+        tab.wait_for_selector("#plane[data-state=ok]")
+        labels = tab.evaluate(OVERLAPPING_LABELS_JS, "#plane-canvas")
+        assert labels["count"] >= 8 and labels["hits"] == [], (angle, labels)
+    screenshot(tab, "playground-2d-720.png")
+    assert watch.errors == []
+
+
+@pytest.mark.browser
+@pytest.mark.parametrize("typed", ["0", "abc", "100000", "", "2.5"])
+def test_samples_outside_the_limits_are_refused_at_the_field(typed: str, page: tuple[Page, PageWatch]) -> None:
+    tab, watch = page
+    show(tab, "interpolation")
+    tab.fill("#interp-samples", typed)
+    tab.wait_for_selector("#interpolation[data-state=error]")
+    message = tab.locator("#interp-samples-error")
+    got = json.dumps(typed) if typed else "nothing"
+    expect(message).to_have_text(f"Expected an integer from 2 to 1001 (this page's limit), got {got}")
+    assert tab.locator("#interp-samples").get_attribute("aria-invalid") == "true"
+    # Nothing ran with a made-up count: no method was asked for samples.
+    assert not any(url.endswith("/v1/distance") for url in watch.urls)
+    expect(tab.locator("#interp-results tr[data-method]")).to_have_count(0)
+    tab.fill("#interp-samples", "5")
+    tab.wait_for_selector("#interpolation[data-state=done]")
+    expect(message).to_be_hidden()
+    expect(tab.locator("#interp-results tr[data-method=slerp]")).to_contain_text("5 samples")
+    assert watch.errors == []
+
+
+@pytest.mark.browser
+def test_keyframe_errors_show_once_at_the_field_in_plain_words(page: tuple[Page, PageWatch]) -> None:
+    tab, watch = page
+    show(tab, "interpolation")
+    second = tab.locator("#interp-keyframes .keyframe").nth(1)
+    second.locator('input[aria-label="time"]').fill("0")
+    tab.wait_for_selector("#interpolation[data-state=error]")
+    expect(second.locator(".field-error").first).to_have_text(
+        "Expected strictly increasing keyframe times, got 0 after 0 at index 1"
+    )
+    assert tab.locator("#interpolation").get_by_text("Expected strictly increasing").count() == 1
+    expect(tab.locator("#interp-results .method-error")).to_have_count(0)
+    second.locator('input[aria-label="time"]').fill("soon")
+    expect(second.locator(".field-error").first).to_have_text("Expected a number, got 'soon'")
+    second.locator('input[aria-label="time"]').fill("1")
+    second.locator('input[aria-label="angles [1] about Y"]').fill("ninety")
+    expect(second.locator('[data-error-for="angles"]')).to_have_text("Expected a number, got 'ninety'")
+    assert tab.locator("#interpolation").get_by_text("Expected a number").count() == 1
+    assert "`" not in tab.locator("#interpolation").inner_text()
+    assert watch.unexpected_errors() == []
+
+
+@pytest.mark.browser
+def test_interpolation_recomputes_as_you_edit_and_marks_old_results_stale(page: tuple[Page, PageWatch]) -> None:
+    tab, watch = page
+    show(tab, "interpolation")
+    tab.select_option("#interp-duration", "800")
+    tab.click("[data-preset=euler-lerp]")
+    tab.wait_for_selector("#interpolation[data-state=done]")
+    slerp = tab.locator("#interp-results tr[data-method=slerp]")
+    expect(slerp).to_contain_text("angles = (90, 67.5, 90)")
+    # A keyframe edit: the old results are marked stale at once, then replaced, with no Play.
+    first = tab.locator("#interp-keyframes .keyframe").first
+    first.locator('input[aria-label="angles [1] about Y"]').fill("45")
+    assert tab.locator("#interp-results.stale").count() == 1
+    expect(tab.locator("#interp-status")).to_contain_text("out of date")
+    tab.wait_for_selector("#interpolation[data-state=done]")
+    expect(slerp).not_to_contain_text("angles = (90, 67.5, 90)")
+    expect(slerp).to_contain_text("angles = (45, 57.3501, 45)")
+    expect(tab.locator("#interp-results.stale")).to_have_count(0)
+    # A method unticked: its row goes; one ticked: it comes.
+    tab.uncheck("[data-method=nlerp]")
+    tab.check("[data-method=squad]")
+    tab.wait_for_selector("#interpolation[data-state=done]")
+    expect(tab.locator("#interp-results tr[data-method=nlerp]")).to_have_count(0)
+    expect(tab.locator("#interp-results tr[data-method=squad]")).to_have_count(1)
+    assert watch.errors == []
+
+
+@pytest.mark.browser
+def test_play_is_in_sight_at_1280_by_800(page: tuple[Page, PageWatch]) -> None:
+    tab, _ = page
+    tab.set_viewport_size({"width": 1280, "height": 800})
+    show(tab, "interpolation")
+    box = tab.locator("#interp-play").bounding_box()
+    assert box is not None and box["y"] + box["height"] <= 800, box
+
+
+@pytest.mark.browser
+def test_one_degrees_warning_with_a_switch_to_degrees(page: tuple[Page, PageWatch]) -> None:
+    tab, watch = page
+    tab.select_option("#converter-input select[name=unit]", "rad")
+    warning = tab.locator("#converter .warning[data-code=angle_looks_like_degrees]")
+    expect(warning).to_have_count(1)
+    expect(warning).to_contain_text(
+        "The rotation has an angle above 2 pi in unit: rad; if it is in degrees, send unit: deg"
+    )
+    assert "`" not in tab.locator("#converter").inner_text()
+    warning.locator("[data-action=switch-to-degrees]").click()
+    tab.wait_for_selector("body[data-converter=ok]")
+    expect(warning).to_have_count(0)
+    assert tab.locator("#converter-input select[name=unit]").input_value() == "deg"
+    expect(tab.locator(".card[data-format=euler] [data-field=angles] output")).to_have_text("(30, 40, 20)")
+    # In a keyframe too: one warning at that keyframe's form, none on the methods' rows.
+    show(tab, "interpolation")
+    first = tab.locator("#interp-keyframes .keyframe").first
+    first.locator("select[name=unit]").select_option("rad")
+    tab.wait_for_selector("#interpolation[data-state=done]")
+    expect(tab.locator("#interpolation .warning[data-code=angle_looks_like_degrees]")).to_have_count(1)
+    assert "2 pi" not in tab.locator("#interp-results").inner_text()
+    first.locator("[data-action=switch-to-degrees]").click()
+    tab.wait_for_selector("#interpolation[data-state=done]")
+    expect(tab.locator("#interpolation .warning")).to_have_count(0)
+    assert watch.errors == []
+
+
+@pytest.mark.browser
+def test_a_converter_edit_is_one_request(page: tuple[Page, PageWatch]) -> None:
+    tab, watch = page
+    for k in range(5):
+        before = len(v1_requests(watch))
+        tab.fill('#converter-input input[aria-label="angles [0] about Z"]', str(50 + k))
+        expect(tab.locator(".card[data-format=euler] [data-field=angles] output")).to_have_text(f"({50 + k}, 40, 20)")
+        tab.wait_for_selector("body[data-converter=ok]")
+        sent = v1_requests(watch)[before:]
+        assert 1 <= len(sent) <= 2 and all(url.endswith("/v1/convert-many") for url in sent), sent
+    # A turn about z: the 2D cards fill in, from the same single request.
+    fill_components(tab, [f"angles [{i}] about {a}" for i, a in enumerate("ZYX")], ["30", "0", "0"])
+    expect(tab.locator(".card[data-format=angle_2d] [data-field=angle] output")).to_have_text("30")
+    assert watch.errors == []
+
+
+@pytest.mark.browser
+def test_phone_layout_has_no_sideways_scroll_and_nothing_collides(page: tuple[Page, PageWatch]) -> None:
+    tab, watch = page
+    tab.set_viewport_size({"width": 390, "height": 844})
+    tops = tab.locator("nav [role=tab]").evaluate_all("tabs => tabs.map((t) => t.getBoundingClientRect().top)")
+    assert len(set(tops)) == 1, f"the tab bar wraps: {tops}"
+    for view in ("converter", "interpolation", "gimbal", "plane"):
+        show(tab, view)
+        if view == "interpolation":
+            tab.select_option("#interp-duration", "800")
+            tab.click("[data-preset=euler-lerp]")
+            tab.wait_for_selector("#interpolation[data-state=done]")
+            plot = tab.evaluate(OVERLAPPING_LABELS_JS, "#interp-plot")
+            assert plot["count"] >= 10 and plot["hits"] == [], plot
+            boxes = tab.locator("#interp-labels .viewport-label").evaluate_all(
+                "tags => tags.map((t) => t.getBoundingClientRect()).map((r) => [r.left, r.top, r.right, r.bottom])"
+            )
+            assert len(boxes) == 5
+            for i, a in enumerate(boxes):
+                for b in boxes[i + 1 :]:
+                    assert not (a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]), (a, b)
+        widths = tab.evaluate("() => [document.documentElement.scrollWidth, window.innerWidth]")
+        path = screenshot(tab, f"playground-phone-{view}.png")
+        assert widths[0] <= widths[1] == 390, f"{view} scrolls sideways: {widths}, see {path}"
+    # The gimbal's box stays in sight while each slider is dragged.
+    show(tab, "gimbal")
+    for i in range(3):
+        slider = tab.locator(f"#gimbal-sliders [data-slider='{i}']")
+        slider.scroll_into_view_if_needed()
+        handle = slider.bounding_box()
+        canvas = tab.locator("#gimbal-3d").bounding_box()
+        assert handle is not None and canvas is not None
+        assert 0 <= handle["y"] and handle["y"] + handle["height"] <= 844
+        assert 0 <= canvas["y"] and canvas["y"] + canvas["height"] <= handle["y"], (i, canvas, handle)
+    assert watch.errors == []
+
+
+@pytest.mark.browser
+def test_all_text_has_4_5_to_1_contrast(page: tuple[Page, PageWatch]) -> None:
+    tab, _ = page
+    failures = []
+    for view in ("converter", "interpolation", "gimbal", "plane"):
+        show(tab, view)
+        if view == "interpolation":
+            tab.select_option("#interp-duration", "800")
+            tab.click("[data-preset=matrix-lerp]")
+            tab.wait_for_selector("#interpolation[data-state=done]")
+        if view == "gimbal":
+            tab.click("#gimbal-snaps [data-snap='90']")
+            tab.wait_for_selector("#gimbal[data-state=locked]")
+        failures += [f"{view}: {failure}" for failure in tab.evaluate(LOW_CONTRAST_JS, 4.5)]
+    assert failures == []
+    # The slider labels that failed before (#e67e22 at 2.85:1, #16a085 at 3.28:1) are among those checked.
+    colours = tab.locator("#gimbal-sliders .slider-name").evaluate_all(
+        "names => names.map((n) => getComputedStyle(n).color)"
+    )
+    assert "rgb(230, 126, 34)" not in colours and "rgb(22, 160, 133)" not in colours and len(colours) == 3
+
+
+@pytest.mark.browser
+def test_results_are_announced_in_a_live_region(page: tuple[Page, PageWatch]) -> None:
+    tab, _ = page
+    region = tab.locator("#announcer")
+    assert region.get_attribute("aria-live") == "polite" and region.get_attribute("role") == "status"
+    tab.fill('#converter-input input[aria-label="angles [0] about Z"]', "90")
+    expect(region).to_contain_text("Converted to 6 of 10 formats")
+    tab.fill('#converter-input input[aria-label="angles [0] about Z"]', "x")
+    expect(region).to_contain_text("Not converted: Expected a number, got 'x'")
+    show(tab, "plane")
+    tab.fill("#plane-angle", "390")
+    expect(region).to_have_text("390° is 30° plus 1 whole turns")
+    show(tab, "interpolation")
+    tab.click("#interp-play")
+    expect(region).to_contain_text("Interpolated with 5 methods")
+
+
+@pytest.mark.browser
+def test_tabs_follow_the_aria_tabs_pattern(page: tuple[Page, PageWatch]) -> None:
+    tab, _ = page
+    tabs = tab.locator("[role=tablist] [role=tab]")
+    expect(tabs).to_have_count(4)
+    for i in range(4):
+        panel_id = tabs.nth(i).get_attribute("aria-controls")
+        panel = tab.locator(f"#{panel_id}")
+        assert panel.get_attribute("role") == "tabpanel"
+        assert panel.get_attribute("aria-labelledby") == tabs.nth(i).get_attribute("id")
+    selected = lambda: tabs.evaluate_all("ts => ts.map((t) => t.getAttribute('aria-selected'))")  # noqa: E731
+    focused = lambda: tab.evaluate("() => document.activeElement.dataset.view")  # noqa: E731
+    assert selected() == ["true", "false", "false", "false"]
+    assert tabs.evaluate_all("ts => ts.map((t) => t.tabIndex)") == [0, -1, -1, -1]
+    tabs.first.focus()
+    for key, view, index in (
+        ("ArrowRight", "interpolation", 1),
+        ("ArrowRight", "gimbal", 2),
+        ("End", "plane", 3),
+        ("ArrowRight", "converter", 0),
+        ("ArrowLeft", "plane", 3),
+        ("Home", "converter", 0),
+    ):
+        tab.keyboard.press(key)
+        assert focused() == view
+        assert selected() == ["true" if k == index else "false" for k in range(4)]
+        expect(tab.locator(f"#{view}")).to_be_visible()
+        assert tab.evaluate("() => location.hash") == f"#{view}"

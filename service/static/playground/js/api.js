@@ -43,6 +43,12 @@ export const postJson = (path, body) => request("POST", path, body);
 export const convert = (rotation, to) => postJson("/v1/convert", { rotation, to });
 
 /**
+ * POST /v1/convert-many: `rotation` to every target of `targets` in one request. Resolves to
+ * {results: [{rotation, warnings, problem}], warnings}; a target's problem is in its result.
+ */
+export const convertMany = (rotation, targets) => postJson("/v1/convert-many", { rotation, to: targets });
+
+/**
  * Run `task` for the newest call only: a call made while an older one is in
  * flight makes the older one's result be dropped (the promise resolves to
  * undefined). Keeps live views from flickering back to stale answers.

@@ -44,3 +44,14 @@ export function componentLabels(format, field, length, conventions) {
   if (length === 3) return ["x", "y", "z"];
   return Array.from({ length }, (_, i) => `[${i}]`);
 }
+
+/** An API message in plain words: its `code` quotes dropped ("send `unit: deg`" -> "send unit: deg"). */
+export function plainWords(message) {
+  return String(message).replace(/`([^`]*)`/g, "$1");
+}
+
+/** Say `text` in the page's live region (role=status), for screen readers. */
+export function announce(text) {
+  const region = document.getElementById("announcer");
+  if (region && region.textContent !== text) region.textContent = text;
+}

@@ -1,8 +1,8 @@
 // Rotation inputs built from GET /v1/formats: a format select, one select per
 // convention and one number input per component, so the form follows the API.
 
-import { convert } from "./api.js";
-import { componentLabels, el, fieldShape } from "./format.js";
+import { ApiError, convertMany } from "./api.js";
+import { componentLabels, el, fieldShape, plainWords } from "./format.js";
 
 const IDENTITY = { 2: { format: "angle_2d", angle: 0, unit: "deg" }, 3: { format: "quaternion", quaternion: [1, 0, 0, 0] } };
 
@@ -34,13 +34,14 @@ export function conventionSelects(formatInfo, values, onChange) {
  */
 export async function showIn(form, source) {
   const target = { format: form.format, ...form.conventions };
-  let answer;
+  let result = null;
   try {
-    answer = await convert(source || IDENTITY[form.dimension], target);
-  } catch {
-    answer = await convert(IDENTITY[form.dimension], target);
+    if (source) [result] = (await convertMany(source, [target])).results;
+  } catch (error) {
+    if (!(error instanceof ApiError)) throw error;
   }
-  form.setRotation(answer.rotation);
+  if (!result || result.problem) [result] = (await convertMany(IDENTITY[form.dimension], [target])).results;
+  form.setRotation(result.rotation);
 }
 
 /** The text of an input as a number when it is one; otherwise the raw text, for the API to refuse. */
@@ -118,12 +119,7 @@ export class RotationForm {
       this.render();
       this.onFormatChange(this, previous);
     });
-    const conventions = conventionSelects(info, this.conventions, (name, value) => {
-      this.values = this.currentValues();
-      this.conventions[name] = value;
-      this.render();
-      this.onInput(this);
-    });
+    const conventions = conventionSelects(info, this.conventions, (name, value) => this.setConvention(name, value));
 
     this.inputs = {};
     this.fieldErrors = {};
@@ -152,7 +148,7 @@ export class RotationForm {
     this.warningSlot = el("ul", { className: "warnings", hidden: true });
     this.root.replaceChildren(
       el("div", { className: "row" }, el("label", {}, "format ", formatSelect), ...conventions),
-      el("p", { className: "hint description", textContent: info.description }),
+      el("p", { className: "hint description", textContent: plainWords(info.description) }),
       this.conventionErrors, ...fields, this.formError, this.warningSlot,
     );
   }
@@ -187,15 +183,42 @@ export class RotationForm {
         slot = this.conventionErrors;
       }
       slot.hidden = false;
-      slot.textContent = slot.textContent ? `${slot.textContent}\n${message}` : message;
+      const text = plainWords(message);
+      if (slot.textContent.split("\n").includes(text)) continue;
+      slot.textContent = slot.textContent ? `${slot.textContent}\n${text}` : text;
     }
   }
 
+  /**
+   * The API's warnings about this input, one per code, in plain words. A radian angle that looks like
+   * degrees gets a button that reads the same numbers as degrees.
+   */
   showWarnings(warnings) {
-    this.warningSlot.replaceChildren(...warnings.map((w) => el("li", { className: "warning", "data-code": w.code, textContent: w.message })));
-    this.warningSlot.hidden = warnings.length === 0;
+    const seen = new Set();
+    const items = warnings.filter((w) => !seen.has(w.code) && seen.add(w.code)).map((w) => {
+      const item = el("li", { className: "warning", "data-code": w.code, textContent: plainWords(w.message) });
+      if (w.code === DEGREES_HINT && this.info.conventions.unit?.values.includes("deg")) {
+        const button = el("button", { type: "button", className: "small", textContent: "Switch to degrees", "data-action": "switch-to-degrees" });
+        button.addEventListener("click", () => this.setConvention("unit", "deg"));
+        item.append(" ", button);
+      }
+      return item;
+    });
+    this.warningSlot.replaceChildren(...items);
+    this.warningSlot.hidden = items.length === 0;
+  }
+
+  /** Set one convention, keeping the numbers typed (so they are read anew), and fire onInput. */
+  setConvention(name, value) {
+    this.values = this.currentValues();
+    this.conventions[name] = value;
+    this.render();
+    this.onInput(this);
   }
 }
+
+/** The code of the API's warning that a radian angle looks like degrees. */
+export const DEGREES_HINT = "angle_looks_like_degrees";
 
 /** A number for an input box: 12 significant digits (no 0.30000000000000004), never "-0". */
 function inputNumber(x) {

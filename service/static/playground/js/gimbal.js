@@ -3,12 +3,13 @@
 // POST /v1/apply); at a middle angle of ±90° (0° or 180° for proper Euler
 // sequences) the first and third arrows line up and the API warns.
 
-import { ApiError, convert, latestOnly, postJson } from "./api.js";
-import { el, formatNumber, formatValue } from "./format.js";
+import { ApiError, convertMany, latestOnly, postJson } from "./api.js";
+import { announce, el, formatNumber, formatValue, plainWords } from "./format.js";
 import { RotationView } from "./view3d.js";
 
 const HUB = { format: "quaternion", order: "wxyz" };
-const SLIDER_COLOURS = ["#e67e22", "#8e44ad", "#16a085"];
+/** Each slider's colour, for its label and its arrow: dark enough for 4.5:1 contrast on white. */
+const SLIDER_COLOURS = ["#b35400", "#8e44ad", "#0e7c66"];
 const BASIS = { X: [1, 0, 0], Y: [0, 1, 0], Z: [0, 0, 1] };
 /** |cos| of the angle between two axes above which they count as the same axis. */
 const SAME_AXIS = 1 - 1e-9;
@@ -69,14 +70,14 @@ export function setupGimbal(catalogue) {
   const run = latestOnly(async (angles, sequence, frame) => {
     const conventions = { sequence, frame, unit: "deg" };
     const rotation = { format: "euler", angles, ...conventions };
-    return Promise.all([
-      convert(rotation, HUB),
-      convert(rotation, { format: "euler", ...conventions }),
+    const [converted, applied] = await Promise.all([
+      convertMany(rotation, [HUB, { format: "euler", ...conventions }]),
       postJson("/v1/apply", {
         rotation: { format: "euler", angles: partialAngles(angles, frame), ...conventions },
         vectors: [...sequence].map((axis) => BASIS[axis]),
       }),
     ]);
+    return [...converted.results, applied];
   });
 
   async function update() {
@@ -91,7 +92,7 @@ export function setupGimbal(catalogue) {
     } catch (error) {
       if (!(error instanceof ApiError)) throw error;
       warning.hidden = false;
-      warning.textContent = error.message;
+      warning.textContent = plainWords(error.message);
       return;
     }
     if (!answer) return;
@@ -116,9 +117,10 @@ export function setupGimbal(catalogue) {
     const lock = readBack.warnings.filter((w) => w.code === "gimbal_lock");
     warning.hidden = lock.length === 0;
     warning.textContent = lock.length
-      ? `API: ${lock.map((w) => w.message.replace(/\.?$/, ".")).join(" ")} It reads these angles back as ${formatValue(readBack.rotation.angles)}.`
+      ? `API: ${lock.map((w) => plainWords(w.message).replace(/\.?$/, ".")).join(" ")} It reads these angles back as ${formatValue(readBack.rotation.angles)}.`
       : "";
     section.dataset.state = locked ? "locked" : "free";
+    announce(locked ? notice.textContent : `Euler ${sequence} ${frame} (${angles.join(", ")}) degrees: no gimbal lock`);
     section.dataset.angles = angles.map(formatNumber).join(",");
   }
 

@@ -1,14 +1,20 @@
 // 2. Interpolation: keyframes, several methods played side by side or overlaid,
 // and each method's angular speed against t. Samples come from POST
 // /v1/interpolate; the speed from POST /v1/distance between consecutive samples.
+// Every edit recomputes (debounced); until the new results arrive the old ones
+// are marked stale. The keyframes are checked once (a two-sample slerp) before
+// the methods run, so an error in them is shown at its field, once.
 
 import { ApiError, convert, postJson } from "./api.js";
-import { el, formatValue } from "./format.js";
-import { RotationForm, showIn } from "./forms.js";
+import { announce, el, formatValue, plainWords } from "./format.js";
+import { DEGREES_HINT, RotationForm, showIn } from "./forms.js";
 import { drawPlot } from "./plot.js";
 import { RotationView } from "./view3d.js";
 
 const HUB = { format: "quaternion", order: "wxyz" };
+const RECOMPUTE_MS = 300;
+/** Warnings about the keyframes as given: shown at each keyframe's form, not on every method's row. */
+const INPUT_WARNINGS = new Set([DEGREES_HINT, "normalized"]);
 const COLOURS = {
   slerp: "#1f6fb4", nlerp: "#e8800c", nlerp_blow: "#2a9d3a", lerp_euler: "#d62728",
   lerp_matrix: "#8e5cc4", squad: "#8c564b", spline: "#d84ea8", bezier: "#139fb0",
@@ -101,13 +107,18 @@ export function setupInterpolation(catalogue) {
     const remove = el("button", { type: "button", className: "small", textContent: "remove", title: "Remove this keyframe" });
     const node = el("div", { className: "keyframe" },
       el("div", { className: "row" }, el("label", {}, "time ", timeInput), remove), timeError, formRoot);
-    const form = new RotationForm(formRoot, catalogue, { onFormatChange: (_, previous) => showIn(form, previous) });
+    const form = new RotationForm(formRoot, catalogue, {
+      onInput: () => edited(),
+      onFormatChange: async (_, previous) => { stale(); await showIn(form, previous); edited(); },
+    });
     const row = { node, timeInput, timeError, form };
     row.form.setRotation(rotation);
+    timeInput.addEventListener("input", () => edited());
     remove.addEventListener("click", () => {
       if (rows.length <= 2) return;
       rows.splice(rows.indexOf(row), 1);
       node.remove();
+      edited();
     });
     rows.push(row);
     list.append(node);
@@ -115,6 +126,7 @@ export function setupInterpolation(catalogue) {
   document.getElementById("interp-add").addEventListener("click", () => {
     const last = rows[rows.length - 1];
     addRow(Number(last.timeInput.value) + 1 || rows.length, last.form.rotation());
+    edited();
   });
 
   // Method checkboxes, from the catalogue.
@@ -122,6 +134,7 @@ export function setupInterpolation(catalogue) {
   const methodLabels = {};
   document.getElementById("interp-methods").replaceChildren(...variants.map((v) => {
     methodLabels[v.id] = el("span", { textContent: v.id });
+    checks[v.id].addEventListener("change", () => edited());
     const swatch = el("span", { className: "swatch" });
     swatch.style.background = COLOURS[v.id] || "#555";
     return el("label", { className: "method" }, checks[v.id], swatch, methodLabels[v.id]);
@@ -135,6 +148,7 @@ export function setupInterpolation(catalogue) {
     preset.keyframes.forEach(([time, rotation]) => addRow(time, rotation));
     for (const [id, check] of Object.entries(checks)) check.checked = preset.methods.includes(id);
     document.getElementById("interp-note").textContent = preset.note;
+    stale();
     play();
   }
   const presetBar = document.getElementById("interp-presets");
@@ -182,20 +196,59 @@ export function setupInterpolation(catalogue) {
     }
   }
 
-  function showKeyframeErrors(outcomes) {
-    rows.forEach((row) => { row.form.clearErrors(); row.timeError.hidden = true; });
-    for (const outcome of outcomes) {
-      for (const error of outcome.error?.errors || []) {
-        const [body, keyframesKey, index, part] = error.loc || [];
-        if (body !== "body" || keyframesKey !== "keyframes" || !rows[index]) continue;
-        if (part === "time") {
-          rows[index].timeError.hidden = false;
-          rows[index].timeError.textContent = error.message;
-        } else if (part === "rotation" && !outcome.variant.space) {
-          rows[index].form.showErrors([error], ["body", "keyframes", index, "rotation"]);
-        }
+  const generalError = el("p", { className: "error field-error", "data-error-for": "keyframes", hidden: true });
+  list.after(generalError);
+  const samplesInput = document.getElementById("interp-samples");
+  const samplesError = document.getElementById("interp-samples-error");
+  const statusLine = document.getElementById("interp-status");
+
+  function clearInputErrors() {
+    rows.forEach((row) => {
+      row.form.clearErrors();
+      row.timeError.hidden = true;
+      row.timeError.textContent = "";
+      row.timeInput.removeAttribute("aria-invalid");
+    });
+    generalError.hidden = true;
+    generalError.textContent = "";
+    samplesError.hidden = true;
+    samplesError.textContent = "";
+    samplesInput.removeAttribute("aria-invalid");
+  }
+
+  /** `samples` as typed, if it is an integer within the box's limits; else its message is shown at the box. */
+  function readSamples() {
+    const text = samplesInput.value.trim();
+    const [min, max] = [Number(samplesInput.dataset.min), Number(samplesInput.dataset.max)];
+    if (/^\d+$/.test(text) && Number(text) >= min && Number(text) <= max) return Number(text);
+    samplesError.hidden = false;
+    samplesError.textContent = `Expected an integer from ${min} to ${max} (this page's limit), got ${text === "" ? "nothing" : JSON.stringify(text)}`;
+    samplesInput.setAttribute("aria-invalid", "true");
+    return null;
+  }
+
+  /** Put each error of the keyframes' check at its keyframe's field (each message once), or under the list. */
+  function showKeyframeErrors(errors) {
+    for (const error of errors) {
+      const [body, key, index, part] = error.loc || [];
+      const row = body === "body" && key === "keyframes" ? rows[index] : undefined;
+      const text = plainWords(error.message);
+      if (row && part === "rotation") {
+        row.form.showErrors([error], ["body", "keyframes", index, "rotation"]);
+      } else if (row) { // its time, or its place in the order of times
+        row.timeError.hidden = false;
+        row.timeError.textContent = text;
+        row.timeInput.setAttribute("aria-invalid", "true");
+      } else if (!generalError.textContent.split("\n").includes(text)) {
+        generalError.textContent = generalError.textContent ? `${generalError.textContent}\n${text}` : text;
+        generalError.hidden = false;
       }
     }
+  }
+
+  /** Each keyframe's own warnings (a radian angle that looks like degrees), at its form. */
+  function showKeyframeWarnings(warnings) {
+    rows.forEach((row, i) => row.form.showWarnings(warnings.filter((w) => w.index === i || w.index === null)));
   }
 
   function showResults(outcomes) {
@@ -206,12 +259,13 @@ export function setupInterpolation(catalogue) {
       const row = el("tr", { "data-method": outcome.variant.id, "data-ok": outcome.error ? "false" : "true" },
         el("td", {}, swatch), el("td", { textContent: labelOf(outcome.variant) }));
       if (outcome.error) {
-        row.append(el("td", { colSpan: 3 }, el("span", { className: "error method-error", textContent: outcome.error.message })));
+        row.append(el("td", { colSpan: 3 }, el("span", { className: "error method-error", textContent: plainWords(outcome.error.message) })));
       } else {
         const speeds = outcome.speeds.map((p) => p[1]);
         const field = Object.keys(catalogueFields[outcome.middle.rotation.format])
           .map((name) => `${name} = ${formatValue(outcome.middle.rotation[name])}`).join(", ");
-        row.append(el("td", { textContent: `${outcome.quaternions.length} samples${outcome.warnings.length ? "; " + outcome.warnings.map((w) => w.message).join(" ") : ""}` }),
+        const own = outcome.warnings.filter((w) => !INPUT_WARNINGS.has(w.code)).map((w) => plainWords(w.message));
+        row.append(el("td", { textContent: `${outcome.quaternions.length} samples${own.length ? "; " + own.join(" ") : ""}` }),
           el("td", { textContent: `${formatValue(Math.min(...speeds))} to ${formatValue(Math.max(...speeds))}` }),
           el("td", { textContent: `t = ${formatValue(outcome.middle.t)}: ${field}` }));
       }
@@ -232,9 +286,11 @@ export function setupInterpolation(catalogue) {
     const cells = view.cells();
     labels.replaceChildren(...shown.map((o, i) => {
       const [column, row, columns, rows] = cells[Math.min(i, cells.length - 1)];
-      const tag = el("span", { className: "viewport-label", textContent: labelOf(o.variant) });
-      tag.style.color = COLOURS[o.variant.id];
+      const tag = el("span", { className: "viewport-label", textContent: labelOf(o.variant), "data-method": o.variant.id });
+      // The method's colour marks the label; its text keeps the page's ink, for contrast.
+      tag.style.borderLeftColor = COLOURS[o.variant.id];
       tag.style.left = `${(column / columns) * 100}%`;
+      tag.style.maxWidth = `${100 / columns}%`;
       tag.style.top = cells.length > 1 ? `${(row / rows) * 100}%` : `${i * 1.35}em`;
       return tag;
     }));
@@ -251,26 +307,82 @@ export function setupInterpolation(catalogue) {
     redrawPlot(t);
   }
 
-  async function play() {
+  let generation = 0; // of the newest computation: an older one's results are dropped
+  let current = false; // whether the results shown are those of the inputs as they are now
+  let timer = null;
+
+  /** Mark the results as out of date. */
+  function stale() {
+    current = false;
+    generation++;
     cancelAnimationFrame(animation);
+    section.dataset.state = "stale";
+    [results, plotCanvas, labels].forEach((node) => node.classList.add("stale"));
+    statusLine.textContent = "Results are out of date: recomputing…";
+  }
+
+  /** An edit: mark the results stale, and recompute once the edits pause. */
+  function edited() {
+    stale();
+    clearTimeout(timer);
+    timer = setTimeout(() => compute(), RECOMPUTE_MS);
+  }
+
+  /** Check the inputs, run every selected method, and show the results; false if they were not shown. */
+  async function compute() {
+    clearTimeout(timer);
+    stale();
+    const mine = generation;
     section.dataset.state = "running";
     relabel();
-    const samples = Number(document.getElementById("interp-samples").value) || 101;
+    clearInputErrors();
+    const samples = readSamples();
+    const given = await keyframes();
+    if (mine !== generation) return false;
+    let check;
+    try {
+      check = await postJson("/v1/interpolate", { keyframes: given, method: "slerp", samples: 2, to: HUB });
+    } catch (error) {
+      if (!(error instanceof ApiError)) throw error;
+      check = { error };
+    }
+    if (mine !== generation) return false;
+    if (check.error || samples === null) {
+      if (check.error) showKeyframeErrors(check.error.errors);
+      section.dataset.state = "error";
+      statusLine.textContent = "Not computed: fix the marked fields.";
+      announce(`Interpolation not computed: ${[...section.querySelectorAll(".field-error:not([hidden])")].map((n) => n.textContent).join("; ")}`);
+      return false;
+    }
+    showKeyframeWarnings(check.warnings);
     const path = document.getElementById("interp-path").value;
     const selected = variants.filter((v) => checks[v.id].checked);
     const outcomes = await Promise.all(selected.map((v) => runMethod(v, samples, path)));
-    showKeyframeErrors(outcomes);
+    if (mine !== generation) return false;
     showResults(outcomes);
     shown = outcomes.filter((o) => !o.error);
     placeBodies();
-    redrawPlot();
-    if (!shown.length) {
-      section.dataset.state = "done";
-      return;
-    }
+    [results, plotCanvas, labels].forEach((node) => node.classList.remove("stale"));
+    current = true;
+    const failed = outcomes.length - shown.length;
+    statusLine.textContent = outcomes.length ? "" : "Pick at least one method.";
+    announce(`Interpolated with ${shown.length} method${shown.length === 1 ? "" : "s"}${failed ? `; ${failed} refused` : ""}`);
+    showSample(Number(slider.value) / 1000);
+    if (!shown.length) redrawPlot();
+    section.dataset.state = "done";
+    return true;
+  }
+
+  /** Compute if the results are not current, then play them from t = 0. */
+  async function play() {
+    if (!current && !(await compute())) return;
+    if (!shown.length) return;
+    section.dataset.state = "running";
+    const mine = generation;
     const duration = Number(document.getElementById("interp-duration").value);
     const start = performance.now();
     const step = (now) => {
+      if (mine !== generation) return;
       const fraction = Math.min(1, (now - start) / duration);
       showSample(fraction);
       if (fraction < 1) animation = requestAnimationFrame(step);
@@ -280,6 +392,8 @@ export function setupInterpolation(catalogue) {
   }
 
   document.getElementById("interp-play").addEventListener("click", play);
+  samplesInput.addEventListener("input", () => edited());
+  document.getElementById("interp-path").addEventListener("change", () => edited());
   slider.addEventListener("input", () => { cancelAnimationFrame(animation); showSample(Number(slider.value) / 1000); });
   layout.addEventListener("change", () => { placeBodies(); showSample(Number(slider.value) / 1000); });
   new ResizeObserver(() => redrawPlot(shown.length ? Number(tValue.textContent) : undefined)).observe(plotCanvas);

@@ -1,28 +1,26 @@
-// The playground's entry point: fetch the catalogue, build the four views, and
-// switch between them with the URL's #hash.
+// The playground's entry point: fetch the catalogue, build the views, and
+// switch between them with tabs (and the URL's #hash).
 
 import { getJson } from "./api.js";
 import { setupConverter } from "./converter.js";
 import { setupGimbal } from "./gimbal.js";
 import { setupInterpolation } from "./interpolation.js";
 import { setupPlane } from "./plane.js";
+import { setupTabs } from "./tabs.js";
 
-const VIEWS = ["converter", "interpolation", "gimbal", "plane"];
-
-function showView() {
-  const wanted = location.hash.slice(1);
-  const current = VIEWS.includes(wanted) ? wanted : VIEWS[0];
-  for (const name of VIEWS) {
-    document.getElementById(name).hidden = name !== current;
-    const tab = document.querySelector(`nav [data-view="${name}"]`);
-    tab.setAttribute("aria-selected", String(name === current));
-  }
-  document.body.dataset.currentView = current;
-}
+/**
+ * The views, in tab order. A view is a <section id=...> in index.html and a
+ * setup function given the GET /v1/formats body; adding one is a row here.
+ */
+const VIEWS = [
+  { id: "converter", label: "Converter", setup: setupConverter },
+  { id: "interpolation", label: "Interpolation", setup: setupInterpolation },
+  { id: "gimbal", label: "Gimbal lock", setup: setupGimbal },
+  { id: "plane", label: "2D", setup: setupPlane },
+];
 
 async function main() {
-  window.addEventListener("hashchange", showView);
-  showView();
+  setupTabs(document.getElementById("tabs"), VIEWS);
   let catalogue;
   try {
     catalogue = await getJson("/v1/formats");
@@ -32,10 +30,7 @@ async function main() {
     slot.textContent = `Could not read GET /v1/formats: ${error.message}`;
     return;
   }
-  setupConverter(catalogue);
-  setupInterpolation(catalogue);
-  setupGimbal(catalogue);
-  setupPlane();
+  for (const view of VIEWS) view.setup(catalogue);
   document.body.dataset.ready = "true";
 }
 

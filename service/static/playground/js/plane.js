@@ -1,9 +1,10 @@
 // 4. 2D: one angle shown on the unit circle as the API expresses it: the wrapped
-// angle, the unit complex number, the matrix's two columns, and the spinor
-// (half-angle) form with both of its signs, s and -s.
+// angle (and the whole turns beyond it), the unit complex number, the matrix's
+// two columns, and the spinor (half-angle) form with both of its signs, s and -s,
+// all from one POST /v1/convert-many.
 
-import { ApiError, convert, latestOnly } from "./api.js";
-import { el, formatNumber, formatValue } from "./format.js";
+import { ApiError, convertMany, latestOnly } from "./api.js";
+import { announce, el, formatNumber, formatValue, plainWords } from "./format.js";
 
 const TARGETS = {
   angle: { format: "angle_2d", unit: "deg" },
@@ -13,7 +14,50 @@ const TARGETS = {
 };
 const COLOURS = { angle: "#4a5260", complex: "#1f6fb4", column0: "#d94f3d", column1: "#3f9e4d", spinor: "#8e44ad" };
 
-function draw(canvas, inputDegrees, values) {
+/**
+ * Text labels that keep clear of each other: each goes to the first of its
+ * candidate centres where its box overlaps no label placed before it. The
+ * boxes are kept on the canvas (data-labels, JSON) for the tests.
+ */
+class Labels {
+  constructor(g) {
+    this.g = g;
+    this.boxes = [];
+  }
+
+  /** Draw `text` centred at the first free point of `along(k)`, k = 0, 1, ... (at most 12 tries). */
+  place(text, along) {
+    const width = this.g.measureText(text).width + 4;
+    const height = 16;
+    let box = null;
+    for (let k = 0; k < 12; k++) {
+      const [x, y] = along(k);
+      box = { text, left: x - width / 2, top: y - height / 2, right: x + width / 2, bottom: y + height / 2 };
+      if (!this.boxes.some((other) => overlaps(box, other))) break;
+    }
+    this.boxes.push(box);
+    this.g.textAlign = "center";
+    this.g.textBaseline = "middle";
+    this.g.fillText(text, (box.left + box.right) / 2, (box.top + box.bottom) / 2);
+    this.g.textAlign = "start";
+    this.g.textBaseline = "alphabetic";
+  }
+}
+
+const overlaps = (a, b) => a.left < b.right && b.left < a.right && a.top < b.bottom && b.top < a.bottom;
+
+/** Points from (x, y) outward along `angle` (canvas radians), stepping by `step`, then alternately to each side. */
+const outward = (x, y, angle, first, step) => (k) => {
+  const distance = first + step * Math.floor(k / 3);
+  const side = [0, 1, -1][k % 3] * 14 * Math.ceil(k / 3);
+  return [x + distance * Math.cos(angle) - side * Math.sin(angle), y + distance * Math.sin(angle) + side * Math.cos(angle)];
+};
+
+/**
+ * The unit circle with the rotation drawn on it. Its cost does not depend on
+ * the angle: the arc is the wrapped angle, and whole turns are a label.
+ */
+function draw(canvas, values, turns) {
   const ratio = Math.min(window.devicePixelRatio || 1, 2);
   const size = Math.min(canvas.clientWidth, canvas.clientHeight);
   if (!size) return;
@@ -23,41 +67,39 @@ function draw(canvas, inputDegrees, values) {
   g.setTransform(ratio, 0, 0, ratio, 0, 0);
   const cx = canvas.clientWidth / 2;
   const cy = canvas.clientHeight / 2;
-  const r = size * 0.36;
+  const r = size * 0.34;
   const P = ([x, y]) => [cx + x * r, cy - y * r];
   g.fillStyle = "#ffffff";
   g.fillRect(0, 0, canvas.clientWidth, canvas.clientHeight);
   g.font = "13px system-ui, sans-serif";
+  const labels = new Labels(g);
 
   // Axes and the unit circle.
   g.strokeStyle = "#c9ced6";
   g.lineWidth = 1;
   g.beginPath(); g.moveTo(cx - r * 1.3, cy); g.lineTo(cx + r * 1.3, cy); g.moveTo(cx, cy - r * 1.3); g.lineTo(cx, cy + r * 1.3); g.stroke();
-  g.fillStyle = "#6b7280";
-  g.fillText("re (x)", cx + r * 1.18, cy - 6);
-  g.fillText("im (y)", cx + 6, cy - r * 1.22);
+  g.fillStyle = "#5b6474";
+  labels.place("re (x)", (k) => [cx + r * 1.22, cy - 12 - 14 * k]);
+  labels.place("im (y)", (k) => [cx + 26 + 8 * k, cy - r * 1.24]);
   g.strokeStyle = "#4a5260";
   g.beginPath(); g.arc(cx, cy, r, 0, 2 * Math.PI); g.stroke();
-  if (!values) return;
+  if (!values) {
+    canvas.dataset.labels = JSON.stringify(labels.boxes);
+    return;
+  }
 
-  // The input angle as an arc (it can wind more than once; canvas angles run clockwise).
-  const turns = inputDegrees * Math.PI / 180;
+  // The wrapped angle as an arc (canvas angles run clockwise), and the whole turns as a label.
+  const wrapped = (values.angle.angle * Math.PI) / 180;
   g.strokeStyle = COLOURS.angle;
+  g.fillStyle = COLOURS.angle;
   g.lineWidth = 1.5;
   g.setLineDash([4, 4]);
   g.beginPath();
-  const steps = Math.max(8, Math.ceil(Math.abs(inputDegrees) / 3));
-  for (let k = 0; k <= steps; k++) {
-    const a = (turns * k) / steps;
-    const radius = r * (0.3 + 0.06 * Math.abs(a) / (2 * Math.PI));
-    const x = cx + radius * Math.cos(a);
-    const y = cy - radius * Math.sin(a);
-    if (k) g.lineTo(x, y); else g.moveTo(x, y);
-  }
+  g.arc(cx, cy, r * 0.3, 0, -wrapped, wrapped > 0);
   g.stroke();
   g.setLineDash([]);
-  g.fillStyle = COLOURS.angle;
-  g.fillText("θ", cx + r * 0.36 * Math.cos(turns / 2) - 4, cy - r * 0.36 * Math.sin(turns / 2) + 4);
+  const theta = turns ? `θ ${turns > 0 ? "+" : "−"} ${formatNumber(Math.abs(turns))} turn${Math.abs(turns) === 1 ? "" : "s"}` : "θ";
+  labels.place(theta, outward(cx, cy, -wrapped / 2, r * 0.3 + 16, 14));
 
   const arrow = (to, colour, text, width = 2.5) => {
     const [x, y] = P(to);
@@ -71,12 +113,8 @@ function draw(canvas, inputDegrees, values) {
     g.lineTo(x - 11 * Math.cos(heading - 0.35), y - 11 * Math.sin(heading - 0.35));
     g.lineTo(x - 11 * Math.cos(heading + 0.35), y - 11 * Math.sin(heading + 0.35));
     g.fill();
-    // The label sits by the middle of the shaft, off to its left.
-    const mx = (cx + x) / 2 - 16 * Math.sin(heading);
-    const my = (cy + y) / 2 + 16 * Math.cos(heading);
-    g.textAlign = "center";
-    g.fillText(text, mx, my);
-    g.textAlign = "start";
+    // By the middle of the shaft, off to its left (then further off).
+    labels.place(text, outward((cx + x) / 2, (cy + y) / 2, heading + Math.PI / 2, 14, 14));
   };
   const dot = (at, colour, text, filled) => {
     const [x, y] = P(at);
@@ -85,13 +123,8 @@ function draw(canvas, inputDegrees, values) {
     g.lineWidth = 2;
     g.beginPath(); g.arc(x, y, 7, 0, 2 * Math.PI);
     if (filled) g.fill(); else g.stroke();
-    // The label sits just outside the circle, along the point's direction.
-    const outward = Math.atan2(y - cy, x - cx);
-    g.textAlign = "center";
-    g.textBaseline = "middle";
-    g.fillText(text, x + 30 * Math.cos(outward), y + 18 * Math.sin(outward));
-    g.textAlign = "start";
-    g.textBaseline = "alphabetic";
+    // Just outside the circle, along the point's direction (then further out).
+    labels.place(text, outward(x, y, Math.atan2(y - cy, x - cx), 24, 16));
   };
 
   const [c0, c1] = [0, 1].map((j) => values.matrix.matrix.map((row) => row[j]));
@@ -106,6 +139,7 @@ function draw(canvas, inputDegrees, values) {
   g.setLineDash([2, 3]);
   g.beginPath(); g.moveTo(...P(s)); g.lineTo(...P([-s[0], -s[1]])); g.stroke();
   g.setLineDash([]);
+  canvas.dataset.labels = JSON.stringify(labels.boxes);
 }
 
 export function setupPlane() {
@@ -120,8 +154,8 @@ export function setupPlane() {
   const run = latestOnly(async (angle) => {
     const rotation = { format: "angle_2d", angle, unit: "deg" };
     const names = Object.keys(TARGETS);
-    const answers = await Promise.all(names.map((name) => convert(rotation, TARGETS[name])));
-    return Object.fromEntries(names.map((name, i) => [name, answers[i].rotation]));
+    const answer = await convertMany(rotation, names.map((name) => TARGETS[name]));
+    return Object.fromEntries(names.map((name, i) => [name, answer.results[i].rotation]));
   });
 
   async function update(text) {
@@ -133,20 +167,27 @@ export function setupPlane() {
     } catch (failure) {
       if (!(failure instanceof ApiError)) throw failure;
       error.hidden = false;
-      error.textContent = failure.message;
+      error.textContent = plainWords(failure.errors.map((e) => e.message).join("\n"));
+      number.setAttribute("aria-invalid", "true");
       section.dataset.state = "error";
+      announce(`Not converted: ${error.textContent}`);
       return;
     }
     if (!answer) return;
     error.hidden = true;
+    number.removeAttribute("aria-invalid");
     const values = answer.result;
-    last = { angle, values };
-    // Which sign of the spinor is the half angle of the angle as typed (it flips every full turn).
-    const half = (angle * Math.PI) / 360;
+    // Whole turns between the angle as typed and the API's wrapped one; the drawing shows them as a label.
+    const turns = Math.round((angle - values.angle.angle) / 360);
+    last = { values, turns };
+    // Which sign of the spinor is the half angle of the angle as typed: it flips every full turn, so take the
+    // half of the wrapped angle plus the parity of the turns (exact, where cos of a huge angle is not).
+    const half = ((values.angle.angle + 360 * Math.abs(turns % 2)) * Math.PI) / 360;
     const s = values.spinor.spinor;
     const typedSign = s[0] * Math.cos(half) + s[1] * Math.sin(half) >= 0 ? "+s" : "−s";
     const rows = [
       ["angle (wrapped)", `${formatNumber(values.angle.angle)}° (typed ${formatNumber(angle)}°)`, "angle"],
+      ["whole turns", formatNumber(turns), "turns"],
       ["complex [re, im]", formatValue(values.complex.complex), "complex"],
       ["matrix (column vectors)", formatValue(values.matrix.matrix), "matrix"],
       ["spinor +s", formatValue(s), "spinor"],
@@ -154,8 +195,9 @@ export function setupPlane() {
       ["half angle of the typed angle", `${formatNumber(angle / 2)}°, which is ${typedSign}`, "half"],
     ];
     list.replaceChildren(...rows.flatMap(([term, value, key]) => [el("dt", { textContent: term }), el("dd", { "data-value": key }, el("output", { textContent: value }))]));
-    draw(canvas, angle, values);
+    draw(canvas, values, turns);
     section.dataset.state = "ok";
+    announce(`${formatNumber(angle)}° is ${formatNumber(values.angle.angle)}° plus ${formatNumber(turns)} whole turns`);
   }
 
   slider.addEventListener("input", () => { number.value = slider.value; update(slider.value); });
@@ -163,6 +205,6 @@ export function setupPlane() {
     if (Number.isFinite(Number(number.value)) && number.value !== "") slider.value = number.value;
     update(number.value);
   });
-  new ResizeObserver(() => draw(canvas, last?.angle ?? 0, last?.values)).observe(canvas);
+  new ResizeObserver(() => draw(canvas, last?.values, last?.turns ?? 0)).observe(canvas);
   update(number.value);
 }

@@ -11,6 +11,8 @@ const AXIS_COLOURS = { X: 0xc0392b, Y: 0x27ae60, Z: 0x2471a3 };
 const BOX_SIZE = [1.6, 1.0, 0.5];
 /** The point whose path is drawn as a trail: the tip of the box's +x half-axis, a little beyond it. */
 const NOSE = new THREE.Vector3(1.5, 0, 0);
+/** Narrowest cell of the side-by-side grid, in CSS pixels. */
+const MIN_CELL_WIDTH = 170;
 
 function label(text, colour, scale = 0.32) {
   const canvas = document.createElement("canvas");
@@ -153,8 +155,10 @@ export class RotationView {
   cells() {
     const n = this.bodies.length;
     if (this.layout !== "side" || n < 2) return [[0, 0, 1, 1]];
-    const rows = n <= 3 ? 1 : 2;
-    const columns = Math.ceil(n / rows);
+    // Cells at least MIN_CELL_WIDTH wide, so that a narrow canvas (a phone) stacks them in more rows.
+    const fit = Math.max(1, Math.floor(this.canvas.clientWidth / MIN_CELL_WIDTH));
+    const columns = Math.min(fit, n <= 3 ? n : Math.ceil(n / 2));
+    const rows = Math.ceil(n / columns);
     return this.bodies.map((_, i) => [i % columns, Math.floor(i / columns), columns, rows]);
   }
 
