@@ -32,7 +32,7 @@ from service import pipeline
 from service.routes import v1  # noqa: F401  (registers the operations)
 from service.settings import Settings
 
-Q = [0.7071067811865476, 0.0, 0.7071067811865476, 0.0]
+Q = [0.9, 0.1, 0.3, 0.3]
 R = Rotation.from_quat(Q, scalar_first=True)
 ZYX = {"sequence": "ZYX", "frame": "intrinsic", "unit": "deg"}
 #: (name, request body, core.convert arguments, scipy's conversion)

@@ -161,6 +161,7 @@ def rotation_vector_from_quaternion(q: np.ndarray) -> np.ndarray:
         scale = np.divide(angle, norm, out=np.zeros(angle.shape), where=norm > 0)
         scale *= sign
         scale_columns(v, scale, rotvec[rows])
+        rotvec[rows] += 0.0  # no negative zeros (the identity of w = -1): equal rotations print alike
     return rotvec
 
 
@@ -203,6 +204,13 @@ def mrp_from_quaternion(q: np.ndarray) -> np.ndarray:
     ``p = sign v / (1 + |w|)`` with the canonical sign, so ``|p| = tan(theta/4) <= 1``. A half turn
     (within :data:`HALF_TURN_TOLERANCE`) has ``|p| = 1`` and the canonical axis.
     """
+    if _native.KERNELS == "c":
+        return _native.mrp_from_quaternion(q, _HALF_TURN_W, HALF_TURN_TOLERANCE)
+    return mrp_from_quaternion_reference(q)
+
+
+def mrp_from_quaternion_reference(q: np.ndarray) -> np.ndarray:
+    """:func:`mrp_from_quaternion` in numpy: the reference of the C kernel, and its fallback."""
     n = q.shape[0]
     mrp = np.empty((n, 3))
     for rows in row_blocks(n, STREAM_BLOCK_ROWS):
@@ -212,6 +220,7 @@ def mrp_from_quaternion(q: np.ndarray) -> np.ndarray:
         w += 1
         scale /= w
         scale_columns(v, scale, mrp[rows])
+        mrp[rows] += 0.0  # no negative zeros, as the C kernel
     return mrp
 
 

@@ -54,6 +54,7 @@ _SIGNATURES: dict[str, tuple[list[type], type[ctypes.c_int] | None]] = {
     "rs_quaternion_from_euler": ([_PTR, _PTR, _PTR, _I64], None),
     "rs_unit_rows": ([_PTR, _PTR, _PTR, _I64, _INT, _PTR, ctypes.c_double], _INT),
     "rs_arc": ([_PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _I64, _INT], None),
+    "rs_mrp_from_quaternion": ([_PTR, _PTR, _I64, ctypes.c_double, ctypes.c_double], None),
 }
 _LIBRARY = _load()
 #: The backend of the hot kernels: "c" (core/_kernels.c) or "numpy" (the reference).
@@ -165,6 +166,16 @@ def quaternion_from_euler(angles: np.ndarray, table: np.ndarray) -> np.ndarray:
     q = np.empty((angles.shape[0], 4))
     _LIBRARY.rs_quaternion_from_euler(tangents.ctypes.data, table.ctypes.data, q.ctypes.data, angles.shape[0])
     return q
+
+
+def mrp_from_quaternion(q: np.ndarray, half_w: float, tolerance: float) -> np.ndarray:
+    """Canonical MRPs (N, 3) of unit quaternions (N, 4), half turns (``|w| <= half_w``) snapped with their axis's
+    first component beyond ``tolerance`` positive."""
+    assert _LIBRARY is not None
+    q = _rows(q)
+    out = np.empty((q.shape[0], 3))
+    _LIBRARY.rs_mrp_from_quaternion(q.ctypes.data, out.ctypes.data, q.shape[0], half_w, tolerance)
+    return out
 
 
 def unit_rows(values: np.ndarray, columns: np.ndarray | None, tolerance: float) -> tuple[np.ndarray, np.ndarray] | None:

@@ -252,13 +252,13 @@ def decode_euler(value: object, sequence: str, frame: str, unit: str) -> Decodin
 
 
 def _canonical(w: float, x: float, y: float, z: float) -> tuple[float, float, float, float]:
-    """``q`` with its canonical sign (core._quaternion.canonical_sign); a zero ``w`` reads as +0.0."""
+    """``q`` with its canonical sign (core._quaternion.canonical_sign); zeros read as +0.0."""
     if w == 0:
         lead = x if x != 0 else y if y != 0 else z
         sign = -1.0 if lead < 0 else 1.0
-        return 0.0, x * sign, y * sign, z * sign
+        return 0.0, x * sign + 0.0, y * sign + 0.0, z * sign + 0.0
     sign = math.copysign(1.0, w)
-    return w * sign, x * sign, y * sign, z * sign
+    return w * sign, x * sign + 0.0, y * sign + 0.0, z * sign + 0.0
 
 
 def _canonical_vector(q: np.ndarray) -> tuple[float, float, float, float, float]:
@@ -300,14 +300,14 @@ def encode_rotation_vector(q: np.ndarray, unit: str) -> Encoding:
     sign, w, x, y, z = _canonical_vector(q)
     norm = math.sqrt(x * x + y * y + z * z)
     scale = (2 * math.atan2(norm, w) / norm if norm > 0 else 0.0) * sign
-    rotvec = [x * scale, y * scale, z * scale]
+    rotvec = [x * scale + 0.0, y * scale + 0.0, z * scale + 0.0]  # + 0.0: no negative zeros
     return {"rotation_vector": np.array([[r * _RAD for r in rotvec] if unit == "deg" else rotvec])}, None
 
 
 def encode_mrp(q: np.ndarray) -> Encoding:
     sign, w, x, y, z = _canonical_vector(q)
     scale = sign / (w + 1)
-    return {"mrp": np.array([[x * scale, y * scale, z * scale]])}, None
+    return {"mrp": np.array([[x * scale + 0.0, y * scale + 0.0, z * scale + 0.0]])}, None
 
 
 def encode_euler(q: np.ndarray, sequence: str, frame: str, unit: str) -> Encoding:

@@ -237,26 +237,21 @@ def canonical_sign(q: np.ndarray) -> np.ndarray:
 
 
 def _canonical_into(q: np.ndarray, out: np.ndarray, columns: np.ndarray | None) -> None:
+    # Adding +0.0 turns the -0.0 of a flipped zero into +0.0, so equal rotations print alike.
     if q.shape[0] < SMALL_BATCH:  # a few rows: one call
         np.multiply(q if columns is None else q[:, columns], canonical_sign(q)[:, None], out=out)
-        w = out[:, 0 if columns is None else 3]
-        if not np.all(w):
-            w[w == 0] = 0.0
+        out += 0.0
         return
     for rows in row_blocks(q.shape[0], STREAM_BLOCK_ROWS):
         block = q[rows]
         sign = canonical_sign(block)
+        target = out[rows]
         if columns is None:  # contiguous rows of 4: here the broadcast is the faster
-            np.multiply(block, sign[:, None], out=out[rows])
+            np.multiply(block, sign[:, None], out=target)
         else:
-            target = out[rows]
             for k, column in enumerate(columns):  # the 4 components, not rotations
                 np.multiply(block[:, column], sign, out=target[:, k])
-    # a w of -0.0 reads as +0.0 (it may have kept its sign bit)
-    w_column = 0 if columns is None else int(np.flatnonzero(columns == 0)[0])
-    w = out[:, w_column]
-    if not np.all(w):
-        w[w == 0] = 0.0
+        target += 0.0  # while the block is in cache
 
 
 def canonical(q: np.ndarray) -> np.ndarray:

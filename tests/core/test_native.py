@@ -255,3 +255,19 @@ def test_unit_rows_match_the_reference(width: int, columns: np.ndarray | None) -
     with pytest.raises(core.InvalidRotationError) as refused:
         normalize_rows(rows, name="q", what="quaternion", tolerance=1e-6, normalize=False, columns=columns)
     assert refused.value.index == 4321
+
+
+@pytest.mark.parametrize("n", [0, 1, 9, 20_000])
+def test_mrps_encode_as_the_reference_does(n: int) -> None:
+    from core import _axis_angle
+
+    q = unit_rows(n, 19)
+    q[: min(n, 9)] = np.vstack([EDGES, -EDGES[:1]])[: min(n, 9)]
+    if n > 9:
+        q[9:20] = [0.0, -0.6, 0.0, 0.8]  # a half turn whose axis leads with a zero: sign from y
+        q[20:30, 0] = 1e-17  # within the half-turn snap
+        q[30:40] *= -1.0
+    got = _native.mrp_from_quaternion(q, _axis_angle._HALF_TURN_W, _axis_angle.HALF_TURN_TOLERANCE)
+    expected = _axis_angle.mrp_from_quaternion_reference(q)
+    np.testing.assert_array_equal(got, expected)
+    assert not (np.signbit(got) != np.signbit(expected)).any()  # the same signed zeros

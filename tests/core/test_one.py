@@ -225,3 +225,14 @@ def test_one_vector_near_the_float_limit_takes_the_careful_path() -> None:
     q = np.array([[np.sqrt(0.5), 0.0, 0.0, np.sqrt(0.5)]])  # a quarter turn about z
     v = np.array([[1e308, 1e308, 0.0]])
     np.testing.assert_allclose(core.apply(q, v, 3), [[-1e308, 1e308, 0.0]], rtol=1e-15)
+
+
+@pytest.mark.parametrize("target", ["rotation_vector", "mrp", "quaternion", "axis_angle"])
+@pytest.mark.parametrize("rows", [1, 2])
+def test_the_identity_prints_without_negative_zeros(target: str, rows: int) -> None:
+    # w = -1 is the identity; its canonical form must print as 0.0, never -0.0, through either path.
+    q = np.array([[-1.0, -0.0, 0.0, -0.0]] * rows)
+    values = core.convert("quaternion", {"quaternion": q if rows > 1 else q[0]}, target).values
+    for value in values.values():
+        array = np.asarray(value, dtype=float)
+        assert not np.signbit(array[array == 0.0]).any(), (target, value)
