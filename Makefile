@@ -57,12 +57,13 @@ lint: $(TEST_STAMP) ## Lint and type-check: ruff check, ruff format --check, myp
 
 # The lint gate runs first; a failure there fails the target but lets pytest and the smoke test run too.
 test: system-deps $(TEST_STAMP) ## Set up everything, lint, run the whole suite and the container smoke test
-	@pytest_rc=0; smoke_rc=0; \
-	$(LINT_CHECKS); \
-	$(VENV_PYTHON) -m pytest tests -m '' || pytest_rc=$$?; \
+	@pytest_rc=0; smoke_rc=0; start=$$SECONDS; \
+	$(LINT_CHECKS); lint_s=$$((SECONDS - start)); \
+	$(VENV_PYTHON) -m pytest tests -m '' || pytest_rc=$$?; pytest_s=$$((SECONDS - start - lint_s)); \
 	if [ "$$pytest_rc" -eq 5 ]; then echo "make test: pytest collected no tests; that counts as a failure" >&2; fi; \
-	bash scripts/docker_smoke.sh || smoke_rc=$$?; \
-	echo "make test: lint exit $$lint_rc, pytest exit $$pytest_rc, container smoke test exit $$smoke_rc"; \
+	bash scripts/docker_smoke.sh || smoke_rc=$$?; smoke_s=$$((SECONDS - start - lint_s - pytest_s)); \
+	echo "make test: lint exit $$lint_rc, pytest exit $$pytest_rc, container smoke test exit $$smoke_rc" \
+		"(lint $${lint_s} s, pytest $${pytest_s} s, container $${smoke_s} s)"; \
 	[ "$$lint_rc" -eq 0 ] && [ "$$pytest_rc" -eq 0 ] && [ "$$smoke_rc" -eq 0 ]
 
 docker-smoke: system-deps ## Build the image and check the running container
