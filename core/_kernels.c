@@ -60,9 +60,10 @@ void rs_matrix_from_quaternion(const double *restrict q, double *restrict out, i
 }
 
 /* v' = R(q) v for 3D vectors, through the matrix of q. */
-void rs_rotate(const double *restrict q, i64 q_stride, const double *restrict v, i64 v_stride,
-               double *restrict out, i64 n) {
+int rs_rotate(const double *restrict q, i64 q_stride, const double *restrict v, i64 v_stride,
+              double *restrict out, i64 n) {
     double m[9] = {0.0};
+    int not_finite = 0;
     if (q_stride == 0 && n > 0) matrix_of(q, m);
     for (i64 i = 0; i < n; i++) {
         if (q_stride != 0) matrix_of(q + i * q_stride, m);
@@ -71,7 +72,11 @@ void rs_rotate(const double *restrict q, i64 q_stride, const double *restrict v,
         o[0] = m[0] * u[0] + m[1] * u[1] + m[2] * u[2];
         o[1] = m[3] * u[0] + m[4] * u[1] + m[5] * u[2];
         o[2] = m[6] * u[0] + m[7] * u[1] + m[8] * u[2];
+        /* in the same pass: a non-finite input, or a sum that overflowed, leaves an inf or NaN here */
+        not_finite |= !(fabs(o[0]) <= 1.7976931348623157e308) | !(fabs(o[1]) <= 1.7976931348623157e308) |
+                      !(fabs(o[2]) <= 1.7976931348623157e308);
     }
+    return not_finite;
 }
 
 /* Shepperd's unit quaternions of 3x3 matrices, with each matrix's determinant and orthogonality defect

@@ -46,7 +46,7 @@ _INT = ctypes.c_int
 _SIGNATURES: dict[str, tuple[list[type], type[ctypes.c_int] | None]] = {
     "rs_compose": ([_PTR, _I64, _PTR, _I64, _PTR, _I64], None),
     "rs_matrix_from_quaternion": ([_PTR, _PTR, _I64, _INT], None),
-    "rs_rotate": ([_PTR, _I64, _PTR, _I64, _PTR, _I64], None),
+    "rs_rotate": ([_PTR, _I64, _PTR, _I64, _PTR, _I64], _INT),
     "rs_shepperd": ([_PTR, _PTR, _PTR, _PTR, _I64, _INT], _INT),
     "rs_all_finite": ([_PTR, _I64], _INT),
     "rs_quaternion_from_rotation_vector": ([_PTR, _PTR, _PTR, _PTR, _I64], None),
@@ -84,16 +84,17 @@ def matrix_from_quaternion(q: np.ndarray, rows: bool) -> np.ndarray:
     return out
 
 
-def rotate(q: np.ndarray, vectors: np.ndarray) -> np.ndarray:
-    """``v' = R(q) v`` for (N, 4) or (1, 4) quaternions and (N, 3) or (1, 3) vectors."""
+def rotate(q: np.ndarray, vectors: np.ndarray) -> tuple[np.ndarray, bool]:
+    """``v' = R(q) v`` for (N, 4) or (1, 4) quaternions and (N, 3) or (1, 3) vectors, and whether every output
+    component is finite (checked in the same pass: a non-finite input or an overflowed sum leaves an inf or NaN)."""
     assert _LIBRARY is not None
     q, vectors = _rows(q), _rows(vectors)
     n = max(q.shape[0], vectors.shape[0])
     out = np.empty((n, 3))
-    _LIBRARY.rs_rotate(
+    status = _LIBRARY.rs_rotate(
         q.ctypes.data, 4 * (q.shape[0] > 1), vectors.ctypes.data, 3 * (vectors.shape[0] > 1), out.ctypes.data, n
     )
-    return out
+    return out, status == 0
 
 
 def shepperd(flat: np.ndarray, rows: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:

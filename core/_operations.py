@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from . import _one
+from . import _native, _one
 from ._arrays import as_batch, first_index, row_norms, same_length, unit_rows
 from ._errors import DimensionError, InvalidRotationError, RotationError, ShapeError
 from ._planar import (
@@ -88,15 +88,20 @@ def apply(rotation: np.ndarray, vectors: np.ndarray, dimension: int) -> np.ndarr
         if one is not None:
             return one
     rotate = rotate_vectors if three else rotate_points
-    with np.errstate(over="ignore", invalid="ignore"):
-        rotated = rotate(rotation, vectors)
-        # Components near the float limit overflow a sum and leave an inf or NaN, and then so
-        # does the sum of squares of the output: one BLAS pass, where checking the input took
-        # two. (It also overflows for finite components above 1e154: those few take the
-        # careful path below, which is right for them too.)
-        flat = rotated.ravel(order="K")  # a view, in memory order
-        if np.isfinite(np.dot(flat, flat)):
+    # Components near the float limit overflow a sum and leave an inf or NaN in the output, as does a
+    # non-finite input: the C kernel sees that in its one pass; otherwise the output's sum of squares does,
+    # in one BLAS pass (it also overflows for finite components above 1e154: those few take the careful
+    # path below, which is right for them too).
+    if three and _native.KERNELS == "c":
+        rotated, finite = _native.rotate(rotation, vectors)
+        if finite:
             return rotated
+    else:
+        with np.errstate(over="ignore", invalid="ignore"):
+            rotated = rotate(rotation, vectors)
+            flat = rotated.ravel(order="K")  # a view, in memory order
+            if np.isfinite(np.dot(flat, flat)):
+                return rotated
     scale = row_norms(vectors)  # rotate unit vectors, then scale back: no sum overflows
     rescaled: np.ndarray = rotate(rotation, vectors / np.where(scale > 0, scale, 1.0)[:, None]) * scale[:, None]
     return rescaled

@@ -348,8 +348,8 @@ def rotate_vectors(q: np.ndarray, vectors: np.ndarray) -> np.ndarray:
     ``q`` (N, 4) and ``vectors`` (N, 3) pair up one to one; either may have
     length 1 and broadcasts against the other.
     """
-    if _native.KERNELS == "c" and q.shape[0] > 1:  # one rotation: BLAS's (3, 3) @ (3, N) is faster still
-        return _native.rotate(q, vectors)
+    if _native.KERNELS == "c":
+        return _native.rotate(q, vectors)[0]
     return rotate_vectors_reference(q, vectors)
 
 

@@ -93,9 +93,20 @@ def test_rotation_of_vectors_matches_the_reference(nq: int, nv: int) -> None:
     q = unit_rows(nq, 5)
     vectors = np.random.default_rng(6).normal(size=(nv, 3)) * 10.0 ** np.random.default_rng(7).integers(-5, 5, (nv, 1))
     expected = rotate_vectors_reference(q, vectors)
-    got = _native.rotate(q, vectors)
+    got, finite = _native.rotate(q, vectors)
+    assert finite
     scale = np.maximum(np.abs(vectors).max(axis=1, initial=0.0), 1.0)[:, None] if nv else 1.0
     np.testing.assert_allclose(got / scale, expected / scale, rtol=0, atol=4 * TOLERANCE)
+
+
+@pytest.mark.parametrize("bad", [np.inf, -np.inf, np.nan, 1.7e308])
+def test_rotation_of_vectors_flags_what_is_not_finite(bad: float) -> None:
+    q = np.vstack([unit_rows(3, 8), [[np.cos(np.pi / 8), 0.0, 0.0, np.sin(np.pi / 8)]]])  # 45 degrees about z
+    vectors = np.ones((4, 3))
+    vectors[3] = [bad, -bad, 0.0]  # 1.7e308: finite, but x' = (x - y) cos 45 overflows
+    assert _native.rotate(q[:3], vectors[:3])[1]
+    assert not _native.rotate(q, vectors)[1]
+    assert not _native.rotate(q[3:], vectors)[1]  # one rotation with N vectors
 
 
 @settings(max_examples=200, deadline=None)

@@ -341,3 +341,21 @@ def test_apply_never_answers_null(api: Api) -> None:
         assert _finite(response.json()["vectors"]), response.text
     else:
         assert_problem(response, 422, ["body", "vectors"])
+
+
+EIGHTH_TURN_Z = {"format": "axis_angle", "axis": [0, 0, 1], "angle": 45, "unit": "deg"}
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+@pytest.mark.parametrize("vectors", [[1.7e308, -1.7e308, 0], [[1, 2, 3], [1.7e308, -1.7e308, 0]]])
+def test_apply_3d_refuses_a_result_beyond_a_double(api: Api, vectors: Any) -> None:
+    # x' = (x - y) cos 45 = 2.4e308: the kernel sees the inf in its one pass, the careful path confirms it.
+    assert_problem(api.post("/v1/apply", {"rotation": EIGHTH_TURN_Z, "vectors": vectors}), 422, ["body", "vectors"])
+
+
+@pytest.mark.parametrize("count", [1, 3])
+def test_apply_3d_keeps_huge_vectors_whose_result_fits(api: Api, count: int) -> None:
+    vectors = [[1.7e308, 0.0, 1e308]] * count
+    got = np.array(apply(api, EIGHTH_TURN_Z, vectors if count > 1 else vectors[0])).reshape(-1, 3)
+    expected = ScipyRotation.from_rotvec([0, 0, np.pi / 4]).apply(np.array(vectors))
+    np.testing.assert_allclose(got, expected, rtol=1e-15)
