@@ -15,6 +15,10 @@ Conventions (each module's docstring has the details):
   sequences are upper case (any case is accepted and upper-cased);
 * conventions are checked once, by :func:`spec`, into a :class:`Spec` that
   :func:`decode`, :func:`encode` and :func:`lerp_keyframes` trust;
+* a 3D rotation may state its coordinate frame (``axes``, three letters such as
+  ``FLU``; see ``core._frames``), and a ``preset`` (``core._presets``) fills in an
+  ecosystem's frame and storage conventions; :func:`change_frame` moves hub
+  rotations between frames;
 * every error is a :class:`RotationError` whose message reads "Expected ..., got ...".
 """
 
@@ -28,7 +32,18 @@ from ._axis_angle import (
     quaternion_from_rotation_vector,
     rotation_vector_from_quaternion,
 )
-from ._codec import FORMATS, convert, decode, encode, get_format, lerp_keyframes, spec, to_dimension
+from ._codec import (
+    FORMATS,
+    change_frame,
+    convert,
+    decode,
+    encode,
+    get_format,
+    lerp_keyframes,
+    spec,
+    to_dimension,
+    with_axes,
+)
 from ._errors import (
     ConventionError,
     DimensionError,
@@ -46,6 +61,15 @@ from ._euler import (
     TAIT_BRYAN,
     euler_from_quaternion,
     quaternion_from_euler,
+)
+from ._frames import (
+    FRAME_LETTERS,
+    Frame,
+    change_of_basis,
+    check_axes,
+    frame_of,
+    quaternions_in_frame,
+    vectors_in_frame,
 )
 from ._matrix import MATRIX_CONVENTIONS, orthogonality_defect, project_to_rotation, quaternion_from_matrix
 from ._native import KERNELS
@@ -77,6 +101,7 @@ from ._planar import (
     spinor_from_complex,
     tilt_of_quaternion,
 )
+from ._presets import PRESETS, Preset
 from ._quaternion import (
     QUATERNION_ORDERS,
     canonical,
@@ -107,7 +132,9 @@ __all__ = [
     "Encoded",
     "FORMATS",
     "FRAMES",
+    "FRAME_LETTERS",
     "Format",
+    "Frame",
     "GIMBAL_LOCK_TOLERANCE",
     "KERNELS",
     "HALF_TURN_TOLERANCE",
@@ -120,7 +147,9 @@ __all__ = [
     "MAX_SEED",
     "NonFiniteError",
     "PATHS",
+    "PRESETS",
     "PROPER_EULER",
+    "Preset",
     "QUATERNION_ORDERS",
     "RotationError",
     "SEQUENCES",
@@ -134,6 +163,9 @@ __all__ = [
     "as_batch",
     "axis_angle_from_quaternion",
     "canonical",
+    "change_frame",
+    "change_of_basis",
+    "check_axes",
     "check_vectors",
     "complex_conjugate",
     "complex_from_angle",
@@ -150,6 +182,7 @@ __all__ = [
     "encode",
     "equal",
     "euler_from_quaternion",
+    "frame_of",
     "from_radians",
     "from_two_vectors",
     "get_format",
@@ -177,6 +210,7 @@ __all__ = [
     "quaternion_mean",
     "quaternion_multiply",
     "quaternions_equal",
+    "quaternions_in_frame",
     "random",
     "random_quaternions",
     "rotate_vectors",
@@ -186,5 +220,7 @@ __all__ = [
     "tilt_of_quaternion",
     "to_dimension",
     "to_radians",
+    "vectors_in_frame",
+    "with_axes",
     "wrap_angle",
 ]

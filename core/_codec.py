@@ -29,6 +29,7 @@ from ._axis_angle import (
 )
 from ._errors import ConventionError, InterpolationError, InvalidRotationError, ShapeError
 from ._euler import FRAMES, SEQUENCES, euler_of_spec, quaternion_of_spec
+from ._frames import check_axes, frame_of, quaternions_in_frame
 from ._matrix import MATRIX_CONVENTIONS, quaternion_from_matrix
 from ._planar import (
     angle_from_complex,
@@ -41,6 +42,7 @@ from ._planar import (
     quaternion_from_complex,
     spinor_from_complex,
 )
+from ._presets import PRESETS
 from ._quaternion import (
     QUATERNION_ORDERS,
     components_from_quaternion,
@@ -104,7 +106,9 @@ def _decode_matrix(values: Mapping[str, Any], spec: Spec, tolerance: float, norm
 def _decode_euler(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
     angles, single = as_batch(values["angles"], (3,), "angles")
     unit = spec["unit"]
-    q = quaternion_of_spec(to_radians(angles, unit), spec["sequence"], spec["frame"])
+    radians = to_radians(angles, unit)
+    signs = _signs(spec)
+    q = quaternion_of_spec(radians if signs is None else radians * signs, spec["sequence"], spec["frame"])
     hint = _degrees_hint(angles, unit)
     # a reduction of (N, 3) along axis 1 is an array (N,), never numpy's scalar bool
     return q, single, None, None if hint is None else cast(np.ndarray, hint.any(axis=1))
@@ -172,8 +176,19 @@ def _encode_matrix(q: np.ndarray, spec: Spec) -> Encoding:
     return {"matrix": matrix_from_quaternion(q, convention=spec["convention"])}, None
 
 
+def _signs(spec: Spec) -> np.ndarray | None:
+    """The Euler ``signs`` as a (3,) array of +-1, or None when all are +."""
+    text = spec.get("signs", "+++")
+    return None if text == "+++" else np.array([1.0 if c == "+" else -1.0 for c in text])
+
+
 def _encode_euler(q: np.ndarray, spec: Spec) -> Encoding:
     angles, locked = euler_of_spec(q, spec["sequence"], spec["frame"])
+    signs = _signs(spec)
+    if signs is not None:
+        angles = angles * signs
+        # a negated pi is -pi: keep the outer angles in (-pi, pi]
+        angles[:, [0, 2]] = np.where(angles[:, [0, 2]] == -np.pi, np.pi, angles[:, [0, 2]])
     return {"angles": from_radians(angles, spec["unit"])}, locked
 
 
@@ -218,6 +233,37 @@ _FRAME = Convention(
     None,
     "intrinsic: turns about the rotating body's axes (R = Ra Rb Rc). extrinsic: about the fixed world "
     "axes (R = Rc Rb Ra).",
+)
+
+_SIGNS = Convention(
+    "signs",
+    "EulerSigns",
+    tuple(a + b + c for a in "+-" for b in "+-" for c in "+-"),
+    None,
+    "The sign of each angle's turn: with `-` at i, angles[i] turns the other way about sequence[i] (Unreal's "
+    "pitch and roll). Optional: absent is +++. A `-` mirrors that angle's output range (a proper Euler middle "
+    "angle in [-180, 0]); the outer angles stay in (-180, 180].",
+    optional=True,
+)
+_AXES = Convention(
+    "axes",
+    "Axes",
+    (),
+    None,
+    "The coordinate frame the rotation is in: three letters saying where +x, +y, +z point, from F/B (forward, "
+    "back), L/R (left, right), U/D (up, down), or N/E/S/W (= F/R/B/L): FLU (ROS), RUF (Unity, left-handed), NED. "
+    "Optional: a rotation without it is in the request's frame (see the README's Frames and presets).",
+    optional=True,
+    check=check_axes,
+)
+_PRESET = Convention(
+    "preset",
+    "Preset",
+    tuple(PRESETS),
+    None,
+    "An ecosystem's frame and storage conventions (see GET /v1/formats, `presets`): it fills in `axes` and the "
+    "conventions of this format that it has; fields given explicitly override it.",
+    optional=True,
 )
 
 _HALF_OPEN = "(-180, 180] deg / (-pi, pi] rad"
@@ -269,7 +315,7 @@ FORMATS: dict[str, Format] = {
             2,
             "A 2D rotation by a counter-clockwise angle.",
             (ValueField("angle", (), "number, or (N,) numbers", angular=True, wraps=True),),
-            (_UNIT,),
+            (_UNIT, _PRESET),
             {"angle": _HALF_OPEN},
             None,
             LerpRule(raw={"unit": "rad"}),
@@ -283,7 +329,7 @@ FORMATS: dict[str, Format] = {
             2,
             "A 2D rotation as the unit complex number [cos t, sin t]; multiplication composes and rotates.",
             (ValueField("complex", (2,), "(2,) or (N, 2): [re, im] = [cos t, sin t]"),),
-            (),
+            (_PRESET,),
             {"complex": "unit norm"},
             "| |z| - 1 |",
             LerpRule(before=_raw_unit, hub=2),
@@ -298,7 +344,7 @@ FORMATS: dict[str, Format] = {
             "A 2D rotation as the half-angle complex number s = [cos t/2, sin t/2], rotating p as s p s*; s and -s "
             "are the same rotation.",
             (ValueField("spinor", (2,), "(2,) or (N, 2): [cos t/2, sin t/2]"),),
-            (),
+            (_PRESET,),
             {"spinor": "unit norm; re > 0, or re = 0 and im > 0"},
             "| |s| - 1 |",
             LerpRule(before=_raw_unit, project=unit_rows, double_cover=True),
@@ -312,7 +358,7 @@ FORMATS: dict[str, Format] = {
             2,
             "A 2x2 rotation matrix as a list of rows: [[c, -s], [s, c]] for column vectors.",
             (ValueField("matrix", (2, 2), "(2, 2) or (N, 2, 2)"),),
-            (_MATRIX_CONVENTION,),
+            (_MATRIX_CONVENTION, _PRESET),
             {"matrix": "orthogonal, det = +1"},
             "|M^T M - I|",
             LerpRule(before=_raw_matrix, project=gram_schmidt, raw={"convention": "column_vectors"}),
@@ -327,7 +373,7 @@ FORMATS: dict[str, Format] = {
             "A unit Hamilton quaternion (cos t/2, sin t/2 axis), components in `order`; "
             "q and -q are the same rotation.",
             (ValueField("quaternion", (4,), "(4,) or (N, 4), components in `order`"),),
-            (_ORDER,),
+            (_ORDER, _AXES, _PRESET),
             {"quaternion": "unit norm; w > 0, or w = 0 and the first non-zero of x, y, z positive"},
             "| |q| - 1 |",
             LerpRule(before=_raw_quaternion, hub=3, double_cover=True),
@@ -341,7 +387,7 @@ FORMATS: dict[str, Format] = {
             3,
             "A 3x3 rotation matrix as a list of rows (orthogonal, det = +1).",
             (ValueField("matrix", (3, 3), "(3, 3) or (N, 3, 3)"),),
-            (_MATRIX_CONVENTION,),
+            (_MATRIX_CONVENTION, _AXES, _PRESET),
             {"matrix": "orthogonal, det = +1"},
             "|M^T M - I|",
             LerpRule(before=_raw_matrix, project=gram_schmidt, raw={"convention": "column_vectors"}),
@@ -356,8 +402,17 @@ FORMATS: dict[str, Format] = {
             "Euler angles: three turns about coordinate axes, angles[i] about sequence[i], applied first to last; all "
             "12 sequences, intrinsic or extrinsic. At gimbal lock angles[2] is set to 0 and a `gimbal_lock` warning "
             "says so.",
-            (ValueField("angles", (3,), "(3,) or (N, 3); angles[i] is about sequence[i]", angular=True, wraps=True),),
-            (_SEQUENCE, _FRAME, _UNIT),
+            (
+                ValueField(
+                    "angles",
+                    (3,),
+                    "(3,) or (N, 3); angles[i] is about sequence[i]",
+                    angular=True,
+                    wraps=True,
+                    unwrap=(0, 2),
+                ),
+            ),
+            (_SEQUENCE, _FRAME, _UNIT, _SIGNS, _AXES, _PRESET),
             {
                 "angles[0]": _HALF_OPEN,
                 "angles[2]": _HALF_OPEN,
@@ -378,7 +433,7 @@ FORMATS: dict[str, Format] = {
                 ValueField("axis", (3,), "(3,) or (N, 3), unit"),
                 ValueField("angle", (), "number, or (N,) numbers", angular=True, wraps=True),
             ),
-            (_UNIT,),
+            (_UNIT, _AXES, _PRESET),
             {
                 "angle": f"[0, 180] deg / [0, pi] rad; {_HALF_TURN}, exactly 180 deg / pi rad",
                 "axis": f"unit; +x for the identity; at 180 deg its {_FIRST_POSITIVE}",
@@ -395,7 +450,7 @@ FORMATS: dict[str, Format] = {
             3,
             "The unit axis times the angle.",
             (ValueField("rotation_vector", (3,), "(3,) or (N, 3): axis times angle", angular=True),),
-            (_UNIT,),
+            (_UNIT, _AXES, _PRESET),
             {
                 "rotation_vector": f"norm <= 180 deg / pi rad; {_HALF_TURN}, norm exactly 180 deg / pi rad and the "
                 f"direction's {_FIRST_POSITIVE}"
@@ -412,7 +467,7 @@ FORMATS: dict[str, Format] = {
             3,
             "Modified Rodrigues parameters: the unit axis times tan(angle/4).",
             (ValueField("mrp", (3,), "(3,) or (N, 3): axis times tan(angle/4)"),),
-            (),
+            (_AXES, _PRESET),
             {"mrp": f"norm <= 1; {_HALF_TURN}, norm 1 and the {_FIRST_POSITIVE}"},
             None,
             LerpRule(),
@@ -464,18 +519,61 @@ def _resolve(fmt: Format, conventions: Mapping[str, Any]) -> Spec:
     if unknown:
         name = unknown[0]
         raise ConventionError(f"Expected no `{name}` for format {fmt.name!r}, got {conventions[name]!r}", field=name)
+    conventions = {**_preset_conventions(fmt, conventions.get("preset")), **conventions}
     resolved = {}
     for c in fmt.conventions:
         value = conventions.get(c.name, c.default)
         if value is None:
+            if c.optional:
+                continue
             raise ConventionError(f"Expected `{c.name}` for format {fmt.name!r}, got none", field=c.name)
-        canonical = value.upper() if c.kind == "EulerSequence" and isinstance(value, str) else value
-        if canonical not in c.values:
-            raise ConventionError(
-                f"Expected `{c.name}` to be one of {', '.join(map(repr, c.values))}, got {value!r}", field=c.name
-            )
-        resolved[c.name] = canonical
+        resolved[c.name] = _checked(c, value)
     return Spec(fmt, resolved)
+
+
+def _checked(c: Convention, value: Any) -> str:
+    """The canonical value of convention ``c`` (Euler sequences upper case), or a ConventionError."""
+    if c.check is not None:
+        return c.check(value)
+    canonical = value.upper() if c.kind == "EulerSequence" and isinstance(value, str) else value
+    if canonical not in c.values:
+        raise ConventionError(
+            f"Expected `{c.name}` to be one of {', '.join(map(repr, c.values))}, got {value!r}", field=c.name
+        )
+    return str(canonical)
+
+
+def _preset_conventions(fmt: Format, name: Any) -> dict[str, str]:
+    """The conventions of ``fmt`` that the preset ``name`` fills in (none without a preset)."""
+    if name is None:
+        return {}
+    preset = PRESETS.get(name) if isinstance(name, str) else None
+    if preset is None:
+        raise ConventionError(
+            f"Expected `preset` to be one of {', '.join(map(repr, PRESETS))}, got {name!r}", field="preset"
+        )
+    return {key: value for key, value in preset.conventions.items() if fmt.convention(key) is not None}
+
+
+def with_axes(resolved: Spec, axes: str | None) -> Spec:
+    """``resolved`` in the frame ``axes`` when it states none and its format has one; else as it is."""
+    if axes is None or "axes" in resolved.conventions or resolved.format.convention("axes") is None:
+        return resolved
+    return spec(resolved.format.name, {**resolved.conventions, "axes": axes})
+
+
+def change_frame(hub: np.ndarray, dimension: int, source: str | None, target: str | None) -> np.ndarray:
+    """Hub rotations given in the frame ``source``, as rotations in ``target`` (see ``core._frames``).
+
+    Unchanged when either frame is unstated (None), the frames share a basis, or the rotations are 2D (about
+    +z in any frame; 2D formats have no frame).
+    """
+    if source is None or target is None or dimension != 3:
+        return hub
+    a, b = frame_of(source), frame_of(target)
+    if np.array_equal(a.basis, b.basis):
+        return hub
+    return quaternions_in_frame(hub, a, b)
 
 
 def decode(
@@ -529,18 +627,38 @@ def encode(
     *,
     single: bool = False,
     tolerance: float = DEFAULT_TOLERANCE,
+    continuous: bool = False,
 ) -> Encoded:
     """Express hub rotations of ``dimension`` in ``fmt`` (a format name with ``conventions``, or a :class:`Spec`).
 
     The dimension is converted if needed; ``single`` drops the batch axis from every value (for one rotation).
+    ``continuous`` unwraps the angles the row marks (``ValueField.unwrap``: Euler's outer angles) along the
+    batch, so that consecutive rows never differ by more than a half turn: the same rotations, outside the
+    output ranges. Formats with nothing to unwrap ignore it.
     """
     resolved = spec(fmt, conventions)
     row = resolved.format
     hub = to_dimension(hub, dimension, row.dimension, tolerance=tolerance)
     values, locked = row.encode(hub, resolved)
+    unwrapped = continuous and row.continuous
+    if unwrapped:
+        values = _unwrapped(row, values, resolved.get("unit", "rad"))
     if single:
         values = {name: value[0] for name, value in values.items()}
-    return Encoded(row.name, values, dict(resolved.conventions), locked)
+    return Encoded(row.name, values, dict(resolved.conventions), locked, unwrapped)
+
+
+def _unwrapped(row: Format, values: dict[str, np.ndarray], unit: str) -> dict[str, np.ndarray]:
+    """``values`` with the components each field marks unwrapped along the batch (period a full turn in ``unit``)."""
+    period = 2 * np.pi if unit == "rad" else 360.0
+    out = dict(values)
+    for f in row.fields:
+        if f.unwrap:
+            flat = values[f.name].reshape(values[f.name].shape[0], -1).copy()
+            columns = list(f.unwrap)
+            flat[:, columns] = np.unwrap(flat[:, columns], axis=0, period=period)
+            out[f.name] = flat.reshape(values[f.name].shape)
+    return out
 
 
 def convert(
@@ -662,6 +780,7 @@ def lerp_values(
 __all__ = [
     "DEGREES_HINT",
     "FORMATS",
+    "PRESETS",
     "Convention",
     "Decoded",
     "Encoded",
@@ -678,4 +797,6 @@ __all__ = [
     "raw_shape",
     "spec",
     "to_dimension",
+    "change_frame",
+    "with_axes",
 ]

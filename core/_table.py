@@ -25,7 +25,10 @@ class Convention:
 
     ``kind`` names the value set, shared by every format that has it (the
     service makes one enum of each kind). ``default`` is None when the
-    convention is required.
+    convention is required, unless it is ``optional`` (then it may be absent,
+    and is absent from the resolved spec). ``check``, when given, takes the
+    place of ``values``: it returns the canonical value or raises a
+    ``ConventionError`` naming what is wrong (frames: ``FFU`` repeats an axis).
     """
 
     name: str
@@ -33,6 +36,8 @@ class Convention:
     values: tuple[str, ...]
     default: str | None
     description: str
+    optional: bool = False
+    check: Callable[[Any], str] | None = field(default=None, repr=False, compare=False)
 
 
 @dataclass(frozen=True)
@@ -48,6 +53,8 @@ class ValueField:
     description: str
     angular: bool = False
     wraps: bool = False
+    #: Components (of the flattened value) that a ``continuous`` output unwraps along the batch.
+    unwrap: tuple[int, ...] = ()
 
     @property
     def rank(self) -> int:
@@ -127,6 +134,11 @@ class Format:
     def convention(self, name: str) -> Convention | None:
         return next((c for c in self.conventions if c.name == name), None)
 
+    @property
+    def continuous(self) -> bool:
+        """Whether an output may be ``continuous``: some field has angles to unwrap along a batch."""
+        return any(f.unwrap for f in self.fields)
+
 
 class Spec:
     """A format with every convention resolved and checked (defaults filled in); the core trusts it.
@@ -193,11 +205,13 @@ class Encoded:
 
     ``values`` maps each value field to an array (batch axis first unless the
     input was single); ``conventions`` holds every convention of the format,
-    defaults filled in; ``gimbal_locked`` flags Euler rotations whose third
-    angle was set to zero.
+    defaults filled in (and the optional ones that were given: ``axes``,
+    ``preset``); ``gimbal_locked`` flags Euler rotations whose third angle was
+    set to zero; ``continuous`` says the angles were unwrapped along the batch.
     """
 
     format: str
     values: dict[str, np.ndarray]
     conventions: dict[str, str]
     gimbal_locked: np.ndarray | None = None
+    continuous: bool = False

@@ -51,6 +51,11 @@ OPENAPI_TAGS = [
         "description": "Convert, compose, invert, apply and draw random rotations, one or a batch at a time.",
     },
     {"name": "interpolation", "description": "Interpolate rotations between keyframes at given times."},
+    {
+        "name": "frames",
+        "description": "Coordinate frames (ROS, Unity, Unreal, three.js, Blender, OpenCV, NED, ENU): the same physical "
+        "rotations, directions and points in another frame.",
+    },
     {"name": "catalogue", "description": "The supported formats and conventions, with their parameters."},
     {"name": "operations", "description": "Liveness and readiness probes, and Prometheus metrics."},
 ]

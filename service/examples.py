@@ -149,6 +149,14 @@ REQUESTS: dict[str, Requests] = {
         },
         lambda n: {"start": _ANGLE, "end": _ANGLE, "samples": n},
     ),
+    "/v1/change-frame": Requests(
+        {"validation_error": (("to", "axes"), "FFU"), "invalid_rotation": (("rotation", "quaternion"), _NOT_UNIT)},
+        lambda n: {
+            "rotation": {"format": "mrp", "mrp": [0, 0, 0], "axes": "FLU"},
+            "points": [[0, 0, 0]] * n,
+            "to": {"format": "mrp", "axes": "RUF"},
+        },
+    ),
     "/v1/random": Requests(
         {"validation_error": (("to", "unit"), "grad")},
         lambda n: {"count": n},

@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal, TypeAlias
 import numpy as np
 from annotated_types import Len
 from pydantic import (
+    AfterValidator,
     BaseModel,
     BeforeValidator,
     ConfigDict,
@@ -297,9 +298,34 @@ class _Target(_Model):
         # Each model made from a row declares it, as the Literal of the row's name.
         format: str
 
+    @model_validator(mode="before")
+    @classmethod
+    def _expand_preset(cls, data: Any) -> Any:
+        """Fill in the conventions a known ``preset`` gives (``core.PRESETS``) that were not sent.
+
+        So a preset stands in for required conventions (an Euler ``sequence``), and the reply states what it
+        expanded to. An unknown preset is left to the field's own validation.
+        """
+        if not isinstance(data, dict):
+            return data
+        preset = core.PRESETS.get(data["preset"]) if isinstance(data.get("preset"), str) else None
+        if preset is None:
+            return data
+        filled = {k: v for k, v in preset.conventions.items() if k not in data and cls.row.convention(k) is not None}
+        return {**data, **filled} if filled else data
+
     def conventions(self) -> dict[str, str]:
-        """The format's conventions as given (defaults filled in), without its values."""
-        return {c.name: getattr(self, c.name) for c in self.row.conventions}
+        """The conventions sent, without the values: the core fills in the preset's, then the defaults."""
+        sent = self.model_fields_set
+        return {
+            c.name: getattr(self, c.name)
+            for c in self.row.conventions
+            if c.name in sent and getattr(self, c.name) is not None
+        }
+
+    def unwraps(self) -> bool:
+        """Whether this target asks for a ``continuous`` output (formats with angles to unwrap)."""
+        return bool(getattr(self, "continuous", False))
 
     def spec(self) -> core.Spec:
         """The resolved conventions, for the core (pydantic has checked every value)."""
@@ -372,8 +398,30 @@ def _value_type(fmt: core.Format, field: core.ValueField) -> Any:
     return value
 
 
+def _checked_by_core(convention: core.Convention) -> AfterValidator:
+    """Check a value with the convention's own check (frames: ``FFU`` repeats an axis), as a validation error."""
+    check = convention.check
+    assert check is not None
+
+    def validate(value: str) -> str:
+        try:
+            return check(value)
+        except core.RotationError as error:
+            raise PydanticCustomError("convention", "{message}", {"message": error.message}) from None
+
+    return AfterValidator(validate)
+
+
 def _convention_field(convention: core.Convention) -> tuple[Any, Any]:
+    # An optional convention may be absent (its default None is never validated) but, like every convention,
+    # is never null.
+    if convention.check is not None:
+        return Annotated[
+            str, Field(strict=True), _checked_by_core(convention), Field(description=convention.description)
+        ], None
     enum = _convention_enum(convention)
+    if convention.optional:
+        return Annotated[enum, Field(description=convention.description)], None
     # Any case is accepted; a value that is no sequence in any case is reported as sent.
     validators = (
         [BeforeValidator(lambda v: v.upper() if isinstance(v, str) and v.upper() in convention.values else v)]
@@ -382,6 +430,17 @@ def _convention_field(convention: core.Convention) -> tuple[Any, Any]:
     )
     annotation = Annotated[enum, *validators, Field(description=convention.description)]  # type: ignore[valid-type]
     return annotation, (... if convention.default is None else convention.default)
+
+
+_CONTINUOUS = Annotated[
+    bool,
+    Field(
+        strict=True,
+        description="On a batch output: unwrap the outer angles along the batch, so that consecutive rows never "
+        "differ by more than 180 deg (animation curves). The same rotations, outside the output ranges; echoed "
+        "when true. No effect on an input.",
+    ),
+]
 
 
 def _docstring(fmt: core.Format) -> str:
@@ -405,6 +464,22 @@ def _model(
     return type(name, bases, namespace)
 
 
+def _preset_may_give(document: dict[str, Any]) -> None:
+    """In the request schemas of rotations and targets, the required conventions a preset can give (an Euler
+    ``sequence`` and ``frame``) are not required: validation still asks for them once the preset is expanded
+    (``_expand_preset``), and their descriptions say so. Replies always state them. Idempotent."""
+    schemas = document.get("components", {}).get("schemas", {})
+    for row in FORMATS.values():
+        required = [c for c in row.conventions if c.default is None and not c.optional]
+        for name in (f"{row.title}-Input", row.title, f"{row.title}Target"):
+            schema = schemas.get(name)
+            if not required or schema is None or "required" not in schema:
+                continue
+            schema["required"] = [field for field in schema["required"] if all(field != c.name for c in required)]
+            for c in required:
+                schema["properties"][c.name]["description"] = f"{c.description} Required unless `preset` gives it."
+
+
 def example_rotation(fmt: core.Format) -> dict[str, Any]:
     """The row's example as a rotation object of a request."""
     return {"format": fmt.name, **fmt.example}
@@ -413,10 +488,11 @@ def example_rotation(fmt: core.Format) -> dict[str, Any]:
 def _models_of(fmt: core.Format) -> tuple[type[BaseModel], type[BaseModel]]:
     """The target and rotation models of one format row."""
     conventions = {c.name: _convention_field(c) for c in fmt.conventions}
+    options = {"continuous": (_CONTINUOUS, False)} if fmt.continuous else {}
     target = _model(
         f"{fmt.title}Target",
         (_Target,),
-        {"format": (Literal[fmt.name], ...), **conventions},
+        {"format": (Literal[fmt.name], ...), **conventions, **options},
         f"The {fmt.name} format and its conventions, without values: a target.",
         fmt,
     )
@@ -614,6 +690,33 @@ class RandomRequest(_Model):
     )
 
 
+class ChangeFrameRequest(_Model):
+    rotation: Rotation = Field(
+        description="Rotations in frame A: their `axes` (or `preset`) is required. 3D formats only."
+    )
+    vectors: Vectors | None = Field(None, description="Directions in frame A, [x, y, z] or a batch.")
+    points: Vectors | None = Field(
+        None, description="Points in frame A, [x, y, z] or a batch; the frames share their origin."
+    )
+    to: Target = Field(description="Frame B (its `axes` or `preset` is required), and the format of the reply.")
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "rotation": {
+                        "format": "quaternion",
+                        "quaternion": [0, 0.7071067811865476, 0, 0.7071067811865476],
+                        "preset": "unity",
+                    },
+                    "points": [[1, 2, 3]],
+                    "vectors": [0, 0, 1],
+                    "to": {"format": "quaternion", "preset": "ros"},
+                }
+            ]
+        }
+    )
+
+
 # Responses
 
 if TYPE_CHECKING:
@@ -649,6 +752,17 @@ class RandomResponse(_Model):
     )
 
 
+class ChangeFrameResponse(_Model):
+    rotation: Rotation = Field(description="The same physical rotations, in frame B, in the `to` format.")
+    vectors: Vectors | None = Field(description="The directions in frame B (null when none were sent).")
+    points: Vectors | None = Field(description="The points in frame B (null when none were sent).")
+    change_of_basis: list[list[float]] = Field(
+        description="C (3x3, rows), with p_B = C p_A; det C = -1 when the handedness flips. Rotations map as "
+        "R_B = C R_A C^T."
+    )
+    warnings: list[ReplyWarning]
+
+
 class ApplyResponse(_Model):
     vectors: Vectors = Field(description="The rotated vectors, in the shape of the request's vectors (or batch).")
 
@@ -659,9 +773,35 @@ class DistanceResponse(_Model):
 
 
 class ConventionInfo(_Model):
-    values: list[str]
-    default: str | None = Field(description="null when the convention is required.")
+    values: list[str] = Field(description="The values; empty for `axes`, which takes any frame (see `frame_letters`).")
+    default: str | None = Field(description="null when the convention is required, or optional.")
+    optional: bool = Field(description="Whether it may be absent with no default (`axes`, `preset`, `signs`).")
     description: str
+
+
+if TYPE_CHECKING:
+    Handedness: TypeAlias = str
+else:
+    Handedness = value_set(
+        "Handedness",
+        ("right", "left"),
+        "right: x cross y = z (FLU, NED, RDF). left: x cross y = -z (Unity's RUF, Unreal's FRU); there a positive "
+        "angle turns by the left-hand rule.",
+    )
+
+
+class PresetInfo(_Model):
+    """An ecosystem preset: its frame and the storage conventions it fills in."""
+
+    name: str
+    description: str
+    conventions: dict[str, str] = Field(
+        description="What the preset fills in, by convention name (`axes`, `order`, `sequence`, `frame`, `signs`, "
+        "`unit`); a format takes those it has."
+    )
+    handedness: Handedness = Field(description="The handedness of the preset's frame.")
+    sources: list[str] = Field(description="The documents and code the preset was checked against.")
+    notes: str = Field(description="What the sources leave ambiguous, and the reading taken.")
 
 
 class FormatInfo(_Model):
@@ -689,6 +829,11 @@ class Limits(_Model):
 
 class FormatsResponse(_Model):
     formats: list[FormatInfo]
+    presets: list[PresetInfo]
+    frame_letters: dict[str, str] = Field(
+        description="The letters of a frame (`axes`), each the direction of +x, +y or +z; N/E/S/W are aliases of "
+        "F/R/B/L (a vehicle at zero yaw faces north)."
+    )
     interpolation_methods: list[str]
     limits: Limits
     kernels: str = Field(
@@ -795,12 +940,25 @@ class InterpolateResponse(_Model):
     warnings: list[ReplyWarning]
 
 
+#: Fields a reply's rotation carries only when they apply: optional conventions (``axes``, ``preset``) and
+#: ``continuous``, which is echoed when true.
+OPTIONAL_IN_REPLIES = frozenset(
+    {c.name for f in FORMATS.values() for c in f.conventions if c.optional} | {"continuous"}
+)
+
+
 def title_split_schemas(document: dict[str, Any]) -> None:
     """Title each request and reply schema of a model by its component name (``QuaternionInput``,
-    ``QuaternionOutput``): generators name classes by title, and two schemas titled ``Quaternion`` would be one."""
+    ``QuaternionOutput``): generators name classes by title, and two schemas titled ``Quaternion`` would be one.
+
+    A reply schema requires every field the server always sends, so the fields of ``OPTIONAL_IN_REPLIES`` are
+    dropped from its ``required``."""
+    _preset_may_give(document)
     for name, schema in document.get("components", {}).get("schemas", {}).items():
         if name.endswith(("-Input", "-Output")):
             schema["title"] = name.replace("-", "")
+        if name.endswith("-Output") and "required" in schema:
+            schema["required"] = [field for field in schema["required"] if field not in OPTIONAL_IN_REPLIES]
 
 
 _UNION_TAGS = frozenset({"single", "batch", "2d", "3d", "2d_batch", "3d_batch"})

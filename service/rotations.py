@@ -6,7 +6,7 @@ Routes call these so they stay thin. Nothing here does rotation math.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -39,14 +39,29 @@ def locate(
     return where
 
 
-def decode(rotation: Rotation, loc: Loc, settings: Settings) -> core.Decoded:
-    """Validate a rotation model with the core and take it to its hub; errors name the field at ``loc``."""
+def working_axes(target: Target | None, *rotations: Target) -> str | None:
+    """The frame a request works and replies in: the target's ``axes``, else the first input's that states one.
+
+    An object without a frame is taken to be in this frame (nothing converts it); only stated frames that
+    differ are converted (``core.change_frame``). None: no object states a frame.
+    """
+    for model in (target, *rotations):
+        axes = model.spec().get("axes") if model is not None else None
+        if axes is not None:
+            return axes
+    return None
+
+
+def decode(rotation: Rotation, loc: Loc, settings: Settings, axes: str | None = None) -> core.Decoded:
+    """Validate a rotation model with the core and take it to its hub, in the frame ``axes`` if both state one;
+    errors name the field at ``loc``."""
     try:
-        return core.decode(
-            rotation.spec(), rotation.values(), tolerance=settings.tolerance, normalize=rotation.normalize
-        )
+        spec = rotation.spec()
+        decoded = core.decode(spec, rotation.values(), tolerance=settings.tolerance, normalize=rotation.normalize)
     except core.RotationError as error:
         raise rotation_problem(error, locate(loc, error, single=not rotation.is_batch())) from None
+    hub = core.change_frame(decoded.hub, decoded.dimension, spec.get("axes"), axes)
+    return decoded if hub is decoded.hub else replace(decoded, hub=hub)
 
 
 def vectors(value: Vectors, dimension: int, loc: Loc) -> tuple[np.ndarray, bool]:
@@ -56,16 +71,42 @@ def vectors(value: Vectors, dimension: int, loc: Loc) -> tuple[np.ndarray, bool]
         raise rotation_problem(error, locate(loc, error, single=True)) from None
 
 
-def spec_of(model: Target) -> core.Spec:
-    """The resolved format and conventions of a rotation or target model."""
-    return model.spec()
+def stated_axes(model: Target, loc: Loc) -> str:
+    """The frame ``model`` states (its ``axes``, or its preset's); a 422 at ``loc`` when it states none."""
+    axes = model.spec().get("axes")
+    if axes is None:
+        what = "3D format" if model.row.convention("axes") is not None else "3D format (this 2D one has no frame)"
+        raise invalid_problem(
+            [*loc, "axes"], f"Expected `axes` or a `preset` stating the frame, with a {what}, got neither"
+        )
+    return axes
+
+
+def vectors_in_frame(value: Vectors, source: str, target: str, loc: Loc) -> np.ndarray:
+    """3D vectors or points (one, or a batch) given in ``source``, in ``target``; the shape of ``value``."""
+    array, single = vectors(value, 3, loc)
+    moved = core.vectors_in_frame(array, core.frame_of(source), core.frame_of(target))
+    return moved[0] if single else moved
+
+
+def spec_of(model: Target, axes: str | None = None) -> core.Spec:
+    """The resolved format and conventions of a rotation or target model, in the frame ``axes`` if it states
+    none (a target without a frame keeps the request's)."""
+    return core.with_axes(model.spec(), axes)
 
 
 def encode(
-    hub: np.ndarray, dimension: int, spec: core.Spec, *, single: bool, loc: Loc, settings: Settings
+    hub: np.ndarray,
+    dimension: int,
+    spec: core.Spec,
+    *,
+    single: bool,
+    loc: Loc,
+    settings: Settings,
+    continuous: bool = False,
 ) -> core.Encoded:
     try:
-        return core.encode(hub, dimension, spec, single=single, tolerance=settings.tolerance)
+        return core.encode(hub, dimension, spec, single=single, tolerance=settings.tolerance, continuous=continuous)
     except core.RotationError as error:
         raise rotation_problem(error, locate(loc, error, single=single)) from None
 
@@ -87,6 +128,8 @@ def rotation_json(encoded: core.Encoded, loc: Loc = ("body",)) -> dict[str, Any]
         finite(np.asarray(value), loc)
         body[name] = np.ascontiguousarray(value) if isinstance(value, np.ndarray) and value.ndim else float(value)
     body.update(encoded.conventions)
+    if encoded.continuous:
+        body["continuous"] = True
     return body
 
 
@@ -226,9 +269,13 @@ def check_keyframe_times(times: np.ndarray, keyframes: bool) -> None:
 
 
 def decode_keyframes(
-    rotations: Sequence[Rotation], where: Callable[[int], list[str | int]], settings: Settings
+    rotations: Sequence[Rotation],
+    where: Callable[[int], list[str | int]],
+    settings: Settings,
+    axes: str | None = None,
 ) -> Keyframes:
-    """Decode one rotation per keyframe, as one batch per format and conventions, into one hub array.
+    """Decode one rotation per keyframe, as one batch per format and conventions, into one hub array, in the
+    frame ``axes`` (keyframes that state another are converted).
 
     ``where(i)`` locates keyframe ``i`` in the request. Errors and warnings name the keyframe.
     """
@@ -248,7 +295,8 @@ def decode_keyframes(
         except core.RotationError as error:
             i = members[error.index] if error.index is not None else members[0]
             raise rotation_problem(error, locate(where(i), error, single=True)) from None
-        parts.append((members, decoded))
+        hub = core.change_frame(decoded.hub, decoded.dimension, spec.get("axes"), axes)
+        parts.append((members, replace(decoded, hub=hub)))
     dimension = core.FORMATS[rotations[0].format].dimension
     other = [i for members, d in parts if d.dimension != dimension for i in members]
     if other:
@@ -285,5 +333,8 @@ __all__ = [
     "locate",
     "rotation_response",
     "spec_of",
+    "stated_axes",
     "vectors",
+    "vectors_in_frame",
+    "working_axes",
 ]

@@ -24,6 +24,8 @@ from service.models import (
     MAX_DRAWN_SEED,
     ApplyRequest,
     ApplyResponse,
+    ChangeFrameRequest,
+    ChangeFrameResponse,
     ComposeRequest,
     ConvertRequest,
     DistanceRequest,
@@ -45,7 +47,7 @@ from service.problems import BATCH_TOO_LARGE, ProblemError, invalid_problem, val
 from service.settings import Settings
 
 if TYPE_CHECKING:
-    from service.models import Rotation
+    from service.models import Rotation, Target
 
 #: Bezier's work budget, in slerps per sample-sized unit of MAX_BATCH.
 BEZIER_WORK_PER_BATCH = 20
@@ -94,8 +96,9 @@ def convert(body: ConvertRequest, settings: Settings) -> dict[str, Any]:
     2D rotations embed in 3D as turns about +z; a 3D rotation converts to 2D only when it is about z (its tilt
     is within the tolerance).
     """
-    decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
-    return _reply_to_one(body.rotation, decoded, decoded.hub, glue.spec_of(body.to), settings)
+    axes = glue.working_axes(body.to, body.rotation)
+    decoded = glue.decode(body.rotation, ["body", "rotation"], settings, axes)
+    return _reply_to_one(body.rotation, decoded, decoded.hub, glue.spec_of(body.to, axes), settings, body.to)
 
 
 @operation(
@@ -113,7 +116,8 @@ def compose(body: ComposeRequest, settings: Settings) -> dict[str, Any]:
     Members hold one rotation or a batch of one common N; single members broadcast. All must have one
     dimension. `to` defaults to the first rotation's format and conventions.
     """
-    decoded = [glue.decode(r, ["body", "rotations", i], settings) for i, r in enumerate(body.rotations)]
+    axes = glue.working_axes(body.to, *body.rotations)
+    decoded = [glue.decode(r, ["body", "rotations", i], settings, axes) for i, r in enumerate(body.rotations)]
     dimensions = {d.dimension for d in decoded}
     if len(dimensions) > 1:
         first_other = next(i for i, d in enumerate(decoded) if d.dimension != decoded[0].dimension)
@@ -125,8 +129,11 @@ def compose(body: ComposeRequest, settings: Settings) -> dict[str, Any]:
     dimension = decoded[0].dimension
     hub = core.compose([d.hub for d in decoded], dimension)
     single = all(d.single for d in decoded)
-    spec = glue.spec_of(body.to or body.rotations[0])
-    encoded = glue.encode(hub, dimension, spec, single=single, loc=["body", "to"], settings=settings)
+    target = body.to or body.rotations[0]
+    spec = glue.spec_of(target, axes)
+    encoded = glue.encode(
+        hub, dimension, spec, single=single, loc=["body", "to"], settings=settings, continuous=target.unwraps()
+    )
     warnings = [
         w
         for i, (d, r) in enumerate(zip(decoded, body.rotations, strict=True))
@@ -145,17 +152,30 @@ def compose(body: ComposeRequest, settings: Settings) -> dict[str, Any]:
 )
 def inverse(body: InverseRequest, settings: Settings) -> dict[str, Any]:
     """The inverse of each rotation. `to` defaults to the rotation's format and conventions."""
-    decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
+    target = body.to or body.rotation
+    axes = glue.working_axes(target, body.rotation)
+    decoded = glue.decode(body.rotation, ["body", "rotation"], settings, axes)
     hub = core.inverse(decoded.hub, decoded.dimension)
-    return _reply_to_one(body.rotation, decoded, hub, glue.spec_of(body.to or body.rotation), settings)
+    return _reply_to_one(body.rotation, decoded, hub, glue.spec_of(target, axes), settings, target)
 
 
 def _reply_to_one(
-    rotation: Rotation, decoded: core.Decoded, hub: np.ndarray, spec: core.Spec, settings: Settings
+    rotation: Rotation,
+    decoded: core.Decoded,
+    hub: np.ndarray,
+    spec: core.Spec,
+    settings: Settings,
+    target: Target,
 ) -> dict[str, Any]:
     """The reply of an operation on one input, ``body.rotation``, whose result ``hub`` has one rotation per input."""
     encoded = glue.encode(
-        hub, decoded.dimension, spec, single=decoded.single, loc=["body", "rotation"], settings=settings
+        hub,
+        decoded.dimension,
+        spec,
+        single=decoded.single,
+        loc=["body", "rotation"],
+        settings=settings,
+        continuous=target.unwraps(),
     )
     warnings = glue.input_warnings(decoded, rotation.format, settings)
     return glue.rotation_response(encoded, decoded.single, warnings, loc=["body", "rotation"])
@@ -194,8 +214,9 @@ def distance(body: DistanceRequest, settings: Settings) -> dict[str, Any]:
     """The geodesic angle between `a` and `b`, in [0, pi] rad or [0, 180] deg. Batches pair up one to one; a
     single rotation broadcasts. Both must have one dimension.
     """
-    a = glue.decode(body.a, ["body", "a"], settings)
-    b = glue.decode(body.b, ["body", "b"], settings)
+    axes = glue.working_axes(None, body.a, body.b)
+    a = glue.decode(body.a, ["body", "a"], settings, axes)
+    b = glue.decode(body.b, ["body", "b"], settings, axes)
     if a.dimension != b.dimension:
         message = f"Expected `b` to have the dimension of `a` ({a.dimension}), got {b.dimension}"
         raise invalid_problem(["body", "b"], message)
@@ -227,7 +248,10 @@ def from_vectors(body: FromVectorsRequest, settings: Settings) -> dict[str, Any]
     hub = core.from_two_vectors(source, target)
     single = single_source and single_target
     spec = glue.spec_of(body.to) if body.to else _hub_spec(dimension)
-    encoded = glue.encode(hub, dimension, spec, single=single, loc=["body", "to"], settings=settings)
+    continuous = body.to is not None and body.to.unwraps()
+    encoded = glue.encode(
+        hub, dimension, spec, single=single, loc=["body", "to"], settings=settings, continuous=continuous
+    )
     return glue.rotation_response(encoded, single, [])
 
 
@@ -271,7 +295,13 @@ def random(body: RandomRequest, settings: Settings) -> dict[str, Any]:
     count, single = (1, True) if body.count is None else (body.count, False)
     hub = core.random(count, dimension, seed)
     encoded = glue.encode(
-        hub, dimension, spec or _hub_spec(dimension), single=single, loc=["body", "to"], settings=settings
+        hub,
+        dimension,
+        spec or _hub_spec(dimension),
+        single=single,
+        loc=["body", "to"],
+        settings=settings,
+        continuous=body.to is not None and body.to.unwraps(),
     )
     return {**glue.rotation_response(encoded, single, []), "seed": seed}
 
@@ -292,17 +322,63 @@ def mean(body: MeanRequest, settings: Settings) -> dict[str, Any]:
     matrices) to the weighted mean of their matrices, as scipy's `Rotation.mean`. Never a mean of Euler angles.
     `to` defaults to the rotation's format and conventions.
     """
-    decoded = glue.decode(body.rotation, ["body", "rotation"], settings)
+    axes = glue.working_axes(body.to, body.rotation)
+    decoded = glue.decode(body.rotation, ["body", "rotation"], settings, axes)
     hub = core.mean(decoded.hub, decoded.dimension, body.weights)
     encoded = glue.encode(
         hub,
         decoded.dimension,
-        glue.spec_of(body.to or body.rotation),
+        glue.spec_of(body.to or body.rotation, axes),
         single=True,
         loc=["body", "rotation"],
         settings=settings,
     )
     return glue.rotation_response(encoded, True, glue.input_warnings(decoded, body.rotation.format, settings))
+
+
+def _change_frame_sizes(body: ChangeFrameRequest) -> Sizes:
+    sizes: Sizes = [(("rotation",), body.rotation.count())]
+    for name in ("vectors", "points"):
+        value = getattr(body, name)
+        if value is not None:
+            sizes.append(((name,), vector_count(value)))
+    return sizes
+
+
+@operation(
+    "/v1/change-frame",
+    ChangeFrameRequest,
+    ChangeFrameResponse,
+    tags=("frames",),
+    summary="The same rotations, directions and points, in another coordinate frame",
+    sizes=_change_frame_sizes,
+    blame=lambda b, e: glue.locate(["body"], e),
+)
+def change_frame(body: ChangeFrameRequest, settings: Settings) -> dict[str, Any]:
+    """Express `rotation`, and the optional `vectors` (directions) and `points`, given in frame A (the
+    rotation's `axes` or `preset`), in frame B (the `axes` or `preset` of `to`), in the `to` format.
+
+    With C the change of basis (p_B = C p_A, in the reply), rotations map as R_B = C R_A C^T, a proper rotation
+    even when one frame is left-handed and the other right-handed; points and vectors map as p_B = C p_A (the
+    frames share their origin, so the two map alike). In a left-handed frame a positive angle turns by the
+    left-hand rule.
+    """
+    source = glue.stated_axes(body.rotation, ["body", "rotation"])
+    target = glue.stated_axes(body.to, ["body", "to"])
+    decoded = glue.decode(body.rotation, ["body", "rotation"], settings, target)  # 3D: both state a frame
+    reply = _reply_to_one(body.rotation, decoded, decoded.hub, glue.spec_of(body.to), settings, body.to)
+    moved = {
+        name: glue.vectors_in_frame(value, source, target, ["body", name])
+        for name in ("vectors", "points")
+        if (value := getattr(body, name)) is not None
+    }
+    return {
+        "rotation": reply["rotation"],
+        "vectors": moved.get("vectors"),
+        "points": moved.get("points"),
+        "change_of_basis": core.change_of_basis(core.frame_of(source), core.frame_of(target)),
+        "warnings": reply["warnings"],
+    }
 
 
 @router.get(
@@ -340,7 +416,12 @@ def _catalogue() -> dict[str, Any]:
                 "fields": {v.name: v.description for v in f.fields},
                 "value_shapes": {v.name: list(v.shape) for v in f.fields},
                 "conventions": {
-                    c.name: {"values": list(c.values), "default": c.default, "description": c.description}
+                    c.name: {
+                        "values": list(c.values),
+                        "default": c.default,
+                        "optional": c.optional,
+                        "description": c.description,
+                    }
                     for c in f.conventions
                 },
                 "output_ranges": f.output_ranges,
@@ -348,6 +429,18 @@ def _catalogue() -> dict[str, Any]:
             }
             for f in core.FORMATS.values()
         ],
+        "presets": [
+            {
+                "name": p.name,
+                "description": p.description,
+                "conventions": dict(p.conventions),
+                "handedness": "right" if core.frame_of(p.axes).right_handed else "left",
+                "sources": list(p.sources),
+                "notes": p.notes,
+            }
+            for p in core.PRESETS.values()
+        ],
+        "frame_letters": dict(core.FRAME_LETTERS),
         "interpolation_methods": list(methods),
     }
 
@@ -394,23 +487,22 @@ def interpolate(body: InterpolateRequest, settings: Settings) -> dict[str, Any]:
         _check_bezier_work(_sample_count(body), len(rotations), settings)
     glue.check_keyframe_times(times, body.keyframes is not None)
     samples = np.linspace(times[0], times[-1], body.samples) if body.samples is not None else np.array(body.times)
-    keys = glue.decode_keyframes(rotations, where, settings)
     first = rotations[0]
+    target = body.to or first
+    axes = glue.working_axes(target, *rotations)
+    keys = glue.decode_keyframes(rotations, where, settings, axes)
     if body.method == "lerp":
-        for i, rotation in enumerate(rotations):
-            if rotation.spec() != first.spec():
-                raise invalid_problem(
-                    where(i),
-                    "Expected every keyframe in the first one's format and conventions "
-                    f"for lerp ({first.format} {first.conventions()}), got "
-                    f"{rotation.format} {rotation.conventions()}",
-                    interpolation=True,
-                )
-        hub = core.lerp_keyframes(first.spec(), [r.values() for r in rotations], None, times, samples, path=body.path)
+        hub = _lerp(body, rotations, where, times, samples, axes)
     else:
         hub = core.make_interpolator(body.method, times, keys.hub, dimension=keys.dimension, path=body.path)(samples)
     encoded = glue.encode(
-        hub, keys.dimension, glue.spec_of(body.to or first), single=False, loc=["body", "to"], settings=settings
+        hub,
+        keys.dimension,
+        glue.spec_of(target, axes),
+        single=False,
+        loc=["body", "to"],
+        settings=settings,
+        continuous=target.unwraps(),
     )
     response = glue.rotation_response(encoded, False, keys.warnings)
     return {
@@ -420,6 +512,29 @@ def interpolate(body: InterpolateRequest, settings: Settings) -> dict[str, Any]:
         "path": body.path,
         "warnings": response["warnings"],
     }
+
+
+def _lerp(
+    body: InterpolateRequest,
+    rotations: list[Rotation],
+    where: Callable[[int], list[str | int]],
+    times: np.ndarray,
+    samples: np.ndarray,
+    axes: str | None,
+) -> np.ndarray:
+    """lerp in the keyframes' own format, conventions and frame (all must share them), then into ``axes``."""
+    first = rotations[0].spec()
+    for i, rotation in enumerate(rotations):
+        if rotation.spec() != first:
+            raise invalid_problem(
+                where(i),
+                "Expected every keyframe in the first one's format and conventions "
+                f"for lerp ({first.format.name} {first.conventions}), got "
+                f"{rotation.format} {rotation.spec().conventions}",
+                interpolation=True,
+            )
+    hub = core.lerp_keyframes(first, [r.values() for r in rotations], None, times, samples, path=body.path)
+    return core.change_frame(hub, first.format.dimension, first.get("axes"), axes)
 
 
 def _keyframes(body: InterpolateRequest) -> tuple[list[Rotation], np.ndarray, Callable[[int], list[str | int]]]:

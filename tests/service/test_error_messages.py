@@ -123,8 +123,8 @@ CORPUS = [
         "/v1/convert",
         convert({**Q, **{f"k{i}": i for i in range(25)}}),
         ("body", "rotation"),
-        "Expected only the fields normalize, format, order, quaternion, got 25 unknown fields ('k0', 'k1', 'k2', "
-        "'k3', 'k4', ...)",
+        "Expected only the fields normalize, format, order, axes, preset, quaternion, got 25 unknown fields "
+        "('k0', 'k1', 'k2', 'k3', 'k4', ...)",
     ),
     Case(
         "float_type",

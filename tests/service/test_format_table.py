@@ -22,14 +22,17 @@ ROWS = list(core.FORMATS.values())
 def test_each_rotation_model_has_the_rows_fields_and_conventions(row: core.Format) -> None:
     rotation, target = models.ROTATIONS[row.name], models.TARGETS[row.name]
     conventions = {c.name for c in row.conventions}
-    assert set(target.model_fields) == {"format"} | conventions
-    assert set(rotation.model_fields) == {"format", "normalize"} | conventions | set(row.field_names)
+    options = {"continuous"} if row.continuous else set()
+    assert set(target.model_fields) == {"format"} | conventions | options
+    assert set(rotation.model_fields) == {"format", "normalize"} | conventions | options | set(row.field_names)
     for c in row.conventions:
         info = rotation.model_fields[c.name]
-        assert info.is_required() == (c.default is None)
+        # a preset fills in required conventions before validation, which still requires them
+        assert info.is_required() == (c.default is None and not c.optional)
         if c.default is not None:
             assert info.default == c.default
-        assert [member.value for member in info.annotation] == list(c.values)  # type: ignore[union-attr]
+        if c.check is None:
+            assert [member.value for member in info.annotation] == list(c.values)  # type: ignore[union-attr]
 
 
 @pytest.mark.parametrize("row", ROWS, ids=lambda r: r.name)
@@ -70,6 +73,9 @@ def test_the_catalogue_is_the_table() -> None:
         assert {n: c["values"] for n, c in entry["conventions"].items()} == {
             c.name: list(c.values) for c in row.conventions
         }
+        assert {n for n, c in entry["conventions"].items() if c["optional"]} == {
+            c.name for c in row.conventions if c.optional
+        }
     assert _CATALOGUE["interpolation_methods"] == list(core.INTERPOLATION_METHODS)
 
 
@@ -89,14 +95,15 @@ def _enums(schema: Any, path: str = "") -> list[str]:
 
 def test_every_value_set_is_one_named_component() -> None:
     named = {name for name, schema in SCHEMAS.items() if "enum" in schema}
-    kinds = {c.kind for row in ROWS for c in row.conventions}
+    kinds = {c.kind for row in ROWS for c in row.conventions if c.check is None}
     assert kinds <= named
     assert {"InterpolationMethod", "InterpolationPath", "WarningCode"} <= named
     inline = [p for name, schema in SCHEMAS.items() if name not in named for p in _enums(schema, name)]
     assert inline == [], "string enums not referenced from a component"
     for row in ROWS:
         for c in row.conventions:
-            assert SCHEMAS[c.kind]["enum"] == list(c.values)
+            if c.check is None:
+                assert SCHEMAS[c.kind]["enum"] == list(c.values)
 
 
 def _unions(schema: Any, path: str = "") -> list[tuple[str, list[Any]]]:
@@ -131,14 +138,13 @@ def test_every_union_branch_has_a_name() -> None:
 @pytest.mark.parametrize("row", ROWS, ids=lambda r: r.name)
 def test_requests_and_replies_have_their_own_schemas(row: core.Format) -> None:
     given, sent = SCHEMAS[f"{row.title}-Input"], SCHEMAS[f"{row.title}-Output"]
-    required_in = {"format", *row.field_names} | {c.name for c in row.conventions if c.default is None}
-    assert set(given["required"]) == required_in
+    # the schema requires no convention: a preset may give the required ones (validation still asks for them)
+    assert set(given["required"]) == {"format", *row.field_names}
     assert "normalize" in given["properties"] and "normalize" not in sent["properties"]
-    assert (
-        set(sent["required"])
-        == set(sent["properties"])
-        == {"format", *row.field_names, *(c.name for c in row.conventions)}
-    )
+    options = {"continuous"} if row.continuous else set()
+    assert set(sent["properties"]) == {"format", *row.field_names, *(c.name for c in row.conventions), *options}
+    # a reply always carries the values and the conventions with a default, the optional ones when they apply
+    assert set(sent["required"]) == {"format", *row.field_names} | {c.name for c in row.conventions if not c.optional}
 
 
 def _nullable_request_fields() -> list[tuple[type, str]]:

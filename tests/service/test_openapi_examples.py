@@ -138,9 +138,19 @@ def _objects(value: Any) -> list[dict[str, Any]]:
 def test_every_operation_has_its_requests_and_each_that_takes_a_rotation_one_per_format() -> None:
     assert set(REQUESTS) == set(OPERATIONS)
     takes_a_rotation = {p for p, op in OPERATIONS.items() if {"rotation", "rotations"} & set(op.request.model_fields)}
-    assert {"/v1/convert", "/v1/inverse", "/v1/apply", "/v1/mean", "/v1/compose"} == takes_a_rotation
-    # /v1/random takes no rotation but draws in any format: one example per target format
-    assert {p for p, r in REQUESTS.items() if r.in_format is not None} == takes_a_rotation | {"/v1/random"}
+    assert {
+        "/v1/convert",
+        "/v1/inverse",
+        "/v1/apply",
+        "/v1/mean",
+        "/v1/compose",
+        "/v1/change-frame",
+    } == takes_a_rotation
+    # /v1/random takes no rotation but draws in any format: one example per target format; /v1/change-frame takes
+    # only 3D rotations in a stated frame, so no example per format (2D formats have no frame)
+    assert {p for p, r in REQUESTS.items() if r.in_format is not None} == (takes_a_rotation - {"/v1/change-frame"}) | {
+        "/v1/random"
+    }
 
 
 def test_the_problem_schema_example_is_converts_documented_validation_error() -> None:

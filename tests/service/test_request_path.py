@@ -211,7 +211,7 @@ def test_many_unknown_fields_are_one_error(client: PortalClient) -> None:
     )
     assert len(problem["errors"]) == 1
     assert problem["errors"][0]["message"].startswith(
-        "Expected only the fields normalize, format, unit, angle, got 300000 unknown fields ('k0', 'k1',"
+        "Expected only the fields normalize, format, unit, preset, angle, got 300000 unknown fields ('k0', 'k1',"
     )
 
 

@@ -42,7 +42,7 @@ def catalogue(api: Api) -> dict[str, Any]:
 
 
 def test_top_level_keys(catalogue: dict[str, Any]) -> None:
-    assert set(catalogue) == {"formats", "interpolation_methods", "limits", "kernels"}
+    assert set(catalogue) == {"formats", "presets", "frame_letters", "interpolation_methods", "limits", "kernels"}
 
 
 def test_the_catalogue_names_the_kernels_in_use(catalogue: dict[str, Any]) -> None:
@@ -92,9 +92,15 @@ def test_format_entry(catalogue: dict[str, Any], name: str) -> None:
     assert set(entry["fields"]) == fields
     assert entry["value_shapes"] == {f.name: list(f.shape) for f in core.FORMATS[name].fields}
     assert all(isinstance(v, str) and v for v in entry["fields"].values())
-    assert {k: (c["values"], c["default"]) for k, c in entry["conventions"].items()} == conventions
+    stated = {k: (c["values"], c["default"]) for k, c in entry["conventions"].items() if not c["optional"]}
+    assert stated == conventions
+    # the optional conventions: every format takes a preset, 3D ones a frame, Euler angles their signs
+    optional = {k for k, c in entry["conventions"].items() if c["optional"]}
+    assert optional == {"preset"} | ({"axes"} if dimension == 3 else set()) | ({"signs"} if name == "euler" else set())
+    assert entry["conventions"]["preset"]["values"] == list(core.PRESETS)
     assert all(
-        set(c) == {"values", "default", "description"} and c["description"] for c in entry["conventions"].values()
+        set(c) == {"values", "default", "optional", "description"} and c["description"]
+        for c in entry["conventions"].values()
     )
     assert isinstance(entry["description"], str) and entry["description"]
     assert entry["output_ranges"] and all(isinstance(v, str) for v in entry["output_ranges"].values())
@@ -131,9 +137,10 @@ def test_value_shapes_are_those_of_one_rotation(catalogue: dict[str, Any], name:
 def test_every_listed_format_converts(api: Api, catalogue: dict[str, Any]) -> None:
     """A target built from the catalogue alone (defaults, and the first value of a required convention) works."""
     for entry in catalogue["formats"]:
-        to = {"format": entry["name"], **{k: c["default"] or c["values"][0] for k, c in entry["conventions"].items()}}
+        stated = {k: c for k, c in entry["conventions"].items() if not c["optional"]}
+        to = {"format": entry["name"], **{k: c["default"] or c["values"][0] for k, c in stated.items()}}
         body = api.ok("/v1/convert", {"rotation": {"format": "angle_2d", "angle": 0.5}, "to": to})
-        assert set(body["rotation"]) == {"format", *entry["fields"], *entry["conventions"]}, body
+        assert set(body["rotation"]) == {"format", *entry["fields"], *stated}, body
 
 
 def test_formats_is_get_only(api: Api) -> None:
@@ -148,8 +155,11 @@ def test_the_shared_test_specs_cover_every_format_and_convention_value() -> None
     assert {s["format"] for s in specs} == set(core.FORMATS)
     assert set(CONVENTIONS) == set(VALUE_FIELDS) == set(core.FORMATS)
     for name, fmt in core.FORMATS.items():
-        assert VALUE_FIELDS[name] == set(fmt.field_names) and CONVENTIONS[name] == {c.name for c in fmt.conventions}
+        stated = {c.name for c in fmt.conventions if not c.optional}
+        assert VALUE_FIELDS[name] == set(fmt.field_names) and CONVENTIONS[name] == stated
         for c in fmt.conventions:
+            if c.optional:  # axes, preset and signs: tests/service/test_v1_frames.py
+                continue
             given = {
                 s[c.name].upper() if c.kind == "EulerSequence" else s[c.name]
                 for s in specs
