@@ -186,7 +186,7 @@ def _encode_euler(q: np.ndarray, spec: Spec) -> Encoding:
     angles, locked = euler_of_spec(q, spec["sequence"], spec["frame"])
     signs = _signs(spec)
     if signs is not None:
-        angles = angles * signs
+        angles = angles * signs + 0.0  # + 0.0: a negated zero reads as 0.0
         # a negated pi is -pi: keep the outer angles in (-pi, pi]
         angles[:, [0, 2]] = np.where(angles[:, [0, 2]] == -np.pi, np.pi, angles[:, [0, 2]])
     return {"angles": from_radians(angles, spec["unit"])}, locked

@@ -143,16 +143,20 @@ def change_of_basis(source: Frame, target: Frame) -> np.ndarray:
     return c
 
 
+def _signed_columns(source: Frame, target: Frame) -> tuple[np.ndarray, np.ndarray]:
+    """C as (columns, signs): coordinate i in ``target`` is ``signs[i]`` times coordinate ``columns[i]``."""
+    c = change_of_basis(source, target)
+    columns = np.argmax(np.abs(c), axis=1)
+    return columns, c[np.arange(3), columns]
+
+
 def vectors_in_frame(vectors: np.ndarray, source: Frame, target: Frame) -> np.ndarray:
     """Points or directions (N, 3) given in ``source``, in ``target`` coordinates: ``p_B = C p_A``, exactly.
 
     C is a signed permutation, so each coordinate is one coordinate of the input, its sign flipped or not.
     """
-    c = change_of_basis(source, target)
-    columns = np.argmax(np.abs(c), axis=1)
-    signs = c[np.arange(3), columns]
-    moved: np.ndarray = vectors[:, columns] * signs
-    return moved
+    columns, signs = _signed_columns(source, target)
+    return _gathered(vectors, columns, signs)
 
 
 def quaternions_in_frame(q: np.ndarray, source: Frame, target: Frame) -> np.ndarray:
@@ -161,10 +165,16 @@ def quaternions_in_frame(q: np.ndarray, source: Frame, target: Frame) -> np.ndar
     ``R_B = C R_A C^T``, computed as ``q_B = (w, P v)`` with ``P = det(C) C`` the proper part of ``C``: the
     vector part is an axial vector. Exact: a signed permutation of the components.
     """
-    out = np.empty_like(q)
-    out[:, 0] = q[:, 0]
+    columns, signs = _signed_columns(source, target)
     flip = source.handedness * target.handedness
-    out[:, 1:] = vectors_in_frame(q[:, 1:], source, target) * flip
+    return _gathered(q, np.concatenate([[0], columns + 1]), np.concatenate([[1.0], signs * flip]))
+
+
+def _gathered(rows: np.ndarray, columns: np.ndarray, signs: np.ndarray) -> np.ndarray:
+    """``rows[:, columns] * signs`` in one pass, a negated zero read as 0.0 (not -0.0)."""
+    out: np.ndarray = np.take(rows, columns, axis=1)
+    out *= signs
+    out += 0.0
     return out
 
 
