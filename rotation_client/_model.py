@@ -187,11 +187,14 @@ class Limits:
 
 @dataclass(frozen=True)
 class ConventionInfo:
-    """A convention's values and default (None when required, as Euler's sequence and frame)."""
+    """A convention's values and default (None when required, as Euler's sequence and frame, or ``optional``:
+    ``axes``, ``preset`` and ``signs`` may be absent). ``values`` is empty for ``axes``, which takes any frame's
+    three letters (the server checks them)."""
 
     values: tuple[str, ...]
     default: str | None
     description: str
+    optional: bool = False
 
 
 @dataclass(frozen=True)

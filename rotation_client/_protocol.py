@@ -199,7 +199,7 @@ def parse_catalogue(document: dict[str, Any]) -> Catalogue:
             fields=dict(f["fields"]),
             value_shapes={name: tuple(int(n) for n in shape) for name, shape in f["value_shapes"].items()},
             conventions={
-                name: ConventionInfo(tuple(c["values"]), c["default"], c["description"])
+                name: ConventionInfo(tuple(c["values"]), c["default"], c["description"], bool(c.get("optional")))
                 for name, c in f["conventions"].items()
             },
             output_ranges=dict(f["output_ranges"]),

@@ -34,7 +34,7 @@ import httpx
 import numpy as np
 import orjson
 
-from rotation_client import FormatInfo, RotationClient, Rotations, RotationServiceError, Target
+from rotation_client import ConventionInfo, FormatInfo, RotationClient, Rotations, RotationServiceError, Target
 
 DEFAULT_SERVER = "http://127.0.0.1:8000"
 #: Rows per request at most; fewer when the server's limits are lower.
@@ -281,12 +281,14 @@ def resolve_conventions(
             )
         for target in targets:
             allowed = sides[target].conventions[name].values
-            if value not in allowed and value.upper() not in allowed:
+            if allowed and value not in allowed and value.upper() not in allowed:
                 raise UsageError(f"expected --{name} to be one of {', '.join(allowed)}, got {value!r}")
             chosen[target][name] = value
     for side, info in sides.items():
         for name, convention in info.conventions.items():
-            if convention.default is None and name not in chosen[side]:
+            # a preset may give a required convention; the server says so if it does not
+            required = convention.default is None and not convention.optional and "preset" not in chosen[side]
+            if required and name not in chosen[side]:
                 raise UsageError(f"expected --{name} for {info.name} (one of {', '.join(convention.values)}), got none")
     return chosen
 
@@ -386,7 +388,7 @@ def formats(client: RotationClient, args: argparse.Namespace, options: list[Any]
     for info in catalogue.formats.values():
         fields = ", ".join(f"{name} {list(shape)}" for name, shape in info.value_shapes.items())
         conventions = "; ".join(
-            f"{name}{' (required)' if c.default is None else ''}: " + ", ".join(_default_first(c.values, c.default))
+            f"{name}{_requirement(c)}: " + (", ".join(_default_first(c.values, c.default)) or "three letters")
             for name, c in info.conventions.items()
         )
         rows.append((info.name, f"{info.dimension}D", fields, conventions or "-"))
@@ -401,6 +403,12 @@ def formats(client: RotationClient, args: argparse.Namespace, options: list[Any]
     )
     print(f"kernels: {catalogue.kernels}")
     return EXIT_OK
+
+
+def _requirement(convention: ConventionInfo) -> str:
+    if convention.optional:
+        return " (optional)"
+    return " (required)" if convention.default is None else ""
 
 
 def _default_first(values: Sequence[str], default: str | None) -> list[str]:
