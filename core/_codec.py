@@ -17,6 +17,7 @@ from typing import Any, cast
 import numpy as np
 import numpy.typing as npt
 
+from . import _one
 from ._arrays import DEFAULT_TOLERANCE, UNITS, as_batch, from_radians, row_norms, to_radians
 from ._axis_angle import (
     HALF_TURN_TOLERANCE,
@@ -90,6 +91,9 @@ def _decode_matrix_2d(values: Mapping[str, Any], spec: Spec, tolerance: float, n
 
 
 def _decode_quaternion(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
+    one = _one.decode_quaternion(values["quaternion"], spec["order"], tolerance)
+    if one is not None:
+        return one
     q, defect, single = quaternion_from_components(
         values["quaternion"], order=spec["order"], tolerance=tolerance, normalize=normalize
     )
@@ -97,6 +101,9 @@ def _decode_quaternion(values: Mapping[str, Any], spec: Spec, tolerance: float, 
 
 
 def _decode_matrix(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
+    one = _one.decode_matrix(values["matrix"], spec["convention"], tolerance)
+    if one is not None:
+        return one
     q, defect, single = quaternion_from_matrix(
         values["matrix"], convention=spec["convention"], tolerance=tolerance, normalize=normalize
     )
@@ -104,10 +111,18 @@ def _decode_matrix(values: Mapping[str, Any], spec: Spec, tolerance: float, norm
 
 
 def _decode_euler(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
+    signs = _signs(spec)
+    # the scalar path knows no signs (Unreal's): with any `-`, the array path applies them
+    one = (
+        None
+        if signs is not None
+        else _one.decode_euler(values["angles"], spec["sequence"], spec["frame"], spec["unit"])
+    )
+    if one is not None:
+        return one
     angles, single = as_batch(values["angles"], (3,), "angles")
     unit = spec["unit"]
     radians = to_radians(angles, unit)
-    signs = _signs(spec)
     q = quaternion_of_spec(radians if signs is None else radians * signs, spec["sequence"], spec["frame"])
     hint = _degrees_hint(angles, unit)
     # a reduction of (N, 3) along axis 1 is an array (N,), never numpy's scalar bool
@@ -115,6 +130,9 @@ def _decode_euler(values: Mapping[str, Any], spec: Spec, tolerance: float, norma
 
 
 def _decode_axis_angle(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
+    one = _one.decode_axis_angle(values["axis"], values["angle"], spec["unit"], tolerance)
+    if one is not None:
+        return one
     axis, single = as_batch(values["axis"], (3,), "axis")
     angle, single_angle = as_batch(values["angle"], (), "angle")
     if single != single_angle or axis.shape[0] != angle.shape[0]:
@@ -130,6 +148,9 @@ def _decode_axis_angle(values: Mapping[str, Any], spec: Spec, tolerance: float, 
 
 
 def _decode_rotation_vector(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
+    one = _one.decode_rotation_vector(values["rotation_vector"], spec["unit"])
+    if one is not None:
+        return one
     rotvec, single = as_batch(values["rotation_vector"], (3,), "rotation_vector")
     unit = spec["unit"]
     q, angle = quaternion_from_rotation_vector(to_radians(rotvec, unit), with_angle=True)
@@ -145,6 +166,9 @@ def _decode_rotation_vector(values: Mapping[str, Any], spec: Spec, tolerance: fl
 
 
 def _decode_mrp(values: Mapping[str, Any], spec: Spec, tolerance: float, normalize: bool) -> Decoding:
+    one = _one.decode_mrp(values["mrp"])
+    if one is not None:
+        return one
     mrp, single = as_batch(values["mrp"], (3,), "mrp")
     return quaternion_from_mrp(mrp), single, None, None
 
@@ -169,10 +193,14 @@ def _encode_matrix_2d(z: np.ndarray, spec: Spec) -> Encoding:
 
 
 def _encode_quaternion(q: np.ndarray, spec: Spec) -> Encoding:
+    if q.shape[0] == 1:
+        return _one.encode_quaternion(q, spec["order"])
     return {"quaternion": components_from_quaternion(q, order=spec["order"])}, None
 
 
 def _encode_matrix(q: np.ndarray, spec: Spec) -> Encoding:
+    if q.shape[0] == 1:
+        return _one.encode_matrix(q, spec["convention"])
     return {"matrix": matrix_from_quaternion(q, convention=spec["convention"])}, None
 
 
@@ -183,8 +211,10 @@ def _signs(spec: Spec) -> np.ndarray | None:
 
 
 def _encode_euler(q: np.ndarray, spec: Spec) -> Encoding:
-    angles, locked = euler_of_spec(q, spec["sequence"], spec["frame"])
     signs = _signs(spec)
+    if q.shape[0] == 1 and signs is None:  # as in _decode_euler: signs take the array path
+        return _one.encode_euler(q, spec["sequence"], spec["frame"], spec["unit"])
+    angles, locked = euler_of_spec(q, spec["sequence"], spec["frame"])
     if signs is not None:
         angles = angles * signs + 0.0  # + 0.0: a negated zero reads as 0.0
         # a negated pi is -pi: keep the outer angles in (-pi, pi]
@@ -193,15 +223,22 @@ def _encode_euler(q: np.ndarray, spec: Spec) -> Encoding:
 
 
 def _encode_axis_angle(q: np.ndarray, spec: Spec) -> Encoding:
+    one = _one.encode_axis_angle(q, spec["unit"]) if q.shape[0] == 1 else None
+    if one is not None:
+        return one
     axis, angle = axis_angle_from_quaternion(q)
     return {"axis": axis, "angle": from_radians(angle, spec["unit"])}, None
 
 
 def _encode_rotation_vector(q: np.ndarray, spec: Spec) -> Encoding:
+    if q.shape[0] == 1:
+        return _one.encode_rotation_vector(q, spec["unit"])
     return {"rotation_vector": from_radians(rotation_vector_from_quaternion(q), spec["unit"])}, None
 
 
 def _encode_mrp(q: np.ndarray, spec: Spec) -> Encoding:
+    if q.shape[0] == 1:
+        return _one.encode_mrp(q)
     return {"mrp": mrp_from_quaternion(q)}, None
 
 

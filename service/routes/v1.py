@@ -27,6 +27,8 @@ from service.models import (
     ChangeFrameRequest,
     ChangeFrameResponse,
     ComposeRequest,
+    ConvertManyRequest,
+    ConvertManyResponse,
     ConvertRequest,
     DistanceRequest,
     DistanceResponse,
@@ -99,6 +101,62 @@ def convert(body: ConvertRequest, settings: Settings) -> dict[str, Any]:
     axes = glue.working_axes(body.to, body.rotation)
     decoded = glue.decode(body.rotation, ["body", "rotation"], settings, axes)
     return _reply_to_one(body.rotation, decoded, decoded.hub, glue.spec_of(body.to, axes), settings, body.to)
+
+
+@operation(
+    "/v1/convert-many",
+    ConvertManyRequest,
+    ConvertManyResponse,
+    tags=("rotations",),
+    summary="Convert rotations to several formats at once",
+    sizes=lambda b: [(("rotation",), b.rotation.count()), (("to",), b.rotation.count() * len(b.to))],
+)
+def convert_many(body: ConvertManyRequest, settings: Settings) -> dict[str, Any]:
+    """Convert one rotation or a batch to each target of `to`, decoding it once: one request where a page would
+    send one convert per format.
+
+    The input's own warnings (`normalized`, `angle_looks_like_degrees`) come once, beside the results. Each
+    result has its target's rotation and warnings (`gimbal_lock`), or the problem that a convert to that target
+    alone would send (a 3D rotation not about z has no 2D form), located at the target (`body.to[i]`), while the
+    other targets still convert. An invalid input fails the whole request, as in convert.
+    """
+    decoded = glue.decode(body.rotation, ["body", "rotation"], settings)  # in the rotation's own frame, if any
+    source = body.rotation.spec().get("axes")
+    results = [
+        _convert_to(decoded, source, target, ["body", "to", i], body.rotation, settings)
+        for i, target in enumerate(body.to)
+    ]
+    return {"results": results, "warnings": glue.input_warnings(decoded, body.rotation.format, settings)}
+
+
+def _convert_to(
+    decoded: core.Decoded,
+    source: str | None,
+    target: Target,
+    loc: list[str | int],
+    rotation: Rotation,
+    settings: Settings,
+) -> dict[str, Any]:
+    """One target's result of convert-many: its rotation and warnings, or its problem. Each target takes the
+    frame a convert to it alone would (its own, else the rotation's) and its own ``continuous``."""
+    axes = glue.working_axes(target, rotation)
+    hub = core.change_frame(decoded.hub, decoded.dimension, source, axes)
+    try:
+        encoded = glue.encode(
+            hub,
+            decoded.dimension,
+            glue.spec_of(target, axes),
+            single=decoded.single,
+            loc=loc,
+            settings=settings,
+            continuous=target.unwraps(),
+        )
+        result = glue.rotation_json(encoded, loc)
+    except ProblemError as error:
+        problem = {"type": error.type, "title": error.title, "status": error.status, "detail": error.detail}
+        return {"rotation": None, "warnings": [], "problem": {**problem, "errors": error.errors or []}}
+    warnings = glue.cap_warnings(glue.output_warnings(encoded, decoded.single))
+    return {"rotation": result, "warnings": warnings, "problem": None}
 
 
 @operation(

@@ -140,6 +140,7 @@ def test_every_operation_has_its_requests_and_each_that_takes_a_rotation_one_per
     takes_a_rotation = {p for p, op in OPERATIONS.items() if {"rotation", "rotations"} & set(op.request.model_fields)}
     assert {
         "/v1/convert",
+        "/v1/convert-many",
         "/v1/inverse",
         "/v1/apply",
         "/v1/mean",

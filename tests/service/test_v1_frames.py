@@ -160,6 +160,64 @@ def test_convert_between_presets_is_change_frame(api: Api) -> None:
             )
 
 
+PRESET_TARGETS = [
+    {"format": "euler", "preset": "ros"},
+    {"format": "euler", "preset": "unreal"},
+    {"format": "quaternion", "preset": "unity"},
+    {"format": "matrix", "preset": "opencv"},
+    {"format": "euler", "preset": "ned", "unit": "deg", "continuous": True},
+    {"format": "rotation_vector"},  # no frame: the input's
+]
+
+
+def test_convert_many_targets_take_presets_each_as_a_convert_to_it_alone(api: Api) -> None:
+    # The Unity turn about up is, in ROS, a turn the other way about up (z): ROS-TCP-Connector's (z, -x, y, -w)
+    # of (0, S, 0, S) is (0, 0, S, -S), a -90 degree yaw.
+    for rotation in (UNITY_TURN, {**UNITY_TURN, "quaternion": [UNITY_TURN["quaternion"]] * 3}):
+        body = api.ok("/v1/convert-many", {"rotation": rotation, "to": PRESET_TARGETS})
+        alone = [api.ok("/v1/convert", {"rotation": rotation, "to": to})["rotation"] for to in PRESET_TARGETS]
+        assert [r["rotation"] for r in body["results"]] == alone
+    single = api.ok("/v1/convert-many", {"rotation": UNITY_TURN, "to": PRESET_TARGETS})["results"]
+    ros = single[0]["rotation"]
+    assert ros["axes"] == "FLU" and ros["sequence"] == "XYZ" and ros["frame"] == "extrinsic"
+    np.testing.assert_allclose(ros["angles"], [0, 0, -np.pi / 2], atol=1e-15)
+    assert single[5]["rotation"]["axes"] == "RUF"  # a target with no frame keeps the input's
+    assert single[4]["rotation"]["continuous"] is True
+
+
+@pytest.mark.parametrize("source", ["unity", "unreal", "ros"])
+@pytest.mark.parametrize("path", ["/v1/convert", "/v1/convert-many", "/v1/change-frame"])
+def test_one_rotation_answers_as_a_batch_of_two_under_presets_and_continuous_euler(
+    api: Api, source: str, path: str
+) -> None:
+    # One rotation takes the core's scalar path and a batch the array path: they must agree on every convention a
+    # preset brings (left-handed frames, Unreal's Euler signs) and on continuous Euler output.
+    targets = [
+        {"format": "euler", "preset": "unreal", "continuous": True},
+        {"format": "euler", "preset": "unity", "continuous": True},
+        {"format": "quaternion", "preset": "ros"},
+        {"format": "axis_angle", "preset": "unity", "unit": "deg"},
+    ]
+    for q in random_quaternions(8, 21):
+        given = core.encode(q[None, :], 3, "euler" if source != "ros" else "quaternion", {"preset": source})
+        values = {k: v[0].tolist() for k, v in given.values.items()}
+        one = {"format": given.format, "preset": source, **values}
+        two = {"format": given.format, "preset": source, **{k: [v, v] for k, v in values.items()}}
+        for to in targets:
+            if path == "/v1/convert-many":
+                a = api.ok(path, {"rotation": one, "to": [to]})["results"][0]["rotation"]
+                b = api.ok(path, {"rotation": two, "to": [to]})["results"][0]["rotation"]
+            else:
+                a = api.ok(path, {"rotation": one, "to": to})["rotation"]
+                b = api.ok(path, {"rotation": two, "to": to})["rotation"]
+            assert a.keys() == b.keys()
+            for key, value in a.items():
+                if isinstance(b[key], list):  # a value field: one rotation against the batch's first row
+                    np.testing.assert_allclose(value, b[key][0], rtol=1e-14, atol=1e-13, err_msg=f"{to} {key}")
+                else:
+                    assert value == b[key]
+
+
 def test_a_target_without_a_frame_keeps_the_inputs_and_an_input_without_one_takes_the_targets(api: Api) -> None:
     kept = api.ok("/v1/convert", {"rotation": UNITY_TURN, "to": {"format": "quaternion"}})["rotation"]
     assert kept == {"format": "quaternion", "quaternion": [S, 0.0, S, 0.0], "order": "wxyz", "axes": "RUF"}
