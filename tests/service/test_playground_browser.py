@@ -212,6 +212,12 @@ def test_every_view_loads_offline_without_console_errors(server: ServerProcess, 
     assert canvas_pixels(tab, "#plane-canvas")["distinct"] > 20
     screenshot(tab, "playground-2d.png")
 
+    show(tab, "frames")
+    tab.wait_for_selector("#frames[data-state=ok]")
+    assert_3d_not_blank(tab, "#frames-a-3d")
+    assert_3d_not_blank(tab, "#frames-b-3d")
+    screenshot(tab, "playground-frames.png")
+
     assert any(url == f"{server.base_url}/v1/formats" for url in watch.urls)
     assert any(url.endswith("/static/playground/vendor/three.module.js") for url in watch.urls)
     assert watch.foreign_urls() == []
@@ -565,8 +571,10 @@ def test_phone_layout_has_no_sideways_scroll_and_nothing_collides(page: tuple[Pa
     tab.set_viewport_size({"width": 390, "height": 844})
     tops = tab.locator("nav [role=tab]").evaluate_all("tabs => tabs.map((t) => t.getBoundingClientRect().top)")
     assert len(set(tops)) == 1, f"the tab bar wraps: {tops}"
-    for view in ("converter", "interpolation", "gimbal", "plane"):
+    for view in ("converter", "interpolation", "gimbal", "plane", "frames"):
         show(tab, view)
+        if view == "frames":
+            tab.wait_for_selector("#frames[data-state=ok]")
         if view == "interpolation":
             tab.select_option("#interp-duration", "800")
             tab.click("[data-preset=euler-lerp]")
@@ -600,8 +608,11 @@ def test_phone_layout_has_no_sideways_scroll_and_nothing_collides(page: tuple[Pa
 def test_all_text_has_4_5_to_1_contrast(page: tuple[Page, PageWatch]) -> None:
     tab, _ = page
     failures = []
-    for view in ("converter", "interpolation", "gimbal", "plane"):
+    for view in ("converter", "interpolation", "gimbal", "plane", "frames"):
         show(tab, view)
+        if view == "frames":
+            tab.select_option("#frames-b", "unreal")  # Euler signs: the longest cell
+            tab.wait_for_selector("#frames[data-state=ok]")
         if view == "interpolation":
             tab.select_option("#interp-duration", "800")
             tab.click("[data-preset=matrix-lerp]")
@@ -639,27 +650,96 @@ def test_results_are_announced_in_a_live_region(page: tuple[Page, PageWatch]) ->
 def test_tabs_follow_the_aria_tabs_pattern(page: tuple[Page, PageWatch]) -> None:
     tab, _ = page
     tabs = tab.locator("[role=tablist] [role=tab]")
-    expect(tabs).to_have_count(4)
-    for i in range(4):
+    expect(tabs).to_have_count(5)
+    for i in range(5):
         panel_id = tabs.nth(i).get_attribute("aria-controls")
         panel = tab.locator(f"#{panel_id}")
         assert panel.get_attribute("role") == "tabpanel"
         assert panel.get_attribute("aria-labelledby") == tabs.nth(i).get_attribute("id")
     selected = lambda: tabs.evaluate_all("ts => ts.map((t) => t.getAttribute('aria-selected'))")  # noqa: E731
     focused = lambda: tab.evaluate("() => document.activeElement.dataset.view")  # noqa: E731
-    assert selected() == ["true", "false", "false", "false"]
-    assert tabs.evaluate_all("ts => ts.map((t) => t.tabIndex)") == [0, -1, -1, -1]
+    assert selected() == ["true", "false", "false", "false", "false"]
+    assert tabs.evaluate_all("ts => ts.map((t) => t.tabIndex)") == [0, -1, -1, -1, -1]
     tabs.first.focus()
     for key, view, index in (
         ("ArrowRight", "interpolation", 1),
         ("ArrowRight", "gimbal", 2),
-        ("End", "plane", 3),
+        ("ArrowRight", "plane", 3),
+        ("End", "frames", 4),
         ("ArrowRight", "converter", 0),
+        ("ArrowLeft", "frames", 4),
         ("ArrowLeft", "plane", 3),
         ("Home", "converter", 0),
     ):
         tab.keyboard.press(key)
         assert focused() == view
-        assert selected() == ["true" if k == index else "false" for k in range(4)]
+        assert selected() == ["true" if k == index else "false" for k in range(5)]
         expect(tab.locator(f"#{view}")).to_be_visible()
         assert tab.evaluate("() => location.hash") == f"#{view}"
+
+
+def frame_cell(tab: Page, side: str, row: str) -> str:
+    return tab.locator(f"#frames-numbers [data-side={side}][data-row={row}]").inner_text()
+
+
+@pytest.mark.browser
+def test_frame_view_shows_unity_in_ros_and_follows_each_preset(page: tuple[Page, PageWatch]) -> None:
+    # ROS-TCP-Connector (CoordinateSpaces.cs): a Unity point (x, y, z) is (z, -x, y) in ROS FLU and a quaternion
+    # (x, y, z, w) is (z, -x, y, -w), the same rotation up to sign.
+    tab, watch = page
+    before = len(v1_requests(watch))
+    show(tab, "frames")
+    tab.wait_for_selector("#frames[data-state=ok]")
+    assert tab.locator("#frames-a").input_value() == "unity" and tab.locator("#frames-b").input_value() == "ros"
+    expect(tab.locator("#frames-numbers [data-side=b][data-row=point]")).to_have_text("(3, -1, 2)")
+    assert frame_cell(tab, "a", "quaternion") == "xyzw = (0, 0.707107, 0, 0.707107)"
+    assert frame_cell(tab, "b", "quaternion") == "xyzw = (0, 0, -0.707107, 0.707107)"
+    assert frame_cell(tab, "a", "euler") == "ZXY extrinsic, deg = (0, 0, 90)"
+    assert frame_cell(tab, "b", "euler") == "XYZ extrinsic, rad = (0, 0, -1.570796)"
+    assert frame_cell(tab, "a", "frame") == "RUF (left-handed)"
+    assert frame_cell(tab, "b", "frame") == "FLU (right-handed)"
+    expect(tab.locator("#frames-basis")).to_have_text("[0, 0, 1]\n[-1, 0, 0]\n[0, 1, 0]")
+    # Each picture draws its frame's axes in the drawing's FLU: Unity's +x is right (-left), +y up, +z forward.
+    axes = {side: json.loads(tab.locator(f"#frames-{side}-3d").get_attribute("data-axes") or "") for side in "ab"}
+    assert axes == {"a": [[0, -1, 0], [0, 0, 1], [1, 0, 0]], "b": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}
+    expect(tab.locator("#announcer")).to_have_text(
+        "unity to ros: quaternion (0, 0, -0.707107, 0.707107), point (3, -1, 2)"
+    )
+
+    # Another B: the numbers follow. Unreal (FRU, left-handed like Unity) turns the same way about up: yaw +90.
+    tab.select_option("#frames-b", "unreal")
+    expect(tab.locator("#frames-numbers [data-side=b][data-row=point]")).to_have_text("(3, 1, 2)")
+    assert frame_cell(tab, "b", "quaternion") == "xyzw = (0, 0, 0.707107, 0.707107)"
+    assert frame_cell(tab, "b", "euler") == "XYZ extrinsic signs --+, deg = (0, 0, 90)"
+    assert json.loads(tab.locator("#frames-b-3d").get_attribute("data-axes") or "") == [
+        [1, 0, 0],
+        [0, -1, 0],
+        [0, 0, 1],
+    ]
+
+    # Another A keeps the physical rotation and point, restated in A: OpenCV (RDF, wxyz, no Euler sequence).
+    tab.select_option("#frames-a", "opencv")
+    expect(tab.locator("#frames-numbers [data-side=a][data-row=point]")).to_have_text("(1, -2, 3)")
+    expect(tab.locator("#frames-quaternion input").first).to_have_attribute("aria-label", "quaternion w")
+    assert frame_cell(tab, "a", "euler") == "none: opencv has no default Euler sequence"
+    expect(tab.locator("#frames-numbers [data-side=b][data-row=point]")).to_have_text("(3, 1, 2)")
+    assert frame_cell(tab, "b", "quaternion") == "xyzw = (0, 0, 0.707107, 0.707107)"
+
+    # A bad number: the API's error at the field, the old numbers marked stale.
+    tab.fill("#frames-quaternion input[aria-label='quaternion w']", "abc")
+    tab.wait_for_selector("#frames[data-state=error]")
+    expect(tab.locator("#frames-error")).to_contain_text("Expected a number, got 'abc'")
+    expect(tab.locator("#frames-quaternion input[aria-invalid=true]")).to_have_count(1)
+    assert tab.locator("#frames-quaternion input[aria-invalid=true]").get_attribute("aria-label") == "quaternion w"
+    assert "stale" in (tab.locator("#frames-numbers").get_attribute("class") or "")
+    expect(tab.locator("#announcer")).to_contain_text("Frames not converted: Expected a number, got 'abc'")
+    tab.fill("#frames-quaternion input[aria-label='quaternion w']", "0.7071068")
+    tab.wait_for_selector("#frames[data-state=ok]")
+    expect(tab.locator("#frames-error")).to_be_hidden()
+    tab.fill("#frames-point input[aria-label='point y']", "y")
+    tab.wait_for_selector("#frames[data-state=error]")
+    assert tab.locator("#frames-point input[aria-invalid=true]").get_attribute("aria-label") == "point y"
+    # every number came from the API: convert-many and change-frame (the axes of each new preset once)
+    sent = v1_requests(watch)[before:]
+    assert sent and all(url.endswith(("/v1/convert-many", "/v1/change-frame")) for url in sent), sent
+    assert watch.unexpected_errors() == []

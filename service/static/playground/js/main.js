@@ -3,6 +3,7 @@
 
 import { getJson } from "./api.js";
 import { setupConverter } from "./converter.js";
+import { setupFrames } from "./frames.js";
 import { setupGimbal } from "./gimbal.js";
 import { setupInterpolation } from "./interpolation.js";
 import { setupPlane } from "./plane.js";
@@ -17,6 +18,7 @@ const VIEWS = [
   { id: "interpolation", label: "Interpolation", setup: setupInterpolation },
   { id: "gimbal", label: "Gimbal lock", setup: setupGimbal },
   { id: "plane", label: "2D", setup: setupPlane },
+  { id: "frames", label: "Frames", setup: setupFrames },
 ];
 
 async function main() {

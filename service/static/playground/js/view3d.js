@@ -7,7 +7,7 @@ import { OrbitControls } from "../vendor/OrbitControls.js";
 
 // BoxGeometry's material order: +x, -x, +y, -y, +z, -z.
 const FACE_COLOURS = [0xd94f3d, 0x6e241b, 0x3f9e4d, 0x1d4d25, 0x2f7fd1, 0x163c66];
-const AXIS_COLOURS = { X: 0xc0392b, Y: 0x27ae60, Z: 0x2471a3 };
+export const AXIS_COLOURS = { X: 0xc0392b, Y: 0x27ae60, Z: 0x2471a3 };
 const BOX_SIZE = [1.6, 1.0, 0.5];
 /** The point whose path is drawn as a trail: the tip of the box's +x half-axis, a little beyond it. */
 const NOSE = new THREE.Vector3(1.5, 0, 0);
@@ -79,8 +79,11 @@ class Body {
 }
 
 export class RotationView {
-  /** @param {HTMLCanvasElement} canvas */
-  constructor(canvas) {
+  /**
+   * @param {HTMLCanvasElement} canvas
+   * @param {{triad?: boolean}} options  triad: draw the labelled world axes X, Y, Z (the frame view draws its own).
+   */
+  constructor(canvas, { triad = true } = {}) {
     this.canvas = canvas;
     // preserveDrawingBuffer keeps the last frame readable for screenshots and pixel checks.
     this.renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
@@ -98,7 +101,7 @@ export class RotationView {
     this.controls.target.set(0, 0, 0.3);
     this.controls.update();
     this.controls.addEventListener("change", () => this.requestRender());
-    this.addTriad();
+    if (triad) this.addTriad();
     this.bodies = [];
     this.arrows = [];
     this.layout = "overlay";
@@ -130,12 +133,12 @@ export class RotationView {
     this.requestRender();
   }
 
-  /** Arrows through the origin: [{direction: [x, y, z], colour, text}]. */
+  /** Arrows through the origin: [{direction: [x, y, z], colour, text, length?}]; by default each a little shorter. */
   setArrows(arrows) {
     this.arrows.forEach((node) => { this.scene.remove(node); node.traverse((n) => { n.geometry?.dispose(); n.material?.map?.dispose(); n.material?.dispose(); }); });
-    this.arrows = arrows.flatMap(({ direction, colour, text }, i) => {
+    this.arrows = arrows.flatMap(({ direction, colour, text, length: given }, i) => {
       const dir = new THREE.Vector3(...direction).normalize();
-      const length = 1.75 - 0.12 * i;
+      const length = given ?? 1.75 - 0.12 * i;
       const arrow = new THREE.ArrowHelper(dir, new THREE.Vector3(), length, colour, 0.2, 0.11);
       const tag = label(text, colour, 0.26);
       tag.position.copy(dir.clone().multiplyScalar(length + 0.22));
