@@ -34,6 +34,15 @@ ONE_PATH = [
     ("matrix", {"convention": "column_vectors"}),
     ("matrix", {"convention": "row_vectors"}),
     *[("euler", {"sequence": s, "frame": f, "unit": u}) for s, f in EULER for u in ("rad", "deg")],
+    # Presets fill in order, sequence, frame, unit and Euler signs (Unreal's --+, which the scalar path declines):
+    # one rotation must still agree with a batch under each, left-handed ones (unity, unreal) among them.
+    *[
+        (name, {"preset": preset})
+        for preset, row in core.PRESETS.items()
+        for name in ("quaternion", "axis_angle", "rotation_vector", "mrp", "matrix", "euler")
+        if name != "euler" or "sequence" in row.conventions
+    ],
+    ("euler", {"sequence": "ZYZ", "frame": "intrinsic", "unit": "deg", "signs": "+-+"}),
 ]
 IDS = [f"{name}-{'-'.join(conventions.values())}" for name, conventions in ONE_PATH]
 
@@ -138,6 +147,16 @@ def test_one_rotation_round_trips_as_a_batch_does(case: tuple[str, dict[str, str
     q = q / norm
     encode_both(name, conventions, q)
     decode_both(name, conventions, values_of(name, conventions, q))
+
+
+@pytest.mark.parametrize("conventions", [{"preset": "unreal"}, {"preset": "unity"}, {"preset": "ned"}])
+def test_one_rotation_with_continuous_euler_encodes_as_a_batch_does(conventions: dict[str, str]) -> None:
+    # One row has nothing to unwrap against: continuous changes neither path, and both keep the output ranges.
+    for q in np.vstack([EDGES, random_quaternions(40, 13)]):
+        one = core.encode(q[None, :], 3, "euler", conventions, continuous=True)
+        batch = core.encode(np.vstack([q, q]), 3, "euler", conventions, continuous=True)
+        assert one.continuous and batch.continuous
+        close(one.values["angles"], batch.values["angles"][:1])
 
 
 def test_encoders_with_no_transcendental_function_are_exact() -> None:
