@@ -72,7 +72,7 @@ lint-docker: $(TEST_STAMP) ## Lint the Dockerfile (hadolint, warning level)
 	$(VENV)/bin/hadolint --failure-threshold warning Dockerfile
 
 # Every benchmark in turn; only wrk (for bench_service) is installed, and no image is built.
-BENCHMARKS = bench_core bench_single bench_interpolate bench_service bench_request_path bench_binary bench_cli bench_client
+BENCHMARKS = bench_core bench_single bench_interpolate bench_rigid bench_service bench_request_path bench_binary bench_cli bench_client
 bench: $(TEST_STAMP) ## Run every benchmark (figures in docs/benchmarks.md); installs wrk and the peers, builds no image
 	bash scripts/install_system_deps.sh wrk
 	$(PIP) install --quiet -e '.[test,bench]'

@@ -25,7 +25,7 @@ from service.middleware import GzipIfAcceptedMiddleware, HttpMetrics
 from service.models import title_split_schemas
 from service.pool import WorkerPool
 from service.problems import add_problem_handlers, add_problem_schema
-from service.routes import docs, health, home, metrics, playground, v1
+from service.routes import docs, health, home, metrics, playground, transforms, v1
 from service.settings import Settings, get_settings
 
 DESCRIPTION = """\
@@ -51,6 +51,11 @@ OPENAPI_TAGS = [
         "description": "Convert, compose, invert, apply and draw random rotations, one or a batch at a time.",
     },
     {"name": "interpolation", "description": "Interpolate rotations between keyframes at given times."},
+    {
+        "name": "transforms",
+        "description": "Rigid transforms (a rotation and a translation, in 3D and 2D): convert, compose, invert, "
+        "apply, measure, average, interpolate (screw motion) and blend them for skinning.",
+    },
     {"name": "catalogue", "description": "The supported formats and conventions, with their parameters."},
     {"name": "operations", "description": "Liveness and readiness probes, and Prometheus metrics."},
 ]
@@ -162,6 +167,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     # Probes first: routes are matched in order, and probes are the most frequent requests.
     app.include_router(health.router)
     app.include_router(v1.router)
+    app.include_router(transforms.router)
     app.include_router(metrics.router)
     app.include_router(docs.router)
     app.include_router(home.router)

@@ -42,6 +42,7 @@ from service.models import example_rotation
 from service.pipeline import JSON_MEDIA_TYPE, OPERATIONS, Operation, Reply, problem_reply
 from service.pool import MIB, WorkerPool, busy_reply
 from service.problems import ProblemError
+from service.routes import transforms as _transforms  # noqa: F401  (fills the operation table with /v1/transforms)
 from service.routes.v1 import catalogue
 from service.settings import Settings
 
@@ -96,6 +97,18 @@ def _basis(dimension: int) -> list[list[int]]:
     """The first two unit vectors of ``dimension``."""
     return [[int(i == j) for j in range(dimension)] for i in range(2)]
 
+
+def _poses_2d(n: int, batch: bool = True) -> dict[str, Any]:
+    """n 2D poses (a batch, even of one, unless not ``batch``) at the identity, in few bytes."""
+    if not batch:
+        return {"format": "pose_2d", "rotation": _ANGLE, "translation": [0, 0]}
+    return {"format": "pose_2d", "rotation": _angles(n), "translation": [[0, 0]] * n}
+
+
+#: A 4x4 matrix whose last row is no (0, 0, 0, 1): no rigid transform.
+_BAD_LAST_ROW = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [1, 0, 0, 1]]
+#: A dual quaternion whose real and dual parts are not orthogonal: no rigid transform.
+_OFF_DQ = [1, 0, 0, 0, 0.5, 0, 0, 0]
 
 #: A quaternion of norm sqrt(2): no rotation.
 _NOT_UNIT = [1, 0, 0, 1]
@@ -154,6 +167,61 @@ REQUESTS: dict[str, Requests] = {
         lambda n: {"count": n},
         lambda row: {"count": 2, "seed": 42, "to": _target(row)},
     ),
+    **{
+        f"/v1/transforms/{name}": requests
+        for name, requests in {
+            "convert": Requests(
+                {
+                    "validation_error": (("to", "convention"), "columns"),
+                    "invalid_rotation": (("transform",), {"format": "transform_matrix", "matrix": _BAD_LAST_ROW}),
+                },
+                lambda n: {"transform": _poses_2d(n), "to": {"format": "transform_matrix_2d"}},
+            ),
+            "compose": Requests(
+                {
+                    "validation_error": (("transforms", 0, "rotation", "unit"), "degrees"),
+                    "invalid_rotation": (("transforms", 1), {"format": "dual_quaternion", "dual_quaternion": _OFF_DQ}),
+                },
+                lambda n: {"transforms": [_poses_2d(n), _poses_2d(1)]},
+            ),
+            "inverse": Requests(
+                {
+                    "validation_error": (("transform", "convention"), "rows"),
+                    "invalid_rotation": (("transform", "matrix"), [[1, 0, 0], [0, -1, 0], [0, 0, 1]]),
+                },
+                lambda n: {"transform": _poses_2d(n)},
+            ),
+            "apply": Requests(
+                {
+                    "validation_error": (("points",), [[1, 0, 0], [0, 1]]),
+                    "invalid_rotation": (("points",), [[1, 0], [0, 1]]),
+                },
+                lambda n: {"transform": _poses_2d(n), "points": [0, 0]},
+            ),
+            "distance": Requests(
+                {"validation_error": (("unit",), "degrees"), "invalid_rotation": (("b",), _poses_2d(1))},
+                lambda n: {"a": _poses_2d(n), "b": _poses_2d(1)},
+            ),
+            "mean": Requests(
+                {
+                    "validation_error": (("transform", "rotation", "unit"), "grad"),
+                    "invalid_rotation": (("weights",), [1, -1]),
+                },
+                lambda n: {"transform": _poses_2d(n)},
+            ),
+            "interpolate": Requests(
+                {
+                    "validation_error": (("method",), "squad"),
+                    "invalid_rotation": (("end",), {"format": "dual_quaternion", "dual_quaternion": _OFF_DQ}),
+                },
+                lambda n: {"start": _poses_2d(1, False), "end": _poses_2d(1, False), "samples": n},
+            ),
+            "blend": Requests(
+                {"validation_error": (("method",), "lbs"), "invalid_rotation": (("weights",), [[1, -1]])},
+                lambda n: {"bones": _poses_2d(1), "weights": [[1]] * n},
+            ),
+        }.items()
+    },
 }
 
 

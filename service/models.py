@@ -42,6 +42,7 @@ from pydantic_core import PydanticCustomError
 
 import core
 from core import FORMATS
+from core.rigid import TRANSFORM_FORMATS
 
 Finite = Annotated[float, Field(strict=True, allow_inf_nan=False)]
 
@@ -804,6 +805,8 @@ def title_split_schemas(document: dict[str, Any]) -> None:
 
 
 _UNION_TAGS = frozenset({"single", "batch", "2d", "3d", "2d_batch", "3d_batch"})
+#: The format names that tag a union: the rotation formats' and the rigid transforms'.
+_TAGGED = frozenset(FORMATS) | frozenset(TRANSFORM_FORMATS)
 
 
 def public_loc(loc: Any) -> list[str | int]:
@@ -817,7 +820,7 @@ def public_loc(loc: Any) -> list[str | int]:
     out: list[str | int] = []
     previous: Any = None
     for part in loc:
-        tag = part in _UNION_TAGS or (part in FORMATS and previous not in FORMATS)
+        tag = part in _UNION_TAGS or (part in _TAGGED and previous not in _TAGGED)
         previous = part
         if not tag:
             out.append(part)

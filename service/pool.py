@@ -211,7 +211,7 @@ def _serve_requests(conn: Connection, address_space_bytes: int | None) -> None:
         import resource
 
         resource.setrlimit(resource.RLIMIT_AS, (address_space_bytes, address_space_bytes))
-    import service.routes.v1  # noqa: F401  (fills the operation table)
+    import service.routes.transforms  # noqa: F401  (fills the operation table, with service.routes.v1)
     from service.log import JsonLineHandler
 
     # Python's warnings (numpy's, say) as JSON lines on the server's stderr, as in the server itself.

@@ -8,11 +8,12 @@ import pytest
 from scipy.spatial.transform import RigidTransform, Rotation
 
 import core
-from conftest import RANDOM_COUNT
 from core import rigid
 from core_helpers import AGAINST_SCIPY, random_quaternions
 
 MATRIX = rigid.transform_spec("transform_matrix")
+#: Random transforms per comparison (the issue asks for 10,000).
+RANDOM_COUNT = 10_000
 
 
 @pytest.fixture(scope="module")

@@ -44,8 +44,11 @@ NAMED_ENUMS = {
     "InterpolationMethod",
     "InterpolationPath",
     "WarningCode",
+    "TransformWarningCode",
+    "TransformInterpolationMethod",
+    "BlendMethod",
 }
-MAX_ENUMS = 10
+MAX_ENUMS = 13
 # Both tools are slow to start on a busy machine, but never this slow.
 TOOL_TIMEOUT = 120
 
