@@ -312,3 +312,13 @@ def test_batches_above_max_batch_are_refused_before_any_work(small_batch_api: Ap
     pose = {"format": "exp_coords", "exp_coords": [[0] * 6] * 4}
     response = small_batch_api.post("/v1/transforms/compose", {"transforms": [pose]})
     assert_problem(response, 413, ["body", "transforms", 0], problem_type=BATCH_TOO_LARGE)
+
+
+def test_a_big_batch_is_served_by_a_pool_process(api: Api) -> None:
+    """Above INLINE_ITEMS the work goes to a pool process, which must know the transform routes too."""
+    t = _scipy(3000, 11)
+    reply = api.ok(
+        "/v1/transforms/inverse", {"transform": {"format": "exp_coords", "exp_coords": t.as_exp_coords().tolist()}}
+    )
+    inverse = RigidTransform.from_exp_coords(np.array(reply["transform"]["exp_coords"]))
+    assert np.abs(inverse.as_matrix() - t.inv().as_matrix()).max() <= 1e-12
