@@ -107,18 +107,17 @@ def same_dimension(decoded: Sequence[core.Decoded], where: Sequence[Loc]) -> int
 
 
 def not_rigid_warnings(det: np.ndarray, defect: np.ndarray, settings: Settings) -> list[dict[str, Any]]:
-    """A `not_rigid` warning for each linearly blended matrix whose rotation block is no rotation."""
+    """A `not_rigid` warning for each linearly blended matrix whose rotation block is no rotation (not capped:
+    a reply caps its warnings once, with ``cap_warnings``)."""
     off = (np.abs(det - 1) > settings.tolerance) | (defect > settings.tolerance)
-    return cap_warnings(
-        _listed(
-            "not_rigid",
-            np.flatnonzero(off),
-            False,
-            lambda i: (
-                f"The linear blend of row {i} is no rigid transform: det = {det[i]:.6g}, |A^T A - I| = "
-                f"{defect[i]:.6g} (a rotation has 1 and 0)"
-            ),
-        )
+    return _listed(
+        "not_rigid",
+        np.flatnonzero(off),
+        False,
+        lambda i: (
+            f"The linear blend of row {i} is no rigid transform: det = {det[i]:.6g}, |A^T A - I| = "
+            f"{defect[i]:.6g} (a rotation has 1 and 0)"
+        ),
     )
 
 

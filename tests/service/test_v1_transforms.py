@@ -322,3 +322,11 @@ def test_a_big_batch_is_served_by_a_pool_process(api: Api) -> None:
     )
     inverse = RigidTransform.from_exp_coords(np.array(reply["transform"]["exp_coords"]))
     assert np.abs(inverse.as_matrix() - t.inv().as_matrix()).max() <= 1e-12
+
+
+def test_many_not_rigid_rows_are_listed_up_to_the_cap_and_counted(api: Api) -> None:
+    bones = {"format": "exp_coords", "exp_coords": [[0, 0, 0, 0, 0, 0], [np.pi, 0, 0, 0, 0, 0]]}
+    body = {"bones": bones, "weights": [[1, 1]] * 25, "method": "linear", "points": [0, 1, 1]}
+    warnings = api.ok("/v1/transforms/blend", body)["warnings"]
+    assert [w["code"] for w in warnings] == ["not_rigid"] * 20 + ["more_warnings"]
+    assert warnings[-1]["message"] == "5 more `not_rigid` warnings are not listed"
