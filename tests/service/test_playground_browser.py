@@ -212,6 +212,11 @@ def test_every_view_loads_offline_without_console_errors(server: ServerProcess, 
     assert canvas_pixels(tab, "#plane-canvas")["distinct"] > 20
     screenshot(tab, "playground-2d.png")
 
+    show(tab, "skinning")
+    tab.wait_for_selector("#skinning[data-state=ok]")
+    assert canvas_pixels(tab, "#skin-3d")["distinct"] > 20
+    screenshot(tab, "playground-skinning-view.png")
+
     assert any(url == f"{server.base_url}/v1/formats" for url in watch.urls)
     assert any(url.endswith("/static/playground/vendor/three.module.js") for url in watch.urls)
     assert watch.foreign_urls() == []
@@ -565,8 +570,10 @@ def test_phone_layout_has_no_sideways_scroll_and_nothing_collides(page: tuple[Pa
     tab.set_viewport_size({"width": 390, "height": 844})
     tops = tab.locator("nav [role=tab]").evaluate_all("tabs => tabs.map((t) => t.getBoundingClientRect().top)")
     assert len(set(tops)) == 1, f"the tab bar wraps: {tops}"
-    for view in ("converter", "interpolation", "gimbal", "plane"):
+    for view in ("converter", "interpolation", "gimbal", "plane", "skinning"):
         show(tab, view)
+        if view == "skinning":
+            tab.wait_for_selector("#skinning[data-state=ok]")
         if view == "interpolation":
             tab.select_option("#interp-duration", "800")
             tab.click("[data-preset=euler-lerp]")
@@ -600,8 +607,10 @@ def test_phone_layout_has_no_sideways_scroll_and_nothing_collides(page: tuple[Pa
 def test_all_text_has_4_5_to_1_contrast(page: tuple[Page, PageWatch]) -> None:
     tab, _ = page
     failures = []
-    for view in ("converter", "interpolation", "gimbal", "plane"):
+    for view in ("converter", "interpolation", "gimbal", "plane", "skinning"):
         show(tab, view)
+        if view == "skinning":
+            tab.wait_for_selector("#skinning[data-state=ok]")
         if view == "interpolation":
             tab.select_option("#interp-duration", "800")
             tab.click("[data-preset=matrix-lerp]")
@@ -639,27 +648,29 @@ def test_results_are_announced_in_a_live_region(page: tuple[Page, PageWatch]) ->
 def test_tabs_follow_the_aria_tabs_pattern(page: tuple[Page, PageWatch]) -> None:
     tab, _ = page
     tabs = tab.locator("[role=tablist] [role=tab]")
-    expect(tabs).to_have_count(4)
-    for i in range(4):
+    expect(tabs).to_have_count(5)
+    for i in range(5):
         panel_id = tabs.nth(i).get_attribute("aria-controls")
         panel = tab.locator(f"#{panel_id}")
         assert panel.get_attribute("role") == "tabpanel"
         assert panel.get_attribute("aria-labelledby") == tabs.nth(i).get_attribute("id")
     selected = lambda: tabs.evaluate_all("ts => ts.map((t) => t.getAttribute('aria-selected'))")  # noqa: E731
     focused = lambda: tab.evaluate("() => document.activeElement.dataset.view")  # noqa: E731
-    assert selected() == ["true", "false", "false", "false"]
-    assert tabs.evaluate_all("ts => ts.map((t) => t.tabIndex)") == [0, -1, -1, -1]
+    assert selected() == ["true", "false", "false", "false", "false"]
+    assert tabs.evaluate_all("ts => ts.map((t) => t.tabIndex)") == [0, -1, -1, -1, -1]
     tabs.first.focus()
     for key, view, index in (
         ("ArrowRight", "interpolation", 1),
         ("ArrowRight", "gimbal", 2),
-        ("End", "plane", 3),
+        ("ArrowRight", "plane", 3),
+        ("ArrowRight", "skinning", 4),
         ("ArrowRight", "converter", 0),
+        ("End", "skinning", 4),
         ("ArrowLeft", "plane", 3),
         ("Home", "converter", 0),
     ):
         tab.keyboard.press(key)
         assert focused() == view
-        assert selected() == ["true" if k == index else "false" for k in range(4)]
+        assert selected() == ["true" if k == index else "false" for k in range(5)]
         expect(tab.locator(f"#{view}")).to_be_visible()
         assert tab.evaluate("() => location.hash") == f"#{view}"

@@ -6,6 +6,7 @@ import { setupConverter } from "./converter.js";
 import { setupGimbal } from "./gimbal.js";
 import { setupInterpolation } from "./interpolation.js";
 import { setupPlane } from "./plane.js";
+import { setupSkinning } from "./skinning.js";
 import { setupTabs } from "./tabs.js";
 
 /**
@@ -17,6 +18,7 @@ const VIEWS = [
   { id: "interpolation", label: "Interpolation", setup: setupInterpolation },
   { id: "gimbal", label: "Gimbal lock", setup: setupGimbal },
   { id: "plane", label: "2D", setup: setupPlane },
+  { id: "skinning", label: "Skinning", setup: setupSkinning },
 ];
 
 async function main() {
