@@ -47,8 +47,11 @@ NAMED_ENUMS = {
     "EulerSigns",
     "Preset",
     "Handedness",
+    "TransformWarningCode",
+    "TransformInterpolationMethod",
+    "BlendMethod",
 }
-MAX_ENUMS = 13
+MAX_ENUMS = len(NAMED_ENUMS)  # one class per value set, no duplicates
 # Both tools are slow to start on a busy machine, but never this slow.
 TOOL_TIMEOUT = 120
 

@@ -217,6 +217,10 @@ def test_every_view_loads_offline_without_console_errors(server: ServerProcess, 
     assert_3d_not_blank(tab, "#frames-a-3d")
     assert_3d_not_blank(tab, "#frames-b-3d")
     screenshot(tab, "playground-frames.png")
+    show(tab, "skinning")
+    tab.wait_for_selector("#skinning[data-state=ok]")
+    assert canvas_pixels(tab, "#skin-3d")["distinct"] > 20
+    screenshot(tab, "playground-skinning-view.png")
 
     assert any(url == f"{server.base_url}/v1/formats" for url in watch.urls)
     assert any(url.endswith("/static/playground/vendor/three.module.js") for url in watch.urls)
@@ -571,10 +575,10 @@ def test_phone_layout_has_no_sideways_scroll_and_nothing_collides(page: tuple[Pa
     tab.set_viewport_size({"width": 390, "height": 844})
     tops = tab.locator("nav [role=tab]").evaluate_all("tabs => tabs.map((t) => t.getBoundingClientRect().top)")
     assert len(set(tops)) == 1, f"the tab bar wraps: {tops}"
-    for view in ("converter", "interpolation", "gimbal", "plane", "frames"):
+    for view in ("converter", "interpolation", "gimbal", "plane", "frames", "skinning"):
         show(tab, view)
-        if view == "frames":
-            tab.wait_for_selector("#frames[data-state=ok]")
+        if view in ("frames", "skinning"):
+            tab.wait_for_selector(f"#{view}[data-state=ok]")
         if view == "interpolation":
             tab.select_option("#interp-duration", "800")
             tab.click("[data-preset=euler-lerp]")
@@ -608,11 +612,13 @@ def test_phone_layout_has_no_sideways_scroll_and_nothing_collides(page: tuple[Pa
 def test_all_text_has_4_5_to_1_contrast(page: tuple[Page, PageWatch]) -> None:
     tab, _ = page
     failures = []
-    for view in ("converter", "interpolation", "gimbal", "plane", "frames"):
+    for view in ("converter", "interpolation", "gimbal", "plane", "frames", "skinning"):
         show(tab, view)
         if view == "frames":
             tab.select_option("#frames-b", "unreal")  # Euler signs: the longest cell
             tab.wait_for_selector("#frames[data-state=ok]")
+        if view == "skinning":
+            tab.wait_for_selector("#skinning[data-state=ok]")
         if view == "interpolation":
             tab.select_option("#interp-duration", "800")
             tab.click("[data-preset=matrix-lerp]")
@@ -650,30 +656,32 @@ def test_results_are_announced_in_a_live_region(page: tuple[Page, PageWatch]) ->
 def test_tabs_follow_the_aria_tabs_pattern(page: tuple[Page, PageWatch]) -> None:
     tab, _ = page
     tabs = tab.locator("[role=tablist] [role=tab]")
-    expect(tabs).to_have_count(5)
-    for i in range(5):
+    expect(tabs).to_have_count(6)
+    for i in range(6):
         panel_id = tabs.nth(i).get_attribute("aria-controls")
         panel = tab.locator(f"#{panel_id}")
         assert panel.get_attribute("role") == "tabpanel"
         assert panel.get_attribute("aria-labelledby") == tabs.nth(i).get_attribute("id")
     selected = lambda: tabs.evaluate_all("ts => ts.map((t) => t.getAttribute('aria-selected'))")  # noqa: E731
     focused = lambda: tab.evaluate("() => document.activeElement.dataset.view")  # noqa: E731
-    assert selected() == ["true", "false", "false", "false", "false"]
-    assert tabs.evaluate_all("ts => ts.map((t) => t.tabIndex)") == [0, -1, -1, -1, -1]
+    assert selected() == ["true", "false", "false", "false", "false", "false"]
+    assert tabs.evaluate_all("ts => ts.map((t) => t.tabIndex)") == [0, -1, -1, -1, -1, -1]
     tabs.first.focus()
     for key, view, index in (
         ("ArrowRight", "interpolation", 1),
         ("ArrowRight", "gimbal", 2),
         ("ArrowRight", "plane", 3),
-        ("End", "frames", 4),
+        ("ArrowRight", "frames", 4),
+        ("ArrowRight", "skinning", 5),
         ("ArrowRight", "converter", 0),
+        ("End", "skinning", 5),
         ("ArrowLeft", "frames", 4),
         ("ArrowLeft", "plane", 3),
         ("Home", "converter", 0),
     ):
         tab.keyboard.press(key)
         assert focused() == view
-        assert selected() == ["true" if k == index else "false" for k in range(5)]
+        assert selected() == ["true" if k == index else "false" for k in range(6)]
         expect(tab.locator(f"#{view}")).to_be_visible()
         assert tab.evaluate("() => location.hash") == f"#{view}"
 

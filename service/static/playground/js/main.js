@@ -7,6 +7,7 @@ import { setupFrames } from "./frames.js";
 import { setupGimbal } from "./gimbal.js";
 import { setupInterpolation } from "./interpolation.js";
 import { setupPlane } from "./plane.js";
+import { setupSkinning } from "./skinning.js";
 import { setupTabs } from "./tabs.js";
 
 /**
@@ -19,6 +20,7 @@ const VIEWS = [
   { id: "gimbal", label: "Gimbal lock", setup: setupGimbal },
   { id: "plane", label: "2D", setup: setupPlane },
   { id: "frames", label: "Frames", setup: setupFrames },
+  { id: "skinning", label: "Skinning", setup: setupSkinning },
 ];
 
 async function main() {
