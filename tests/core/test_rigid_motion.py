@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import pytransform3d.transformations as pt
 from scipy.linalg import expm, logm
 from scipy.spatial.transform import Rotation
 
@@ -40,7 +41,6 @@ def test_sclerp_is_the_screw_motion_of_the_matrix_logarithm() -> None:
 
 
 def test_sclerp_matches_pytransform3d() -> None:
-    pt = pytest.importorskip("pytransform3d.transformations")
     hub = _random_hub(2, 40)
     times = np.linspace(0, 1, 7)
     for a, b in zip(hub[::2], hub[1::2], strict=True):

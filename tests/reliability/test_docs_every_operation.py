@@ -17,13 +17,13 @@ from collections.abc import Iterator
 from pathlib import Path
 from urllib.parse import urlsplit
 
+import playwright.sync_api as playwright_sync
 import pytest
 
 from reliability_support import Operation, ServerProcess, load_openapi, operations
 
 pytestmark = [pytest.mark.reliability, pytest.mark.browser]
 
-playwright_sync = pytest.importorskip("playwright.sync_api")
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = [
