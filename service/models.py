@@ -928,6 +928,21 @@ class Keyframe(_Model):
     rotation: Rotation = Field(description="One rotation (not a batch).")
 
 
+def check_keyframes_and_samples(keyframes: object, start: object, end: object, samples: object, times: object) -> None:
+    """An interpolation request's shape, for rotations and transforms alike: ``keyframes`` or both ``start`` and
+    ``end``, and exactly one of ``samples`` and ``times``."""
+    has_start, has_end = start is not None, end is not None
+    if keyframes is not None and (has_start or has_end):
+        raise ValueError("Expected either `keyframes` or both `start` and `end`, got both")
+    if keyframes is None and not (has_start and has_end):
+        got = "`start` without `end`" if has_start else "`end` without `start`" if has_end else "neither"
+        raise ValueError(f"Expected either `keyframes` or both `start` and `end`, got {got}")
+    if (samples is None) == (times is None):
+        raise ValueError(
+            "Expected exactly one of `samples` and `times`, got " + ("both" if samples is not None else "neither")
+        )
+
+
 class InterpolateRequest(_Model):
     keyframes: Annotated[list[Keyframe], Len(2, None), FAIL_FAST] | None = Field(
         None, description="At least two keyframes with strictly increasing times. Or give `start` and `end`."
@@ -976,17 +991,7 @@ class InterpolateRequest(_Model):
 
     @model_validator(mode="after")
     def _one_of_each(self) -> InterpolateRequest:
-        has_start, has_end = self.start is not None, self.end is not None
-        if self.keyframes is not None and (has_start or has_end):
-            raise ValueError("Expected either `keyframes` or both `start` and `end`, got both")
-        if self.keyframes is None and not (has_start and has_end):
-            got = "`start` without `end`" if has_start else "`end` without `start`" if has_end else "neither"
-            raise ValueError(f"Expected either `keyframes` or both `start` and `end`, got {got}")
-        if (self.samples is None) == (self.times is None):
-            raise ValueError(
-                "Expected exactly one of `samples` and `times`, got "
-                + ("both" if self.samples is not None else "neither")
-            )
+        check_keyframes_and_samples(self.keyframes, self.start, self.end, self.samples, self.times)
         return self
 
 

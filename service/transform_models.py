@@ -34,6 +34,7 @@ from service.models import (
     _depth,
     _Model,
     _value_type,
+    check_keyframes_and_samples,
     value_set,
 )
 
@@ -397,17 +398,7 @@ class TransformInterpolateRequest(_Model):
 
     @model_validator(mode="after")
     def _one_of_each(self) -> TransformInterpolateRequest:
-        has_start, has_end = self.start is not None, self.end is not None
-        if self.keyframes is not None and (has_start or has_end):
-            raise ValueError("Expected either `keyframes` or both `start` and `end`, got both")
-        if self.keyframes is None and not (has_start and has_end):
-            got = "`start` without `end`" if has_start else "`end` without `start`" if has_end else "neither"
-            raise ValueError(f"Expected either `keyframes` or both `start` and `end`, got {got}")
-        if (self.samples is None) == (self.times is None):
-            raise ValueError(
-                "Expected exactly one of `samples` and `times`, got "
-                + ("both" if self.samples is not None else "neither")
-            )
+        check_keyframes_and_samples(self.keyframes, self.start, self.end, self.samples, self.times)
         return self
 
 
