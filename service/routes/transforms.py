@@ -10,21 +10,20 @@ examples treat it as every v1 operation.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Annotated, Any
+from typing import Any
 
 import numpy as np
-from fastapi import APIRouter, Body, Request
+from fastapi import APIRouter
 
 import core
 from core import rigid
 from service import transforms as glue
-from service.fastjson import OrjsonResponse
 from service.models import vector_count
-from service.pipeline import OPERATIONS, Operation, Sizes, check_sizes, operation
+from service.pipeline import OPERATIONS, Sizes, operation
 from service.problems import invalid_problem
 from service.rotations import check_keyframe_times, locate
 from service.rotations import vectors as checked_vectors
-from service.routes.v1 import _PROBLEMS
+from service.routes.v1 import document
 from service.settings import Settings
 from service.transform_models import (
     AnyTransform,
@@ -366,28 +365,5 @@ def blend(body: BlendRequest, settings: Settings) -> dict[str, Any]:
     return {**reply, "transforms": response["transform"], "points": None, "warnings": response["warnings"]}
 
 
-def _documented(op: Operation) -> None:
-    """A FastAPI route for ``op``: its OpenAPI entry, and the endpoint when the app runs without the gateway."""
-
-    async def endpoint(body: Any, request: Request) -> OrjsonResponse:
-        settings = request.app.state.settings
-        check_sizes(op, body, settings)
-        return OrjsonResponse(op.run(body, settings))
-
-    endpoint.__annotations__ = {"body": Annotated[op.request, Body()], "request": Request, "return": OrjsonResponse}
-    endpoint.__doc__ = op.description
-    router.add_api_route(
-        op.path.removeprefix(PREFIX),
-        endpoint,
-        methods=["POST"],
-        response_model=op.response,
-        tags=list(op.tags),
-        name=f"transforms_{op.name}",
-        summary=op.summary,
-        description=op.description,
-        responses=_PROBLEMS,
-    )
-
-
 for _op in [op for path, op in OPERATIONS.items() if path.startswith(PREFIX)]:
-    _documented(_op)
+    document(router, _op, PREFIX, f"transforms_{_op.name}")

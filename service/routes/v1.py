@@ -618,8 +618,9 @@ def _check_bezier_work(samples: int, keyframes: int, settings: Settings) -> None
         raise ProblemError.of(BATCH_TOO_LARGE, message, errors=[{"loc": ["body", "keyframes"], "message": message}])
 
 
-def _documented(op: Operation) -> None:
-    """A FastAPI route for ``op``: its OpenAPI entry, and the endpoint when the app runs without the gateway."""
+def document(router: APIRouter, op: Operation, prefix: str, name: str) -> None:
+    """A FastAPI route on ``router`` (mounted at ``prefix``) for ``op``: its OpenAPI entry, and the endpoint when
+    the app runs without the gateway."""
 
     async def endpoint(body: Any, request: Request) -> OrjsonResponse:
         settings = request.app.state.settings
@@ -630,17 +631,18 @@ def _documented(op: Operation) -> None:
     endpoint.__annotations__ = {"body": Annotated[op.request, Body()], "request": Request, "return": OrjsonResponse}
     endpoint.__doc__ = op.description
     router.add_api_route(
-        op.path.removeprefix("/v1"),
+        op.path.removeprefix(prefix),
         endpoint,
         methods=["POST"],
         response_model=op.response,
         tags=list(op.tags),
-        name=op.name,
+        name=name,
         summary=op.summary,
         description=op.description,
         responses=_PROBLEMS,
     )
 
 
-for _op in OPERATIONS.values():
-    _documented(_op)
+for _path, _op in list(OPERATIONS.items()):
+    if not _path.startswith("/v1/transforms/"):  # those are service.routes.transforms's
+        document(router, _op, "/v1", _op.name)
