@@ -51,7 +51,7 @@ from ._quaternion import (
     normalize_rows,
     quaternion_from_components,
 )
-from ._table import Convention, Decoded, Decoding, Encoded, Encoding, Format, LerpRule, Spec, ValueField
+from ._table import Convention, Decoded, Decoding, Encoded, Encoding, Format, LerpRule, Row, Spec, ValueField
 from .interpolate._base import _check_keyframe_times, _check_path, _check_values
 from .interpolate.own_format import gram_schmidt, lerp_rows, unit_axis, unit_rows
 
@@ -551,6 +551,15 @@ def _spec_cached(name: str, items: tuple[tuple[str, Any], ...]) -> Spec:
 
 
 def _resolve(fmt: Format, conventions: Mapping[str, Any]) -> Spec:
+    return Spec(fmt, resolve_conventions(fmt, conventions))
+
+
+def resolve_conventions(fmt: Row, conventions: Mapping[str, Any]) -> dict[str, str]:
+    """``conventions`` of the row ``fmt`` checked, its preset's filled in, then the defaults, in the row's order.
+
+    Any row with ``name``, ``conventions`` and ``convention(name)`` (a rotation format, or a transform format
+    of ``core.rigid``): one resolution for both tables. Optional conventions not given are left out.
+    """
     known = {c.name for c in fmt.conventions}
     unknown = sorted(set(conventions) - known)
     if unknown:
@@ -565,7 +574,7 @@ def _resolve(fmt: Format, conventions: Mapping[str, Any]) -> Spec:
                 continue
             raise ConventionError(f"Expected `{c.name}` for format {fmt.name!r}, got none", field=c.name)
         resolved[c.name] = _checked(c, value)
-    return Spec(fmt, resolved)
+    return resolved
 
 
 def _checked(c: Convention, value: Any) -> str:
@@ -580,7 +589,7 @@ def _checked(c: Convention, value: Any) -> str:
     return str(canonical)
 
 
-def _preset_conventions(fmt: Format, name: Any) -> dict[str, str]:
+def _preset_conventions(fmt: Row, name: Any) -> dict[str, str]:
     """The conventions of ``fmt`` that the preset ``name`` fills in (none without a preset)."""
     if name is None:
         return {}

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, overload
+from typing import Any, Protocol, overload
 
 import numpy as np
 
@@ -97,6 +97,16 @@ Encoding = tuple[dict[str, np.ndarray], np.ndarray | None]
 Decoder = Callable[[Mapping[str, Any], "Spec", float, bool], Decoding]
 #: An encoder: (hub, spec) -> Encoding.
 Encoder = Callable[[np.ndarray, "Spec"], Encoding]
+
+
+class Row(Protocol):
+    """What resolving conventions reads of a row: of this table (:class:`Format`) or of ``core.rigid``'s."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def conventions(self) -> tuple[Convention, ...]: ...
+    def convention(self, name: str) -> Convention | None: ...
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,10 @@ Conventions (details in ``core.rigid._se3``):
 * a unit dual quaternion is ``r + eps d`` with ``d = t r / 2`` (scipy's and pytransform3d's), 8 numbers,
   the real part first; output is canonical when its real part is (``w > 0``, ...);
 * exponential coordinates are scipy's ``RigidTransform`` twist ``[rx, ry, rz, vx, vy, vz]``;
-* a ``pose`` holds any rotation object of ``core.FORMATS`` of its dimension and a translation.
+* a ``pose`` holds any rotation object of ``core.FORMATS`` of its dimension and a translation;
+* frames (3D only): a pose is in its rotation's frame (``axes``, ``preset``), the other 3D formats state
+  ``axes`` and ``preset`` of their own; in another frame ``R_B = C R_A C^T`` and ``t_B = C t_A``
+  (``core.rigid._frames``).
 """
 
 from ._codec import (
@@ -24,6 +27,7 @@ from ._codec import (
     transform_spec,
     transforms_to_dimension,
 )
+from ._frames import change_frame_transforms, spec_with_axes
 from ._interpolate import TRANSFORM_METHODS, TransformInterpolator
 from ._operations import (
     BLEND_METHODS,
@@ -51,6 +55,7 @@ __all__ = [
     "apply_transforms",
     "blend_dlb",
     "blend_linear",
+    "change_frame_transforms",
     "check_blend_weights",
     "compose_transforms",
     "decode_transforms",
@@ -61,6 +66,7 @@ __all__ = [
     "mean_transforms",
     "rotation_width",
     "skin_linear",
+    "spec_with_axes",
     "split",
     "transform_spec",
     "transforms_to_dimension",

@@ -9,6 +9,7 @@ when it is one (tilt and z translation within the tolerance).
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -209,6 +210,13 @@ _ORDER = Convention(
     "wxyz",
     "Component order of both halves: wxyz (scalar first) or xyzw (scalar last); the real part comes first.",
 )
+_AXES = replace(
+    rotations._AXES,
+    description="The coordinate frame the transform is in, its rotation and its translation alike: three letters "
+    "saying where +x, +y, +z point, as a rotation's `axes` (FLU for ROS, RUF for Unity). Optional: a transform "
+    "without it is in the request's frame (see the README's Frames and presets).",
+)
+_FRAMED = (_AXES, rotations._PRESET)  # a preset gives its axes, and the format's other conventions it has
 _TRANSLATION_3D = ValueField("translation", (3,), "(3,) or (N, 3): [x, y, z], applied after the rotation")
 _TRANSLATION_2D = ValueField("translation", (2,), "(2,) or (N, 2): [x, y], applied after the rotation")
 _MATRIX_RANGE = "rotation block orthogonal with det = +1 (from the canonical quaternion)"
@@ -222,7 +230,7 @@ TRANSFORM_FORMATS: dict[str, TransformFormat] = {
             3,
             "A 4x4 homogeneous matrix as a list of rows: [[R, t], [0, 0, 0, 1]] for column vectors.",
             (ValueField("matrix", (4, 4), "(4, 4) or (N, 4, 4)"),),
-            (_MATRIX_CONVENTION,),
+            (_MATRIX_CONVENTION, *_FRAMED),
             {"matrix": _MATRIX_RANGE + "; last row exactly [0, 0, 0, 1]"},
             "|R^T R - I| of the rotation block",
             {
@@ -260,7 +268,7 @@ TRANSFORM_FORMATS: dict[str, TransformFormat] = {
                     "dual_quaternion", (8,), "(8,) or (N, 8): the real part, then the dual part, each in `order`"
                 ),
             ),
-            (_ORDER,),
+            (_ORDER, *_FRAMED),
             {
                 "dual_quaternion": "|real| = 1, real . dual = 0; the real part canonical (w > 0, or w = 0 and the "
                 "first non-zero of x, y, z positive)"
@@ -289,7 +297,7 @@ TRANSFORM_FORMATS: dict[str, TransformFormat] = {
             "Exponential coordinates, the twist [rx, ry, rz, vx, vy, vz] of scipy's RigidTransform.from_exp_coords: "
             "the rotation vector (radians), then v with t = V(r) v.",
             (ValueField("exp_coords", (6,), "(6,) or (N, 6): rotation vector (rad), then the translational part"),),
-            (),
+            _FRAMED,
             {"exp_coords": "|[rx, ry, rz]| <= pi, as the rotation_vector format's output"},
             None,
             {"exp_coords": [0, 0, 1.5707963267948966, 2.356194490192345, 0.7853981633974483, 3]},
@@ -345,7 +353,8 @@ def _hub_rotation(dimension: int) -> Spec:
 def transform_spec(
     fmt: str | TransformSpec, conventions: Mapping[str, Any] | None = None, *, rotation: Spec | None = None
 ) -> TransformSpec:
-    """The :class:`TransformSpec` of ``fmt``: conventions checked, defaults filled in, a pose's rotation resolved.
+    """The :class:`TransformSpec` of ``fmt``: conventions checked, a preset's filled in, then the defaults, a pose's
+    rotation resolved. Checked as a rotation's conventions are (``core.spec``): one resolution for both tables.
 
     ``rotation`` is a pose's rotation format and conventions (a resolved :class:`core.Spec`), by default the
     hub's own (a wxyz quaternion in 3D, a complex number in 2D); other formats refuse one.
@@ -353,19 +362,7 @@ def transform_spec(
     if isinstance(fmt, TransformSpec):
         return fmt
     row = get_transform_format(fmt)
-    given = dict(conventions or {})
-    known = {c.name for c in row.conventions}
-    for name in given:
-        if name not in known:
-            raise ConventionError(f"Expected no `{name}` for format {row.name!r}, got {given[name]!r}", field=name)
-    resolved = {}
-    for c in row.conventions:
-        value = given.get(c.name, c.default)
-        if value not in c.values:
-            raise ConventionError(
-                f"Expected `{c.name}` to be one of {', '.join(map(repr, c.values))}, got {value!r}", field=c.name
-            )
-        resolved[c.name] = str(value)
+    resolved = rotations.resolve_conventions(row, conventions or {})
     if not row.rotation:
         if rotation is not None:
             raise ConventionError(f"Expected no `rotation` for format {row.name!r}, got one", field="rotation")

@@ -5,6 +5,10 @@ ranges, defect, example, decoder and encoder; they live in a table of their own 
 that a transform is never mistaken for a rotation. A row whose ``rotation`` flag is set (``pose``,
 ``pose_2d``) also holds one rotation object of its dimension, in any rotation format of ``core.FORMATS``,
 and its :class:`TransformSpec` carries that rotation's resolved :class:`core.Spec`.
+
+Frames: a pose states its frame through its rotation (``axes``, ``preset``), its translation in the same
+frame; the other 3D formats have ``axes`` and ``preset`` conventions of their own, resolved as a rotation's
+(``core._codec.resolve_conventions``: a preset fills in the conventions the format has). 2D has no frame.
 """
 
 from __future__ import annotations
@@ -53,6 +57,14 @@ class TransformFormat:
     def field_names(self) -> tuple[str, ...]:
         return tuple(f.name for f in self.fields)
 
+    def convention(self, name: str) -> Convention | None:
+        return next((c for c in self.conventions if c.name == name), None)
+
+    @property
+    def framed(self) -> bool:
+        """Whether the format states a coordinate frame: through ``axes`` of its own, or its rotation's (3D)."""
+        return self.dimension == 3 and (self.rotation or self.convention("axes") is not None)
+
 
 class TransformSpec:
     """A transform format with every convention resolved (and, for a pose, its rotation's :class:`core.Spec`)."""
@@ -67,6 +79,13 @@ class TransformSpec:
 
     def __getitem__(self, name: str) -> str:
         return self.conventions[name]
+
+    @property
+    def axes(self) -> str | None:
+        """The frame the transforms are in: the format's ``axes``, or a pose's rotation's; None when unstated."""
+        if self.rotation is not None:
+            return self.rotation.get("axes")
+        return self.conventions.get("axes")
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, TransformSpec) and other._key == self._key
