@@ -219,6 +219,17 @@ REQUESTS: dict[str, Requests] = {
                 },
                 lambda n: {"transform": _poses_2d(n), "points": [0, 0]},
             ),
+            "change-frame": Requests(
+                {
+                    "validation_error": (("to", "rotation", "axes"), "FFU"),
+                    "invalid_rotation": (("transform", "rotation", "quaternion"), _NOT_UNIT),
+                },
+                lambda n: {
+                    "transform": {"format": "exp_coords", "exp_coords": [0, 0, 0, 0, 0, 0], "axes": "FLU"},
+                    "points": [[0, 0, 0]] * n,
+                    "to": {"format": "exp_coords", "axes": "RUF"},
+                },
+            ),
             "distance": Requests(
                 {"validation_error": (("unit",), "degrees"), "invalid_rotation": (("b",), _poses_2d(1))},
                 lambda n: {"a": _poses_2d(n), "b": _poses_2d(1)},

@@ -61,7 +61,13 @@ class _TransformTarget(_Model):
         format: str
 
     def conventions(self) -> dict[str, str]:
-        return {c.name: getattr(self, c.name) for c in self.row.conventions}
+        """The conventions sent: the core fills in the preset's, then the defaults (``rigid.transform_spec``)."""
+        sent = self.model_fields_set
+        return {
+            c.name: getattr(self, c.name)
+            for c in self.row.conventions
+            if c.name in sent and getattr(self, c.name) is not None
+        }
 
     def spec(self) -> rigid.TransformSpec:
         """The resolved format, conventions and (for a pose) rotation spec, for the core."""
@@ -297,6 +303,51 @@ class TransformApplyRequest(_Model):
 class TransformApplyResponse(_Model):
     points: Vectors | None = Field(description="The moved points, in the shape sent; null when none were sent.")
     vectors: Vectors | None = Field(description="The turned vectors, in the shape sent; null when none were sent.")
+
+
+class TransformChangeFrameRequest(_Model):
+    transform: AnyTransform = Field(
+        description="Transforms in frame A, which they must state: a pose through its rotation's `axes` or "
+        "`preset`, the other formats through their own. 3D formats only."
+    )
+    points: Vectors | None = Field(
+        None, description="Points in frame A, [x, y, z] or a batch; the frames share their origin."
+    )
+    vectors: Vectors | None = Field(None, description="Directions in frame A, [x, y, z] or a batch.")
+    to: TransformTarget = Field(
+        description="Frame B (stated as frame A is: required), and the format of the reply; a pose's rotation "
+        "comes back in its preset's storage conventions."
+    )
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "transform": {
+                        "format": "pose",
+                        "rotation": {
+                            "format": "quaternion",
+                            "quaternion": [0, 0.7071067811865476, 0, 0.7071067811865476],
+                            "preset": "unity",
+                        },
+                        "translation": [1, 2, 3],
+                    },
+                    "points": [[0, 0, 1]],
+                    "to": {"format": "pose", "rotation": {"format": "quaternion", "preset": "ros"}},
+                }
+            ]
+        }
+    )
+
+
+class TransformChangeFrameResponse(_Model):
+    transform: AnyTransform = Field(description="The same physical transforms, in frame B, in the `to` format.")
+    points: Vectors | None = Field(description="The points in frame B (null when none were sent).")
+    vectors: Vectors | None = Field(description="The directions in frame B (null when none were sent).")
+    change_of_basis: list[list[float]] = Field(
+        description="C (3x3, rows), with p_B = C p_A. Transforms map as R_B = C R_A C^T and t_B = C t_A: as 4x4 "
+        "matrices, T_B = diag(C, 1) T_A diag(C, 1)^T."
+    )
+    warnings: list[TransformWarning]
 
 
 class TransformDistanceRequest(_Model):

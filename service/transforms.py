@@ -6,6 +6,7 @@ The routes of ``service.routes.transforms`` call these so they stay thin. Nothin
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -17,7 +18,7 @@ from service.rotations import _listed, cap_warnings, finite, locate, output_warn
 from service.settings import Settings
 
 if TYPE_CHECKING:
-    from service.transform_models import AnyTransform
+    from service.transform_models import AnyTransform, TransformTarget
 
 Loc = Sequence[str | int]
 
@@ -30,14 +31,49 @@ def where(transform: AnyTransform, loc: Loc, error: core.RotationError) -> list[
     return locate(loc, error, single=not transform.is_batch())
 
 
-def decode(transform: AnyTransform, loc: Loc, settings: Settings) -> core.Decoded:
-    """Validate a transform model with the core and take it to its hub; errors name the field at ``loc``."""
+def working_axes(target: TransformTarget | None, *transforms: TransformTarget) -> str | None:
+    """The frame a request works and replies in: the target's, else the first input's that states one (a pose
+    states it through its rotation), as ``service.rotations.working_axes``. None: no object states a frame."""
+    for model in (target, *transforms):
+        axes = model.spec().axes if model is not None else None
+        if axes is not None:
+            return axes
+    return None
+
+
+def decode(transform: AnyTransform, loc: Loc, settings: Settings, axes: str | None = None) -> core.Decoded:
+    """Validate a transform model with the core and take it to its hub, in the frame ``axes`` if both state one
+    (R_B = C R_A C^T, t_B = C t_A); errors name the field at ``loc``."""
     try:
-        return rigid.decode_transforms(
-            transform.spec(), transform.values(), tolerance=settings.tolerance, normalize=transform.normalizes()
+        spec = transform.spec()
+        decoded = rigid.decode_transforms(
+            spec, transform.values(), tolerance=settings.tolerance, normalize=transform.normalizes()
         )
     except core.RotationError as error:
         raise rotation_problem(error, where(transform, loc, error)) from None
+    hub = rigid.change_frame_transforms(decoded.hub, decoded.dimension, spec.axes, axes)
+    return decoded if hub is decoded.hub else replace(decoded, hub=hub)
+
+
+def spec_of(model: TransformTarget, axes: str | None = None) -> rigid.TransformSpec:
+    """The resolved format and conventions of a transform or target model, in the frame ``axes`` if it states
+    none (a target without a frame keeps the request's)."""
+    return rigid.spec_with_axes(model.spec(), axes)
+
+
+def stated_axes(model: TransformTarget, loc: Loc) -> str:
+    """The frame ``model`` states (a pose: its rotation's ``axes`` or preset); a 422 at ``loc`` when none."""
+    axes = model.spec().axes
+    if axes is not None:
+        return axes
+    if not model.row.framed:
+        where, what = [*loc, "format"], f"a 3D transform format (2D {model.row.name!r} has no frame)"
+        raise invalid_problem(where, f"Expected `axes` or a `preset` stating the frame, with {what}, got neither")
+    if model.row.rotation:
+        where, what = [*loc, "rotation", "axes"], "on the pose's rotation"
+    else:
+        where, what = [*loc, "axes"], f"on the {model.row.name!r} transform"
+    raise invalid_problem(where, f"Expected `axes` or a `preset` stating the frame {what}, got neither")
 
 
 def encode(
@@ -130,7 +166,10 @@ __all__ = [
     "not_rigid_warnings",
     "rotation_problem",
     "same_dimension",
+    "spec_of",
+    "stated_axes",
     "transform_json",
     "transform_response",
     "where",
+    "working_axes",
 ]

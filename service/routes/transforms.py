@@ -22,7 +22,7 @@ from service.fastjson import OrjsonResponse
 from service.models import vector_count
 from service.pipeline import OPERATIONS, Operation, Sizes, check_sizes, operation
 from service.problems import invalid_problem
-from service.rotations import check_keyframe_times, locate
+from service.rotations import check_keyframe_times, locate, vectors_in_frame
 from service.rotations import vectors as checked_vectors
 from service.routes.v1 import _PROBLEMS
 from service.settings import Settings
@@ -32,6 +32,8 @@ from service.transform_models import (
     BlendResponse,
     TransformApplyRequest,
     TransformApplyResponse,
+    TransformChangeFrameRequest,
+    TransformChangeFrameResponse,
     TransformComposeRequest,
     TransformConvertRequest,
     TransformDistanceRequest,
@@ -49,10 +51,10 @@ router = APIRouter(prefix=PREFIX)
 
 
 def _one(
-    transform: AnyTransform, decoded: core.Decoded, hub: np.ndarray, to: Any, settings: Settings
+    transform: AnyTransform, decoded: core.Decoded, hub: np.ndarray, to: Any, axes: str | None, settings: Settings
 ) -> dict[str, Any]:
-    """The reply of an operation on the one input ``body.transform``."""
-    spec = (to or transform).spec()
+    """The reply of an operation on the one input ``body.transform``, in the frame ``axes``."""
+    spec = glue.spec_of(to or transform, axes)
     loc = ["body", "transform"]
     encoded = glue.encode(hub, decoded.dimension, spec, single=decoded.single, loc=loc, settings=settings)
     return glue.transform_response(encoded, decoded.single, glue.input_warnings(decoded, transform, settings), loc)
@@ -70,10 +72,12 @@ def convert(body: TransformConvertRequest, settings: Settings) -> dict[str, Any]
     """Convert one transform or a batch to the `to` format and conventions (a pose's rotation too).
 
     2D transforms embed in 3D as turns about +z and moves in the xy plane; a 3D transform converts to 2D only
-    when it is one (tilt and z translation within the tolerance).
+    when it is one (tilt and z translation within the tolerance). A `to` stating another frame (its `axes` or
+    `preset`; a pose's through its rotation) gets the same physical transform: R_B = C R_A C^T, t_B = C t_A.
     """
-    decoded = glue.decode(body.transform, ["body", "transform"], settings)
-    return _one(body.transform, decoded, decoded.hub, body.to, settings)
+    axes = glue.working_axes(body.to, body.transform)
+    decoded = glue.decode(body.transform, ["body", "transform"], settings, axes)
+    return _one(body.transform, decoded, decoded.hub, body.to, axes, settings)
 
 
 @operation(
@@ -92,11 +96,12 @@ def compose(body: TransformComposeRequest, settings: Settings) -> dict[str, Any]
     dimension. `to` defaults to the first transform's format and conventions.
     """
     where: list[list[str | int]] = [["body", "transforms", i] for i in range(len(body.transforms))]
-    decoded = [glue.decode(t, loc, settings) for t, loc in zip(body.transforms, where, strict=True)]
+    axes = glue.working_axes(body.to, *body.transforms)
+    decoded = [glue.decode(t, loc, settings, axes) for t, loc in zip(body.transforms, where, strict=True)]
     dimension = glue.same_dimension(decoded, where)
     hub = rigid.compose_transforms([d.hub for d in decoded], dimension)
     single = all(d.single for d in decoded)
-    spec = (body.to or body.transforms[0]).spec()
+    spec = glue.spec_of(body.to or body.transforms[0], axes)
     encoded = glue.encode(hub, dimension, spec, single=single, loc=["body", "to"], settings=settings)
     warnings = [
         w
@@ -116,9 +121,10 @@ def compose(body: TransformComposeRequest, settings: Settings) -> dict[str, Any]
 )
 def inverse(body: TransformInverseRequest, settings: Settings) -> dict[str, Any]:
     """The inverse of each transform: rotation R^T, translation -R^T t. `to` defaults to the transform's format."""
-    decoded = glue.decode(body.transform, ["body", "transform"], settings)
+    axes = glue.working_axes(body.to or body.transform, body.transform)
+    decoded = glue.decode(body.transform, ["body", "transform"], settings, axes)
     hub = rigid.inverse_transforms(decoded.hub, decoded.dimension)
-    return _one(body.transform, decoded, hub, body.to, settings)
+    return _one(body.transform, decoded, hub, body.to, axes, settings)
 
 
 def _apply_sizes(body: TransformApplyRequest) -> Sizes:
@@ -143,6 +149,8 @@ def apply(body: TransformApplyRequest, settings: Settings) -> dict[str, Any]:
     """Move `points` by the whole transform (R p + t) and turn `vectors` (R v: directions do not translate).
 
     One transform with N points, N with N, or N with one; [x, y] for 2D transforms, [x, y, z] for 3D ones.
+    Points and vectors are in the transform's frame (its `axes` or `preset`, if it states one), and so are the
+    results; /v1/transforms/change-frame takes them to another.
     """
     decoded = glue.decode(body.transform, ["body", "transform"], settings)
     reply: dict[str, Any] = {}
@@ -171,9 +179,11 @@ def apply(body: TransformApplyRequest, settings: Settings) -> dict[str, Any]:
 def distance(body: TransformDistanceRequest, settings: Settings) -> dict[str, Any]:
     """The rotation angle of a^-1 b, in [0, pi] rad or [0, 180] deg, and the length of its translation,
     |t_b - t_a|. Batches pair up one to one; a single transform broadcasts. Both must have one dimension.
+    When both state frames, `b` is changed into the frame of `a` first (both numbers are the same in any frame).
     """
-    a = glue.decode(body.a, ["body", "a"], settings)
-    b = glue.decode(body.b, ["body", "b"], settings)
+    axes = glue.working_axes(None, body.a, body.b)
+    a = glue.decode(body.a, ["body", "a"], settings, axes)
+    b = glue.decode(body.b, ["body", "b"], settings, axes)
     glue.same_dimension([a, b], [["body", "a"], ["body", "b"]])
     angle, length = rigid.distance_transforms(a.hub, b.hub, a.dimension)
     angle = core.from_radians(angle, body.unit)
@@ -200,7 +210,8 @@ def mean(body: TransformMeanRequest, settings: Settings) -> dict[str, Any]:
     """The chordal L2 mean of the rotations and the weighted mean of the translations, as scipy's
     `RigidTransform.mean`. Weights are checked as by /v1/mean. `to` defaults to the transform's format.
     """
-    decoded = glue.decode(body.transform, ["body", "transform"], settings)
+    axes = glue.working_axes(body.to, body.transform)
+    decoded = glue.decode(body.transform, ["body", "transform"], settings, axes)
     if body.weights is not None and len(body.weights) != body.transform.count():
         message = f"Expected one weight per transform ({body.transform.count()}), got {len(body.weights)} weights"
         raise invalid_problem(["body", "weights"], message)
@@ -210,9 +221,54 @@ def mean(body: TransformMeanRequest, settings: Settings) -> dict[str, Any]:
         if error.field == "rotation":
             error.field = "transform"
         raise
-    spec = (body.to or body.transform).spec()
+    spec = glue.spec_of(body.to or body.transform, axes)
     encoded = glue.encode(hub, decoded.dimension, spec, single=True, loc=["body", "transform"], settings=settings)
     return glue.transform_response(encoded, True, glue.input_warnings(decoded, body.transform, settings))
+
+
+def _change_frame_sizes(body: TransformChangeFrameRequest) -> Sizes:
+    sizes: Sizes = [(("transform",), body.transform.count())]
+    for name in ("points", "vectors"):
+        value = getattr(body, name)
+        if value is not None:
+            sizes.append(((name,), vector_count(value)))
+    return sizes
+
+
+@operation(
+    f"{PREFIX}/change-frame",
+    TransformChangeFrameRequest,
+    TransformChangeFrameResponse,
+    tags=TAGS,
+    summary="The same rigid transforms, points and directions, in another coordinate frame",
+    sizes=_change_frame_sizes,
+    blame=lambda b, e: locate(["body"], e),
+)
+def change_frame(body: TransformChangeFrameRequest, settings: Settings) -> dict[str, Any]:
+    """Express `transform`, and the optional `points` and `vectors` (directions), given in frame A (a pose's
+    rotation's `axes` or `preset`, or the transform's own), in frame B (stated by `to` alike), in the `to` format.
+
+    With C the change of basis (p_B = C p_A, in the reply), a transform maps as R_B = C R_A C^T and t_B = C t_A,
+    T_B = diag(C, 1) T_A diag(C, 1)^T as 4x4 matrices: a rigid transform even when the handedness flips. Points
+    and vectors map as p_B = C p_A (the frames share their origin), so applying then changing frame is changing
+    frame then applying, as /v1/change-frame does for rotations.
+    """
+    source = glue.stated_axes(body.transform, ["body", "transform"])
+    target = glue.stated_axes(body.to, ["body", "to"])
+    decoded = glue.decode(body.transform, ["body", "transform"], settings, target)
+    reply = _one(body.transform, decoded, decoded.hub, body.to, target, settings)
+    moved = {
+        name: vectors_in_frame(value, source, target, ["body", name])
+        for name in ("points", "vectors")
+        if (value := getattr(body, name)) is not None
+    }
+    return {
+        "transform": reply["transform"],
+        "points": moved.get("points"),
+        "vectors": moved.get("vectors"),
+        "change_of_basis": core.change_of_basis(core.frame_of(source), core.frame_of(target)),
+        "warnings": reply["warnings"],
+    }
 
 
 def _interpolation_sizes(body: TransformInterpolateRequest) -> Sizes:
@@ -232,19 +288,23 @@ def _stacked(values: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
-def _keyframes(
-    body: TransformInterpolateRequest, settings: Settings
-) -> tuple[list[AnyTransform], np.ndarray, np.ndarray, int, list[dict[str, Any]]]:
-    """The keyframe transforms, their times, their hub rows (one batch per format and conventions), their
-    dimension and their input warnings."""
+def _keyframe_inputs(
+    body: TransformInterpolateRequest,
+) -> tuple[list[AnyTransform], np.ndarray, Callable[[int], list[str | int]]]:
+    """The keyframe transforms, their times, and where keyframe i sits in the request."""
     if body.keyframes is not None:
         transforms = [k.transform for k in body.keyframes]
         times = np.array([k.time for k in body.keyframes])
-        where: Callable[[int], list[str | int]] = lambda i: ["body", "keyframes", i, "transform"]  # noqa: E731
-    else:
-        assert body.start is not None and body.end is not None  # without keyframes, the validator requires both
-        transforms, times = [body.start, body.end], np.array([0.0, 1.0])
-        where = lambda i: ["body", ("start", "end")[i]]  # noqa: E731
+        return transforms, times, lambda i: ["body", "keyframes", i, "transform"]
+    assert body.start is not None and body.end is not None  # without keyframes, the validator requires both
+    return [body.start, body.end], np.array([0.0, 1.0]), lambda i: ["body", ("start", "end")[i]]
+
+
+def _keyframes(
+    transforms: list[AnyTransform], where: Callable[[int], list[str | int]], settings: Settings, axes: str | None
+) -> tuple[np.ndarray, int, list[dict[str, Any]]]:
+    """The keyframes' hub rows (one batch per format and conventions), in the frame ``axes`` (keyframes that
+    state another are changed into it), their dimension and their input warnings."""
     groups: dict[tuple[rigid.TransformSpec, bool], list[int]] = {}
     for i, transform in enumerate(transforms):
         if transform.is_batch():
@@ -271,14 +331,14 @@ def _keyframes(
             error.index = None
             raise glue.rotation_problem(error, glue.where(transforms[i], where(i), error)) from None
         hub = np.empty((len(transforms), decoded.hub.shape[1])) if hub is None else hub
-        hub[members] = decoded.hub
+        hub[members] = rigid.change_frame_transforms(decoded.hub, dimension, spec.axes, axes)
         for k, i in enumerate(members):
             one = core.Decoded(
                 decoded.hub[k : k + 1], dimension, True, None if decoded.defect is None else decoded.defect[k : k + 1]
             )
             warnings += glue.input_warnings(one, transforms[i], settings, f"keyframe {i}")
     assert hub is not None
-    return transforms, times, hub, dimension, warnings
+    return hub, dimension, warnings
 
 
 @operation(
@@ -296,11 +356,13 @@ def interpolate(body: TransformInterpolateRequest, settings: Settings) -> dict[s
     evenly spaced times over [first, last] time, endpoints included, or at the given `times`, as
     /v1/interpolate samples. `to` defaults to the first keyframe's format and conventions.
     """
-    transforms, times, keys, dimension, warnings = _keyframes(body, settings)
+    transforms, times, where = _keyframe_inputs(body)
+    axes = glue.working_axes(body.to or transforms[0], *transforms)
+    keys, dimension, warnings = _keyframes(transforms, where, settings, axes)
     check_keyframe_times(times, body.keyframes is not None)
     samples = np.linspace(times[0], times[-1], body.samples) if body.samples is not None else np.array(body.times)
     hub = rigid.TransformInterpolator(body.method, times, keys, dimension=dimension, path=body.path)(samples)
-    spec = (body.to or transforms[0]).spec()
+    spec = glue.spec_of(body.to or transforms[0], axes)
     encoded = glue.encode(hub, dimension, spec, single=False, loc=["body", "to"], settings=settings)
     reply = glue.transform_response(encoded, False, warnings)
     return {
@@ -340,8 +402,12 @@ def blend(body: BlendRequest, settings: Settings) -> dict[str, Any]:
     collapses. `linear` sums the bones' homogeneous matrices: the blend of two different rotations is no
     rotation (the candy-wrapper collapse), so the matrices come back as they are, with the determinant of
     each rotation block and a `not_rigid` warning for each row that is no rigid transform.
+
+    The work is in one frame, `to`'s if it states one, else the bones': `points` are given in it, and skinned
+    points, matrices and blended transforms come back in it.
     """
-    bones = glue.decode(body.bones, ["body", "bones"], settings)
+    axes = glue.working_axes(body.to, body.bones)
+    bones = glue.decode(body.bones, ["body", "bones"], settings, axes)
     weights = rigid.check_blend_weights(body.weights, bones.hub.shape[0])
     points = None
     if body.points is not None:
@@ -360,7 +426,7 @@ def blend(body: BlendRequest, settings: Settings) -> dict[str, Any]:
         moved, _ = rigid.apply_transforms(blended, bones.dimension, points)
         assert moved is not None
         return {**reply, "points": glue.finite(moved, ["body", "points"]), "warnings": glue.cap_warnings(warnings)}
-    spec = (body.to or body.bones).spec()
+    spec = glue.spec_of(body.to or body.bones, axes)
     encoded = glue.encode(blended, bones.dimension, spec, single=False, loc=["body", "to"], settings=settings)
     response = glue.transform_response(encoded, False, warnings)
     return {**reply, "transforms": response["transform"], "points": None, "warnings": response["warnings"]}
