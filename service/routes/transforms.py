@@ -126,7 +126,8 @@ def inverse(body: TransformInverseRequest, settings: Settings) -> dict[str, Any]
     return _one(body.transform, decoded, hub, body.to, axes, settings)
 
 
-def _apply_sizes(body: TransformApplyRequest) -> Sizes:
+def _transform_and_vector_sizes(body: TransformApplyRequest | TransformChangeFrameRequest) -> Sizes:
+    """The batch sizes of a transform with optional ``points`` and ``vectors`` (apply, change-frame)."""
     sizes: Sizes = [(("transform",), body.transform.count())]
     for name in ("points", "vectors"):
         value = getattr(body, name)
@@ -141,7 +142,7 @@ def _apply_sizes(body: TransformApplyRequest) -> Sizes:
     TransformApplyResponse,
     tags=TAGS,
     summary="Move points and turn vectors",
-    sizes=_apply_sizes,
+    sizes=_transform_and_vector_sizes,
     blame=lambda b, e: locate(["body"], e),
 )
 def apply(body: TransformApplyRequest, settings: Settings) -> dict[str, Any]:
@@ -225,22 +226,13 @@ def mean(body: TransformMeanRequest, settings: Settings) -> dict[str, Any]:
     return glue.transform_response(encoded, True, glue.input_warnings(decoded, body.transform, settings))
 
 
-def _change_frame_sizes(body: TransformChangeFrameRequest) -> Sizes:
-    sizes: Sizes = [(("transform",), body.transform.count())]
-    for name in ("points", "vectors"):
-        value = getattr(body, name)
-        if value is not None:
-            sizes.append(((name,), vector_count(value)))
-    return sizes
-
-
 @operation(
     f"{PREFIX}/change-frame",
     TransformChangeFrameRequest,
     TransformChangeFrameResponse,
     tags=TAGS,
     summary="The same rigid transforms, points and directions, in another coordinate frame",
-    sizes=_change_frame_sizes,
+    sizes=_transform_and_vector_sizes,
     blame=lambda b, e: locate(["body"], e),
 )
 def change_frame(body: TransformChangeFrameRequest, settings: Settings) -> dict[str, Any]:
