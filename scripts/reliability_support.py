@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from core import FORMATS
+from core.rigid import TRANSFORM_FORMATS
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The committed document; ``RELIABILITY_OPENAPI`` points elsewhere (e.g. a freshly generated copy).
@@ -37,10 +38,12 @@ LOOPBACK = "127.0.0.1"
 #: Exit codes of a graceful stop: uvicorn finishes its requests, then re-raises the SIGTERM it caught.
 GRACEFUL_EXIT_CODES = (0, -signal.SIGTERM)
 
-#: Value fields of each format, from the format table.
-VALUE_FIELDS = {name: fmt.field_names for name, fmt in FORMATS.items()}
-#: Nesting depth of one rotation's value, per format and value field (0: a number, 1: a vector, 2: a matrix).
-VALUE_RANK = {(name, f.name): f.rank for name, fmt in FORMATS.items() for f in fmt.fields}
+#: Value fields of each rotation and transform format, from the two format tables (their names differ).
+VALUE_FIELDS = {name: fmt.field_names for table in (FORMATS, TRANSFORM_FORMATS) for name, fmt in table.items()}
+#: Nesting depth of one object's value, per format and value field (0: a number, 1: a vector, 2: a matrix).
+VALUE_RANK = {
+    (name, f.name): f.rank for table in (FORMATS, TRANSFORM_FORMATS) for name, fmt in table.items() for f in fmt.fields
+}
 
 
 def free_port() -> int:
@@ -348,9 +351,10 @@ def _rotations(node: Any) -> Iterator[dict[str, Any]]:
 
 
 def batch_body(body: Any, n: int) -> Any | None:
-    """The example as a batch of ``n``: every rotation object, and the top-level ``vectors``, ``source``,
-    ``target`` and ``weights``, tiled to ``n`` items; an interpolation (``keyframes`` or ``start``) gets
-    ``samples: n`` and keeps its single keyframes. None when the body holds nothing it knows to batch.
+    """The example as a batch of ``n``: every rotation and transform object, and the top-level ``vectors``,
+    ``points``, ``source``, ``target`` and ``weights``, tiled to ``n`` items; a blend gets ``n`` rows of weights
+    (and points); an interpolation (``keyframes`` or ``start``) gets ``samples: n`` and keeps its single
+    keyframes. None when the body holds nothing it knows to batch.
     """
     if not isinstance(body, dict):
         return None
@@ -360,13 +364,18 @@ def batch_body(body: Any, n: int) -> Any | None:
             body["samples"] = n
             return body
         return None
+    if "bones" in body:  # a blend: the batch is the M rows of weights (and points); the K bones stay
+        body["weights"] = _tile(body["weights"], 1, n)
+        if isinstance(body.get("points"), list):
+            body["points"] = _tile(body["points"], 1, n)
+        return body
     changed = False
-    for rotation in _rotations(body):
+    for rotation in _rotations(body):  # rotation and transform objects (a pose and its rotation alike)
         for name in VALUE_FIELDS[rotation["format"]]:
             if name in rotation:
                 rotation[name] = _tile(rotation[name], VALUE_RANK[rotation["format"], name], n)
                 changed = True
-    for name, rank in (("vectors", 1), ("source", 1), ("target", 1), ("weights", 0)):
+    for name, rank in (("vectors", 1), ("points", 1), ("source", 1), ("target", 1), ("weights", 0)):
         if name in body and isinstance(body[name], list):
             body[name] = _tile(body[name], rank, n)
             changed = True
