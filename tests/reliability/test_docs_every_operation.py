@@ -140,12 +140,25 @@ def test_every_operation_is_in_swagger_ui(server: ServerProcess, watched: Watche
     assert watched.foreign() == []
 
 
+@pytest.fixture(scope="module")
+def docs_tab(server: ServerProcess, browser: object) -> Iterator[Watched]:
+    """One /docs page for every operation's "Try it out": the page and its document load once (a few seconds
+    each time), and each operation's block is opened, run and closed in turn, as a reader would."""
+    tab = Watched(browser)
+    tab.page.goto(f"{server.base_url}/docs")
+    tab.page.wait_for_selector(".opblock .opblock-summary")
+    try:
+        yield tab
+    finally:
+        tab.context.close()
+
+
 @pytest.mark.parametrize("operation", OPERATIONS, ids=[op.label for op in OPERATIONS])
 def test_try_it_out_with_the_prefilled_example_answers_2xx(
-    server: ServerProcess, browser: object, watched: Watched, operation: Operation, artifacts_dir: Path
+    server: ServerProcess, browser: object, docs_tab: Watched, operation: Operation, artifacts_dir: Path
 ) -> None:
-    page = watched.page
-    page.goto(f"{server.base_url}/docs")
+    page = docs_tab.page
+    errors_before = len(docs_tab.errors)
     block = page.locator(f"#{swagger_id(operation)}")
     block.locator(".opblock-summary").first.click()
     block.locator("button.try-out__btn").click()
@@ -154,15 +167,16 @@ def test_try_it_out_with_the_prefilled_example_answers_2xx(
     status.wait_for(state="visible")
     code = status.inner_text().strip()
     assert code[:1] == "2", f"{operation.label} from Swagger UI: {block.locator('.live-responses-table').inner_text()}"
-    assert any(urlsplit(url).path == operation.path and url.startswith(server.base_url) for url in watched.urls), (
-        f"no request to {operation.path} seen: {watched.urls[-5:]}"
+    assert any(urlsplit(url).path == operation.path and url.startswith(server.base_url) for url in docs_tab.urls), (
+        f"no request to {operation.path} seen: {docs_tab.urls[-5:]}"
     )
-    assert watched.foreign() == [], watched.foreign()
-    assert watched.errors == [], watched.errors
+    assert docs_tab.foreign() == [], docs_tab.foreign()
+    assert docs_tab.errors[errors_before:] == [], docs_tab.errors[errors_before:]
     if operation is OPERATIONS[-1]:
         block.locator(".live-responses-table").scroll_into_view_if_needed()
-        colours = save_screenshot(browser, watched, artifacts_dir / "reliability-docs-every-operation.png")
+        colours = save_screenshot(browser, docs_tab, artifacts_dir / "reliability-docs-every-operation.png")
         assert colours > 20, f"the /docs screenshot looks blank ({colours} colours)"
+    block.locator(".opblock-summary").first.click()  # closed again: the next block starts from the same page
 
 
 @pytest.mark.parametrize(
