@@ -4,9 +4,10 @@ The schema is ``openapi/openapi.json`` as committed (not the app's live ``/opena
 document does not describe is not fuzzed, and the drift test keeps the two equal. Requests go to an app
 built by ``create_app`` in-process (ASGI). Each operation gets at least ``MAX_EXAMPLES`` generated
 examples (100; 2,000 with ``RELIABILITY_LONG=1``), positive and negative, plus the schema's own examples
-and schemathesis' coverage cases. An operation with no parameters and no body (``GET /healthz``) has one
-possible request, so hypothesis sends it once. Checks: not_a_server_error,
-response_schema_conformance, status_code_conformance, content_type_conformance.
+and schemathesis' coverage cases (in the short form, not on the transform routes: see ``SHORT_FORM_SKIPS``).
+An operation with no parameters and no body (``GET /healthz``) has one possible request, so hypothesis sends
+it once. Checks: not_a_server_error, response_schema_conformance, status_code_conformance,
+content_type_conformance.
 
 The number of cases sent per operation and the statuses seen are written to
 ``$ROTATION_SERVICE_ARTIFACTS/schemathesis-cases.json`` for docs/reliability.md.
@@ -50,7 +51,14 @@ pytestmark = [
 MAX_EXAMPLES = int(os.environ.get("RELIABILITY_FUZZ_EXAMPLES", 2000 if LONG else 100))
 CHECKS = [not_a_server_error, response_schema_conformance, status_code_conformance, content_type_conformance]
 
-schema = schemathesis.openapi.from_path(OPENAPI_PATH)
+# The short form skips the coverage phase on the transform routes: their rotation objects are the schemas the
+# rotation routes' coverage cases already walk, and a pose holding any of them multiplies those cases (up to 4,000
+# per route, three quarters of all). They still get their examples and generated cases; the long form adds it back.
+NO_COVERAGE = {"coverage": {"enabled": False}}
+SHORT_FORM_SKIPS = [] if LONG else [{"include-path-regex": "^/v1/transforms/", "phases": NO_COVERAGE}]
+schema = schemathesis.openapi.from_path(
+    OPENAPI_PATH, config=schemathesis.config.SchemathesisConfig.from_dict({"operations": SHORT_FORM_SKIPS})
+)
 schema.app = create_app(Settings())
 
 _CASES: Counter[str] = Counter()
