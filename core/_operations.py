@@ -7,6 +7,8 @@ batches; a batch of length 1 broadcasts against a batch of length N.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import numpy.typing as npt
 
@@ -46,6 +48,18 @@ def _check_dimension(dimension: int) -> int:
     return dimension
 
 
+def check_members(members: Sequence[np.ndarray], noun: str, field: str) -> None:
+    """A list to compose: not empty, and each member of length 1 (it broadcasts) or a common N."""
+    if not members:
+        raise ShapeError(f"Expected at least one {noun} to compose, got none", field=field)
+    if len({m.shape[0] for m in members} - {1}) > 1:
+        raise ShapeError(
+            f"Expected every member to hold one {noun} or the same number N, got lengths "
+            f"{[m.shape[0] for m in members]}",
+            field=field,
+        )
+
+
 def compose(rotations: list[np.ndarray], dimension: int) -> np.ndarray:
     """Compose hub rotations applied in list order: ``rotations[0]`` first.
 
@@ -53,15 +67,7 @@ def compose(rotations: list[np.ndarray], dimension: int) -> np.ndarray:
     common N; length-1 members broadcast.
     """
     _check_dimension(dimension)
-    if not rotations:
-        raise ShapeError("Expected at least one rotation to compose, got none", field="rotations")
-    lengths = {r.shape[0] for r in rotations} - {1}
-    if len(lengths) > 1:
-        raise ShapeError(
-            f"Expected every member to hold one rotation or the same number N, got lengths "
-            f"{[r.shape[0] for r in rotations]}",
-            field="rotations",
-        )
+    check_members(rotations, "rotation", "rotations")
     product = rotations[0]
     multiply = quaternion_multiply if dimension == 3 else complex_multiply
     for r in rotations[1:]:  # a loop over the members of the list, each a whole batch

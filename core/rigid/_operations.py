@@ -11,9 +11,9 @@ import numpy as np
 import numpy.typing as npt
 
 from .._arrays import as_batch, first_index, row_norms, same_length
-from .._errors import InvalidRotationError, ShapeError
+from .._errors import InvalidRotationError
 from .._matrix import orthogonality_defect
-from .._operations import _check_dimension
+from .._operations import _check_dimension, check_members
 from .._operations import distance as rotation_distance
 from .._operations import mean as rotation_mean
 from .._planar import matrix_2d_from_complex
@@ -27,15 +27,7 @@ def compose_transforms(transforms: list[np.ndarray], dimension: int) -> np.ndarr
     Each member has length 1 or a common N; length-1 members broadcast.
     """
     _check_dimension(dimension)
-    if not transforms:
-        raise ShapeError("Expected at least one transform to compose, got none", field="transforms")
-    lengths = {t.shape[0] for t in transforms} - {1}
-    if len(lengths) > 1:
-        raise ShapeError(
-            f"Expected every member to hold one transform or the same number N, got lengths "
-            f"{[t.shape[0] for t in transforms]}",
-            field="transforms",
-        )
+    check_members(transforms, "transform", "transforms")
     product = transforms[0]
     for t in transforms[1:]:  # a loop over the members of the list, each a whole batch
         product = _se3.compose_pair(product, t, dimension)
