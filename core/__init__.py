@@ -72,7 +72,7 @@ from ._frames import (
     vectors_in_frame,
 )
 from ._matrix import MATRIX_CONVENTIONS, orthogonality_defect, project_to_rotation, quaternion_from_matrix
-from ._native import KERNELS
+from ._native import KERNEL_THREADS, KERNELS
 from ._operations import (
     DIMENSIONS,
     MAX_SEED,
@@ -137,6 +137,7 @@ __all__ = [
     "Frame",
     "GIMBAL_LOCK_TOLERANCE",
     "KERNELS",
+    "KERNEL_THREADS",
     "HALF_TURN_TOLERANCE",
     "INTERPOLATION_METHODS",
     "InterpolationError",

@@ -6,20 +6,54 @@ step. ``KERNELS`` names the backend in use: ``"c"``, or ``"numpy"`` where the li
 with no C compiler) or ``ROTATION_KERNELS=numpy`` asks for the reference.
 
 Every wrapper takes C-contiguous float64 rows (it makes them so, without a copy when they are) and broadcasts a
-batch of one with a row stride of 0.
+batch of one with a row stride of 0. A batch of at least ``2 * MIN_ROWS_PER_THREAD`` rows is cut into one range
+of rows per thread (``KERNEL_THREADS``), each range one kernel call: rows are independent, so the output is the
+same bit for bit, and a memory-bound kernel gets the bandwidth of more than one core.
 """
 
 from __future__ import annotations
 
 import ctypes
 import importlib.machinery
+import math
 import os
+import threading
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 _I64 = ctypes.c_int64
 _PTR = ctypes.c_void_p
+_F8 = 8  # bytes per float64
+
+#: A thread's range holds at least this many rows: below it, handing a range to a thread (tens of
+#: microseconds) costs more than the range does (benchmarks/bench_core.py --threads).
+MIN_ROWS_PER_THREAD = 65_536
+_MAX_THREADS = 64
+
+
+def _cpu_quota() -> int | None:
+    """The CPUs a cgroup v2 quota allows (``cpu.max``: "quota period", or "max"), rounded up; None if none."""
+    try:
+        quota, period = Path("/sys/fs/cgroup/cpu.max").read_text().split()[:2]
+    except (OSError, ValueError):
+        return None
+    return None if quota == "max" else max(1, math.ceil(int(quota) / int(period)))
+
+
+def _thread_count() -> int:
+    raw = os.environ.get("ROTATION_KERNEL_THREADS", "").strip()
+    if raw:
+        if not raw.isdigit() or not 1 <= int(raw) <= _MAX_THREADS:
+            raise ValueError(f"ROTATION_KERNEL_THREADS must be a whole number from 1 to {_MAX_THREADS}, got {raw!r}")
+        return int(raw)
+    # The CPUs this process may run on, and no more than its container's quota: more threads than that only
+    # queue. At most 4 by default: the kernels are memory-bound, and a worker shares the machine with others.
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    quota = _cpu_quota()
+    return max(1, min(4, cpus, quota or cpus))
 
 
 def _load() -> ctypes.CDLL | None:
@@ -59,10 +93,51 @@ _SIGNATURES: dict[str, tuple[list[type], type[ctypes.c_int] | None]] = {
 _LIBRARY = _load()
 #: The backend of the hot kernels: "c" (core/_kernels.c) or "numpy" (the reference).
 KERNELS = "c" if _LIBRARY is not None else "numpy"
+#: Threads a large batch is cut across (``ROTATION_KERNEL_THREADS``, else the CPUs this process may use, at most 4).
+KERNEL_THREADS = _thread_count()
+
+_POOL: ThreadPoolExecutor | None = None
+_POOL_LOCK = threading.Lock()
+
+
+def _forget_pool() -> None:  # a forked child has none of its parent's threads
+    global _POOL, _POOL_LOCK
+    _POOL, _POOL_LOCK = None, threading.Lock()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_pool)
+
+
+def _pool() -> ThreadPoolExecutor:
+    global _POOL
+    with _POOL_LOCK:
+        if _POOL is None:
+            _POOL = ThreadPoolExecutor(KERNEL_THREADS - 1, thread_name_prefix="rotation-kernel")
+        return _POOL
+
+
+def _in_ranges(part: Callable[[int, int], int | None], n: int) -> int:
+    """``part(lo, hi)`` over rows ``[0, n)``: one call, or one per thread on ranges of at least
+    ``MIN_ROWS_PER_THREAD`` rows, the first in this thread. Returns the OR of the statuses (None counts as 0)."""
+    ranges = min(KERNEL_THREADS, n // MIN_ROWS_PER_THREAD)
+    if ranges <= 1:
+        return part(0, n) or 0
+    bounds = [n * k // ranges for k in range(ranges + 1)]
+    pending = [_pool().submit(part, bounds[k], bounds[k + 1]) for k in range(1, ranges)]
+    status = part(bounds[0], bounds[1]) or 0
+    for future in pending:
+        status |= future.result() or 0
+    return status
 
 
 def _rows(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float64)
+
+
+def _address(a: np.ndarray) -> int:
+    address: int = a.ctypes.data
+    return address
 
 
 def compose(p: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -71,7 +146,10 @@ def compose(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     p, q = _rows(p), _rows(q)
     n = max(p.shape[0], q.shape[0])
     out = np.empty((n, 4))
-    _LIBRARY.rs_compose(p.ctypes.data, 4 * (p.shape[0] > 1), q.ctypes.data, 4 * (q.shape[0] > 1), out.ctypes.data, n)
+    ps, qs = 4 * (p.shape[0] > 1), 4 * (q.shape[0] > 1)
+    a, b, r = _address(p), _address(q), _address(out)
+    compose_rows = _LIBRARY.rs_compose
+    _in_ranges(lambda lo, hi: compose_rows(a + lo * ps * _F8, ps, b + lo * qs * _F8, qs, r + lo * 32, hi - lo), n)
     return out
 
 
@@ -80,7 +158,8 @@ def matrix_from_quaternion(q: np.ndarray, rows: bool) -> np.ndarray:
     assert _LIBRARY is not None
     q = _rows(q)
     out = np.empty((q.shape[0], 3, 3))
-    _LIBRARY.rs_matrix_from_quaternion(q.ctypes.data, out.ctypes.data, q.shape[0], int(rows))
+    a, r, transpose, kernel = _address(q), _address(out), int(rows), _LIBRARY.rs_matrix_from_quaternion
+    _in_ranges(lambda lo, hi: kernel(a + lo * 32, r + lo * 72, hi - lo, transpose), q.shape[0])
     return out
 
 
@@ -91,9 +170,9 @@ def rotate(q: np.ndarray, vectors: np.ndarray) -> tuple[np.ndarray, bool]:
     q, vectors = _rows(q), _rows(vectors)
     n = max(q.shape[0], vectors.shape[0])
     out = np.empty((n, 3))
-    status = _LIBRARY.rs_rotate(
-        q.ctypes.data, 4 * (q.shape[0] > 1), vectors.ctypes.data, 3 * (vectors.shape[0] > 1), out.ctypes.data, n
-    )
+    qs, vs = 4 * (q.shape[0] > 1), 3 * (vectors.shape[0] > 1)
+    a, v, r, kernel = _address(q), _address(vectors), _address(out), _LIBRARY.rs_rotate
+    status = _in_ranges(lambda lo, hi: kernel(a + lo * qs * _F8, qs, v + lo * vs * _F8, vs, r + lo * 24, hi - lo), n)
     return out, status == 0
 
 
@@ -105,7 +184,17 @@ def shepperd(flat: np.ndarray, rows: bool) -> tuple[np.ndarray, np.ndarray, np.n
     flat = _rows(flat)
     n = flat.shape[0]
     q, det, defect = np.empty((n, 4)), np.empty(n), np.empty(n)
-    status = _LIBRARY.rs_shepperd(flat.ctypes.data, q.ctypes.data, det.ctypes.data, defect.ctypes.data, n, int(rows))
+    m, a, d, e, transpose, kernel = (
+        _address(flat),
+        _address(q),
+        _address(det),
+        _address(defect),
+        int(rows),
+        _LIBRARY.rs_shepperd,
+    )
+    status = _in_ranges(
+        lambda lo, hi: kernel(m + lo * 72, a + lo * 32, d + lo * _F8, e + lo * _F8, hi - lo, transpose), n
+    )
     return None if status else (q, det, defect)
 
 
@@ -114,7 +203,8 @@ def all_finite(a: np.ndarray) -> bool | None:
     float64 (the caller asks numpy then)."""
     if _LIBRARY is None or a.dtype != np.float64 or not a.flags.c_contiguous:
         return None
-    return bool(_LIBRARY.rs_all_finite(a.ctypes.data, a.size))
+    start, kernel = _address(a), _LIBRARY.rs_all_finite
+    return not _in_ranges(lambda lo, hi: 1 - kernel(start + lo * _F8, hi - lo), a.size)
 
 
 def arc(
@@ -126,16 +216,21 @@ def arc(
     positions = None if index is None else np.ascontiguousarray(index, dtype=np.int64)
     width = start.shape[1]
     out = np.empty((fraction.shape[0], width))
-    _LIBRARY.rs_arc(
-        start.ctypes.data,
-        direction.ctypes.data,
-        angle.ctypes.data,
-        None if positions is None else positions.ctypes.data,
-        fraction.ctypes.data,
-        out.ctypes.data,
-        fraction.shape[0],
-        width,
+    p, u, a, f, r, kernel = (
+        _address(start),
+        _address(direction),
+        _address(angle),
+        _address(fraction),
+        _address(out),
+        _LIBRARY.rs_arc,
     )
+    k = None if positions is None else _address(positions)
+
+    def part(lo: int, hi: int) -> None:
+        segment = None if k is None else k + lo * _F8
+        kernel(p, u, a, segment, f + lo * _F8, r + lo * width * _F8, hi - lo, width)
+
+    _in_ranges(part, fraction.shape[0])
     return out
 
 
@@ -143,11 +238,16 @@ def quaternion_from_rotation_vector(rotvec: np.ndarray, angles: np.ndarray) -> n
     """Unit quaternions (N, 4) of rotation vectors (N, 3) and their norms ``angles`` (N,), each below 1e150."""
     assert _LIBRARY is not None
     rotvec, angles = _rows(rotvec), _rows(angles)
-    tangents = np.tan(angles * 0.25)  # of the quarter angles: one vectorised numpy call
     q = np.empty((rotvec.shape[0], 4))
-    _LIBRARY.rs_quaternion_from_rotation_vector(
-        rotvec.ctypes.data, angles.ctypes.data, tangents.ctypes.data, q.ctypes.data, len(q)
-    )
+    v, r, kernel = _address(rotvec), _address(q), _LIBRARY.rs_quaternion_from_rotation_vector
+
+    def part(lo: int, hi: int) -> None:
+        # the tangents of the quarter angles: numpy's vectorised tangent (it releases the GIL), range by range
+        chunk = angles[lo:hi]
+        tangents = np.tan(chunk * 0.25)
+        kernel(v + lo * 24, _address(chunk), _address(tangents), r + lo * 32, hi - lo)
+
+    _in_ranges(part, rotvec.shape[0])
     return q
 
 
@@ -156,16 +256,22 @@ def quaternion_from_mrp(mrp: np.ndarray) -> np.ndarray | None:
     assert _LIBRARY is not None
     mrp = _rows(mrp)
     q = np.empty((mrp.shape[0], 4))
-    return None if _LIBRARY.rs_quaternion_from_mrp(mrp.ctypes.data, q.ctypes.data, len(q)) else q
+    p, r, kernel = _address(mrp), _address(q), _LIBRARY.rs_quaternion_from_mrp
+    return None if _in_ranges(lambda lo, hi: kernel(p + lo * 24, r + lo * 32, hi - lo), len(q)) else q
 
 
 def quaternion_from_euler(angles: np.ndarray, table: np.ndarray) -> np.ndarray:
     """Unit quaternions (N, 4) of Euler angles (N, 3) through their convention's (8, 4) product table."""
     assert _LIBRARY is not None
-    tangents = np.tan(angles * 0.25)  # of the quarter angles: one vectorised numpy call
-    table = _rows(table)
+    angles, table = _rows(angles), _rows(table)
     q = np.empty((angles.shape[0], 4))
-    _LIBRARY.rs_quaternion_from_euler(tangents.ctypes.data, table.ctypes.data, q.ctypes.data, angles.shape[0])
+    t, r, kernel = _address(table), _address(q), _LIBRARY.rs_quaternion_from_euler
+
+    def part(lo: int, hi: int) -> None:
+        tangents = np.tan(angles[lo:hi] * 0.25)  # of the quarter angles: numpy's vectorised tangent
+        kernel(_address(tangents), t, r + lo * 32, hi - lo)
+
+    _in_ranges(part, angles.shape[0])
     return q
 
 
@@ -175,7 +281,8 @@ def mrp_from_quaternion(q: np.ndarray, half_w: float, tolerance: float) -> np.nd
     assert _LIBRARY is not None
     q = _rows(q)
     out = np.empty((q.shape[0], 3))
-    _LIBRARY.rs_mrp_from_quaternion(q.ctypes.data, out.ctypes.data, q.shape[0], half_w, tolerance)
+    a, r, kernel = _address(q), _address(out), _LIBRARY.rs_mrp_from_quaternion
+    _in_ranges(lambda lo, hi: kernel(a + lo * 32, r + lo * 24, hi - lo, half_w, tolerance), q.shape[0])
     return out
 
 
@@ -187,13 +294,10 @@ def unit_rows(values: np.ndarray, columns: np.ndarray | None, tolerance: float) 
     n, width = values.shape
     out, defect = np.empty((n, width)), np.empty(n)
     order = None if columns is None else np.ascontiguousarray(columns, dtype=np.int64)
-    beyond = _LIBRARY.rs_unit_rows(
-        values.ctypes.data,
-        out.ctypes.data,
-        defect.ctypes.data,
-        n,
-        width,
-        None if order is None else order.ctypes.data,
-        tolerance,
+    v, r, d, kernel = _address(values), _address(out), _address(defect), _LIBRARY.rs_unit_rows
+    c = None if order is None else _address(order)
+    row = width * _F8
+    beyond = _in_ranges(
+        lambda lo, hi: kernel(v + lo * row, r + lo * row, d + lo * _F8, hi - lo, width, c, tolerance), n
     )
     return None if beyond else (out, defect)

@@ -898,6 +898,11 @@ class FormatsResponse(_Model):
         description="The core's kernels in this server: `c` (the fused C ones), or `numpy` (the reference, where "
         "the install had no C compiler or ROTATION_KERNELS=numpy)."
     )
+    kernel_threads: int = Field(
+        description="Threads the C kernels cut a large batch across (ROTATION_KERNEL_THREADS, else the CPUs the "
+        "server may use, at most 4); a batch too small to gain from threads runs in one.",
+        examples=[2],
+    )
 
 
 # Interpolation

@@ -460,7 +460,7 @@ def catalogue(settings: Settings) -> dict[str, Any]:
         "max_binary_body_bytes": settings.binary_body_bytes,
         "tolerance": settings.tolerance,
     }
-    return {**_CATALOGUE, "limits": limits, "kernels": core.KERNELS}
+    return {**_CATALOGUE, "limits": limits, "kernels": core.KERNELS, "kernel_threads": core.KERNEL_THREADS}
 
 
 def _catalogue() -> dict[str, Any]:

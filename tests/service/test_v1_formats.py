@@ -42,11 +42,20 @@ def catalogue(api: Api) -> dict[str, Any]:
 
 
 def test_top_level_keys(catalogue: dict[str, Any]) -> None:
-    assert set(catalogue) == {"formats", "presets", "frame_letters", "interpolation_methods", "limits", "kernels"}
+    assert set(catalogue) == {
+        "formats",
+        "presets",
+        "frame_letters",
+        "interpolation_methods",
+        "limits",
+        "kernels",
+        "kernel_threads",
+    }
 
 
 def test_the_catalogue_names_the_kernels_in_use(catalogue: dict[str, Any]) -> None:
     assert catalogue["kernels"] == core.KERNELS == "c"
+    assert catalogue["kernel_threads"] == core.KERNEL_THREADS >= 1
 
 
 def test_the_limits_are_the_servers_settings(catalogue: dict[str, Any]) -> None:
