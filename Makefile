@@ -41,9 +41,18 @@ serve: $(INSTALL_STAMP) ## Serve the API on 127.0.0.1:8000 (ROTATION_SERVICE_* s
 	ROTATION_SERVICE_PORT=$${ROTATION_SERVICE_PORT:-8000} \
 	exec $(VENV_PYTHON) -m service
 
-# -m '' selects every marker (browser, server, docker), whatever addopts say.
-pytest: $(TEST_STAMP) ## Run the pytest suite alone
-	$(VENV_PYTHON) -m pytest tests -m ''
+# pytest in two passes: every test but the latency and memory gates on PYTEST_WORKERS processes (pytest-xdist;
+# a file's tests stay in one process, with their module's server or browser), then the gates (marked serial)
+# alone, whose margins assume the machine's cores are theirs. $(1): a marker expression to narrow both passes.
+# pytest_rc is the first failing pass's status; a pass that collects no test (5) fails too.
+PYTEST_WORKERS ?= 2
+PYTEST_PASSES = \
+	$(VENV_PYTHON) -m pytest tests -m '$(1)not serial' -n $(PYTEST_WORKERS) --dist loadfile || pytest_rc=$$?; \
+	$(VENV_PYTHON) -m pytest tests -m '$(1)serial' || { rc=$$?; [ "$$pytest_rc" -ne 0 ] || pytest_rc=$$rc; }; \
+	if [ "$$pytest_rc" -eq 5 ]; then echo "make: a pytest pass collected no tests; that counts as a failure" >&2; fi
+
+pytest: $(TEST_STAMP) ## Run the pytest suite alone (both passes)
+	@pytest_rc=0; $(call PYTEST_PASSES,); exit $$pytest_rc
 
 # The lint gate, for `lint` and `test`: each check runs even when one before it fails, so that one run shows
 # every finding; lint_rc is 1 if any failed. Shell text rather than a recursive make, so `make -n test` runs nothing.
@@ -59,8 +68,7 @@ lint: $(TEST_STAMP) ## Lint and type-check: ruff check, ruff format --check, myp
 test: system-deps $(TEST_STAMP) ## Set up everything, lint, run the whole suite and the container smoke test
 	@pytest_rc=0; smoke_rc=0; start=$$SECONDS; \
 	$(LINT_CHECKS); lint_s=$$((SECONDS - start)); \
-	$(VENV_PYTHON) -m pytest tests -m '' || pytest_rc=$$?; pytest_s=$$((SECONDS - start - lint_s)); \
-	if [ "$$pytest_rc" -eq 5 ]; then echo "make test: pytest collected no tests; that counts as a failure" >&2; fi; \
+	$(call PYTEST_PASSES,); pytest_s=$$((SECONDS - start - lint_s)); \
 	bash scripts/docker_smoke.sh || smoke_rc=$$?; smoke_s=$$((SECONDS - start - lint_s - pytest_s)); \
 	echo "make test: lint exit $$lint_rc, pytest exit $$pytest_rc, container smoke test exit $$smoke_rc" \
 		"(lint $${lint_s} s, pytest $${pytest_s} s, container $${smoke_s} s)"; \
@@ -89,7 +97,7 @@ bench: $(TEST_STAMP) ## Run every benchmark (figures in docs/benchmarks.md); ins
 check: $(TEST_STAMP) ## Lint and run every test that needs neither root nor Docker (says what it left out)
 	@pytest_rc=0; \
 	$(LINT_CHECKS); \
-	$(VENV_PYTHON) -m pytest tests -m 'not browser and not load and not docker' || pytest_rc=$$?; \
+	$(call PYTEST_PASSES,not browser and not load and not docker and ); \
 	echo "make check: left out the Debian packages (apt), the browser tests (Chromium), the load tests (wrk) and the container smoke test (Docker); make test runs them, as root"; \
 	echo "make check: lint exit $$lint_rc, pytest exit $$pytest_rc"; \
 	[ "$$lint_rc" -eq 0 ] && [ "$$pytest_rc" -eq 0 ]

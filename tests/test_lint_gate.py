@@ -10,6 +10,7 @@ import os
 import shutil
 import stat
 import subprocess
+import sys
 import tomllib
 from importlib.metadata import version
 from pathlib import Path
@@ -128,20 +129,32 @@ def test_make_check_runs_the_lint_gate_and_every_test_but_those_needing_root_or_
     recipe = dry.stdout
     for check in ("ruff check .", "ruff format --check .", "mypy"):
         assert check in recipe, check
-    assert "-m pytest tests -m 'not browser and not load and not docker'" in recipe
+    narrow = "not browser and not load and not docker and "
+    assert f"-m pytest tests -m '{narrow}not serial' -n 2 --dist loadfile" in recipe
+    assert f"-m pytest tests -m '{narrow}serial' ||" in recipe
     assert "install_system_deps" not in recipe and "docker_smoke" not in recipe
     assert "left out the Debian packages" in recipe  # it says what it did not run
 
 
 def test_the_markers_make_check_leaves_out_are_registered() -> None:
     markers = {line.split(":")[0] for line in PYPROJECT["tool"]["pytest"]["ini_options"]["markers"]}
-    assert {"browser", "load", "docker", "server"} <= markers
+    assert {"browser", "load", "docker", "server", "serial"} <= markers
 
 
-def test_make_bench_runs_every_benchmark_and_builds_no_image(tmp_path: Path) -> None:
+def test_make_test_runs_the_gates_alone_after_the_rest_on_two_processes(tmp_path: Path) -> None:
     _fake_venv(tmp_path / "venv", tmp_path / "log")
-    dry = _make(tmp_path / "venv", "-n", "bench")
-    assert dry.returncode == 0, dry.stderr
-    benchmarks = {p.stem for p in (ROOT / "benchmarks").glob("bench_*.py")}
-    assert benchmarks and all(name in dry.stdout for name in benchmarks), (benchmarks, dry.stdout)
-    assert "docker" not in dry.stdout and "install_system_deps.sh wrk" in dry.stdout
+    recipe = _make(tmp_path / "venv", "-n", "test").stdout
+    parallel = recipe.index("-m pytest tests -m 'not serial' -n 2 --dist loadfile")
+    serial = recipe.index("-m pytest tests -m 'serial'")
+    assert parallel < serial < recipe.index("docker_smoke.sh"), recipe
+    # each pass's failure fails the target, and one that collects nothing does too
+    assert "|| pytest_rc=$?;" in recipe and '[ "$pytest_rc" -eq 5 ]' in recipe, recipe
+
+
+def test_the_latency_and_memory_gates_are_all_in_the_serial_pass() -> None:
+    gates = ["tests/reliability/test_faults.py", "tests/reliability/test_load.py", "tests/service/test_request_path.py"]
+    command = [sys.executable, "-m", "pytest", *gates, "--collect-only", "-q", "-p", "no:cacheprovider"]
+    left = subprocess.run([*command, "-m", "not serial"], cwd=ROOT, capture_output=True, text=True, check=False)
+    assert left.returncode == 5, left.stdout  # none of their tests runs in the parallel pass
+    serial = subprocess.run([*command, "-m", "serial"], cwd=ROOT, capture_output=True, text=True, check=False)
+    assert serial.returncode == 0 and all(gate.removeprefix("tests/") in serial.stdout for gate in gates), serial.stdout

@@ -38,7 +38,7 @@ from reliability_support import GRACEFUL_EXIT_CODES, LOOPBACK, ServerProcess, Tr
 
 from .conftest import ROOT
 
-pytestmark = [pytest.mark.reliability, pytest.mark.server]
+pytestmark = [pytest.mark.reliability, pytest.mark.server, pytest.mark.serial]
 
 #: The longest a client may take to send its request before the server must drop it.
 SLOW_CLIENT_LIMIT = 30.0

@@ -21,6 +21,7 @@ pytestmark = [
     pytest.mark.reliability,
     pytest.mark.server,
     pytest.mark.load,
+    pytest.mark.serial,
 ]
 
 DURATION = 600 if LONG else 20

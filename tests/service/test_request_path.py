@@ -26,6 +26,8 @@ from service.pipeline import INLINE_ITEMS, OPERATIONS
 from service.settings import Settings
 from v1_helpers import BATCH_TOO_LARGE, VALIDATION_ERROR, assert_problem
 
+pytestmark = pytest.mark.serial  # memory ceilings and pool processes: measured with the machine to itself
+
 Q = {"format": "quaternion", "quaternion": [1, 0, 0, 0]}
 
 
