@@ -86,18 +86,22 @@ int rs_rotate(const double *restrict q, i64 q_stride, const double *restrict v, 
  * or a first entry below 1e-100 in size): then the outputs are void, and the caller takes the careful path. */
 int rs_shepperd(const double *restrict in, double *restrict q, double *restrict det, double *restrict defect,
                 i64 n, int rows) {
-    static const int shepperd[4][4] = {{0, 4, 5, 6}, {4, 1, 7, 8}, {5, 7, 2, 9}, {6, 8, 9, 3}};
     int not_finite = 0, out_of_range = 0;
     for (i64 i = 0; i < n; i++) {
         const double *a = in + 9 * i;
         double m[9];
         for (int r = 0; r < 3; r++)
             for (int c = 0; c < 3; c++) m[3 * r + c] = rows ? a[3 * c + r] : a[3 * r + c];
-        out_of_range |= !(fabs(a[0]) >= 1e-100);
+        /* x * 0 is 0 for a finite x and NaN for an inf or a NaN (a NaN entry also fails the size test): a sum and a
+         * maximum the compiler vectorizes, rather than two tests an entry */
+        double zero = 0.0, largest = 0.0;
         for (int k = 0; k < 9; k++) {
-            not_finite |= !(fabs(a[k]) <= 1.7976931348623157e308);
-            out_of_range |= !(fabs(a[k]) <= 1e100);
+            zero += a[k] * 0.0;
+            double size = fabs(a[k]);
+            largest = size > largest ? size : largest;
         }
+        not_finite |= !(zero == 0.0);
+        out_of_range |= !(fabs(a[0]) >= 1e-100) | !(largest <= 1e100);
         double d = m[4] * m[8];
         d -= m[7] * m[5];
         d *= m[0];
@@ -139,10 +143,16 @@ int rs_shepperd(const double *restrict in, double *restrict q, double *restrict 
         s[9] = m[5] + m[7];
         double low = s[0] > s[1] ? s[0] : s[1], high = s[2] > s[3] ? s[2] : s[3];
         int pivot = high > low ? (s[3] > s[2] ? 3 : 2) : (s[1] > s[0] ? 1 : 0);
+        double o[4]; /* the rows of Shepperd's table, by pivot: a switch, not a gather through memory */
+        switch (pivot) {
+            case 0: o[0] = s[0]; o[1] = s[4]; o[2] = s[5]; o[3] = s[6]; break;
+            case 1: o[0] = s[4]; o[1] = s[1]; o[2] = s[7]; o[3] = s[8]; break;
+            case 2: o[0] = s[5]; o[1] = s[7]; o[2] = s[2]; o[3] = s[9]; break;
+            default: o[0] = s[6]; o[1] = s[8]; o[2] = s[9]; o[3] = s[3]; break;
+        }
+        double scale = 1.0 / sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2] + o[3] * o[3]);
         double *out = q + 4 * i;
-        for (int j = 0; j < 4; j++) out[j] = s[shepperd[pivot][j]];
-        double scale = 1.0 / sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2] + out[3] * out[3]);
-        for (int j = 0; j < 4; j++) out[j] *= scale;
+        for (int j = 0; j < 4; j++) out[j] = o[j] * scale;
     }
     return not_finite | (out_of_range << 1);
 }
