@@ -49,7 +49,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import core
-from core import _axis_angle, _euler, _matrix, _quaternion
+from core import _axis_angle, _euler, _matrix, _native, _quaternion
 
 EULER = [(seq, frame) for seq in core.SEQUENCES for frame in core.FRAMES]
 
@@ -451,21 +451,28 @@ def anchors(n: int, repeat: int) -> None:
     The floor is a copy that moves the operation's bytes (what it reads plus what it writes) into a fresh array,
     as each kernel writes a fresh output.
     """
+    threads = _native.KERNEL_THREADS
     print(f"## Against the C-backed peers, N = {n:,} (best of {repeat}; ms)")
-    print(f"kernels: {core.KERNELS}")
-    libraries = ("core", "scipy", "numpy-quaternion", "quaternionic")
+    print(f"kernels: {core.KERNELS}, {threads} threads (ROTATION_KERNEL_THREADS); 'core, 1' is the same on one")
+    libraries = ("core", "core, 1", "scipy", "numpy-quaternion", "quaternionic")
     print(
-        f"{'operation':<22}" + "".join(f"{name:>18}" for name in libraries) + f"{'floor':>9}"
-        f"{'core vs fastest other':>23}{'core / floor':>14}"
+        f"{'operation':<22}" + "".join(f"{name:>17}" for name in libraries) + f"{'floor':>8}"
+        f"{'core vs fastest other':>23}{'core, 1 vs it':>15}{'core / floor':>14}{'core, 1 / floor':>17}"
     )
     for name, calls, moved in _anchor_operations(n):
         times = {library: best_seconds(call, repeat) for library, call in calls.items()}
+        _native.KERNEL_THREADS = 1  # the same kernels on one thread, as the peers run
+        try:
+            times["core, 1"] = best_seconds(calls["core"], repeat)
+        finally:
+            _native.KERNEL_THREADS = threads
         source = np.ones(moved // 16)
         floor = best_seconds(lambda: np.copyto(np.empty_like(source), source), repeat)  # noqa: B023
-        fastest = min(seconds for library, seconds in times.items() if library != "core")
-        cells = "".join(f"{times[lib] * 1e3:18.1f}" if lib in times else f"{'-':>18}" for lib in libraries)
+        fastest = min(seconds for library, seconds in times.items() if not library.startswith("core"))
+        cells = "".join(f"{times[lib] * 1e3:17.1f}" if lib in times else f"{'-':>17}" for lib in libraries)
         print(
-            f"{name:<22}{cells}{floor * 1e3:9.1f}{fastest / times['core']:22.2f}x{times['core'] / floor:13.1f}x",
+            f"{name:<22}{cells}{floor * 1e3:8.1f}{fastest / times['core']:22.2f}x"
+            f"{fastest / times['core, 1']:14.2f}x{times['core'] / floor:13.1f}x{times['core, 1'] / floor:16.1f}x",
             flush=True,
         )
     print()
