@@ -90,6 +90,13 @@ def axis_angle_from_quaternion(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     ``angle = 2 atan2(|v|, |w|)``. The identity has the axis +x; a half turn
     (within :data:`HALF_TURN_TOLERANCE`) has the angle pi and its canonical axis.
     """
+    if _native.KERNELS == "c":
+        return _native.axis_angle_from_quaternion(q, _HALF_TURN_W, HALF_TURN_TOLERANCE)
+    return axis_angle_from_quaternion_reference(q)
+
+
+def axis_angle_from_quaternion_reference(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`axis_angle_from_quaternion` in numpy: the reference of the C kernel, and its fallback."""
     sign = canonical_sign(q)
     v, w = _snap_half_turns(q, sign)
     norm = row_norms(v, rescale=False)  # a norm below 1e-150 takes unit_rows below
@@ -149,6 +156,13 @@ def rotation_vector_from_quaternion(q: np.ndarray) -> np.ndarray:
     canonical sign, so the angle is in [0, pi]; ``|v| = 0`` gives zero. A half
     turn (within :data:`HALF_TURN_TOLERANCE`) has the norm pi and the canonical axis.
     """
+    if _native.KERNELS == "c":
+        return _native.rotation_vector_from_quaternion(q, _HALF_TURN_W, HALF_TURN_TOLERANCE)
+    return rotation_vector_from_quaternion_reference(q)
+
+
+def rotation_vector_from_quaternion_reference(q: np.ndarray) -> np.ndarray:
+    """:func:`rotation_vector_from_quaternion` in numpy: the reference of the C kernel, and its fallback."""
     n = q.shape[0]
     rotvec = np.empty((n, 3))
     for rows in row_blocks(n, STREAM_BLOCK_ROWS):

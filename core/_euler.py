@@ -197,12 +197,32 @@ def euler_from_quaternion(q: np.ndarray, sequence: str, frame: str) -> tuple[np.
 
 def euler_of_spec(q: np.ndarray, sequence: str, frame: str) -> tuple[np.ndarray, np.ndarray]:
     """:func:`euler_from_quaternion` for a checked, upper-case ``sequence`` and ``frame`` (a resolved spec)."""
-    linear, outer, proper, extrinsic, third_sign = _angle_tables(sequence, frame)
     n = q.shape[0]
     if n == 1:
         return _euler_of_one(q[0].tolist(), sequence, frame)
-    # No C kernel here: numpy's arctan2 is vectorised, and three of them per row in C (libm's, one at a time)
-    # took 75 ms for 1M rows against numpy's 25.
+    if _native.KERNELS == "c":
+        index, coefficient, outer, proper, extrinsic, third_sign = _kernel_tables(sequence, frame)
+        bounds = (GIMBAL_LOCK_TOLERANCE, np.pi - GIMBAL_LOCK_TOLERANCE)
+        return _native.euler_from_quaternion(q, index, coefficient, outer, proper, extrinsic, third_sign, bounds)
+    return euler_of_spec_reference(q, sequence, frame)
+
+
+@cache
+def _kernel_tables(sequence: str, frame: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool, bool, float]:
+    """:func:`_angle_tables` for the C kernel: each of ``(b, d, a, c)`` as two (component, coefficient) terms
+    (coefficient 0 for none), then ``outer`` and the flags."""
+    linear, outer, proper, extrinsic, third_sign = _angle_tables(sequence, frame)
+    index, coefficient = np.zeros(8, dtype=np.int64), np.zeros(8)
+    for k in range(4):
+        for slot, component in enumerate(np.flatnonzero(linear[:, k])):
+            index[2 * k + slot], coefficient[2 * k + slot] = component, linear[component, k]
+    return index, coefficient, np.ascontiguousarray(outer), proper, extrinsic, third_sign
+
+
+def euler_of_spec_reference(q: np.ndarray, sequence: str, frame: str) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`euler_of_spec` in numpy for N > 1: the reference of the C kernel, and its fallback."""
+    linear, outer, proper, extrinsic, third_sign = _angle_tables(sequence, frame)
+    n = q.shape[0]
     angles = np.empty((n, 3))
     locked = np.empty(n, dtype=bool)
     # Component-major (4, B) and (2, B) blocks: each row is contiguous, which numpy's

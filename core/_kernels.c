@@ -296,3 +296,294 @@ void rs_mrp_from_quaternion(const double *restrict q, double *restrict out, i64 
         o[2] = z * scale + 0.0;
     }
 }
+
+/* 3D encoders */
+
+#include <string.h>
+
+/* The encoders to Euler angles, rotation vectors and axis-angle need an arctangent per angle. libm's atan2 (numpy's
+ * arctan2 calls it, one number at a time) costs 30 to 45 ns here, three times what the rest of a row costs, so
+ * these kernels take theirs from a vectorised atan2 (below), several rows at once: a first pass over a block of
+ * rows puts the arctangents' arguments into contiguous scratch, the atan2 runs over the scratch, and a last pass
+ * finishes the rows. Measured at N = 1,000,000 (x86-64, 2 shared cores): numpy's arctan2 30 ms, libm's in a C loop
+ * 27 to 47 ms, this one 21 ms with SSE2 (2 lanes, the x86-64 baseline) and 8.6 ms with AVX2 (4 lanes, chosen at
+ * run time). Its results are within 1 ulp of glibc's atan2 and equal to them for 99.5% of 20 million random
+ * arguments; the kernels' results, within 1e-15 of the numpy reference's. Where a result sits within a few ulps of
+ * a decision (a gimbal-lock bound, or +-pi, where an angle wraps), the row is finished again with libm's atan2, so
+ * those decisions are the reference's exactly. */
+
+/* atan2 over LANES numbers at once, in the compiler's vector extensions (SSE2 or AVX2 on x86-64, NEON on arm64): no
+ * branch, and every step an IEEE operation, so each width gives the same bits. With u = min(|x|, |y|) and
+ * v = max(|x|, |y|), atan(u / v) in [0, pi/4] is k + atan(s) for k = 0, atan(1/2) or pi/4 (fdlibm's reduction,
+ * s = u / v, (2u - v) / (2v + u) or (u - v) / (u + v), each numerator exact by Sterbenz's lemma), atan(s) is
+ * fdlibm's polynomial (|s| <= 7/16), and the octant adds 0, pi/2 or pi. The quotient's rounding error is carried
+ * (Dekker's exact product, with a v below 1 first scaled by a power of two into [1, 2)), and the final sums are
+ * two-sums, so the result is rounded once, nearly as a correctly rounded atan2 would be. */
+#define RS_ATAN2_LANES(NAME, VD, VI, ATTRIBUTES)                                                                     \
+    static inline ATTRIBUTES VD NAME(VD y, VD x) {                                                                   \
+        const VD zero = {0}, one = zero + 1.0;                                                                       \
+        const VI sign_bit = (VI){0} + INT64_MIN;                                                                     \
+        VD ax = (VD)((VI)x & ~sign_bit), ay = (VD)((VI)y & ~sign_bit);                                               \
+        VI swap = ay > ax;                                                                                           \
+        VD u = RS_SELECT(VI, swap, ax, ay), v = RS_SELECT(VI, swap, ay, ax);                                         \
+        v = RS_SELECT(VI, v > 0.0, v, one); /* atan2(+-0, +-0): u = 0 */                                             \
+        /* v below 1 (from 2^-1074) or beyond 2^900 scaled by 2^(1023 - e) into [1, 2), else by 1: scaling u down  \
+         * would round it where it is subnormal */                                                                 \
+        VI exponent = ((VI)v >> 52) & 0x7ff, bits = 2046 - exponent;                                                 \
+        bits = RS_SELECT(VI, (exponent < 1023) | (exponent > 1923), bits, (VI){0} + 1023);                          \
+        VD scale = (VD)(bits << 52);                                                                                 \
+        u *= scale;                                                                                                  \
+        v *= scale;                                                                                                  \
+        VI mid = u >= v * 0.4375, top = u >= v * 0.6875;                                                             \
+        VD twice = RS_SELECT(VI, mid & ~top, one + one, one), minus = (VD)(mid & (VI)one);                           \
+        VD k_hi = (VD)(mid & (VI)RS_SELECT(VI, top, zero + 7.85398163397448278999e-01, zero + 4.63647609000806093515e-01)); \
+        VD k_lo = (VD)(mid & (VI)RS_SELECT(VI, top, zero + 3.06161699786838301793e-17, zero + 2.26987774529616870924e-17)); \
+        VD numerator = twice * u - minus * v;                                                                        \
+        VD da = twice * v, db = minus * u; /* the denominator v, 2v + u or v + u, as d + d_lo */                     \
+        VD d = da + db, dz = d - da, d_lo = (da - (d - dz)) + (db - dz);                                             \
+        VD s = numerator / d;                                                                                        \
+        VD cs = s * 134217729.0, s_h = cs - (cs - s), s_l = s - s_h;                                                 \
+        VD cd = d * 134217729.0, d_h = cd - (cd - d), d_l = d - d_h;                                                 \
+        VD p = s * d, p_lo = ((s_h * d_h - p) + s_h * d_l + s_l * d_h) + s_l * d_l;                                  \
+        VD s_lo = ((numerator - p) - p_lo - s * d_lo) / d;                                                           \
+        VD z = s * s, w = z * z;                                                                                     \
+        VD s1 = z * (3.33333333333329318027e-01 +                                                                    \
+                     w * (1.42857142725034663711e-01 +                                                               \
+                          w * (9.09088713343650656196e-02 +                                                          \
+                               w * (6.66107313738753120669e-02 +                                                     \
+                                    w * (4.97687799461593236017e-02 + w * 1.62858201153657823623e-02)))));           \
+        VD s2 = w * (-1.99999999998764832476e-01 +                                                                   \
+                     w * (-1.11111104054623557880e-01 +                                                              \
+                          w * (-7.69187620504482999495e-02 +                                                         \
+                               w * (-5.83357013379057348645e-02 + w * -3.65315727442169155270e-02))));               \
+        /* below 2^-511, atan(s) = s, and Dekker's products would underflow */                                      \
+        VD tail = (VD)(((VI)(zero + 0x1p-511) < (VI)((VD)((VI)s & ~sign_bit))) & (VI)(s_lo - s * (s1 + s2)));       \
+        VI negative = ((VI)x & sign_bit) != 0;                                                                       \
+        VD sigma = RS_SELECT(VI, swap ^ negative, -one, one);                                                        \
+        VD o_hi = RS_SELECT(VI, swap, zero + 1.5707963267948966, (VD)(negative & (VI)(zero + 3.141592653589793)));  \
+        VD o_lo = RS_SELECT(VI, swap, zero + 6.123233995736766e-17, (VD)(negative & (VI)(zero + 1.2246467991473532e-16))); \
+        VD sk = sigma * k_hi, a = o_hi + sk, az = a - o_hi, a_lo = ((o_hi - (a - az)) + (sk - az)) + (o_lo + sigma * k_lo); \
+        VD ss = sigma * s, h = a + ss, hz = h - a, e = (a - (h - hz)) + (ss - hz);                                   \
+        VD r = h + (e + (a_lo + sigma * tail));                                                                      \
+        return (VD)(((VI)r & ~sign_bit) | ((VI)y & sign_bit));                                                       \
+    }
+#define RS_SELECT(VI, mask, a, b) ((__typeof__(a))(((mask) & (VI)(a)) | (~(mask) & (VI)(b))))
+/* atan2 over n numbers, LANES at a time, the last few padded */
+#define RS_ATAN2_BLOCK(NAME, LANES_FUNCTION, VD, ATTRIBUTES)                                                        \
+    static ATTRIBUTES void NAME(const double *restrict y, const double *restrict x, double *restrict out, i64 n) {  \
+        enum { lanes = sizeof(VD) / sizeof(double) };                                                                \
+        i64 i = 0;                                                                                                   \
+        for (; i + lanes <= n; i += lanes) {                                                                         \
+            VD a, b;                                                                                                 \
+            memcpy(&a, y + i, sizeof a);                                                                             \
+            memcpy(&b, x + i, sizeof b);                                                                             \
+            VD r = LANES_FUNCTION(a, b);                                                                             \
+            memcpy(out + i, &r, sizeof r);                                                                           \
+        }                                                                                                            \
+        if (i < n) {                                                                                                 \
+            VD a = {0}, b = {0};                                                                                     \
+            memcpy(&a, y + i, (size_t)(n - i) * sizeof(double));                                                     \
+            memcpy(&b, x + i, (size_t)(n - i) * sizeof(double));                                                     \
+            VD r = LANES_FUNCTION(a, b);                                                                             \
+            memcpy(out + i, &r, (size_t)(n - i) * sizeof(double));                                                   \
+        }                                                                                                            \
+    }
+
+typedef double rs_d2 __attribute__((vector_size(16)));
+typedef int64_t rs_i2 __attribute__((vector_size(16)));
+RS_ATAN2_LANES(atan2_lanes2, rs_d2, rs_i2, )
+RS_ATAN2_BLOCK(atan2_block2, atan2_lanes2, rs_d2, )
+
+#if defined(__x86_64__) && defined(__GNUC__)
+typedef double rs_d4 __attribute__((vector_size(32)));
+typedef int64_t rs_i4 __attribute__((vector_size(32)));
+RS_ATAN2_LANES(atan2_lanes4, rs_d4, rs_i4, __attribute__((target("avx2"))))
+RS_ATAN2_BLOCK(atan2_block4, atan2_lanes4, rs_d4, __attribute__((target("avx2"))))
+
+static void atan2_block(const double *restrict y, const double *restrict x, double *restrict out, i64 n) {
+    static int avx2 = -1; /* a benign race: every thread stores the same answer */
+    if (avx2 < 0) {
+        __builtin_cpu_init();
+        avx2 = __builtin_cpu_supports("avx2") ? 1 : 0;
+    }
+    if (avx2)
+        atan2_block4(y, x, out, n);
+    else
+        atan2_block2(y, x, out, n);
+}
+#else
+#define atan2_block atan2_block2
+#endif
+
+/* atan2(y, x) of n pairs, as the encoders compute them (for the tests). */
+void rs_atan2(const double *restrict y, const double *restrict x, double *restrict out, i64 n) {
+    atan2_block(y, x, out, n);
+}
+
+/* Rows per block of the encoders: their scratch stays in the L1 cache. */
+#define RS_BLOCK 256
+
+/* One row's Euler angles from its three arctangents (core._euler.euler_of_spec): middle = atan2(|(d, c)|, |(b, a)|),
+ * half_sum = atan2(b, a) and half_diff = atan2(d, c). Returns 1, writing nothing, when the middle angle is within
+ * a few ulps of a gimbal-lock bound or the first or third angle within a few ulps of +-pi: those decisions must
+ * be the reference's, so the caller finishes the row again with libm's atan2. With exact != 0 it always writes. */
+static inline int euler_finish(double middle, double half_sum, double half_diff, const double *restrict outer,
+                               int proper, int extrinsic, double third_sign, double low, double high,
+                               double *restrict angles, uint8_t *restrict locked, int exact) {
+    middle *= 2.0;
+    double first = outer[0] * half_sum + outer[2] * half_diff, third = outer[1] * half_sum + outer[3] * half_diff;
+    int at_zero = middle <= low, at_pi = middle >= high, lock = at_zero | at_pi;
+    if (lock) {
+        double scale = extrinsic ? 2.0 : 2.0 * third_sign;
+        first = at_zero ? scale * half_sum : (extrinsic ? -2.0 : 2.0 * third_sign) * half_diff;
+        third = 0.0;
+    }
+    const double pi = 3.141592653589793;
+    if (!exact && (fabs(middle - low) <= 1e-14 * low || fabs(middle - high) <= 1e-14 || fabs(fabs(first) - pi) <= 1e-14 ||
+                   fabs(fabs(third) - pi) <= 1e-14))
+        return 1;
+    /* core._euler._wrap_once: into (-pi, pi], a -0.0 becoming +0.0 */
+    first -= first > pi ? 2.0 * pi : 0.0;
+    first += first <= -pi ? 2.0 * pi : 0.0;
+    third -= third > pi ? 2.0 * pi : 0.0;
+    third += third <= -pi ? 2.0 * pi : 0.0;
+    angles[0] = first;
+    angles[1] = proper ? middle : middle - pi / 2;
+    angles[2] = third;
+    *locked = (uint8_t)lock;
+    return 0;
+}
+
+/* Euler angles (n, 3) and gimbal-lock flags of unit quaternions (n, 4), as core._euler.euler_of_spec computes them,
+ * for one convention's tables: (b, d, a, c) = q @ linear, each a sum of at most two terms, given as column k's
+ * component indices index[2k], index[2k + 1] and coefficients coefficient[2k], coefficient[2k + 1] (0 for none);
+ * outer (2, 2) row-major; low and high, the middle angle's lock bounds. */
+void rs_euler_from_quaternion(const double *restrict q, double *restrict angles, uint8_t *restrict locked, i64 n,
+                              const int64_t *restrict index, const double *restrict coefficient,
+                              const double *restrict outer, int proper, int extrinsic, double third_sign, double low,
+                              double high) {
+    double y[3 * RS_BLOCK], x[3 * RS_BLOCK], t[3 * RS_BLOCK];
+    for (i64 start = 0; start < n; start += RS_BLOCK) {
+        i64 m = n - start < RS_BLOCK ? n - start : RS_BLOCK;
+        for (i64 i = 0; i < m; i++) {
+            const double *a = q + 4 * (start + i);
+            double s[4];
+            for (int k = 0; k < 4; k++) /* as a matrix product adds them: from +0.0 (no -0.0 sum) */
+                s[k] = (0.0 + coefficient[2 * k] * a[index[2 * k]]) + coefficient[2 * k + 1] * a[index[2 * k + 1]];
+            double b = s[0], d = s[1], aa = s[2], c = s[3];
+            y[i] = sqrt(d * d + c * c);
+            x[i] = sqrt(b * b + aa * aa);
+            y[RS_BLOCK + i] = b;
+            x[RS_BLOCK + i] = aa;
+            y[2 * RS_BLOCK + i] = d;
+            x[2 * RS_BLOCK + i] = c;
+        }
+        atan2_block(y, x, t, m);
+        atan2_block(y + RS_BLOCK, x + RS_BLOCK, t + RS_BLOCK, m);
+        atan2_block(y + 2 * RS_BLOCK, x + 2 * RS_BLOCK, t + 2 * RS_BLOCK, m);
+        for (i64 i = 0; i < m; i++) {
+            double *o = angles + 3 * (start + i);
+            uint8_t *l = locked + start + i;
+            if (euler_finish(t[i], t[RS_BLOCK + i], t[2 * RS_BLOCK + i], outer, proper, extrinsic, third_sign, low, high,
+                             o, l, 0))
+                euler_finish(atan2(y[i], x[i]), atan2(y[RS_BLOCK + i], x[RS_BLOCK + i]),
+                             atan2(y[2 * RS_BLOCK + i], x[2 * RS_BLOCK + i]), outer, proper, extrinsic, third_sign,
+                             low, high, o, l, 1);
+        }
+    }
+}
+
+/* The canonical sign of a unit quaternion (core._quaternion.canonical_sign) and its vector part and |w| with half
+ * turns snapped (core._axis_angle._snap_half_turns), as rs_mrp_from_quaternion computes them. */
+static inline double canonical_snapped(const double *restrict a, double half_w, double tolerance, double v[3],
+                                       double *w_out) {
+    double w = a[0], x = a[1], y = a[2], z = a[3], sign;
+    if (w == 0.0) {
+        double lead = x != 0.0 ? x : (y != 0.0 ? y : z);
+        sign = lead < 0.0 ? -1.0 : 1.0;
+    } else {
+        sign = copysign(1.0, w);
+    }
+    w = fabs(w);
+    if (w <= half_w) {
+        double lead = x;
+        if (fabs(lead) <= tolerance) lead = y;
+        if (fabs(lead) <= tolerance) lead = z;
+        double flip = lead < 0.0 ? -1.0 : 1.0;
+        x = x * flip + 0.0;
+        y = y * flip + 0.0;
+        z = z * flip + 0.0;
+        w = 0.0;
+        sign = 1.0;
+    }
+    v[0] = x;
+    v[1] = y;
+    v[2] = z;
+    *w_out = w;
+    return sign;
+}
+
+/* Canonical rotation vectors v sign 2 atan2(|v|, |w|) / |v| (n, 3) of unit quaternions
+ * (core._axis_angle.rotation_vector_from_quaternion), half turns snapped, zeros +0.0. */
+void rs_rotation_vector_from_quaternion(const double *restrict q, double *restrict out, i64 n, double half_w,
+                                        double tolerance) {
+    double y[RS_BLOCK], x[RS_BLOCK], t[RS_BLOCK], v[3 * RS_BLOCK], sign[RS_BLOCK];
+    for (i64 start = 0; start < n; start += RS_BLOCK) {
+        i64 m = n - start < RS_BLOCK ? n - start : RS_BLOCK;
+        for (i64 i = 0; i < m; i++) {
+            double *u = v + 3 * i;
+            sign[i] = canonical_snapped(q + 4 * (start + i), half_w, tolerance, u, x + i);
+            y[i] = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]); /* as core._arrays.sum_squares adds them */
+        }
+        atan2_block(y, x, t, m);
+        for (i64 i = 0; i < m; i++) {
+            double angle = t[i] * 2.0, norm = y[i];
+            double scale = norm > 0.0 ? angle / norm : 0.0;
+            scale *= sign[i];
+            const double *u = v + 3 * i;
+            double *o = out + 3 * (start + i);
+            o[0] = u[0] * scale + 0.0;
+            o[1] = u[1] * scale + 0.0;
+            o[2] = u[2] * scale + 0.0;
+        }
+    }
+}
+
+/* Canonical unit axes (n, 3) and angles 2 atan2(|v|, |w|) (n,) of unit quaternions
+ * (core._axis_angle.axis_angle_from_quaternion), half turns snapped: axis = v sign / |v|, or where |v| < 1e-150, v
+ * scaled by its largest component before it is divided by its norm, and +x for the identity. (The reference takes
+ * the scaled form for the whole batch when one row needs it: then the other rows' axes differ by an ulp or so.) */
+void rs_axis_angle_from_quaternion(const double *restrict q, double *restrict axis, double *restrict angle, i64 n,
+                                   double half_w, double tolerance) {
+    double y[RS_BLOCK], x[RS_BLOCK], v[3 * RS_BLOCK], sign[RS_BLOCK];
+    for (i64 start = 0; start < n; start += RS_BLOCK) {
+        i64 m = n - start < RS_BLOCK ? n - start : RS_BLOCK;
+        for (i64 i = 0; i < m; i++) {
+            double *u = v + 3 * i;
+            sign[i] = canonical_snapped(q + 4 * (start + i), half_w, tolerance, u, x + i);
+            y[i] = sqrt((u[0] * u[0] + u[2] * u[2]) + u[1] * u[1]); /* as numpy's einsum adds them */
+        }
+        atan2_block(y, x, angle + start, m);
+        for (i64 i = 0; i < m; i++) {
+            double norm = y[i], *o = axis + 3 * (start + i);
+            const double *u = v + 3 * i;
+            angle[start + i] *= 2.0;
+            if (norm >= 1e-150) {
+                double scale = sign[i] / norm;
+                for (int k = 0; k < 3; k++) o[k] = u[k] * scale;
+            } else {
+                double largest = fmax(fabs(u[0]), fmax(fabs(u[1]), fabs(u[2])));
+                if (largest == 0.0) {
+                    o[0] = 1.0;
+                    o[1] = 0.0;
+                    o[2] = 0.0;
+                } else {
+                    double s[3], length;
+                    for (int k = 0; k < 3; k++) s[k] = u[k] / largest;
+                    length = sqrt((s[0] * s[0] + s[2] * s[2]) + s[1] * s[1]);
+                    for (int k = 0; k < 3; k++) o[k] = s[k] / length * sign[i];
+                }
+            }
+        }
+    }
+}

@@ -55,6 +55,13 @@ _SIGNATURES: dict[str, tuple[list[type], type[ctypes.c_int] | None]] = {
     "rs_unit_rows": ([_PTR, _PTR, _PTR, _I64, _INT, _PTR, ctypes.c_double], _INT),
     "rs_arc": ([_PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _I64, _INT], None),
     "rs_mrp_from_quaternion": ([_PTR, _PTR, _I64, ctypes.c_double, ctypes.c_double], None),
+    "rs_atan2": ([_PTR, _PTR, _PTR, _I64], None),
+    "rs_euler_from_quaternion": (
+        [_PTR, _PTR, _PTR, _I64, _PTR, _PTR, _PTR, _INT, _INT, ctypes.c_double, ctypes.c_double, ctypes.c_double],
+        None,
+    ),
+    "rs_rotation_vector_from_quaternion": ([_PTR, _PTR, _I64, ctypes.c_double, ctypes.c_double], None),
+    "rs_axis_angle_from_quaternion": ([_PTR, _PTR, _PTR, _I64, ctypes.c_double, ctypes.c_double], None),
 }
 _LIBRARY = _load()
 #: The backend of the hot kernels: "c" (core/_kernels.c) or "numpy" (the reference).
@@ -197,3 +204,66 @@ def unit_rows(values: np.ndarray, columns: np.ndarray | None, tolerance: float) 
         tolerance,
     )
     return None if beyond else (out, defect)
+
+
+def atan2(y: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``atan2(y, x)`` elementwise (1-D), by the vectorised arctangent of the 3D encoders: within 1 ulp of libm's."""
+    assert _LIBRARY is not None
+    y, x = _rows(y), _rows(x)
+    out = np.empty(y.shape[0])
+    _LIBRARY.rs_atan2(y.ctypes.data, x.ctypes.data, out.ctypes.data, y.shape[0])
+    return out
+
+
+def euler_from_quaternion(
+    q: np.ndarray,
+    index: np.ndarray,
+    coefficient: np.ndarray,
+    outer: np.ndarray,
+    proper: bool,
+    extrinsic: bool,
+    third_sign: float,
+    bounds: tuple[float, float],
+) -> tuple[np.ndarray, np.ndarray]:
+    """Euler angles (N, 3) and gimbal-lock flags (N,) of unit quaternions (N, 4), for one convention's tables:
+    ``(b, d, a, c)`` as two (component ``index``, ``coefficient``) terms each (int64 and float64, (8,)), ``outer``
+    (2, 2), and the middle angle's lock ``bounds`` (at or below the first, at or above the second)."""
+    assert _LIBRARY is not None
+    q, outer = _rows(q), _rows(outer)
+    n = q.shape[0]
+    angles, locked = np.empty((n, 3)), np.empty(n, dtype=bool)
+    _LIBRARY.rs_euler_from_quaternion(
+        q.ctypes.data,
+        angles.ctypes.data,
+        locked.ctypes.data,
+        n,
+        index.ctypes.data,
+        coefficient.ctypes.data,
+        outer.ctypes.data,
+        int(proper),
+        int(extrinsic),
+        third_sign,
+        *bounds,
+    )
+    return angles, locked
+
+
+def rotation_vector_from_quaternion(q: np.ndarray, half_w: float, tolerance: float) -> np.ndarray:
+    """Canonical rotation vectors (N, 3) of unit quaternions (N, 4), half turns (``|w| <= half_w``) snapped with
+    their axis's first component beyond ``tolerance`` positive."""
+    assert _LIBRARY is not None
+    q = _rows(q)
+    out = np.empty((q.shape[0], 3))
+    _LIBRARY.rs_rotation_vector_from_quaternion(q.ctypes.data, out.ctypes.data, q.shape[0], half_w, tolerance)
+    return out
+
+
+def axis_angle_from_quaternion(q: np.ndarray, half_w: float, tolerance: float) -> tuple[np.ndarray, np.ndarray]:
+    """Canonical unit axes (N, 3) and angles (N,) of unit quaternions (N, 4), half turns snapped as in
+    :func:`rotation_vector_from_quaternion`."""
+    assert _LIBRARY is not None
+    q = _rows(q)
+    n = q.shape[0]
+    axis, angle = np.empty((n, 3)), np.empty(n)
+    _LIBRARY.rs_axis_angle_from_quaternion(q.ctypes.data, axis.ctypes.data, angle.ctypes.data, n, half_w, tolerance)
+    return axis, angle

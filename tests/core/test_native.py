@@ -2,6 +2,8 @@
 
 The C kernels repeat the references' arithmetic term for term (and forbid fused multiply-adds), so on this
 machine they agree to the last bit; 1e-15 leaves room for a BLAS that sums the reference's products otherwise.
+The encoders to Euler angles, rotation vectors and axis-angle take a vectorised atan2 within an ulp of libm's
+(numpy's), so they agree to an ulp or two, with the reference's gimbal-lock flags and signs of zero.
 """
 
 from __future__ import annotations
@@ -282,3 +284,116 @@ def test_mrps_encode_as_the_reference_does(n: int) -> None:
     expected = _axis_angle.mrp_from_quaternion_reference(q)
     np.testing.assert_array_equal(got, expected)
     assert not (np.signbit(got) != np.signbit(expected)).any()  # the same signed zeros
+
+
+def _ulps_apart(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """How many doubles lie between a and b (0: the same bits, or +0.0 against -0.0)."""
+
+    def ordered(x: np.ndarray) -> np.ndarray:
+        bits = x.view(np.int64)
+        return np.where(bits < 0, np.int64(-(2**63)) - bits, bits)
+
+    return np.abs(ordered(a) - ordered(b))
+
+
+def test_the_encoders_atan2_is_within_an_ulp_of_libms() -> None:
+    rng = np.random.default_rng(21)
+    n = 500_000
+    samples = [
+        (rng.normal(size=n), rng.normal(size=n)),
+        (rng.uniform(-1, 1, n), rng.uniform(-1, 1, n) * 10.0 ** rng.integers(-30, 1, n)),
+        (np.sin(t := rng.uniform(-np.pi, np.pi, n)), np.cos(t)),  # unit circle: every octant's boundaries
+        (np.abs(rng.normal(size=n)) * 1e-310, np.abs(rng.normal(size=n))),  # subnormal quotients
+    ]
+    for y, x in samples:
+        got, expected = _native.atan2(y, x), np.arctan2(y, x)  # numpy's arctan2 is libm's
+        assert _ulps_apart(got, expected).max() <= 1
+        assert (np.signbit(got) == np.signbit(expected)).all()
+    special = [0.0, 5e-324, 1e-310, 2.2250738585072014e-308, 1e-300, 1e-160, 1e-17, 0.4375, 0.5, 0.6875]
+    special += [np.sqrt(0.5), 1.0 - 2.0**-53, 1.0, 2.0, np.pi, 1e300]
+    values = np.array(special + [-v for v in special])
+    y, x = (grid.ravel() for grid in np.meshgrid(values, values))  # +-0, subnormals, equal arguments
+    got, expected = _native.atan2(y, x), np.arctan2(y, x)
+    np.testing.assert_array_equal(got, expected)  # here the same bits: atan2(+-0, -0) = +-pi, (y, y) = pi/4, ...
+    assert (np.signbit(got) == np.signbit(expected)).all()
+
+
+def _euler_edges(sequence: str, frame: str) -> np.ndarray:
+    """Quaternions at and about the gimbal locks and at +-pi of the outer angles of one convention, and the
+    identity, w = -1, half turns, signed zeros and tiny turns."""
+    from core import _euler
+
+    proper = sequence[0] == sequence[2]
+    locks = [0.0, np.pi] if proper else [-np.pi / 2, np.pi / 2]
+    middles = []
+    for lock in locks:
+        for offset in (0.0, 1e-300, 1e-15, 5e-14, 1e-13, 1.0000001e-13, 2e-13, 1e-7):
+            middles += [lock + offset, lock - offset]
+    middles = [m for m in middles if (0.0 <= m <= np.pi if proper else abs(m) <= np.pi / 2)]
+    outer = [0.0, 1e-300, -1e-300, 0.3, -2.0, np.pi, -np.pi, np.pi - 1e-15, -np.pi + 1e-15, np.pi / 2]
+    angles = np.array([[a, m, c] for m in middles for a in outer for c in outer[:6]])
+    q = _euler.quaternion_of_spec(angles, sequence, frame)
+    fixed = np.array(
+        [
+            [1.0, 0.0, 0.0, 0.0],
+            [-1.0, 0.0, 0.0, 0.0],
+            [-1.0, -0.0, 0.0, -0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [-0.0, 0.0, -1.0, 0.0],
+            [0.0, -0.0, -0.0, -1.0],
+            [0.5, 0.5, 0.5, 0.5],
+            [-0.5, 0.5, -0.5, 0.5],
+            [np.sqrt(0.5), 0.0, np.sqrt(0.5), 0.0],
+            [0.0, np.sqrt(0.5), -np.sqrt(0.5), 0.0],
+            [1.0, 1e-300, -1e-300, 5e-324],
+            [1e-17, 0.6, 0.0, -0.8],
+        ]
+    )
+    return np.vstack([fixed, q, -q])
+
+
+@pytest.mark.parametrize("frame", core.FRAMES)
+@pytest.mark.parametrize("sequence", core.SEQUENCES)
+def test_euler_angles_encode_as_the_reference_does(sequence: str, frame: str) -> None:
+    from core import _euler
+
+    q = np.vstack([_euler_edges(sequence, frame), unit_rows(20_000, 22)])
+    angles, locked = _euler.euler_of_spec(q, sequence, frame)
+    expected, expected_locked = _euler.euler_of_spec_reference(q, sequence, frame)
+    np.testing.assert_array_equal(locked, expected_locked)
+    assert locked.sum() > 100  # the edges reach the locks
+    np.testing.assert_allclose(angles, expected, rtol=0, atol=TOLERANCE)
+    assert (np.signbit(angles) == np.signbit(expected)).all()  # no -0.0 where the reference has none
+    assert (np.abs(angles[:, [0, 2]]) <= np.pi).all()
+
+
+def _axis_angle_edges() -> np.ndarray:
+    """Identity, w = -1, half turns within and just outside HALF_TURN_TOLERANCE, tiny turns, signed zeros."""
+    from core import _axis_angle
+
+    edges = [EDGES, -EDGES, [[-1.0, -0.0, 0.0, -0.0], [1.0, -0.0, -0.0, -0.0], [-0.0, 0.0, -0.6, 0.8]]]
+    for w in (0.0, 1e-17, _axis_angle._HALF_TURN_W, _axis_angle._HALF_TURN_W * (1 + 1e-6), 1e-13, 1e-12):
+        for axis in ([0.0, 0.6, -0.8], [-1e-14, 0.0, 1.0], [-1.0, 0.0, 0.0], [1e-17, -0.6, 0.8], [0.48, 0.6, -0.64]):
+            row = np.array([w, *axis])
+            row[1:] *= np.sqrt(1 - w * w) / np.linalg.norm(axis)
+            edges += [[row], [-row]]
+    for size in (1e-300, 1e-200, 1e-160, 1e-150, 1e-140, 1e-17, 1e-8):
+        edges += [[[1.0, size, -size, 0.5 * size]], [[-1.0, -0.0, size, 0.0]], [[1.0, 0.0, 0.0, -size]]]
+    return np.vstack(edges)
+
+
+@pytest.mark.parametrize("n", [1, 7, 300, 20_000])
+def test_rotation_vectors_and_axis_angles_encode_as_the_reference_does(n: int) -> None:
+    from core import _axis_angle
+
+    q = np.vstack([_axis_angle_edges(), unit_rows(n, 23)])
+    rotvec = _axis_angle.rotation_vector_from_quaternion(q)
+    expected = _axis_angle.rotation_vector_from_quaternion_reference(q)
+    np.testing.assert_allclose(rotvec, expected, rtol=0, atol=TOLERANCE)
+    assert (np.signbit(rotvec) == np.signbit(expected)).all()
+    for tiny in (True, False):  # the reference takes the scaled axes for a whole batch where one row needs them
+        rows = q if tiny else q[np.linalg.norm(q[:, 1:], axis=1) >= 1e-150]
+        got = _axis_angle.axis_angle_from_quaternion(rows)
+        for a, b in zip(got, _axis_angle.axis_angle_from_quaternion_reference(rows), strict=True):
+            np.testing.assert_allclose(a, b, rtol=0, atol=TOLERANCE)
+            assert (np.signbit(a) == np.signbit(b)).all()

@@ -1,9 +1,9 @@
 """The scalar path for one rotation (core._one) against the array path, which a batch of two takes.
 
 Each case decodes (or encodes) one rotation alone, and the same rotation as the first row of a batch of two:
-the results must agree to an ulp or two (1e-15, relative above 1), and exactly where no transcendental
-function is involved. The one-rotation forms (a list, a nested list, an array of one row or of the bare shape)
-must also agree with each other and report ``single`` as given.
+the results must agree to an ulp or two (1e-15, relative above 1; angles in degrees to 1e-15 rad), and exactly
+where no transcendental function is involved. The one-rotation forms (a list, a nested list, an array of one row
+or of the bare shape) must also agree with each other and report ``single`` as given.
 """
 
 from __future__ import annotations
@@ -47,9 +47,10 @@ ONE_PATH = [
 IDS = [f"{name}-{'-'.join(conventions.values())}" for name, conventions in ONE_PATH]
 
 
-def close(one: np.ndarray, batch: np.ndarray) -> None:
+def close(one: np.ndarray, batch: np.ndarray, per_radian: float = 1.0) -> None:
+    """Within TOLERANCE, absolute (times ``per_radian`` for angles in another unit) or relative."""
     assert one.shape == batch.shape
-    np.testing.assert_allclose(one, batch, rtol=TOLERANCE, atol=TOLERANCE)
+    np.testing.assert_allclose(one, batch, rtol=TOLERANCE, atol=TOLERANCE * per_radian)
 
 
 def random_quaternions(n: int, seed: int) -> np.ndarray:
@@ -112,8 +113,11 @@ def encode_both(name: str, conventions: dict[str, str], q: np.ndarray) -> None:
     one = core.encode(q[:1], 3, name, conventions)
     batch = core.encode(np.vstack([q[:1], q[:1]]), 3, name, conventions)
     assert one.values.keys() == batch.values.keys()
+    # The scalar path takes libm's atan2, a batch the C kernels' (within an ulp of it): angles agree to 1e-15 rad,
+    # which in degrees is 5.7e-14 where an outer angle is the difference of two arctangents near pi.
+    per_radian = 180 / np.pi if one.conventions.get("unit") == "deg" else 1.0
     for field, value in one.values.items():
-        close(value, batch.values[field][:1])
+        close(value, batch.values[field][:1], per_radian)
     assert (one.gimbal_locked is None) == (batch.gimbal_locked is None)
     if one.gimbal_locked is not None and batch.gimbal_locked is not None:
         np.testing.assert_array_equal(one.gimbal_locked, batch.gimbal_locked[:1])
