@@ -307,8 +307,11 @@ void rs_mrp_from_quaternion(const double *restrict q, double *restrict out, i64 
  * rows puts the arctangents' arguments into contiguous scratch, the atan2 runs over the scratch, and a last pass
  * finishes the rows. Measured at N = 1,000,000 (x86-64, 2 shared cores): numpy's arctan2 30 ms, libm's in a C loop
  * 27 to 47 ms, this one 21 ms with SSE2 (2 lanes, the x86-64 baseline) and 8.6 ms with AVX2 (4 lanes, chosen at
- * run time). Its results are within 1 ulp of glibc's atan2 and equal to them for 99.5% of 20 million random
- * arguments; the kernels' results, within 1e-15 of the numpy reference's. Where a result sits within a few ulps of
+ * run time). The kernels at 1M (best of 5): Euler angles 41 to 48 ms for each of the 24 conventions against the
+ * numpy reference's 116 to 180 and scipy's as_euler 156 to 169; rotation vectors 17 ms (reference 72, scipy 574);
+ * axis-angle 15 ms (reference 98); libm's atan2, three to a row, would alone cost 80 to 140 ms for Euler angles.
+ * The vectorised atan2 is within 1 ulp of glibc's and equal to it for 99.5% of 20 million random arguments; the
+ * kernels' results are within 1e-15 of the numpy reference's. Where a result sits within a few ulps of
  * a decision (a gimbal-lock bound, or +-pi, where an angle wraps), the row is finished again with libm's atan2, so
  * those decisions are the reference's exactly. */
 
