@@ -315,7 +315,8 @@ def atan2(y: np.ndarray, x: np.ndarray) -> np.ndarray:
     assert _LIBRARY is not None
     y, x = _rows(y), _rows(x)
     out = np.empty(y.shape[0])
-    _LIBRARY.rs_atan2(y.ctypes.data, x.ctypes.data, out.ctypes.data, y.shape[0])
+    a, b, r, kernel = _address(y), _address(x), _address(out), _LIBRARY.rs_atan2
+    _in_ranges(lambda lo, hi: kernel(a + lo * _F8, b + lo * _F8, r + lo * _F8, hi - lo), y.shape[0])
     return out
 
 
@@ -336,19 +337,9 @@ def euler_from_quaternion(
     q, outer = _rows(q), _rows(outer)
     n = q.shape[0]
     angles, locked = np.empty((n, 3)), np.empty(n, dtype=bool)
-    _LIBRARY.rs_euler_from_quaternion(
-        q.ctypes.data,
-        angles.ctypes.data,
-        locked.ctypes.data,
-        n,
-        index.ctypes.data,
-        coefficient.ctypes.data,
-        outer.ctypes.data,
-        int(proper),
-        int(extrinsic),
-        third_sign,
-        *bounds,
-    )
+    a, r, flags, kernel = _address(q), _address(angles), _address(locked), _LIBRARY.rs_euler_from_quaternion
+    tables = (_address(index), _address(coefficient), _address(outer), int(proper), int(extrinsic), third_sign)
+    _in_ranges(lambda lo, hi: kernel(a + lo * 32, r + lo * 24, flags + lo, hi - lo, *tables, *bounds), n)
     return angles, locked
 
 
@@ -358,7 +349,8 @@ def rotation_vector_from_quaternion(q: np.ndarray, half_w: float, tolerance: flo
     assert _LIBRARY is not None
     q = _rows(q)
     out = np.empty((q.shape[0], 3))
-    _LIBRARY.rs_rotation_vector_from_quaternion(q.ctypes.data, out.ctypes.data, q.shape[0], half_w, tolerance)
+    a, r, kernel = _address(q), _address(out), _LIBRARY.rs_rotation_vector_from_quaternion
+    _in_ranges(lambda lo, hi: kernel(a + lo * 32, r + lo * 24, hi - lo, half_w, tolerance), q.shape[0])
     return out
 
 
@@ -369,5 +361,6 @@ def axis_angle_from_quaternion(q: np.ndarray, half_w: float, tolerance: float) -
     q = _rows(q)
     n = q.shape[0]
     axis, angle = np.empty((n, 3)), np.empty(n)
-    _LIBRARY.rs_axis_angle_from_quaternion(q.ctypes.data, axis.ctypes.data, angle.ctypes.data, n, half_w, tolerance)
+    a, u, t, kernel = _address(q), _address(axis), _address(angle), _LIBRARY.rs_axis_angle_from_quaternion
+    _in_ranges(lambda lo, hi: kernel(a + lo * 32, u + lo * 24, t + lo * _F8, hi - lo, half_w, tolerance), n)
     return axis, angle

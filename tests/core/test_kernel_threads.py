@@ -12,7 +12,7 @@ import pytest
 
 import core
 from core import _native
-from core._euler import _product_table
+from core._euler import GIMBAL_LOCK_TOLERANCE, _kernel_tables, _product_table
 
 N = 1_001  # cut into 3 ranges of 333 or 334 rows below: uneven ends
 
@@ -47,6 +47,12 @@ def every_kernel() -> dict[str, object]:
         "mrp encoder": _native.mrp_from_quaternion(q, 1e-9, 1e-12),
         "unit rows": _native.unit_rows(2 * q, np.array([3, 0, 1, 2]), 2.0),
         "finite": _native.all_finite(vectors),
+        "atan2": _native.atan2(vectors[:, 0], vectors[:, 1]),
+        "euler encoder": _native.euler_from_quaternion(
+            q, *_kernel_tables("XYX", "extrinsic"), (GIMBAL_LOCK_TOLERANCE, np.pi - GIMBAL_LOCK_TOLERANCE)
+        ),
+        "rotation vector encoder": _native.rotation_vector_from_quaternion(q, 1e-9, 1e-12),
+        "axis-angle encoder": _native.axis_angle_from_quaternion(q, 1e-9, 1e-12),
     }
 
 
