@@ -296,3 +296,112 @@ void rs_mrp_from_quaternion(const double *restrict q, double *restrict out, i64 
         o[2] = z * scale + 0.0;
     }
 }
+
+/* 2D, inverse and nlerp */
+
+/* Products a b of complex rows (re, im): rotation by both angles (core._planar.complex_multiply). */
+void rs_complex_multiply(const double *restrict a, i64 a_stride, const double *restrict b, i64 b_stride,
+                         double *restrict out, i64 n) {
+    for (i64 i = 0; i < n; i++) {
+        const double *u = a + i * a_stride, *v = b + i * b_stride;
+        double *o = out + 2 * i;
+        o[0] = u[0] * v[0] - u[1] * v[1];
+        o[1] = u[0] * v[1] + u[1] * v[0];
+    }
+}
+
+/* Conjugates, the inverse rotations: the first component kept, the others negated; rows of width 4
+ * (quaternions) or 2 (complex numbers). */
+void rs_conjugate(const double *restrict in, double *restrict out, i64 n, int width) {
+    if (width == 4) {
+        for (i64 i = 0; i < n; i++) {
+            const double *a = in + 4 * i;
+            double *o = out + 4 * i;
+            o[0] = a[0];
+            o[1] = -a[1];
+            o[2] = -a[2];
+            o[3] = -a[3];
+        }
+    } else {
+        for (i64 i = 0; i < n; i++) {
+            out[2 * i] = in[2 * i];
+            out[2 * i + 1] = -in[2 * i + 1];
+        }
+    }
+}
+
+/* 2x2 matrices [[c, -s], [s, c]] (row-major, column-vector convention) of complex rows (c, s); rows != 0
+ * gives the transpose, for row vectors. */
+void rs_matrix_2d_from_complex(const double *restrict z, double *restrict out, i64 n, int rows) {
+    for (i64 i = 0; i < n; i++) {
+        double c = z[2 * i], s = z[2 * i + 1];
+        double *o = out + 4 * i;
+        o[0] = c;
+        o[1] = rows ? s : -s;
+        o[2] = rows ? -s : s;
+        o[3] = c;
+    }
+}
+
+/* Full-angle complex numbers s^2 = (a^2 - b^2, 2 a b) of spinors (a, b). */
+void rs_complex_from_spinor(const double *restrict s, double *restrict out, i64 n) {
+    for (i64 i = 0; i < n; i++) {
+        double a = s[2 * i], b = s[2 * i + 1];
+        out[2 * i] = a * a - b * b;
+        out[2 * i + 1] = 2.0 * a * b;
+    }
+}
+
+/* Canonical half-angle spinors of unit complex numbers (c, s), by the half-angle identity on whichever of 1 + c
+ * and 1 - c is not small (core._planar.spinor_from_complex_reference): a half turn gives exactly (0, 1). */
+void rs_spinor_from_complex(const double *restrict z, double *restrict out, i64 n) {
+    for (i64 i = 0; i < n; i++) {
+        double c = z[2 * i], s = z[2 * i + 1], re, im;
+        if (c >= 0) {
+            re = sqrt((1.0 + c) / 2.0);
+            im = s / (2.0 * re);
+        } else {
+            double b = sqrt((1.0 - c) / 2.0);
+            im = s < 0 ? -b : b;
+            re = fabs(s) / (2.0 * b);
+        }
+        out[2 * i] = re;
+        out[2 * i + 1] = im;
+    }
+}
+
+/* Unit complex numbers (m00 + m11, m10 - m01) / |.| of checked 2x2 matrices (row-major; rows != 0 reads each as
+ * its transpose): the polar projection onto the nearest rotation. */
+void rs_complex_from_matrix_2d(const double *restrict m, double *restrict out, i64 n, int rows) {
+    for (i64 i = 0; i < n; i++) {
+        const double *a = m + 4 * i;
+        double re = a[0] + a[3], im = rows ? a[1] - a[2] : a[2] - a[1];
+        double norm = sqrt(re * re + im * im);
+        out[2 * i] = re / norm;
+        out[2 * i + 1] = im / norm;
+    }
+}
+
+#ifdef __GLIBC__
+void sincos(double, double *, double *); /* a GNU extension: one argument reduction for both */
+#endif
+
+/* Unit complex numbers (cos theta, sin theta) of angles in radians. */
+void rs_complex_from_angle(const double *restrict theta, double *restrict out, i64 n) {
+    for (i64 i = 0; i < n; i++) {
+#ifdef __GLIBC__
+        sincos(theta[i], &out[2 * i + 1], &out[2 * i]);
+#else
+        out[2 * i] = cos(theta[i]);
+        out[2 * i + 1] = sin(theta[i]);
+#endif
+    }
+}
+
+/* Angles atan2(s, c) of complex rows (c, s), in (-pi, pi]: the -pi of a -0.0 imaginary part is pi. */
+void rs_angle_from_complex(const double *restrict z, double *restrict out, i64 n) {
+    for (i64 i = 0; i < n; i++) {
+        double angle = atan2(z[2 * i + 1], z[2 * i]);
+        out[i] = angle <= -3.141592653589793 ? 3.141592653589793 : angle;
+    }
+}

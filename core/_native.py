@@ -55,6 +55,15 @@ _SIGNATURES: dict[str, tuple[list[type], type[ctypes.c_int] | None]] = {
     "rs_unit_rows": ([_PTR, _PTR, _PTR, _I64, _INT, _PTR, ctypes.c_double], _INT),
     "rs_arc": ([_PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _I64, _INT], None),
     "rs_mrp_from_quaternion": ([_PTR, _PTR, _I64, ctypes.c_double, ctypes.c_double], None),
+    # 2D, inverse and nlerp
+    "rs_complex_multiply": ([_PTR, _I64, _PTR, _I64, _PTR, _I64], None),
+    "rs_conjugate": ([_PTR, _PTR, _I64, _INT], None),
+    "rs_matrix_2d_from_complex": ([_PTR, _PTR, _I64, _INT], None),
+    "rs_complex_from_spinor": ([_PTR, _PTR, _I64], None),
+    "rs_spinor_from_complex": ([_PTR, _PTR, _I64], None),
+    "rs_complex_from_matrix_2d": ([_PTR, _PTR, _I64, _INT], None),
+    "rs_complex_from_angle": ([_PTR, _PTR, _I64], None),
+    "rs_angle_from_complex": ([_PTR, _PTR, _I64], None),
 }
 _LIBRARY = _load()
 #: The backend of the hot kernels: "c" (core/_kernels.c) or "numpy" (the reference).
@@ -197,3 +206,84 @@ def unit_rows(values: np.ndarray, columns: np.ndarray | None, tolerance: float) 
         tolerance,
     )
     return None if beyond else (out, defect)
+
+
+# 2D, inverse and nlerp
+
+
+def complex_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Products ``a b`` of (N, 2) or (1, 2) complex rows (re, im)."""
+    assert _LIBRARY is not None
+    a, b = _rows(a), _rows(b)
+    n = max(a.shape[0], b.shape[0])
+    out = np.empty((n, 2))
+    _LIBRARY.rs_complex_multiply(
+        a.ctypes.data, 2 * (a.shape[0] > 1), b.ctypes.data, 2 * (b.shape[0] > 1), out.ctypes.data, n
+    )
+    return out
+
+
+def conjugate(rows: np.ndarray) -> np.ndarray:
+    """Conjugates of (N, 4) quaternions or (N, 2) complex numbers: the first component kept, the others negated."""
+    assert _LIBRARY is not None
+    rows = _rows(rows)
+    out = np.empty(rows.shape)
+    _LIBRARY.rs_conjugate(rows.ctypes.data, out.ctypes.data, rows.shape[0], rows.shape[1])
+    return out
+
+
+def matrix_2d_from_complex(z: np.ndarray, rows: bool) -> np.ndarray:
+    """Matrices (N, 2, 2) of unit complex numbers (N, 2); ``rows``: the transpose, for row vectors."""
+    assert _LIBRARY is not None
+    z = _rows(z)
+    out = np.empty((z.shape[0], 2, 2))
+    _LIBRARY.rs_matrix_2d_from_complex(z.ctypes.data, out.ctypes.data, z.shape[0], int(rows))
+    return out
+
+
+def complex_from_spinor(s: np.ndarray) -> np.ndarray:
+    """Complex numbers ``s^2`` (N, 2) of spinors (N, 2)."""
+    assert _LIBRARY is not None
+    s = _rows(s)
+    out = np.empty((s.shape[0], 2))
+    _LIBRARY.rs_complex_from_spinor(s.ctypes.data, out.ctypes.data, s.shape[0])
+    return out
+
+
+def spinor_from_complex(z: np.ndarray) -> np.ndarray:
+    """Canonical half-angle spinors (N, 2) of unit complex numbers (N, 2)."""
+    assert _LIBRARY is not None
+    z = _rows(z)
+    out = np.empty((z.shape[0], 2))
+    _LIBRARY.rs_spinor_from_complex(z.ctypes.data, out.ctypes.data, z.shape[0])
+    return out
+
+
+def complex_from_matrix_2d(m: np.ndarray) -> np.ndarray:
+    """Unit complex numbers (N, 2) of checked 2x2 matrices (N, 2, 2), column-vector convention. A transposed
+    view (of row-vector matrices) is read in place, as its transpose."""
+    assert _LIBRARY is not None
+    transposed = m.transpose(0, 2, 1)
+    rows = transposed.dtype == np.float64 and transposed.flags.c_contiguous
+    m = transposed if rows else _rows(m)
+    out = np.empty((m.shape[0], 2))
+    _LIBRARY.rs_complex_from_matrix_2d(m.ctypes.data, out.ctypes.data, m.shape[0], int(rows))
+    return out
+
+
+def complex_from_angle(theta: np.ndarray) -> np.ndarray:
+    """Unit complex numbers (N, 2) of angles (N,) in radians."""
+    assert _LIBRARY is not None
+    theta = _rows(theta)
+    out = np.empty((theta.shape[0], 2))
+    _LIBRARY.rs_complex_from_angle(theta.ctypes.data, out.ctypes.data, theta.shape[0])
+    return out
+
+
+def angle_from_complex(z: np.ndarray) -> np.ndarray:
+    """Angles (N,) in (-pi, pi] of complex rows (N, 2)."""
+    assert _LIBRARY is not None
+    z = _rows(z)
+    out = np.empty(z.shape[0])
+    _LIBRARY.rs_angle_from_complex(z.ctypes.data, out.ctypes.data, z.shape[0])
+    return out

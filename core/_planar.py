@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from . import _native
 from ._arrays import DEFAULT_TOLERANCE, as_batch, first_index, row_norms, wrap_angle
 from ._errors import DimensionError, InvalidRotationError
 from ._matrix import check_convention, check_rotation_matrices
@@ -28,11 +29,29 @@ from ._quaternion import MEAN_RESOLUTION, normalize_rows, scaled_weights
 
 def complex_from_angle(theta: np.ndarray) -> np.ndarray:
     """Unit complex numbers (N, 2) of angles (N,) in radians."""
+    # numpy's float64 cosine and sine give libm's numbers here (AVX2), a call each: the C kernel's one
+    # sincos per angle took 30 ms for a million against numpy's 43 ms, the same numbers
+    if _native.KERNELS == "c":
+        return _native.complex_from_angle(theta)
+    return complex_from_angle_reference(theta)
+
+
+def complex_from_angle_reference(theta: np.ndarray) -> np.ndarray:
+    """``complex_from_angle`` in numpy: the reference of the C kernel, and its fallback."""
     return np.stack([np.cos(theta), np.sin(theta)], axis=1)
 
 
 def angle_from_complex(z: np.ndarray) -> np.ndarray:
     """Angles in (-pi, pi] of unit complex numbers (N, 2)."""
+    # libm's atan2 is the cost either way (32 ms for a million, C and numpy alike, the same numbers); the C
+    # kernel wraps in the same pass, with no temporaries
+    if _native.KERNELS == "c":
+        return _native.angle_from_complex(z)
+    return angle_from_complex_reference(z)
+
+
+def angle_from_complex_reference(z: np.ndarray) -> np.ndarray:
+    """``angle_from_complex`` in numpy: the reference of the C kernel, and its fallback."""
     return wrap_angle(np.arctan2(z[:, 1], z[:, 0]))
 
 
@@ -47,6 +66,13 @@ def complex_from_components(
 
 def complex_from_spinor(s: np.ndarray) -> np.ndarray:
     """Full-angle complex numbers of unit spinors (N, 2): ``z = s^2``."""
+    if _native.KERNELS == "c":
+        return _native.complex_from_spinor(s)
+    return complex_from_spinor_reference(s)
+
+
+def complex_from_spinor_reference(s: np.ndarray) -> np.ndarray:
+    """``complex_from_spinor`` in numpy: the reference of the C kernel, and its fallback."""
     a, b = s[:, 0], s[:, 1]
     return np.stack([a * a - b * b, 2 * a * b], axis=1)
 
@@ -57,6 +83,13 @@ def spinor_from_complex(z: np.ndarray) -> np.ndarray:
     Uses the half-angle identities on whichever of ``1 + c`` and ``1 - c`` is
     not small, so that a turn of exactly pi gives exactly ``(0, 1)``.
     """
+    if _native.KERNELS == "c":
+        return _native.spinor_from_complex(z)
+    return spinor_from_complex_reference(z)
+
+
+def spinor_from_complex_reference(z: np.ndarray) -> np.ndarray:
+    """``spinor_from_complex`` in numpy: the reference of the C kernel, and its fallback."""
     c, s = z[:, 0], z[:, 1]
     near_zero = c >= 0
     re = np.empty_like(c)
@@ -93,13 +126,28 @@ def complex_from_matrix_2d(
     if check_convention(convention) == "row_vectors":
         m = m.transpose(0, 2, 1)
     m, defect = check_rotation_matrices(m, name=name, tolerance=tolerance, normalize=normalize)
+    z = _native.complex_from_matrix_2d(m) if _native.KERNELS == "c" else complex_of_checked_matrix_2d_reference(m)
+    return z, defect, single
+
+
+def complex_of_checked_matrix_2d_reference(m: np.ndarray) -> np.ndarray:
+    """The projection step of ``complex_from_matrix_2d`` in numpy, on checked matrices (N, 2, 2) in the
+    column-vector convention: the reference of the C kernel, and its fallback."""
     z = np.stack([m[:, 0, 0] + m[:, 1, 1], m[:, 1, 0] - m[:, 0, 1]], axis=1)
     z /= row_norms(z, rescale=False)[:, None]
-    return z, defect, single
+    return z
 
 
 def matrix_2d_from_complex(z: np.ndarray, *, convention: str = "column_vectors") -> np.ndarray:
     """2x2 rotation matrices (N, 2, 2) of unit complex numbers (N, 2)."""
+    rows = check_convention(convention) == "row_vectors"
+    if _native.KERNELS == "c":
+        return _native.matrix_2d_from_complex(z, rows)
+    return matrix_2d_from_complex_reference(z, convention=convention)
+
+
+def matrix_2d_from_complex_reference(z: np.ndarray, *, convention: str = "column_vectors") -> np.ndarray:
+    """``matrix_2d_from_complex`` in numpy: the reference of the C kernel, and its fallback."""
     c, s = z[:, 0], z[:, 1]
     m = np.empty((z.shape[0], 2, 2))
     m[:, 0, 0] = c
@@ -110,12 +158,26 @@ def matrix_2d_from_complex(z: np.ndarray, *, convention: str = "column_vectors")
 
 
 def complex_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Product ``a b`` of complex rows (N, 2) or (1, 2): rotation by both angles."""
+    """Product ``a b`` of complex rows (N, 2) or (1, 2): rotation by both angles. A length-1 operand broadcasts."""
+    if _native.KERNELS == "c":
+        return _native.complex_multiply(a, b)
+    return complex_multiply_reference(a, b)
+
+
+def complex_multiply_reference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``complex_multiply`` in numpy: the reference of the C kernel, and its fallback."""
     return np.stack([a[:, 0] * b[:, 0] - a[:, 1] * b[:, 1], a[:, 0] * b[:, 1] + a[:, 1] * b[:, 0]], axis=1)
 
 
 def complex_conjugate(z: np.ndarray) -> np.ndarray:
     """Conjugate ``(re, -im)``: the inverse rotation."""
+    if _native.KERNELS == "c":
+        return _native.conjugate(z)
+    return complex_conjugate_reference(z)
+
+
+def complex_conjugate_reference(z: np.ndarray) -> np.ndarray:
+    """``complex_conjugate`` in numpy: the reference of the C kernel, and its fallback."""
     conjugate: np.ndarray = z * np.array([1.0, -1.0])
     return conjugate
 

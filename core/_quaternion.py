@@ -299,6 +299,13 @@ def quaternion_multiply_reference(p: np.ndarray, q: np.ndarray) -> np.ndarray:
 
 def quaternion_conjugate(q: np.ndarray) -> np.ndarray:
     """Conjugate ``(w, -x, -y, -z)``: the inverse of a unit quaternion."""
+    if _native.KERNELS == "c":
+        return _native.conjugate(q)
+    return quaternion_conjugate_reference(q)
+
+
+def quaternion_conjugate_reference(q: np.ndarray) -> np.ndarray:
+    """``quaternion_conjugate`` in numpy: the reference of the C kernel, and its fallback."""
     out = np.empty(q.shape)
     for rows in row_blocks(q.shape[0], STREAM_BLOCK_ROWS):
         block = out[rows]

@@ -282,3 +282,171 @@ def test_mrps_encode_as_the_reference_does(n: int) -> None:
     expected = _axis_angle.mrp_from_quaternion_reference(q)
     np.testing.assert_array_equal(got, expected)
     assert not (np.signbit(got) != np.signbit(expected)).any()  # the same signed zeros
+
+
+# 2D, inverse and nlerp: each kernel repeats its reference's arithmetic, so they agree to the last bit, signed
+# zeros included; libm's cosine, sine and arctangent are numpy's too on this machine (a numpy with SIMD
+# trigonometry may differ by an ulp, which the 1e-15 leaves room for).
+
+COMPLEX_EDGES = np.array(
+    [
+        [1.0, 0.0],
+        [-1.0, 0.0],
+        [-1.0, -0.0],  # atan2 gives -pi: the angle is pi
+        [0.0, 1.0],
+        [0.0, -1.0],
+        [-0.0, 1.0],
+        [0.0, 0.0],
+        [-0.0, -0.0],
+        [np.sqrt(0.5), -np.sqrt(0.5)],
+        [1.0 - 1e-16, 1e-8],
+        [-1.0 + 1e-16, -1e-8],
+        [5e-324, -1.0],
+        [1e-300, 1.0],
+    ]
+)
+
+
+def same(a: np.ndarray, b: np.ndarray) -> None:
+    """Within 1e-15, and with the same signed zeros."""
+    close(a, b)
+    zero = (a == 0) & (b == 0)
+    assert not (np.signbit(a[zero]) != np.signbit(b[zero])).any()
+
+
+def complex_rows(n: int, seed: int) -> np.ndarray:
+    """n random unit complex numbers, then the edge cases (n > 0)."""
+    theta = np.random.default_rng(seed).uniform(-np.pi, np.pi, n)
+    rows = np.stack([np.cos(theta), np.sin(theta)], axis=1)
+    return np.concatenate([rows, COMPLEX_EDGES]) if n else rows
+
+
+SIZES = [0, 1, 2, 7, 10_000]
+
+
+@pytest.mark.parametrize("n", SIZES)
+def test_complex_products_and_conjugates_match_the_reference(n: int) -> None:
+    from core import _planar
+
+    a, b = complex_rows(n, 21), complex_rows(n, 22)[::-1].copy()
+    same(_native.complex_multiply(a, b), _planar.complex_multiply_reference(a, b))
+    same(_native.conjugate(a), _planar.complex_conjugate_reference(a))
+    if len(a):
+        same(_native.complex_multiply(a[:1], b), _planar.complex_multiply_reference(a[:1], b))  # one broadcasts
+        same(_native.complex_multiply(a, b[-1:]), _planar.complex_multiply_reference(a, b[-1:]))
+        same(_native.complex_multiply(a[:1], b[-1:]), _planar.complex_multiply_reference(a[:1], b[-1:]))
+
+
+def test_every_pair_of_complex_edge_cases_multiplies_as_the_reference_does() -> None:
+    from core import _planar
+
+    every = np.array([[i, j] for i in range(len(COMPLEX_EDGES)) for j in range(len(COMPLEX_EDGES))])
+    a, b = COMPLEX_EDGES[every[:, 0]], COMPLEX_EDGES[every[:, 1]]
+    same(_native.complex_multiply(a, b), _planar.complex_multiply_reference(a, b))
+    strided = np.asfortranarray(complex_rows(40, 23))[::3]
+    same(_native.complex_multiply(strided, strided), _planar.complex_multiply_reference(strided, strided))
+
+
+@pytest.mark.parametrize("n", SIZES)
+def test_quaternion_conjugates_match_the_reference(n: int) -> None:
+    from core._quaternion import quaternion_conjugate, quaternion_conjugate_reference
+
+    q = np.concatenate([unit_rows(n, 24), EDGES, -EDGES, np.zeros((1, 4)), -np.zeros((1, 4))]) if n else unit_rows(0, 4)
+    same(quaternion_conjugate(q), quaternion_conjugate_reference(q))
+    same(quaternion_conjugate(q), q * np.array([1.0, -1.0, -1.0, -1.0]))  # and what a conjugate is
+
+
+@pytest.mark.parametrize("convention", ["column_vectors", "row_vectors"])
+@pytest.mark.parametrize("n", SIZES)
+def test_2d_matrices_and_spinors_match_the_reference(n: int, convention: str) -> None:
+    from core import _planar
+
+    z = complex_rows(n, 25)
+    expected = _planar.matrix_2d_from_complex_reference(z, convention=convention)
+    same(_native.matrix_2d_from_complex(z, convention == "row_vectors"), expected)
+    same(_planar.matrix_2d_from_complex(z, convention=convention), expected)
+    same(_native.spinor_from_complex(z), _planar.spinor_from_complex_reference(z))
+    spinors = _planar.spinor_from_complex_reference(z)
+    same(_native.complex_from_spinor(spinors), _planar.complex_from_spinor_reference(spinors))
+    same(_native.complex_from_spinor(z), _planar.complex_from_spinor_reference(z))  # the edges as spinors too
+
+
+@pytest.mark.parametrize("convention", ["column_vectors", "row_vectors"])
+@pytest.mark.parametrize("n", SIZES)
+def test_2d_matrix_projection_matches_the_reference(n: int, convention: str) -> None:
+    from core import _planar
+
+    z = complex_rows(n, 26)[: n + 6]  # and the edges of unit norm
+    rng = np.random.default_rng(27)
+    m = _planar.matrix_2d_from_complex_reference(z, convention=convention) + rng.normal(scale=1e-9, size=(len(z), 2, 2))
+    if n:  # the public path refuses an empty batch
+        got, defect, _ = _planar.complex_from_matrix_2d(m, convention=convention)
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setattr(_native, "KERNELS", "numpy")
+            expected, defect_reference, _ = _planar.complex_from_matrix_2d(m, convention=convention)
+        same(got, expected)
+        same(defect, defect_reference)
+    checked = m.transpose(0, 2, 1) if convention == "row_vectors" else m  # a view, read in place
+    same(_native.complex_from_matrix_2d(checked), _planar.complex_of_checked_matrix_2d_reference(checked))
+    exact = np.array([[[1.0, -0.0], [0.0, 1.0]], [[-1.0, 0.0], [-0.0, -1.0]], [[0.0, -1.0], [1.0, 0.0]]])
+    same(_native.complex_from_matrix_2d(exact), _planar.complex_of_checked_matrix_2d_reference(exact))
+
+
+@pytest.mark.parametrize("n", SIZES)
+def test_angles_and_complex_numbers_match_the_reference(n: int) -> None:
+    from core import _planar
+
+    rng = np.random.default_rng(28)
+    theta = rng.uniform(-4.0, 4.0, n) * 10.0 ** rng.integers(-8, 6, n)
+    if n:
+        edges = [0.0, -0.0, np.pi, -np.pi, np.pi / 2, -np.pi / 2, 1e-300, -5e-324, 2 * np.pi, 1e300]
+        theta = np.concatenate([theta, edges])
+    same(_native.complex_from_angle(theta), _planar.complex_from_angle_reference(theta))
+    z = complex_rows(n, 29)
+    got = _native.angle_from_complex(z)
+    same(got, _planar.angle_from_complex_reference(z))
+    assert ((got > -np.pi) & (got <= np.pi)).all()
+
+
+@settings(max_examples=200, deadline=None)
+@given(hnp.arrays(np.float64, (4, 2), elements=st.floats(-1, 1, allow_subnormal=True)))
+def test_the_2d_kernels_match_on_any_numbers(rows: np.ndarray) -> None:
+    from core import _planar
+
+    same(_native.complex_multiply(rows, rows[::-1].copy()), _planar.complex_multiply_reference(rows, rows[::-1]))
+    same(_native.conjugate(rows), _planar.complex_conjugate_reference(rows))
+    same(_native.complex_from_spinor(rows), _planar.complex_from_spinor_reference(rows))
+    same(_native.spinor_from_complex(rows), _planar.spinor_from_complex_reference(rows))
+    same(_native.angle_from_complex(rows), _planar.angle_from_complex_reference(rows))
+
+
+def test_the_2d_operations_give_the_same_answers_with_either_backend() -> None:
+    """compose, inverse, apply and every 2D encoder and decoder through the public core, with either backend."""
+    a, b = (
+        rows[np.abs(np.hypot(rows[:, 0], rows[:, 1]) - 1) < 1e-15]
+        for rows in (complex_rows(3000, 30), complex_rows(3000, 31))
+    )  # unit: the edges but zero
+    points = np.random.default_rng(32).normal(size=(len(a), 2))
+
+    def run() -> list[np.ndarray]:
+        out = [core.compose([a, b], 2), core.compose([a[:1], b], 2), core.inverse(a, 2), core.apply(a, points, 2)]
+        out.append(core.apply(a[:1], points, 2))
+        unit = core.compose([a, b, a[::-1].copy()], 2)
+        for name, conventions in [
+            ("angle_2d", {"unit": "rad"}),
+            ("angle_2d", {"unit": "deg"}),
+            ("spinor_2d", {}),
+            ("matrix_2d", {"convention": "column_vectors"}),
+            ("matrix_2d", {"convention": "row_vectors"}),
+        ]:
+            encoded = core.encode(unit, 2, name, conventions)
+            out += [np.asarray(v) for v in encoded.values.values()]
+            out.append(core.decode(name, encoded.values, conventions).hub)
+        return out
+
+    got = run()
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(_native, "KERNELS", "numpy")
+        expected = run()
+    for x, y in zip(got, expected, strict=True):
+        same(x, y)
