@@ -405,3 +405,23 @@ void rs_angle_from_complex(const double *restrict z, double *restrict out, i64 n
         out[i] = angle <= -3.141592653589793 ? 3.141592653589793 : angle;
     }
 }
+
+/* nlerp: ((1 - f) p + f q) / |(1 - f) p + f q| per sample i, between keys p = keys[k] and q = keys[k + 1] of
+ * segment k = index[i] (k = 0 for all when index is NULL, one segment), at fraction f = fraction[i]; rows of
+ * width 4 (3D) or 2. With blow != NULL (nlerp_blow), f is first corrected to f + blow[k] f (f - 1) (2 f - 1).
+ * For unit keys |(1 - f) p + f q|^2 = (1 - 2 f)^2 + f (1 - f) chord[k], chord[k] = |p + q|^2, as the reference
+ * (core.interpolate.nlerp) computes it. */
+void rs_nlerp(const double *restrict keys, const double *restrict chord, const double *restrict blow,
+              const int64_t *restrict index, const double *restrict fraction, double *restrict out, i64 n, int width) {
+    for (i64 i = 0; i < n; i++) {
+        i64 k = index ? index[i] : 0;
+        double f = fraction[i];
+        if (blow) f = f + blow[k] * f * (f - 1.0) * (2.0 * f - 1.0);
+        double g = 1.0 - f, d = g - f;
+        double inverse = 1.0 / sqrt(d * d + (f * g) * chord[k]);
+        double a = g * inverse, b = f * inverse;
+        const double *p = keys + (i64)width * k, *q = p + width;
+        double *o = out + (i64)width * i;
+        for (int j = 0; j < width; j++) o[j] = a * p[j] + b * q[j];
+    }
+}

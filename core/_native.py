@@ -64,6 +64,7 @@ _SIGNATURES: dict[str, tuple[list[type], type[ctypes.c_int] | None]] = {
     "rs_complex_from_matrix_2d": ([_PTR, _PTR, _I64, _INT], None),
     "rs_complex_from_angle": ([_PTR, _PTR, _I64], None),
     "rs_angle_from_complex": ([_PTR, _PTR, _I64], None),
+    "rs_nlerp": ([_PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _I64, _INT], None),
 }
 _LIBRARY = _load()
 #: The backend of the hot kernels: "c" (core/_kernels.c) or "numpy" (the reference).
@@ -286,4 +287,28 @@ def angle_from_complex(z: np.ndarray) -> np.ndarray:
     z = _rows(z)
     out = np.empty(z.shape[0])
     _LIBRARY.rs_angle_from_complex(z.ctypes.data, out.ctypes.data, z.shape[0])
+    return out
+
+
+def nlerp(
+    keys: np.ndarray, chord: np.ndarray, blow: np.ndarray | None, index: np.ndarray | None, fraction: np.ndarray
+) -> np.ndarray:
+    """Normalised lerps of keys ``index`` and ``index + 1`` (None: 0 and 1) at ``fraction``, given the segments'
+    ``chord = |p + q|^2``; ``blow``: each segment's coefficient of Blow's corrected fraction (nlerp_blow)."""
+    assert _LIBRARY is not None
+    keys, chord, fraction = _rows(keys), _rows(chord), _rows(fraction)
+    corrections = None if blow is None else _rows(blow)
+    positions = None if index is None else np.ascontiguousarray(index, dtype=np.int64)
+    width = keys.shape[1]
+    out = np.empty((fraction.shape[0], width))
+    _LIBRARY.rs_nlerp(
+        keys.ctypes.data,
+        chord.ctypes.data,
+        None if corrections is None else corrections.ctypes.data,
+        None if positions is None else positions.ctypes.data,
+        fraction.ctypes.data,
+        out.ctypes.data,
+        fraction.shape[0],
+        width,
+    )
     return out

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import _native
 from ._base import Interpolator, _locate, _refuse_opposite, _take
 
 #: Blow's correction ``k = u (1/3 + B1 u + B2 u^2)``, ``u = 1 - cos(alpha)``;
@@ -42,6 +43,8 @@ def blow_coefficient(one_minus_cos: np.ndarray) -> np.ndarray:
 
 class _Nlerp(Interpolator):
     method = "nlerp"
+    #: Each segment's coefficient of Blow's corrected fraction, for the C kernel; None: the fraction as it is.
+    _blow: np.ndarray | None = None
 
     def _prepare(self) -> None:
         if self.dimension == 2:
@@ -69,6 +72,12 @@ class _Nlerp(Interpolator):
 
     def _evaluate(self, t: np.ndarray) -> np.ndarray:
         index, fraction = _locate(self.times, t)
+        if _native.KERNELS == "c":  # one pass: no gathered rows, no fraction or norm arrays
+            return _native.nlerp(self.keys, self._chord_sum, self._blow, index, fraction)
+        return self._evaluate_reference(index, fraction)
+
+    def _evaluate_reference(self, index: np.ndarray | None, fraction: np.ndarray) -> np.ndarray:
+        """The evaluation in numpy, at the located samples: the reference of the C kernel, and its fallback."""
         f = self._fraction(index, fraction)
         # |(1 - f) p + f q|^2 = (1 - 2 f)^2 + f (1 - f) |p + q|^2 for unit p, q: a sum of two
         # non-negative terms (no cancellation), a few scalar operations per sample; f = 0 and
@@ -85,7 +94,7 @@ class _NlerpBlow(_Nlerp):
 
     def _prepare(self) -> None:
         super()._prepare()
-        self._k = blow_coefficient(self._one_minus_cos)
+        self._k = self._blow = blow_coefficient(self._one_minus_cos)
 
     def _fraction(self, index: np.ndarray | None, fraction: np.ndarray) -> np.ndarray:
         k = _take(self._k, index)

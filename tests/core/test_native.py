@@ -450,3 +450,25 @@ def test_the_2d_operations_give_the_same_answers_with_either_backend() -> None:
         expected = run()
     for x, y in zip(got, expected, strict=True):
         same(x, y)
+
+
+@pytest.mark.parametrize("method", ["nlerp", "nlerp_blow"])
+@pytest.mark.parametrize("dimension", [3, 2])
+@pytest.mark.parametrize("keys", [2, 7])
+@pytest.mark.parametrize("n", SIZES)
+def test_nlerp_matches_the_reference(n: int, keys: int, dimension: int, method: str) -> None:
+    from core.interpolate import _base
+
+    rotations = core.random(keys, dimension, 33)
+    times = np.cumsum(np.random.default_rng(34).uniform(0.1, 1.0, keys))
+    interpolator = core.make_interpolator(method, times, rotations, dimension=dimension)
+    t = np.random.default_rng(35).uniform(times[0], times[-1], n)
+    if n:
+        t[: min(n, keys)] = times[: min(n, keys)]  # fractions of 0 and 1: the keys themselves
+    index, fraction = _base._locate(times, t)
+    expected = interpolator._evaluate_reference(index, fraction)
+    same(_native.nlerp(interpolator.keys, interpolator._chord_sum, interpolator._blow, index, fraction), expected)
+    same(interpolator(t), expected)
+    if n:
+        at_keys = interpolator(times)
+        np.testing.assert_allclose(at_keys, interpolator.keys, rtol=0, atol=1e-15)
