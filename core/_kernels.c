@@ -299,15 +299,19 @@ void rs_mrp_from_quaternion(const double *restrict q, double *restrict out, i64 
 
 /* 2D, inverse and nlerp */
 
-/* Products a b of complex rows (re, im): rotation by both angles (core._planar.complex_multiply). */
-void rs_complex_multiply(const double *restrict a, i64 a_stride, const double *restrict b, i64 b_stride,
-                         double *restrict out, i64 n) {
+/* Products a b of complex rows (re, im): rotation by both angles (core._planar.complex_multiply), and of points.
+ * Returns 1 when an output component is not finite (a non-finite input, or a sum that overflowed), else 0. */
+int rs_complex_multiply(const double *restrict a, i64 a_stride, const double *restrict b, i64 b_stride,
+                        double *restrict out, i64 n) {
+    int not_finite = 0;
     for (i64 i = 0; i < n; i++) {
         const double *u = a + i * a_stride, *v = b + i * b_stride;
         double *o = out + 2 * i;
         o[0] = u[0] * v[0] - u[1] * v[1];
         o[1] = u[0] * v[1] + u[1] * v[0];
+        not_finite |= !(fabs(o[0]) <= 1.7976931348623157e308) | !(fabs(o[1]) <= 1.7976931348623157e308);
     }
+    return not_finite;
 }
 
 /* Conjugates, the inverse rotations: the first component kept, the others negated; rows of width 4

@@ -56,7 +56,7 @@ _SIGNATURES: dict[str, tuple[list[type], type[ctypes.c_int] | None]] = {
     "rs_arc": ([_PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _I64, _INT], None),
     "rs_mrp_from_quaternion": ([_PTR, _PTR, _I64, ctypes.c_double, ctypes.c_double], None),
     # 2D, inverse and nlerp
-    "rs_complex_multiply": ([_PTR, _I64, _PTR, _I64, _PTR, _I64], None),
+    "rs_complex_multiply": ([_PTR, _I64, _PTR, _I64, _PTR, _I64], _INT),
     "rs_conjugate": ([_PTR, _PTR, _I64, _INT], None),
     "rs_matrix_2d_from_complex": ([_PTR, _PTR, _I64, _INT], None),
     "rs_complex_from_spinor": ([_PTR, _PTR, _I64], None),
@@ -214,14 +214,20 @@ def unit_rows(values: np.ndarray, columns: np.ndarray | None, tolerance: float) 
 
 def complex_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Products ``a b`` of (N, 2) or (1, 2) complex rows (re, im)."""
+    return rotate_points(a, b)[0]
+
+
+def rotate_points(z: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Products ``z p`` of (N, 2) or (1, 2) complex rows and 2D points, and whether every output component is
+    finite (checked in the same pass, as in :func:`rotate`)."""
     assert _LIBRARY is not None
-    a, b = _rows(a), _rows(b)
-    n = max(a.shape[0], b.shape[0])
+    z, points = _rows(z), _rows(points)
+    n = max(z.shape[0], points.shape[0])
     out = np.empty((n, 2))
-    _LIBRARY.rs_complex_multiply(
-        a.ctypes.data, 2 * (a.shape[0] > 1), b.ctypes.data, 2 * (b.shape[0] > 1), out.ctypes.data, n
+    status = _LIBRARY.rs_complex_multiply(
+        z.ctypes.data, 2 * (z.shape[0] > 1), points.ctypes.data, 2 * (points.shape[0] > 1), out.ctypes.data, n
     )
-    return out
+    return out, status == 0
 
 
 def conjugate(rows: np.ndarray) -> np.ndarray:

@@ -98,8 +98,8 @@ def apply(rotation: np.ndarray, vectors: np.ndarray, dimension: int) -> np.ndarr
     # non-finite input: the C kernel sees that in its one pass; otherwise the output's sum of squares does,
     # in one BLAS pass (it also overflows for finite components above 1e154: those few take the careful
     # path below, which is right for them too).
-    if three and _native.KERNELS == "c":
-        rotated, finite = _native.rotate(rotation, vectors)
+    if _native.KERNELS == "c":
+        rotated, finite = (_native.rotate if three else _native.rotate_points)(rotation, vectors)
         if finite:
             return rotated
     else:

@@ -337,6 +337,16 @@ def test_complex_products_and_conjugates_match_the_reference(n: int) -> None:
         same(_native.complex_multiply(a[:1], b[-1:]), _planar.complex_multiply_reference(a[:1], b[-1:]))
 
 
+@pytest.mark.parametrize("bad", [np.inf, -np.inf, np.nan, 1.7e308])
+def test_rotation_of_points_flags_what_is_not_finite(bad: float) -> None:
+    z = np.vstack([complex_rows(3, 36)[:3], [[np.sqrt(0.5), np.sqrt(0.5)]]])  # 45 degrees
+    points = np.ones((4, 2))
+    points[3] = [bad, -bad]  # 1.7e308: finite, but x' = (x - y) cos 45 overflows
+    assert _native.rotate_points(z[:3], points[:3])[1]
+    assert not _native.rotate_points(z, points)[1]
+    assert not _native.rotate_points(z[3:], points)[1]  # one rotation with N points
+
+
 def test_every_pair_of_complex_edge_cases_multiplies_as_the_reference_does() -> None:
     from core import _planar
 
