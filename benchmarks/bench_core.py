@@ -22,7 +22,13 @@ also measures the memory-bandwidth floor (a plain ``np.copyto`` and a fresh
 1M conversion against the bytes of its input plus output (numpy reports its
 allocations to ``tracemalloc``).
 
-Run: ``.venv/bin/python benchmarks/bench_core.py [--sizes 1,1000,1000000] [--repeat 5] [--only TEXT]``.
+Then, at the largest N, the peers table: the core on its C kernels and on its numpy
+reference (``core (numpy)``, as ROTATION_KERNELS=numpy) against scipy, numpy-quaternion
+and quaternionic where they have the operation (nlerp and the 2D rotations: none), and
+each operation's floor, a copy of the bytes it reads and writes into a fresh array.
+
+Run: ``.venv/bin/python benchmarks/bench_core.py [--sizes 1,1000,1000000] [--repeat 5] [--only TEXT]
+[--peers TEXT]`` (``--only`` filters the per-format rows, ``--peers`` the peers table).
 It takes a few minutes, most of them in scipy's 1M ``from_euler``.
 """
 
@@ -49,7 +55,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import core
-from core import _axis_angle, _euler, _matrix, _quaternion
+from core import _axis_angle, _euler, _matrix, _native, _quaternion
 
 EULER = [(seq, frame) for seq in core.SEQUENCES for frame in core.FRAMES]
 
@@ -374,7 +380,7 @@ def floors(n: int, repeat: int, results) -> None:
 
 
 def _anchor_operations(n: int) -> list[tuple[str, dict[str, Callable[[], object]], int]]:
-    """Each operation the peers share: its callables by library, and the bytes it reads plus writes."""
+    """Each operation of the peers table: its callables by library, and the bytes it reads plus writes."""
     import quaternion as npq  # numpy-quaternion (C ufuncs); benchmark-only
     import quaternionic  # numba; benchmark-only
 
@@ -442,32 +448,87 @@ def _anchor_operations(n: int) -> list[tuple[str, dict[str, Callable[[], object]
             },
             n * (8 + 32),
         ),
+        (
+            "inverse",
+            {
+                "core": lambda: core.inverse(q, 3),
+                "scipy": lambda: sq.inv(),
+                "numpy-quaternion": lambda: nq_q.conj(),
+                "quaternionic": lambda: qc_q.conj(),
+            },
+            n * (32 + 32),
+        ),
+        *_unshared_operations(n, keys, t),
     ]
 
 
-def anchors(n: int, repeat: int) -> None:
+def _unshared_operations(
+    n: int, keys: np.ndarray, t: np.ndarray
+) -> list[tuple[str, dict[str, Callable[[], object]], int]]:
+    """The operations no peer has (nlerp, the 2D rotations): the core alone, against its numpy reference and the
+    floor."""
+    a, b = core.random(n, 2, 3), core.random(n, 2, 4)
+    points = np.random.default_rng(12).normal(size=(n, 2))
+    angles = core.angle_from_complex(a)
+    spinors = core.spinor_from_complex(a)
+    matrices = core.matrix_2d_from_complex(a)
+    times = np.array([0.0, 1.0])
+    nlerp = core.make_interpolator("nlerp", times, keys, dimension=3)
+    nlerp_blow = core.make_interpolator("nlerp_blow", times, keys, dimension=3)
+    return [
+        ("nlerp at N times", {"core": lambda: nlerp(t)}, n * (8 + 32)),
+        ("nlerp_blow at N times", {"core": lambda: nlerp_blow(t)}, n * (8 + 32)),
+        ("compose 2D N with N", {"core": lambda: core.compose([a, b], 2)}, n * (16 + 16 + 16)),
+        ("inverse 2D", {"core": lambda: core.inverse(a, 2)}, n * (16 + 16)),
+        ("apply 2D N with N", {"core": lambda: core.apply(a, points, 2)}, n * (16 + 16 + 16)),
+        ("complex -> matrix 2D", {"core": lambda: core.matrix_2d_from_complex(a)}, n * (16 + 32)),
+        ("matrix 2D -> complex", {"core": lambda: core.complex_from_matrix_2d(matrices)}, n * (32 + 16)),
+        ("complex -> spinor", {"core": lambda: core.spinor_from_complex(a)}, n * (16 + 16)),
+        ("spinor -> complex", {"core": lambda: core.complex_from_spinor(spinors)}, n * (16 + 16)),
+        ("angle -> complex", {"core": lambda: core.complex_from_angle(angles)}, n * (8 + 16)),
+        ("complex -> angle", {"core": lambda: core.angle_from_complex(a)}, n * (16 + 8)),
+    ]
+
+
+def _on_the_reference(call: Callable[[], object]) -> Callable[[], object]:
+    """``call`` with the core on its numpy kernels (as ROTATION_KERNELS=numpy), the reference of the C ones."""
+
+    def run() -> object:
+        backend, _native.KERNELS = _native.KERNELS, "numpy"
+        try:
+            return call()
+        finally:
+            _native.KERNELS = backend
+
+    return run
+
+
+def anchors(n: int, repeat: int, only: str = "") -> None:
     """The core against scipy, numpy-quaternion and quaternionic, and each operation's memory floor.
 
     The floor is a copy that moves the operation's bytes (what it reads plus what it writes) into a fresh array,
-    as each kernel writes a fresh output.
+    as each kernel writes a fresh output. ``core (numpy)`` is the core on its numpy reference kernels (the
+    fallback); ``only`` keeps the operations whose name contains it.
     """
     print(f"## Against the C-backed peers, N = {n:,} (best of {repeat}; ms)")
     print(f"kernels: {core.KERNELS}")
-    libraries = ("core", "scipy", "numpy-quaternion", "quaternionic")
+    libraries = ("core", "core (numpy)", "scipy", "numpy-quaternion", "quaternionic")
     print(
         f"{'operation':<22}" + "".join(f"{name:>18}" for name in libraries) + f"{'floor':>9}"
         f"{'core vs fastest other':>23}{'core / floor':>14}"
     )
     for name, calls, moved in _anchor_operations(n):
+        if only not in name:
+            continue
+        if core.KERNELS == "c":
+            calls = {**calls, "core (numpy)": _on_the_reference(calls["core"])}
         times = {library: best_seconds(call, repeat) for library, call in calls.items()}
         source = np.ones(moved // 16)
         floor = best_seconds(lambda: np.copyto(np.empty_like(source), source), repeat)  # noqa: B023
-        fastest = min(seconds for library, seconds in times.items() if library != "core")
+        others = [seconds for library, seconds in times.items() if not library.startswith("core")]
+        versus = f"{min(others) / times['core']:22.2f}x" if others else f"{'-':>23}"
         cells = "".join(f"{times[lib] * 1e3:18.1f}" if lib in times else f"{'-':>18}" for lib in libraries)
-        print(
-            f"{name:<22}{cells}{floor * 1e3:9.1f}{fastest / times['core']:22.2f}x{times['core'] / floor:13.1f}x",
-            flush=True,
-        )
+        print(f"{name:<22}{cells}{floor * 1e3:9.1f}{versus}{times['core'] / floor:13.1f}x", flush=True)
     print()
 
 
@@ -525,6 +586,7 @@ def main() -> None:
     parser.add_argument("--sizes", default="1,1000,1000000")
     parser.add_argument("--repeat", type=int, default=0, help="best of k (default 7 for small N, 3 for 1M)")
     parser.add_argument("--only", default="", help="run only the rows whose name contains this text")
+    parser.add_argument("--peers", default="", help="run only the peers-table operations whose name contains this text")
     parser.add_argument("--no-memory", action="store_true")
     args = parser.parse_args()
     environment()
@@ -543,7 +605,7 @@ def main() -> None:
         if n == max(sizes) and n >= 100_000:
             floors(n, repeat, results)
     if max(sizes) >= 100_000:
-        anchors(max(sizes), args.repeat or 3)
+        anchors(max(sizes), args.repeat or 3, args.peers)
     if not args.no_memory and max(sizes) >= 100_000:
         memory(max(sizes))
 
