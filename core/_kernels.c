@@ -429,3 +429,38 @@ void rs_nlerp(const double *restrict keys, const double *restrict chord, const d
         for (int j = 0; j < width; j++) o[j] = a * p[j] + b * q[j];
     }
 }
+
+/* Unit complex numbers of 2x2 matrices (row-major; rows != 0 reads each as its transpose) with each matrix's
+ * determinant and orthogonality defect |M^T M - I|_F, in one pass: the checks of core._matrix
+ * (check_rotation_matrices) and the projection of rs_complex_from_matrix_2d, term for term. Returns 0, or as
+ * rs_shepperd bit 1 when a number is not finite and bit 2 when a matrix needs rescaling (an entry beyond 1e100,
+ * or every entry below 1e-100 in size and one not zero, as _rescale_extreme decides): then the outputs are void,
+ * and the caller takes the careful path. */
+int rs_complex_from_matrix_2d_checked(const double *restrict in, double *restrict z, double *restrict det,
+                                      double *restrict defect, i64 n, int rows) {
+    int not_finite = 0, out_of_range = 0;
+    for (i64 i = 0; i < n; i++) {
+        const double *a = in + 4 * i;
+        double m00 = a[0], m01 = rows ? a[2] : a[1], m10 = rows ? a[1] : a[2], m11 = a[3];
+        double largest = 0.0;
+        for (int k = 0; k < 4; k++) {
+            not_finite |= !(fabs(a[k]) <= 1.7976931348623157e308);
+            largest = fabs(a[k]) > largest ? fabs(a[k]) : largest;
+        }
+        out_of_range |= (!(largest <= 1e100)) | ((largest < 1e-100) & (largest > 0.0));
+        det[i] = m00 * m11 - m01 * m10;
+        /* columns (m00, m10) and (m01, m11) */
+        double e = m00 * m00 + m10 * m10 - 1.0, diagonal = e * e;
+        e = m01 * m01 + m11 * m11 - 1.0;
+        diagonal += e * e;
+        e = m00 * m01 + m10 * m11;
+        e *= e;
+        double total = diagonal + (e + e);
+        defect[i] = sqrt(fmax(total, diagonal));
+        double re = m00 + m11, im = m10 - m01;
+        double norm = sqrt(re * re + im * im);
+        z[2 * i] = re / norm;
+        z[2 * i + 1] = im / norm;
+    }
+    return not_finite | (out_of_range << 1);
+}

@@ -65,6 +65,7 @@ _SIGNATURES: dict[str, tuple[list[type], type[ctypes.c_int] | None]] = {
     "rs_complex_from_angle": ([_PTR, _PTR, _I64], None),
     "rs_angle_from_complex": ([_PTR, _PTR, _I64], None),
     "rs_nlerp": ([_PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _I64, _INT], None),
+    "rs_complex_from_matrix_2d_checked": ([_PTR, _PTR, _PTR, _PTR, _I64, _INT], _INT),
 }
 _LIBRARY = _load()
 #: The backend of the hot kernels: "c" (core/_kernels.c) or "numpy" (the reference).
@@ -318,3 +319,17 @@ def nlerp(
         width,
     )
     return out
+
+
+def complex_from_matrix_2d_checked(m: np.ndarray, rows: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Unit complex numbers (N, 2), determinants (N,) and orthogonality defects (N,) of 2x2 matrices (N, 2, 2);
+    ``rows``: the matrices are in the row-vector convention. None when a number is not finite or a matrix needs
+    rescaling (``core._matrix._rescale_extreme``): the caller takes the careful path."""
+    assert _LIBRARY is not None
+    m = _rows(m)
+    n = m.shape[0]
+    z, det, defect = np.empty((n, 2)), np.empty(n), np.empty(n)
+    status = _LIBRARY.rs_complex_from_matrix_2d_checked(
+        m.ctypes.data, z.ctypes.data, det.ctypes.data, defect.ctypes.data, n, int(rows)
+    )
+    return None if status else (z, det, defect)

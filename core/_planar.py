@@ -21,9 +21,9 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _native
-from ._arrays import DEFAULT_TOLERANCE, as_batch, first_index, row_norms, wrap_angle
+from ._arrays import DEFAULT_TOLERANCE, as_batch, first_index, require_finite, row_norms, wrap_angle
 from ._errors import DimensionError, InvalidRotationError
-from ._matrix import check_convention, check_rotation_matrices
+from ._matrix import _refuse_invalid, check_convention, check_rotation_matrices, project_to_rotation
 from ._quaternion import MEAN_RESOLUTION, normalize_rows, scaled_weights
 
 
@@ -120,10 +120,21 @@ def complex_from_matrix_2d(
     of a 2x2 matrix with positive determinant, so within tolerance (and with
     ``normalize``) the nearest rotation is taken.
 
-    Returns ``(complex (N, 2), defect (N,), single)``.
+    Returns ``(complex (N, 2), defect (N,), single)``. With the C kernels the
+    checks (finite, determinant, defect) and the projection take one pass.
     """
-    m, single = as_batch(matrix, (2, 2), name)
-    if check_convention(convention) == "row_vectors":
+    m, single = as_batch(matrix, (2, 2), name, finite=_native.KERNELS == "numpy")
+    rows = check_convention(convention) == "row_vectors"
+    fused = _native.complex_from_matrix_2d_checked(m, rows) if _native.KERNELS == "c" else None
+    if fused is not None:  # all finite and in range, checked in the same pass
+        z, det, defect = fused
+        beyond = _refuse_invalid(det, defect, name=name, tolerance=tolerance, normalize=normalize)
+        if beyond.any():
+            column = m.transpose(0, 2, 1) if rows else m
+            z[beyond] = complex_of_checked_matrix_2d_reference(project_to_rotation(column[beyond]))
+        return z, defect, single
+    require_finite(m, name)
+    if rows:
         m = m.transpose(0, 2, 1)
     m, defect = check_rotation_matrices(m, name=name, tolerance=tolerance, normalize=normalize)
     z = _native.complex_from_matrix_2d(m) if _native.KERNELS == "c" else complex_of_checked_matrix_2d_reference(m)

@@ -482,3 +482,70 @@ def test_nlerp_matches_the_reference(n: int, keys: int, dimension: int, method: 
     if n:
         at_keys = interpolator(times)
         np.testing.assert_allclose(at_keys, interpolator.keys, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("convention", ["column_vectors", "row_vectors"])
+@pytest.mark.parametrize("n", SIZES)
+def test_2d_matrix_checks_match_the_reference(n: int, convention: str) -> None:
+    from core import _matrix, _planar
+
+    rng = np.random.default_rng(37)
+    z = complex_rows(n, 38)[: n + 6]
+    m = _planar.matrix_2d_from_complex_reference(z, convention=convention)
+    m = m * rng.choice([1.0, -1.0, 1.5, 1e-3, 1e50], size=(len(m), 1, 1))  # reflections, scaled, singular-ish
+    m += rng.normal(scale=1e-7, size=m.shape) * rng.integers(0, 2, size=(len(m), 1, 1))
+    got = _native.complex_from_matrix_2d_checked(m, convention == "row_vectors")
+    assert got is not None
+    column = m.transpose(0, 2, 1) if convention == "row_vectors" else m
+    det = column[:, 0, 0] * column[:, 1, 1] - column[:, 0, 1] * column[:, 1, 0]
+    same(got[0], _planar.complex_of_checked_matrix_2d_reference(column))
+    same(got[1], det)
+    if n:
+        defect = _matrix.orthogonality_defect(column)
+        np.testing.assert_allclose(got[2], defect, rtol=1e-15, atol=TOLERANCE)
+
+
+@pytest.mark.parametrize("odd", [np.nan, np.inf, 1e101, -1e101], ids=["nan", "inf", "above 1e100", "below -1e100"])
+def test_the_2d_matrix_checks_decline_what_needs_the_careful_path(odd: float) -> None:
+    m = np.tile(np.eye(2), (100, 1, 1))
+    m[57, 1, 0] = odd
+    assert _native.complex_from_matrix_2d_checked(m, False) is None
+    assert _native.complex_from_matrix_2d_checked(np.tile(np.eye(2) * 1e-101, (3, 1, 1)), False) is None
+    quarter_turns = np.array([[[0.0, -1.0], [1.0, 0.0]], [[0.0, 1.0], [-1.0, 0.0]], np.zeros((2, 2))])
+    fused = _native.complex_from_matrix_2d_checked(quarter_turns, False)  # zeros are not tiny: no rescaling
+    assert fused is not None
+    np.testing.assert_array_equal(fused[0][:2], [[0.0, 1.0], [0.0, -1.0]])
+    np.testing.assert_array_equal(fused[1], [1.0, 1.0, 0.0])  # the zero matrix: det 0, refused by the caller
+
+
+@pytest.mark.parametrize("normalize", [False, True])
+def test_the_2d_matrix_decoder_refuses_and_projects_as_the_reference_does(normalize: bool) -> None:
+    from core import _planar
+
+    rng = np.random.default_rng(39)
+    m = _planar.matrix_2d_from_complex_reference(complex_rows(500, 40)[:500])
+    m[100:120] += rng.normal(scale=1e-3, size=(20, 2, 2))  # beyond the tolerance: refused, or projected
+    m[300] = [[1e-120, 0.0], [0.0, 1e-120]]  # all tiny: the careful path rescales it
+    if normalize:
+        m[400] = [[3e120, -4e120], [4e120, 3e120]]  # huge too
+    outcomes = []
+    for backend in ("c", "numpy"):
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setattr(_native, "KERNELS", backend)
+            try:
+                z, defect, _ = _planar.complex_from_matrix_2d(m, normalize=normalize)
+                outcomes.append((z, defect))
+            except core.InvalidRotationError as refused:
+                outcomes.append((str(refused), refused.index))
+            with pytest.raises(core.InvalidRotationError, match="reflection") as reflection:
+                _planar.complex_from_matrix_2d(m * np.array([[1.0, 1.0], [-1.0, -1.0]]))
+            assert reflection.value.index == 0
+            with pytest.raises(core.NonFiniteError) as not_finite:
+                _planar.complex_from_matrix_2d(np.where(np.arange(500)[:, None, None] == 250, np.nan, m))
+            assert not_finite.value.index == 250
+    (c, numpy_) = outcomes
+    if normalize:
+        same(c[0], numpy_[0])
+        np.testing.assert_allclose(c[1], numpy_[1], rtol=1e-15, atol=TOLERANCE)
+    else:
+        assert c == numpy_ and c[1] == 100
