@@ -29,8 +29,8 @@ from ._quaternion import MEAN_RESOLUTION, normalize_rows, scaled_weights
 
 def complex_from_angle(theta: np.ndarray) -> np.ndarray:
     """Unit complex numbers (N, 2) of angles (N,) in radians."""
-    # numpy's float64 cosine and sine give libm's numbers here (AVX2), a call each: the C kernel's one
-    # sincos per angle took 30 ms for a million against numpy's 43 ms, the same numbers
+    # numpy's float64 cosine and sine give libm's numbers here (AVX2), a call each: the C kernel's one sincos
+    # per angle took 24 ms for a million against numpy's 36 ms (best of 5), bit for bit the same
     if _native.KERNELS == "c":
         return _native.complex_from_angle(theta)
     return complex_from_angle_reference(theta)
@@ -43,8 +43,8 @@ def complex_from_angle_reference(theta: np.ndarray) -> np.ndarray:
 
 def angle_from_complex(z: np.ndarray) -> np.ndarray:
     """Angles in (-pi, pi] of unit complex numbers (N, 2)."""
-    # libm's atan2 is the cost either way (32 ms for a million, C and numpy alike, the same numbers); the C
-    # kernel wraps in the same pass, with no temporaries
+    # libm's atan2 is the cost either way (28 ms for a million, C and numpy alike, bit for bit the same); the
+    # C kernel wraps in the same pass, with no temporaries
     if _native.KERNELS == "c":
         return _native.angle_from_complex(z)
     return angle_from_complex_reference(z)
