@@ -600,3 +600,171 @@ void rs_axis_angle_from_quaternion(const double *restrict q, double *restrict ax
         }
     }
 }
+
+/* 2D, inverse and nlerp */
+
+/* Products a b of complex rows (re, im): rotation by both angles (core._planar.complex_multiply), and of points.
+ * Returns 1 when an output component is not finite (a non-finite input, or a sum that overflowed), else 0. */
+int rs_complex_multiply(const double *restrict a, i64 a_stride, const double *restrict b, i64 b_stride,
+                        double *restrict out, i64 n) {
+    int not_finite = 0;
+    for (i64 i = 0; i < n; i++) {
+        const double *u = a + i * a_stride, *v = b + i * b_stride;
+        double *o = out + 2 * i;
+        o[0] = u[0] * v[0] - u[1] * v[1];
+        o[1] = u[0] * v[1] + u[1] * v[0];
+        not_finite |= !(fabs(o[0]) <= 1.7976931348623157e308) | !(fabs(o[1]) <= 1.7976931348623157e308);
+    }
+    return not_finite;
+}
+
+/* Conjugates, the inverse rotations: the first component kept, the others negated; rows of width 4
+ * (quaternions) or 2 (complex numbers). */
+void rs_conjugate(const double *restrict in, double *restrict out, i64 n, int width) {
+    if (width == 4) {
+        for (i64 i = 0; i < n; i++) {
+            const double *a = in + 4 * i;
+            double *o = out + 4 * i;
+            o[0] = a[0];
+            o[1] = -a[1];
+            o[2] = -a[2];
+            o[3] = -a[3];
+        }
+    } else {
+        for (i64 i = 0; i < n; i++) {
+            out[2 * i] = in[2 * i];
+            out[2 * i + 1] = -in[2 * i + 1];
+        }
+    }
+}
+
+/* 2x2 matrices [[c, -s], [s, c]] (row-major, column-vector convention) of complex rows (c, s); rows != 0
+ * gives the transpose, for row vectors. */
+void rs_matrix_2d_from_complex(const double *restrict z, double *restrict out, i64 n, int rows) {
+    for (i64 i = 0; i < n; i++) {
+        double c = z[2 * i], s = z[2 * i + 1];
+        double *o = out + 4 * i;
+        o[0] = c;
+        o[1] = rows ? s : -s;
+        o[2] = rows ? -s : s;
+        o[3] = c;
+    }
+}
+
+/* Full-angle complex numbers s^2 = (a^2 - b^2, 2 a b) of spinors (a, b). */
+void rs_complex_from_spinor(const double *restrict s, double *restrict out, i64 n) {
+    for (i64 i = 0; i < n; i++) {
+        double a = s[2 * i], b = s[2 * i + 1];
+        out[2 * i] = a * a - b * b;
+        out[2 * i + 1] = 2.0 * a * b;
+    }
+}
+
+/* Canonical half-angle spinors of unit complex numbers (c, s), by the half-angle identity on whichever of 1 + c
+ * and 1 - c is not small (core._planar.spinor_from_complex_reference): a half turn gives exactly (0, 1). */
+void rs_spinor_from_complex(const double *restrict z, double *restrict out, i64 n) {
+    for (i64 i = 0; i < n; i++) {
+        double c = z[2 * i], s = z[2 * i + 1], re, im;
+        if (c >= 0) {
+            re = sqrt((1.0 + c) / 2.0);
+            im = s / (2.0 * re);
+        } else {
+            double b = sqrt((1.0 - c) / 2.0);
+            im = s < 0 ? -b : b;
+            re = fabs(s) / (2.0 * b);
+        }
+        out[2 * i] = re;
+        out[2 * i + 1] = im;
+    }
+}
+
+/* Unit complex numbers (m00 + m11, m10 - m01) / |.| of checked 2x2 matrices (row-major; rows != 0 reads each as
+ * its transpose): the polar projection onto the nearest rotation. */
+void rs_complex_from_matrix_2d(const double *restrict m, double *restrict out, i64 n, int rows) {
+    for (i64 i = 0; i < n; i++) {
+        const double *a = m + 4 * i;
+        double re = a[0] + a[3], im = rows ? a[1] - a[2] : a[2] - a[1];
+        double norm = sqrt(re * re + im * im);
+        out[2 * i] = re / norm;
+        out[2 * i + 1] = im / norm;
+    }
+}
+
+#ifdef __GLIBC__
+void sincos(double, double *, double *); /* a GNU extension: one argument reduction for both */
+#endif
+
+/* Unit complex numbers (cos theta, sin theta) of angles in radians. */
+void rs_complex_from_angle(const double *restrict theta, double *restrict out, i64 n) {
+    for (i64 i = 0; i < n; i++) {
+#ifdef __GLIBC__
+        sincos(theta[i], &out[2 * i + 1], &out[2 * i]);
+#else
+        out[2 * i] = cos(theta[i]);
+        out[2 * i + 1] = sin(theta[i]);
+#endif
+    }
+}
+
+/* Angles atan2(s, c) of complex rows (c, s), in (-pi, pi]: the -pi of a -0.0 imaginary part is pi. */
+void rs_angle_from_complex(const double *restrict z, double *restrict out, i64 n) {
+    for (i64 i = 0; i < n; i++) {
+        double angle = atan2(z[2 * i + 1], z[2 * i]);
+        out[i] = angle <= -3.141592653589793 ? 3.141592653589793 : angle;
+    }
+}
+
+/* nlerp: ((1 - f) p + f q) / |(1 - f) p + f q| per sample i, between keys p = keys[k] and q = keys[k + 1] of
+ * segment k = index[i] (k = 0 for all when index is NULL, one segment), at fraction f = fraction[i]; rows of
+ * width 4 (3D) or 2. With blow != NULL (nlerp_blow), f is first corrected to f + blow[k] f (f - 1) (2 f - 1).
+ * For unit keys |(1 - f) p + f q|^2 = (1 - 2 f)^2 + f (1 - f) chord[k], chord[k] = |p + q|^2, as the reference
+ * (core.interpolate.nlerp) computes it. */
+void rs_nlerp(const double *restrict keys, const double *restrict chord, const double *restrict blow,
+              const int64_t *restrict index, const double *restrict fraction, double *restrict out, i64 n, int width) {
+    for (i64 i = 0; i < n; i++) {
+        i64 k = index ? index[i] : 0;
+        double f = fraction[i];
+        if (blow) f = f + blow[k] * f * (f - 1.0) * (2.0 * f - 1.0);
+        double g = 1.0 - f, d = g - f;
+        double inverse = 1.0 / sqrt(d * d + (f * g) * chord[k]);
+        double a = g * inverse, b = f * inverse;
+        const double *p = keys + (i64)width * k, *q = p + width;
+        double *o = out + (i64)width * i;
+        for (int j = 0; j < width; j++) o[j] = a * p[j] + b * q[j];
+    }
+}
+
+/* Unit complex numbers of 2x2 matrices (row-major; rows != 0 reads each as its transpose) with each matrix's
+ * determinant and orthogonality defect |M^T M - I|_F, in one pass: the checks of core._matrix
+ * (check_rotation_matrices) and the projection of rs_complex_from_matrix_2d, term for term. Returns 0, or as
+ * rs_shepperd bit 1 when a number is not finite and bit 2 when a matrix needs rescaling (an entry beyond 1e100,
+ * or every entry below 1e-100 in size and one not zero, as _rescale_extreme decides): then the outputs are void,
+ * and the caller takes the careful path. */
+int rs_complex_from_matrix_2d_checked(const double *restrict in, double *restrict z, double *restrict det,
+                                      double *restrict defect, i64 n, int rows) {
+    int not_finite = 0, out_of_range = 0;
+    for (i64 i = 0; i < n; i++) {
+        const double *a = in + 4 * i;
+        double m00 = a[0], m01 = rows ? a[2] : a[1], m10 = rows ? a[1] : a[2], m11 = a[3];
+        double largest = 0.0;
+        for (int k = 0; k < 4; k++) {
+            not_finite |= !(fabs(a[k]) <= 1.7976931348623157e308);
+            largest = fabs(a[k]) > largest ? fabs(a[k]) : largest;
+        }
+        out_of_range |= (!(largest <= 1e100)) | ((largest < 1e-100) & (largest > 0.0));
+        det[i] = m00 * m11 - m01 * m10;
+        /* columns (m00, m10) and (m01, m11) */
+        double e = m00 * m00 + m10 * m10 - 1.0, diagonal = e * e;
+        e = m01 * m01 + m11 * m11 - 1.0;
+        diagonal += e * e;
+        e = m00 * m01 + m10 * m11;
+        e *= e;
+        double total = diagonal + (e + e);
+        defect[i] = sqrt(fmax(total, diagonal));
+        double re = m00 + m11, im = m10 - m01;
+        double norm = sqrt(re * re + im * im);
+        z[2 * i] = re / norm;
+        z[2 * i + 1] = im / norm;
+    }
+    return not_finite | (out_of_range << 1);
+}

@@ -96,6 +96,17 @@ _SIGNATURES: dict[str, tuple[list[type], type[ctypes.c_int] | None]] = {
     ),
     "rs_rotation_vector_from_quaternion": ([_PTR, _PTR, _I64, ctypes.c_double, ctypes.c_double], None),
     "rs_axis_angle_from_quaternion": ([_PTR, _PTR, _PTR, _I64, ctypes.c_double, ctypes.c_double], None),
+    # 2D, inverse and nlerp
+    "rs_complex_multiply": ([_PTR, _I64, _PTR, _I64, _PTR, _I64], _INT),
+    "rs_conjugate": ([_PTR, _PTR, _I64, _INT], None),
+    "rs_matrix_2d_from_complex": ([_PTR, _PTR, _I64, _INT], None),
+    "rs_complex_from_spinor": ([_PTR, _PTR, _I64], None),
+    "rs_spinor_from_complex": ([_PTR, _PTR, _I64], None),
+    "rs_complex_from_matrix_2d": ([_PTR, _PTR, _I64, _INT], None),
+    "rs_complex_from_angle": ([_PTR, _PTR, _I64], None),
+    "rs_angle_from_complex": ([_PTR, _PTR, _I64], None),
+    "rs_nlerp": ([_PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _I64, _INT], None),
+    "rs_complex_from_matrix_2d_checked": ([_PTR, _PTR, _PTR, _PTR, _I64, _INT], _INT),
 }
 _LIBRARY = _load()
 #: The backend of the hot kernels: "c" (core/_kernels.c) or "numpy" (the reference).
@@ -364,3 +375,143 @@ def axis_angle_from_quaternion(q: np.ndarray, half_w: float, tolerance: float) -
     a, u, t, kernel = _address(q), _address(axis), _address(angle), _LIBRARY.rs_axis_angle_from_quaternion
     _in_ranges(lambda lo, hi: kernel(a + lo * 32, u + lo * 24, t + lo * _F8, hi - lo, half_w, tolerance), n)
     return axis, angle
+
+
+# 2D, inverse and nlerp
+
+
+def complex_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Products ``a b`` of (N, 2) or (1, 2) complex rows (re, im)."""
+    return rotate_points(a, b)[0]
+
+
+def rotate_points(z: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Products ``z p`` of (N, 2) or (1, 2) complex rows and 2D points, and whether every output component is
+    finite (checked in the same pass, as in :func:`rotate`)."""
+    assert _LIBRARY is not None
+    z, points = _rows(z), _rows(points)
+    n = max(z.shape[0], points.shape[0])
+    out = np.empty((n, 2))
+    zs, ps = 2 * (z.shape[0] > 1), 2 * (points.shape[0] > 1)
+    a, b, r, kernel = _address(z), _address(points), _address(out), _LIBRARY.rs_complex_multiply
+    status = _in_ranges(lambda lo, hi: kernel(a + lo * zs * _F8, zs, b + lo * ps * _F8, ps, r + lo * 16, hi - lo), n)
+    return out, status == 0
+
+
+def conjugate(rows: np.ndarray) -> np.ndarray:
+    """Conjugates of (N, 4) quaternions or (N, 2) complex numbers: the first component kept, the others negated."""
+    assert _LIBRARY is not None
+    rows = _rows(rows)
+    out = np.empty(rows.shape)
+    width = rows.shape[1]
+    a, r, kernel = _address(rows), _address(out), _LIBRARY.rs_conjugate
+    _in_ranges(lambda lo, hi: kernel(a + lo * width * _F8, r + lo * width * _F8, hi - lo, width), rows.shape[0])
+    return out
+
+
+def matrix_2d_from_complex(z: np.ndarray, rows: bool) -> np.ndarray:
+    """Matrices (N, 2, 2) of unit complex numbers (N, 2); ``rows``: the transpose, for row vectors."""
+    assert _LIBRARY is not None
+    z = _rows(z)
+    out = np.empty((z.shape[0], 2, 2))
+    a, r, transpose, kernel = _address(z), _address(out), int(rows), _LIBRARY.rs_matrix_2d_from_complex
+    _in_ranges(lambda lo, hi: kernel(a + lo * 16, r + lo * 32, hi - lo, transpose), z.shape[0])
+    return out
+
+
+def complex_from_spinor(s: np.ndarray) -> np.ndarray:
+    """Complex numbers ``s^2`` (N, 2) of spinors (N, 2)."""
+    assert _LIBRARY is not None
+    s = _rows(s)
+    out = np.empty((s.shape[0], 2))
+    a, r, kernel = _address(s), _address(out), _LIBRARY.rs_complex_from_spinor
+    _in_ranges(lambda lo, hi: kernel(a + lo * 16, r + lo * 16, hi - lo), s.shape[0])
+    return out
+
+
+def spinor_from_complex(z: np.ndarray) -> np.ndarray:
+    """Canonical half-angle spinors (N, 2) of unit complex numbers (N, 2)."""
+    assert _LIBRARY is not None
+    z = _rows(z)
+    out = np.empty((z.shape[0], 2))
+    a, r, kernel = _address(z), _address(out), _LIBRARY.rs_spinor_from_complex
+    _in_ranges(lambda lo, hi: kernel(a + lo * 16, r + lo * 16, hi - lo), z.shape[0])
+    return out
+
+
+def complex_from_matrix_2d(m: np.ndarray) -> np.ndarray:
+    """Unit complex numbers (N, 2) of checked 2x2 matrices (N, 2, 2), column-vector convention. A transposed
+    view (of row-vector matrices) is read in place, as its transpose."""
+    assert _LIBRARY is not None
+    transposed = m.transpose(0, 2, 1)
+    rows = transposed.dtype == np.float64 and transposed.flags.c_contiguous
+    m = transposed if rows else _rows(m)
+    out = np.empty((m.shape[0], 2))
+    a, r, transposed_rows, kernel = _address(m), _address(out), int(rows), _LIBRARY.rs_complex_from_matrix_2d
+    _in_ranges(lambda lo, hi: kernel(a + lo * 32, r + lo * 16, hi - lo, transposed_rows), m.shape[0])
+    return out
+
+
+def complex_from_angle(theta: np.ndarray) -> np.ndarray:
+    """Unit complex numbers (N, 2) of angles (N,) in radians."""
+    assert _LIBRARY is not None
+    theta = _rows(theta)
+    out = np.empty((theta.shape[0], 2))
+    a, r, kernel = _address(theta), _address(out), _LIBRARY.rs_complex_from_angle
+    _in_ranges(lambda lo, hi: kernel(a + lo * _F8, r + lo * 16, hi - lo), theta.shape[0])
+    return out
+
+
+def angle_from_complex(z: np.ndarray) -> np.ndarray:
+    """Angles (N,) in (-pi, pi] of complex rows (N, 2)."""
+    assert _LIBRARY is not None
+    z = _rows(z)
+    out = np.empty(z.shape[0])
+    a, r, kernel = _address(z), _address(out), _LIBRARY.rs_angle_from_complex
+    _in_ranges(lambda lo, hi: kernel(a + lo * 16, r + lo * _F8, hi - lo), z.shape[0])
+    return out
+
+
+def nlerp(
+    keys: np.ndarray, chord: np.ndarray, blow: np.ndarray | None, index: np.ndarray | None, fraction: np.ndarray
+) -> np.ndarray:
+    """Normalised lerps of keys ``index`` and ``index + 1`` (None: 0 and 1) at ``fraction``, given the segments'
+    ``chord = |p + q|^2``; ``blow``: each segment's coefficient of Blow's corrected fraction (nlerp_blow)."""
+    assert _LIBRARY is not None
+    keys, chord, fraction = _rows(keys), _rows(chord), _rows(fraction)
+    corrections = None if blow is None else _rows(blow)
+    positions = None if index is None else np.ascontiguousarray(index, dtype=np.int64)
+    width = keys.shape[1]
+    out = np.empty((fraction.shape[0], width))
+    k, c, f, r, kernel = _address(keys), _address(chord), _address(fraction), _address(out), _LIBRARY.rs_nlerp
+    b = None if corrections is None else _address(corrections)
+    i = None if positions is None else _address(positions)
+
+    def part(lo: int, hi: int) -> None:
+        segment = None if i is None else i + lo * _F8
+        kernel(k, c, b, segment, f + lo * _F8, r + lo * width * _F8, hi - lo, width)
+
+    _in_ranges(part, fraction.shape[0])
+    return out
+
+
+def complex_from_matrix_2d_checked(m: np.ndarray, rows: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Unit complex numbers (N, 2), determinants (N,) and orthogonality defects (N,) of 2x2 matrices (N, 2, 2);
+    ``rows``: the matrices are in the row-vector convention. None when a number is not finite or a matrix needs
+    rescaling (``core._matrix._rescale_extreme``): the caller takes the careful path."""
+    assert _LIBRARY is not None
+    m = _rows(m)
+    n = m.shape[0]
+    z, det, defect = np.empty((n, 2)), np.empty(n), np.empty(n)
+    a, r, d, e, transpose, kernel = (
+        _address(m),
+        _address(z),
+        _address(det),
+        _address(defect),
+        int(rows),
+        _LIBRARY.rs_complex_from_matrix_2d_checked,
+    )
+    status = _in_ranges(
+        lambda lo, hi: kernel(a + lo * 32, r + lo * 16, d + lo * _F8, e + lo * _F8, hi - lo, transpose), n
+    )
+    return None if status else (z, det, defect)

@@ -32,6 +32,8 @@ def every_kernel() -> dict[str, object]:
     fraction = np.random.default_rng(5).uniform(0, 1, size=N)
     index = np.random.default_rng(6).integers(0, 4, size=N)
     start, direction = unit_rows(4, 7), unit_rows(4, 8)
+    z, points = unit_rows(N, 9, width=2), np.random.default_rng(10).normal(size=(N, 2))
+    matrices_2d = _native.matrix_2d_from_complex(z, False)
     return {
         "compose": _native.compose(p, q),
         "compose, one first": _native.compose(p[:1], q),
@@ -53,6 +55,19 @@ def every_kernel() -> dict[str, object]:
         ),
         "rotation vector encoder": _native.rotation_vector_from_quaternion(q, 1e-9, 1e-12),
         "axis-angle encoder": _native.axis_angle_from_quaternion(q, 1e-9, 1e-12),
+        "inverse": _native.conjugate(q),
+        "2D product": _native.rotate_points(z, points),
+        "2D product, one first": _native.rotate_points(z[:1], points),
+        "2D inverse": _native.conjugate(z),
+        "2D matrices": _native.matrix_2d_from_complex(z, True),
+        "spinors": _native.spinor_from_complex(z),
+        "from spinors": _native.complex_from_spinor(z),
+        "2D matrices, projected": _native.complex_from_matrix_2d(matrices_2d),
+        "2D matrices, checked": _native.complex_from_matrix_2d_checked(matrices_2d, False),
+        "from angles": _native.complex_from_angle(angles[:, 0]),
+        "angles": _native.angle_from_complex(z),
+        "nlerp": _native.nlerp(start, np.full(3, 2.0), None, index % 3, fraction),
+        "nlerp_blow": _native.nlerp(start, np.full(3, 2.0), np.full(3, 0.1), index % 3, fraction),
     }
 
 

@@ -397,3 +397,270 @@ def test_rotation_vectors_and_axis_angles_encode_as_the_reference_does(n: int) -
         for a, b in zip(got, _axis_angle.axis_angle_from_quaternion_reference(rows), strict=True):
             np.testing.assert_allclose(a, b, rtol=0, atol=TOLERANCE)
             assert (np.signbit(a) == np.signbit(b)).all()
+
+
+# 2D, inverse and nlerp: each kernel repeats its reference's arithmetic, so they agree to the last bit, signed
+# zeros included; libm's cosine, sine and arctangent are numpy's too on this machine (a numpy with SIMD
+# trigonometry may differ by an ulp, which the 1e-15 leaves room for).
+
+COMPLEX_EDGES = np.array(
+    [
+        [1.0, 0.0],
+        [-1.0, 0.0],
+        [-1.0, -0.0],  # atan2 gives -pi: the angle is pi
+        [0.0, 1.0],
+        [0.0, -1.0],
+        [-0.0, 1.0],
+        [0.0, 0.0],
+        [-0.0, -0.0],
+        [np.sqrt(0.5), -np.sqrt(0.5)],
+        [1.0 - 1e-16, 1e-8],
+        [-1.0 + 1e-16, -1e-8],
+        [5e-324, -1.0],
+        [1e-300, 1.0],
+    ]
+)
+
+
+def same(a: np.ndarray, b: np.ndarray) -> None:
+    """Within 1e-15, and with the same signed zeros."""
+    close(a, b)
+    zero = (a == 0) & (b == 0)
+    assert not (np.signbit(a[zero]) != np.signbit(b[zero])).any()
+
+
+def complex_rows(n: int, seed: int) -> np.ndarray:
+    """n random unit complex numbers, then the edge cases (n > 0)."""
+    theta = np.random.default_rng(seed).uniform(-np.pi, np.pi, n)
+    rows = np.stack([np.cos(theta), np.sin(theta)], axis=1)
+    return np.concatenate([rows, COMPLEX_EDGES]) if n else rows
+
+
+SIZES = [0, 1, 2, 7, 10_000]
+
+
+@pytest.mark.parametrize("n", SIZES)
+def test_complex_products_and_conjugates_match_the_reference(n: int) -> None:
+    from core import _planar
+
+    a, b = complex_rows(n, 21), complex_rows(n, 22)[::-1].copy()
+    same(_native.complex_multiply(a, b), _planar.complex_multiply_reference(a, b))
+    same(_native.conjugate(a), _planar.complex_conjugate_reference(a))
+    if len(a):
+        same(_native.complex_multiply(a[:1], b), _planar.complex_multiply_reference(a[:1], b))  # one broadcasts
+        same(_native.complex_multiply(a, b[-1:]), _planar.complex_multiply_reference(a, b[-1:]))
+        same(_native.complex_multiply(a[:1], b[-1:]), _planar.complex_multiply_reference(a[:1], b[-1:]))
+
+
+@pytest.mark.parametrize("bad", [np.inf, -np.inf, np.nan, 1.7e308])
+def test_rotation_of_points_flags_what_is_not_finite(bad: float) -> None:
+    z = np.vstack([complex_rows(3, 36)[:3], [[np.sqrt(0.5), np.sqrt(0.5)]]])  # 45 degrees
+    points = np.ones((4, 2))
+    points[3] = [bad, -bad]  # 1.7e308: finite, but x' = (x - y) cos 45 overflows
+    assert _native.rotate_points(z[:3], points[:3])[1]
+    assert not _native.rotate_points(z, points)[1]
+    assert not _native.rotate_points(z[3:], points)[1]  # one rotation with N points
+
+
+def test_every_pair_of_complex_edge_cases_multiplies_as_the_reference_does() -> None:
+    from core import _planar
+
+    every = np.array([[i, j] for i in range(len(COMPLEX_EDGES)) for j in range(len(COMPLEX_EDGES))])
+    a, b = COMPLEX_EDGES[every[:, 0]], COMPLEX_EDGES[every[:, 1]]
+    same(_native.complex_multiply(a, b), _planar.complex_multiply_reference(a, b))
+    strided = np.asfortranarray(complex_rows(40, 23))[::3]
+    same(_native.complex_multiply(strided, strided), _planar.complex_multiply_reference(strided, strided))
+
+
+@pytest.mark.parametrize("n", SIZES)
+def test_quaternion_conjugates_match_the_reference(n: int) -> None:
+    from core._quaternion import quaternion_conjugate, quaternion_conjugate_reference
+
+    q = np.concatenate([unit_rows(n, 24), EDGES, -EDGES, np.zeros((1, 4)), -np.zeros((1, 4))]) if n else unit_rows(0, 4)
+    same(quaternion_conjugate(q), quaternion_conjugate_reference(q))
+    same(quaternion_conjugate(q), q * np.array([1.0, -1.0, -1.0, -1.0]))  # and what a conjugate is
+
+
+@pytest.mark.parametrize("convention", ["column_vectors", "row_vectors"])
+@pytest.mark.parametrize("n", SIZES)
+def test_2d_matrices_and_spinors_match_the_reference(n: int, convention: str) -> None:
+    from core import _planar
+
+    z = complex_rows(n, 25)
+    expected = _planar.matrix_2d_from_complex_reference(z, convention=convention)
+    same(_native.matrix_2d_from_complex(z, convention == "row_vectors"), expected)
+    same(_planar.matrix_2d_from_complex(z, convention=convention), expected)
+    same(_native.spinor_from_complex(z), _planar.spinor_from_complex_reference(z))
+    spinors = _planar.spinor_from_complex_reference(z)
+    same(_native.complex_from_spinor(spinors), _planar.complex_from_spinor_reference(spinors))
+    same(_native.complex_from_spinor(z), _planar.complex_from_spinor_reference(z))  # the edges as spinors too
+
+
+@pytest.mark.parametrize("convention", ["column_vectors", "row_vectors"])
+@pytest.mark.parametrize("n", SIZES)
+def test_2d_matrix_projection_matches_the_reference(n: int, convention: str) -> None:
+    from core import _planar
+
+    z = complex_rows(n, 26)[: n + 6]  # and the edges of unit norm
+    rng = np.random.default_rng(27)
+    m = _planar.matrix_2d_from_complex_reference(z, convention=convention) + rng.normal(scale=1e-9, size=(len(z), 2, 2))
+    if n:  # the public path refuses an empty batch
+        got, defect, _ = _planar.complex_from_matrix_2d(m, convention=convention)
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setattr(_native, "KERNELS", "numpy")
+            expected, defect_reference, _ = _planar.complex_from_matrix_2d(m, convention=convention)
+        same(got, expected)
+        same(defect, defect_reference)
+    checked = m.transpose(0, 2, 1) if convention == "row_vectors" else m  # a view, read in place
+    same(_native.complex_from_matrix_2d(checked), _planar.complex_of_checked_matrix_2d_reference(checked))
+    exact = np.array([[[1.0, -0.0], [0.0, 1.0]], [[-1.0, 0.0], [-0.0, -1.0]], [[0.0, -1.0], [1.0, 0.0]]])
+    same(_native.complex_from_matrix_2d(exact), _planar.complex_of_checked_matrix_2d_reference(exact))
+
+
+@pytest.mark.parametrize("n", SIZES)
+def test_angles_and_complex_numbers_match_the_reference(n: int) -> None:
+    from core import _planar
+
+    rng = np.random.default_rng(28)
+    theta = rng.uniform(-4.0, 4.0, n) * 10.0 ** rng.integers(-8, 6, n)
+    if n:
+        edges = [0.0, -0.0, np.pi, -np.pi, np.pi / 2, -np.pi / 2, 1e-300, -5e-324, 2 * np.pi, 1e300]
+        theta = np.concatenate([theta, edges])
+    same(_native.complex_from_angle(theta), _planar.complex_from_angle_reference(theta))
+    z = complex_rows(n, 29)
+    got = _native.angle_from_complex(z)
+    same(got, _planar.angle_from_complex_reference(z))
+    assert ((got > -np.pi) & (got <= np.pi)).all()
+
+
+@settings(max_examples=200, deadline=None)
+@given(hnp.arrays(np.float64, (4, 2), elements=st.floats(-1, 1, allow_subnormal=True)))
+def test_the_2d_kernels_match_on_any_numbers(rows: np.ndarray) -> None:
+    from core import _planar
+
+    same(_native.complex_multiply(rows, rows[::-1].copy()), _planar.complex_multiply_reference(rows, rows[::-1]))
+    same(_native.conjugate(rows), _planar.complex_conjugate_reference(rows))
+    same(_native.complex_from_spinor(rows), _planar.complex_from_spinor_reference(rows))
+    same(_native.spinor_from_complex(rows), _planar.spinor_from_complex_reference(rows))
+    same(_native.angle_from_complex(rows), _planar.angle_from_complex_reference(rows))
+
+
+def test_the_2d_operations_give_the_same_answers_with_either_backend() -> None:
+    """compose, inverse, apply and every 2D encoder and decoder through the public core, with either backend."""
+    a, b = (
+        rows[np.abs(np.hypot(rows[:, 0], rows[:, 1]) - 1) < 1e-15]
+        for rows in (complex_rows(3000, 30), complex_rows(3000, 31))
+    )  # unit: the edges but zero
+    points = np.random.default_rng(32).normal(size=(len(a), 2))
+
+    def run() -> list[np.ndarray]:
+        out = [core.compose([a, b], 2), core.compose([a[:1], b], 2), core.inverse(a, 2), core.apply(a, points, 2)]
+        out.append(core.apply(a[:1], points, 2))
+        unit = core.compose([a, b, a[::-1].copy()], 2)
+        for name, conventions in [
+            ("angle_2d", {"unit": "rad"}),
+            ("angle_2d", {"unit": "deg"}),
+            ("spinor_2d", {}),
+            ("matrix_2d", {"convention": "column_vectors"}),
+            ("matrix_2d", {"convention": "row_vectors"}),
+        ]:
+            encoded = core.encode(unit, 2, name, conventions)
+            out += [np.asarray(v) for v in encoded.values.values()]
+            out.append(core.decode(name, encoded.values, conventions).hub)
+        return out
+
+    got = run()
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(_native, "KERNELS", "numpy")
+        expected = run()
+    for x, y in zip(got, expected, strict=True):
+        same(x, y)
+
+
+@pytest.mark.parametrize("method", ["nlerp", "nlerp_blow"])
+@pytest.mark.parametrize("dimension", [3, 2])
+@pytest.mark.parametrize("keys", [2, 7])
+@pytest.mark.parametrize("n", SIZES)
+def test_nlerp_matches_the_reference(n: int, keys: int, dimension: int, method: str) -> None:
+    from core.interpolate import _base
+
+    rotations = core.random(keys, dimension, 33)
+    times = np.cumsum(np.random.default_rng(34).uniform(0.1, 1.0, keys))
+    interpolator = core.make_interpolator(method, times, rotations, dimension=dimension)
+    t = np.random.default_rng(35).uniform(times[0], times[-1], n)
+    if n:
+        t[: min(n, keys)] = times[: min(n, keys)]  # fractions of 0 and 1: the keys themselves
+    index, fraction = _base._locate(times, t)
+    expected = interpolator._evaluate_reference(index, fraction)
+    same(_native.nlerp(interpolator.keys, interpolator._chord_sum, interpolator._blow, index, fraction), expected)
+    same(interpolator(t), expected)
+    if n:
+        at_keys = interpolator(times)
+        np.testing.assert_allclose(at_keys, interpolator.keys, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("convention", ["column_vectors", "row_vectors"])
+@pytest.mark.parametrize("n", SIZES)
+def test_2d_matrix_checks_match_the_reference(n: int, convention: str) -> None:
+    from core import _matrix, _planar
+
+    rng = np.random.default_rng(37)
+    z = complex_rows(n, 38)[: n + 6]
+    m = _planar.matrix_2d_from_complex_reference(z, convention=convention)
+    m = m * rng.choice([1.0, -1.0, 1.5, 1e-3, 1e50], size=(len(m), 1, 1))  # reflections, scaled, singular-ish
+    m += rng.normal(scale=1e-7, size=m.shape) * rng.integers(0, 2, size=(len(m), 1, 1))
+    got = _native.complex_from_matrix_2d_checked(m, convention == "row_vectors")
+    assert got is not None
+    column = m.transpose(0, 2, 1) if convention == "row_vectors" else m
+    det = column[:, 0, 0] * column[:, 1, 1] - column[:, 0, 1] * column[:, 1, 0]
+    same(got[0], _planar.complex_of_checked_matrix_2d_reference(column))
+    same(got[1], det)
+    if n:
+        defect = _matrix.orthogonality_defect(column)
+        np.testing.assert_allclose(got[2], defect, rtol=1e-15, atol=TOLERANCE)
+
+
+@pytest.mark.parametrize("odd", [np.nan, np.inf, 1e101, -1e101], ids=["nan", "inf", "above 1e100", "below -1e100"])
+def test_the_2d_matrix_checks_decline_what_needs_the_careful_path(odd: float) -> None:
+    m = np.tile(np.eye(2), (100, 1, 1))
+    m[57, 1, 0] = odd
+    assert _native.complex_from_matrix_2d_checked(m, False) is None
+    assert _native.complex_from_matrix_2d_checked(np.tile(np.eye(2) * 1e-101, (3, 1, 1)), False) is None
+    quarter_turns = np.array([[[0.0, -1.0], [1.0, 0.0]], [[0.0, 1.0], [-1.0, 0.0]], np.zeros((2, 2))])
+    fused = _native.complex_from_matrix_2d_checked(quarter_turns, False)  # zeros are not tiny: no rescaling
+    assert fused is not None
+    np.testing.assert_array_equal(fused[0][:2], [[0.0, 1.0], [0.0, -1.0]])
+    np.testing.assert_array_equal(fused[1], [1.0, 1.0, 0.0])  # the zero matrix: det 0, refused by the caller
+
+
+@pytest.mark.parametrize("normalize", [False, True])
+def test_the_2d_matrix_decoder_refuses_and_projects_as_the_reference_does(normalize: bool) -> None:
+    from core import _planar
+
+    rng = np.random.default_rng(39)
+    m = _planar.matrix_2d_from_complex_reference(complex_rows(500, 40)[:500])
+    m[100:120] += rng.normal(scale=1e-3, size=(20, 2, 2))  # beyond the tolerance: refused, or projected
+    m[300] = [[1e-120, 0.0], [0.0, 1e-120]]  # all tiny: the careful path rescales it
+    if normalize:
+        m[400] = [[3e120, -4e120], [4e120, 3e120]]  # huge too
+    outcomes = []
+    for backend in ("c", "numpy"):
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setattr(_native, "KERNELS", backend)
+            try:
+                z, defect, _ = _planar.complex_from_matrix_2d(m, normalize=normalize)
+                outcomes.append((z, defect))
+            except core.InvalidRotationError as refused:
+                outcomes.append((str(refused), refused.index))
+            with pytest.raises(core.InvalidRotationError, match="reflection") as reflection:
+                _planar.complex_from_matrix_2d(m * np.array([[1.0, 1.0], [-1.0, -1.0]]))
+            assert reflection.value.index == 0
+            with pytest.raises(core.NonFiniteError) as not_finite:
+                _planar.complex_from_matrix_2d(np.where(np.arange(500)[:, None, None] == 250, np.nan, m))
+            assert not_finite.value.index == 250
+    (c, numpy_) = outcomes
+    if normalize:
+        same(c[0], numpy_[0])
+        np.testing.assert_allclose(c[1], numpy_[1], rtol=1e-15, atol=TOLERANCE)
+    else:
+        assert c == numpy_ and c[1] == 100
