@@ -31,6 +31,8 @@ _F8 = 8  # bytes per float64
 #: A thread's range holds at least this many rows: below it, handing a range to a thread (tens of
 #: microseconds) costs more than the range does (benchmarks/bench_core.py --threads).
 MIN_ROWS_PER_THREAD = 65_536
+#: glibc's largest mmap threshold (32 MiB on 64-bit): an allocation beyond it is a fresh mapping, faulted in anew.
+FRESH_MAPPING_BYTES = 32 * 1024 * 1024
 _MAX_THREADS = 64
 
 
@@ -135,10 +137,16 @@ def _pool() -> ThreadPoolExecutor:
         return _POOL
 
 
-def _in_ranges(part: Callable[[int, int], int | None], n: int) -> int:
+def _in_ranges(part: Callable[[int, int], int | None], n: int, *outputs: np.ndarray) -> int:
     """``part(lo, hi)`` over rows ``[0, n)``: one call, or one per thread on ranges of at least
-    ``MIN_ROWS_PER_THREAD`` rows, the first in this thread. Returns the OR of the statuses (None counts as 0)."""
+    ``MIN_ROWS_PER_THREAD`` rows, the first in this thread. Returns the OR of the statuses (None counts as 0).
+
+    An output beyond ``FRESH_MAPPING_BYTES`` makes it one call: glibc maps such an array afresh each time,
+    numpy asks for huge pages, and two threads faulting those in at once took 7 to 37 ms for 1M matrices
+    (72 MB) where one thread took 12, so a split buys nothing certain there."""
     ranges = min(KERNEL_THREADS, n // MIN_ROWS_PER_THREAD)
+    if ranges > 1 and max((out.nbytes for out in outputs), default=0) > FRESH_MAPPING_BYTES:
+        ranges = 1
     if ranges <= 1:
         return part(0, n) or 0
     bounds = [n * k // ranges for k in range(ranges + 1)]
@@ -167,7 +175,7 @@ def compose(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     ps, qs = 4 * (p.shape[0] > 1), 4 * (q.shape[0] > 1)
     a, b, r = _address(p), _address(q), _address(out)
     compose_rows = _LIBRARY.rs_compose
-    _in_ranges(lambda lo, hi: compose_rows(a + lo * ps * _F8, ps, b + lo * qs * _F8, qs, r + lo * 32, hi - lo), n)
+    _in_ranges(lambda lo, hi: compose_rows(a + lo * ps * _F8, ps, b + lo * qs * _F8, qs, r + lo * 32, hi - lo), n, out)
     return out
 
 
@@ -177,7 +185,7 @@ def matrix_from_quaternion(q: np.ndarray, rows: bool) -> np.ndarray:
     q = _rows(q)
     out = np.empty((q.shape[0], 3, 3))
     a, r, transpose, kernel = _address(q), _address(out), int(rows), _LIBRARY.rs_matrix_from_quaternion
-    _in_ranges(lambda lo, hi: kernel(a + lo * 32, r + lo * 72, hi - lo, transpose), q.shape[0])
+    _in_ranges(lambda lo, hi: kernel(a + lo * 32, r + lo * 72, hi - lo, transpose), q.shape[0], out)
     return out
 
 
@@ -190,7 +198,9 @@ def rotate(q: np.ndarray, vectors: np.ndarray) -> tuple[np.ndarray, bool]:
     out = np.empty((n, 3))
     qs, vs = 4 * (q.shape[0] > 1), 3 * (vectors.shape[0] > 1)
     a, v, r, kernel = _address(q), _address(vectors), _address(out), _LIBRARY.rs_rotate
-    status = _in_ranges(lambda lo, hi: kernel(a + lo * qs * _F8, qs, v + lo * vs * _F8, vs, r + lo * 24, hi - lo), n)
+    status = _in_ranges(
+        lambda lo, hi: kernel(a + lo * qs * _F8, qs, v + lo * vs * _F8, vs, r + lo * 24, hi - lo), n, out
+    )
     return out, status == 0
 
 
@@ -211,7 +221,11 @@ def shepperd(flat: np.ndarray, rows: bool) -> tuple[np.ndarray, np.ndarray, np.n
         _LIBRARY.rs_shepperd,
     )
     status = _in_ranges(
-        lambda lo, hi: kernel(m + lo * 72, a + lo * 32, d + lo * _F8, e + lo * _F8, hi - lo, transpose), n
+        lambda lo, hi: kernel(m + lo * 72, a + lo * 32, d + lo * _F8, e + lo * _F8, hi - lo, transpose),
+        n,
+        q,
+        det,
+        defect,
     )
     return None if status else (q, det, defect)
 
@@ -248,7 +262,7 @@ def arc(
         segment = None if k is None else k + lo * _F8
         kernel(p, u, a, segment, f + lo * _F8, r + lo * width * _F8, hi - lo, width)
 
-    _in_ranges(part, fraction.shape[0])
+    _in_ranges(part, fraction.shape[0], out)
     return out
 
 
@@ -265,7 +279,7 @@ def quaternion_from_rotation_vector(rotvec: np.ndarray, angles: np.ndarray) -> n
         tangents = np.tan(chunk * 0.25)
         kernel(v + lo * 24, _address(chunk), _address(tangents), r + lo * 32, hi - lo)
 
-    _in_ranges(part, rotvec.shape[0])
+    _in_ranges(part, rotvec.shape[0], q)
     return q
 
 
@@ -275,7 +289,7 @@ def quaternion_from_mrp(mrp: np.ndarray) -> np.ndarray | None:
     mrp = _rows(mrp)
     q = np.empty((mrp.shape[0], 4))
     p, r, kernel = _address(mrp), _address(q), _LIBRARY.rs_quaternion_from_mrp
-    return None if _in_ranges(lambda lo, hi: kernel(p + lo * 24, r + lo * 32, hi - lo), len(q)) else q
+    return None if _in_ranges(lambda lo, hi: kernel(p + lo * 24, r + lo * 32, hi - lo), len(q), q) else q
 
 
 def quaternion_from_euler(angles: np.ndarray, table: np.ndarray) -> np.ndarray:
@@ -289,7 +303,7 @@ def quaternion_from_euler(angles: np.ndarray, table: np.ndarray) -> np.ndarray:
         tangents = np.tan(angles[lo:hi] * 0.25)  # of the quarter angles: numpy's vectorised tangent
         kernel(_address(tangents), t, r + lo * 32, hi - lo)
 
-    _in_ranges(part, angles.shape[0])
+    _in_ranges(part, angles.shape[0], q)
     return q
 
 
@@ -300,7 +314,7 @@ def mrp_from_quaternion(q: np.ndarray, half_w: float, tolerance: float) -> np.nd
     q = _rows(q)
     out = np.empty((q.shape[0], 3))
     a, r, kernel = _address(q), _address(out), _LIBRARY.rs_mrp_from_quaternion
-    _in_ranges(lambda lo, hi: kernel(a + lo * 32, r + lo * 24, hi - lo, half_w, tolerance), q.shape[0])
+    _in_ranges(lambda lo, hi: kernel(a + lo * 32, r + lo * 24, hi - lo, half_w, tolerance), q.shape[0], out)
     return out
 
 
@@ -316,7 +330,7 @@ def unit_rows(values: np.ndarray, columns: np.ndarray | None, tolerance: float) 
     c = None if order is None else _address(order)
     row = width * _F8
     beyond = _in_ranges(
-        lambda lo, hi: kernel(v + lo * row, r + lo * row, d + lo * _F8, hi - lo, width, c, tolerance), n
+        lambda lo, hi: kernel(v + lo * row, r + lo * row, d + lo * _F8, hi - lo, width, c, tolerance), n, out, defect
     )
     return None if beyond else (out, defect)
 
@@ -327,7 +341,7 @@ def atan2(y: np.ndarray, x: np.ndarray) -> np.ndarray:
     y, x = _rows(y), _rows(x)
     out = np.empty(y.shape[0])
     a, b, r, kernel = _address(y), _address(x), _address(out), _LIBRARY.rs_atan2
-    _in_ranges(lambda lo, hi: kernel(a + lo * _F8, b + lo * _F8, r + lo * _F8, hi - lo), y.shape[0])
+    _in_ranges(lambda lo, hi: kernel(a + lo * _F8, b + lo * _F8, r + lo * _F8, hi - lo), y.shape[0], out)
     return out
 
 
@@ -350,7 +364,9 @@ def euler_from_quaternion(
     angles, locked = np.empty((n, 3)), np.empty(n, dtype=bool)
     a, r, flags, kernel = _address(q), _address(angles), _address(locked), _LIBRARY.rs_euler_from_quaternion
     tables = (_address(index), _address(coefficient), _address(outer), int(proper), int(extrinsic), third_sign)
-    _in_ranges(lambda lo, hi: kernel(a + lo * 32, r + lo * 24, flags + lo, hi - lo, *tables, *bounds), n)
+    _in_ranges(
+        lambda lo, hi: kernel(a + lo * 32, r + lo * 24, flags + lo, hi - lo, *tables, *bounds), n, angles, locked
+    )
     return angles, locked
 
 
@@ -361,7 +377,7 @@ def rotation_vector_from_quaternion(q: np.ndarray, half_w: float, tolerance: flo
     q = _rows(q)
     out = np.empty((q.shape[0], 3))
     a, r, kernel = _address(q), _address(out), _LIBRARY.rs_rotation_vector_from_quaternion
-    _in_ranges(lambda lo, hi: kernel(a + lo * 32, r + lo * 24, hi - lo, half_w, tolerance), q.shape[0])
+    _in_ranges(lambda lo, hi: kernel(a + lo * 32, r + lo * 24, hi - lo, half_w, tolerance), q.shape[0], out)
     return out
 
 
@@ -373,7 +389,9 @@ def axis_angle_from_quaternion(q: np.ndarray, half_w: float, tolerance: float) -
     n = q.shape[0]
     axis, angle = np.empty((n, 3)), np.empty(n)
     a, u, t, kernel = _address(q), _address(axis), _address(angle), _LIBRARY.rs_axis_angle_from_quaternion
-    _in_ranges(lambda lo, hi: kernel(a + lo * 32, u + lo * 24, t + lo * _F8, hi - lo, half_w, tolerance), n)
+    _in_ranges(
+        lambda lo, hi: kernel(a + lo * 32, u + lo * 24, t + lo * _F8, hi - lo, half_w, tolerance), n, axis, angle
+    )
     return axis, angle
 
 
@@ -394,7 +412,9 @@ def rotate_points(z: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, bool]:
     out = np.empty((n, 2))
     zs, ps = 2 * (z.shape[0] > 1), 2 * (points.shape[0] > 1)
     a, b, r, kernel = _address(z), _address(points), _address(out), _LIBRARY.rs_complex_multiply
-    status = _in_ranges(lambda lo, hi: kernel(a + lo * zs * _F8, zs, b + lo * ps * _F8, ps, r + lo * 16, hi - lo), n)
+    status = _in_ranges(
+        lambda lo, hi: kernel(a + lo * zs * _F8, zs, b + lo * ps * _F8, ps, r + lo * 16, hi - lo), n, out
+    )
     return out, status == 0
 
 
@@ -405,7 +425,7 @@ def conjugate(rows: np.ndarray) -> np.ndarray:
     out = np.empty(rows.shape)
     width = rows.shape[1]
     a, r, kernel = _address(rows), _address(out), _LIBRARY.rs_conjugate
-    _in_ranges(lambda lo, hi: kernel(a + lo * width * _F8, r + lo * width * _F8, hi - lo, width), rows.shape[0])
+    _in_ranges(lambda lo, hi: kernel(a + lo * width * _F8, r + lo * width * _F8, hi - lo, width), rows.shape[0], out)
     return out
 
 
@@ -415,7 +435,7 @@ def matrix_2d_from_complex(z: np.ndarray, rows: bool) -> np.ndarray:
     z = _rows(z)
     out = np.empty((z.shape[0], 2, 2))
     a, r, transpose, kernel = _address(z), _address(out), int(rows), _LIBRARY.rs_matrix_2d_from_complex
-    _in_ranges(lambda lo, hi: kernel(a + lo * 16, r + lo * 32, hi - lo, transpose), z.shape[0])
+    _in_ranges(lambda lo, hi: kernel(a + lo * 16, r + lo * 32, hi - lo, transpose), z.shape[0], out)
     return out
 
 
@@ -425,7 +445,7 @@ def complex_from_spinor(s: np.ndarray) -> np.ndarray:
     s = _rows(s)
     out = np.empty((s.shape[0], 2))
     a, r, kernel = _address(s), _address(out), _LIBRARY.rs_complex_from_spinor
-    _in_ranges(lambda lo, hi: kernel(a + lo * 16, r + lo * 16, hi - lo), s.shape[0])
+    _in_ranges(lambda lo, hi: kernel(a + lo * 16, r + lo * 16, hi - lo), s.shape[0], out)
     return out
 
 
@@ -435,7 +455,7 @@ def spinor_from_complex(z: np.ndarray) -> np.ndarray:
     z = _rows(z)
     out = np.empty((z.shape[0], 2))
     a, r, kernel = _address(z), _address(out), _LIBRARY.rs_spinor_from_complex
-    _in_ranges(lambda lo, hi: kernel(a + lo * 16, r + lo * 16, hi - lo), z.shape[0])
+    _in_ranges(lambda lo, hi: kernel(a + lo * 16, r + lo * 16, hi - lo), z.shape[0], out)
     return out
 
 
@@ -448,7 +468,7 @@ def complex_from_matrix_2d(m: np.ndarray) -> np.ndarray:
     m = transposed if rows else _rows(m)
     out = np.empty((m.shape[0], 2))
     a, r, transposed_rows, kernel = _address(m), _address(out), int(rows), _LIBRARY.rs_complex_from_matrix_2d
-    _in_ranges(lambda lo, hi: kernel(a + lo * 32, r + lo * 16, hi - lo, transposed_rows), m.shape[0])
+    _in_ranges(lambda lo, hi: kernel(a + lo * 32, r + lo * 16, hi - lo, transposed_rows), m.shape[0], out)
     return out
 
 
@@ -458,7 +478,7 @@ def complex_from_angle(theta: np.ndarray) -> np.ndarray:
     theta = _rows(theta)
     out = np.empty((theta.shape[0], 2))
     a, r, kernel = _address(theta), _address(out), _LIBRARY.rs_complex_from_angle
-    _in_ranges(lambda lo, hi: kernel(a + lo * _F8, r + lo * 16, hi - lo), theta.shape[0])
+    _in_ranges(lambda lo, hi: kernel(a + lo * _F8, r + lo * 16, hi - lo), theta.shape[0], out)
     return out
 
 
@@ -468,7 +488,7 @@ def angle_from_complex(z: np.ndarray) -> np.ndarray:
     z = _rows(z)
     out = np.empty(z.shape[0])
     a, r, kernel = _address(z), _address(out), _LIBRARY.rs_angle_from_complex
-    _in_ranges(lambda lo, hi: kernel(a + lo * 16, r + lo * _F8, hi - lo), z.shape[0])
+    _in_ranges(lambda lo, hi: kernel(a + lo * 16, r + lo * _F8, hi - lo), z.shape[0], out)
     return out
 
 
@@ -491,7 +511,7 @@ def nlerp(
         segment = None if i is None else i + lo * _F8
         kernel(k, c, b, segment, f + lo * _F8, r + lo * width * _F8, hi - lo, width)
 
-    _in_ranges(part, fraction.shape[0])
+    _in_ranges(part, fraction.shape[0], out)
     return out
 
 
@@ -512,6 +532,10 @@ def complex_from_matrix_2d_checked(m: np.ndarray, rows: bool) -> tuple[np.ndarra
         _LIBRARY.rs_complex_from_matrix_2d_checked,
     )
     status = _in_ranges(
-        lambda lo, hi: kernel(a + lo * 32, r + lo * 16, d + lo * _F8, e + lo * _F8, hi - lo, transpose), n
+        lambda lo, hi: kernel(a + lo * 32, r + lo * 16, d + lo * _F8, e + lo * _F8, hi - lo, transpose),
+        n,
+        z,
+        det,
+        defect,
     )
     return None if status else (z, det, defect)

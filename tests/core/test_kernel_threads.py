@@ -93,9 +93,9 @@ def test_the_c_kernels_cut_into_ranges_give_the_same_bits(monkeypatch: pytest.Mo
     calls: list[tuple[int, int]] = []
     original = _native._in_ranges
 
-    def counting(part, n):  # type: ignore[no-untyped-def]
+    def counting(part, n, *outputs):  # type: ignore[no-untyped-def]
         calls.append((n, min(_native.KERNEL_THREADS, n // _native.MIN_ROWS_PER_THREAD)))
-        return original(part, n)
+        return original(part, n, *outputs)
 
     monkeypatch.setattr(_native, "_in_ranges", counting)
     threaded = every_kernel()
@@ -156,3 +156,18 @@ def test_a_forked_child_cuts_batches_across_threads_of_its_own() -> None:
         """
     )
     assert done.stdout.strip() == "0", done.stderr
+
+
+@pytest.mark.usefixtures("three_threads")
+def test_an_output_beyond_a_fresh_mapping_takes_one_call(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(_native, "FRESH_MAPPING_BYTES", 8 * N)
+    calls: list[tuple[int, int]] = []
+    small, large = np.empty(N), np.empty(N + 1)
+    _native._in_ranges(lambda lo, hi: calls.append((lo, hi)), N, small)
+    assert sorted(calls) == [(0, 333), (333, 667), (667, N)]
+    calls.clear()
+    _native._in_ranges(lambda lo, hi: calls.append((lo, hi)), N, large)
+    assert calls == [(0, N)]
+    calls.clear()
+    _native._in_ranges(lambda lo, hi: calls.append((lo, hi)), N, small, small.copy())  # each one is below
+    assert len(calls) == 3
