@@ -43,7 +43,7 @@ serve: $(INSTALL_STAMP) ## Serve the API on 127.0.0.1:8000 (ROTATION_SERVICE_* s
 
 # pytest in two passes: every test but the latency and memory gates on PYTEST_WORKERS processes (pytest-xdist;
 # a file's tests stay in one process, with their module's server or browser), then the gates (marked serial)
-# alone, whose margins assume the machine's cores are theirs. $(1): a marker expression to narrow both passes.
+# alone, whose margins assume the machine's cores are theirs, with the schema fuzzing (xdist cannot split it). $(1): a marker expression to narrow both passes.
 # pytest_rc is the first failing pass's status; a pass that collects no test (5) fails too.
 PYTEST_WORKERS ?= 2
 PYTEST_PASSES = \

@@ -151,8 +151,13 @@ def test_make_test_runs_the_gates_alone_after_the_rest_on_two_processes(tmp_path
     assert "|| pytest_rc=$?;" in recipe and '[ "$pytest_rc" -eq 5 ]' in recipe, recipe
 
 
-def test_the_latency_and_memory_gates_are_all_in_the_serial_pass() -> None:
-    gates = ["tests/reliability/test_faults.py", "tests/reliability/test_load.py", "tests/service/test_request_path.py"]
+def test_the_latency_and_memory_gates_and_the_fuzzing_are_all_in_the_serial_pass() -> None:
+    gates = [
+        "tests/reliability/test_faults.py",
+        "tests/reliability/test_load.py",
+        "tests/service/test_request_path.py",
+        "tests/reliability/test_fuzz_schema.py",
+    ]
     command = [sys.executable, "-m", "pytest", *gates, "--collect-only", "-q", "-p", "no:cacheprovider"]
     left = subprocess.run([*command, "-m", "not serial"], cwd=ROOT, capture_output=True, text=True, check=False)
     assert left.returncode == 5, left.stdout  # none of their tests runs in the parallel pass
