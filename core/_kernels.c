@@ -274,36 +274,49 @@ int rs_unit_rows(const double *restrict in, double *restrict out, double *restri
     return beyond;
 }
 
-/* Canonical modified Rodrigues parameters v sign / (1 + |w|) of unit quaternions (core._axis_angle.mrp_from_quaternion):
- * sign makes w > 0, or at w = 0 the first non-zero of x, y, z positive; within half_w of a half turn, w is 0 and
- * the axis's first component beyond tolerance is made positive (+ 0.0: a flipped zero reads as +0.0). */
+/* The canonical sign of a unit quaternion (core._quaternion.canonical_sign) and its vector part and |w| with half
+ * turns snapped (core._axis_angle._snap_half_turns) (sign makes w > 0, or at w = 0 the first non-zero
+ * of x, y, z positive; within half_w of a half turn w is 0 and the axis's first component beyond tolerance is made
+ * positive, + 0.0: a flipped zero reads as +0.0). */
+static inline double canonical_snapped(const double *restrict a, double half_w, double tolerance, double v[3],
+                                       double *w_out) {
+    double w = a[0], x = a[1], y = a[2], z = a[3], sign;
+    if (w == 0.0) {
+        double lead = x != 0.0 ? x : (y != 0.0 ? y : z);
+        sign = lead < 0.0 ? -1.0 : 1.0;
+    } else {
+        sign = copysign(1.0, w);
+    }
+    w = fabs(w);
+    if (w <= half_w) {
+        double lead = x;
+        if (fabs(lead) <= tolerance) lead = y;
+        if (fabs(lead) <= tolerance) lead = z;
+        double flip = lead < 0.0 ? -1.0 : 1.0;
+        x = x * flip + 0.0;
+        y = y * flip + 0.0;
+        z = z * flip + 0.0;
+        w = 0.0;
+        sign = 1.0;
+    }
+    v[0] = x;
+    v[1] = y;
+    v[2] = z;
+    *w_out = w;
+    return sign;
+}
+
+/* Canonical modified Rodrigues parameters v sign / (1 + |w|) of unit quaternions (core._axis_angle.mrp_from_quaternion),
+ * half turns snapped as canonical_snapped does. */
 void rs_mrp_from_quaternion(const double *restrict q, double *restrict out, i64 n, double half_w, double tolerance) {
     for (i64 i = 0; i < n; i++) {
-        const double *a = q + 4 * i;
-        double w = a[0], x = a[1], y = a[2], z = a[3], sign;
-        if (w == 0.0) {
-            double lead = x != 0.0 ? x : (y != 0.0 ? y : z);
-            sign = lead < 0.0 ? -1.0 : 1.0;
-        } else {
-            sign = copysign(1.0, w);
-        }
-        w = fabs(w);
-        if (w <= half_w) {
-            double lead = x;
-            if (fabs(lead) <= tolerance) lead = y;
-            if (fabs(lead) <= tolerance) lead = z;
-            double flip = lead < 0.0 ? -1.0 : 1.0;
-            x = x * flip + 0.0;
-            y = y * flip + 0.0;
-            z = z * flip + 0.0;
-            w = 0.0;
-            sign = 1.0;
-        }
+        double v[3], w;
+        double sign = canonical_snapped(q + 4 * i, half_w, tolerance, v, &w);
         double scale = sign / (w + 1.0);
         double *o = out + 3 * i;
-        o[0] = x * scale + 0.0; /* + 0.0: the identity of w = -1 has no negative zeros */
-        o[1] = y * scale + 0.0;
-        o[2] = z * scale + 0.0;
+        o[0] = v[0] * scale + 0.0; /* + 0.0: the identity of w = -1 has no negative zeros */
+        o[1] = v[1] * scale + 0.0;
+        o[2] = v[2] * scale + 0.0;
     }
 }
 
@@ -504,36 +517,6 @@ void rs_euler_from_quaternion(const double *restrict q, double *restrict angles,
                              low, high, o, l, 1);
         }
     }
-}
-
-/* The canonical sign of a unit quaternion (core._quaternion.canonical_sign) and its vector part and |w| with half
- * turns snapped (core._axis_angle._snap_half_turns), as rs_mrp_from_quaternion computes them. */
-static inline double canonical_snapped(const double *restrict a, double half_w, double tolerance, double v[3],
-                                       double *w_out) {
-    double w = a[0], x = a[1], y = a[2], z = a[3], sign;
-    if (w == 0.0) {
-        double lead = x != 0.0 ? x : (y != 0.0 ? y : z);
-        sign = lead < 0.0 ? -1.0 : 1.0;
-    } else {
-        sign = copysign(1.0, w);
-    }
-    w = fabs(w);
-    if (w <= half_w) {
-        double lead = x;
-        if (fabs(lead) <= tolerance) lead = y;
-        if (fabs(lead) <= tolerance) lead = z;
-        double flip = lead < 0.0 ? -1.0 : 1.0;
-        x = x * flip + 0.0;
-        y = y * flip + 0.0;
-        z = z * flip + 0.0;
-        w = 0.0;
-        sign = 1.0;
-    }
-    v[0] = x;
-    v[1] = y;
-    v[2] = z;
-    *w_out = w;
-    return sign;
 }
 
 /* Canonical rotation vectors v sign 2 atan2(|v|, |w|) / |v| (n, 3) of unit quaternions

@@ -166,6 +166,19 @@ def _address(a: np.ndarray) -> int:
     return address
 
 
+def _row_map(kernel: Callable[..., int | None], rows: np.ndarray, shape: tuple[int, ...], *extra: object) -> np.ndarray:
+    """``kernel(in, out, n, *extra)`` over C-contiguous ``rows`` into a fresh output of row shape ``shape``, range by
+    range: the kernels that read one array and write one."""
+    assert _LIBRARY is not None
+    rows = _rows(rows)
+    n = rows.shape[0]
+    out = np.empty((n, *shape))
+    a, r = _address(rows), _address(out)
+    read, write = (rows.nbytes // n, out.nbytes // n) if n else (0, 0)
+    _in_ranges(lambda lo, hi: kernel(a + lo * read, r + lo * write, hi - lo, *extra), n, out)
+    return out
+
+
 def compose(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Hamilton products ``p q`` of (N, 4) or (1, 4) quaternions (w, x, y, z)."""
     assert _LIBRARY is not None
@@ -182,11 +195,7 @@ def compose(p: np.ndarray, q: np.ndarray) -> np.ndarray:
 def matrix_from_quaternion(q: np.ndarray, rows: bool) -> np.ndarray:
     """Matrices (N, 3, 3) of unit quaternions (N, 4); ``rows``: the transpose, for row vectors."""
     assert _LIBRARY is not None
-    q = _rows(q)
-    out = np.empty((q.shape[0], 3, 3))
-    a, r, transpose, kernel = _address(q), _address(out), int(rows), _LIBRARY.rs_matrix_from_quaternion
-    _in_ranges(lambda lo, hi: kernel(a + lo * 32, r + lo * 72, hi - lo, transpose), q.shape[0], out)
-    return out
+    return _row_map(_LIBRARY.rs_matrix_from_quaternion, q, (3, 3), int(rows))
 
 
 def rotate(q: np.ndarray, vectors: np.ndarray) -> tuple[np.ndarray, bool]:
@@ -311,11 +320,7 @@ def mrp_from_quaternion(q: np.ndarray, half_w: float, tolerance: float) -> np.nd
     """Canonical MRPs (N, 3) of unit quaternions (N, 4), half turns (``|w| <= half_w``) snapped with their axis's
     first component beyond ``tolerance`` positive."""
     assert _LIBRARY is not None
-    q = _rows(q)
-    out = np.empty((q.shape[0], 3))
-    a, r, kernel = _address(q), _address(out), _LIBRARY.rs_mrp_from_quaternion
-    _in_ranges(lambda lo, hi: kernel(a + lo * 32, r + lo * 24, hi - lo, half_w, tolerance), q.shape[0], out)
-    return out
+    return _row_map(_LIBRARY.rs_mrp_from_quaternion, q, (3,), half_w, tolerance)
 
 
 def unit_rows(values: np.ndarray, columns: np.ndarray | None, tolerance: float) -> tuple[np.ndarray, np.ndarray] | None:
@@ -374,11 +379,7 @@ def rotation_vector_from_quaternion(q: np.ndarray, half_w: float, tolerance: flo
     """Canonical rotation vectors (N, 3) of unit quaternions (N, 4), half turns (``|w| <= half_w``) snapped with
     their axis's first component beyond ``tolerance`` positive."""
     assert _LIBRARY is not None
-    q = _rows(q)
-    out = np.empty((q.shape[0], 3))
-    a, r, kernel = _address(q), _address(out), _LIBRARY.rs_rotation_vector_from_quaternion
-    _in_ranges(lambda lo, hi: kernel(a + lo * 32, r + lo * 24, hi - lo, half_w, tolerance), q.shape[0], out)
-    return out
+    return _row_map(_LIBRARY.rs_rotation_vector_from_quaternion, q, (3,), half_w, tolerance)
 
 
 def axis_angle_from_quaternion(q: np.ndarray, half_w: float, tolerance: float) -> tuple[np.ndarray, np.ndarray]:
@@ -421,42 +422,25 @@ def rotate_points(z: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, bool]:
 def conjugate(rows: np.ndarray) -> np.ndarray:
     """Conjugates of (N, 4) quaternions or (N, 2) complex numbers: the first component kept, the others negated."""
     assert _LIBRARY is not None
-    rows = _rows(rows)
-    out = np.empty(rows.shape)
-    width = rows.shape[1]
-    a, r, kernel = _address(rows), _address(out), _LIBRARY.rs_conjugate
-    _in_ranges(lambda lo, hi: kernel(a + lo * width * _F8, r + lo * width * _F8, hi - lo, width), rows.shape[0], out)
-    return out
+    return _row_map(_LIBRARY.rs_conjugate, rows, rows.shape[1:], rows.shape[1])
 
 
 def matrix_2d_from_complex(z: np.ndarray, rows: bool) -> np.ndarray:
     """Matrices (N, 2, 2) of unit complex numbers (N, 2); ``rows``: the transpose, for row vectors."""
     assert _LIBRARY is not None
-    z = _rows(z)
-    out = np.empty((z.shape[0], 2, 2))
-    a, r, transpose, kernel = _address(z), _address(out), int(rows), _LIBRARY.rs_matrix_2d_from_complex
-    _in_ranges(lambda lo, hi: kernel(a + lo * 16, r + lo * 32, hi - lo, transpose), z.shape[0], out)
-    return out
+    return _row_map(_LIBRARY.rs_matrix_2d_from_complex, z, (2, 2), int(rows))
 
 
 def complex_from_spinor(s: np.ndarray) -> np.ndarray:
     """Complex numbers ``s^2`` (N, 2) of spinors (N, 2)."""
     assert _LIBRARY is not None
-    s = _rows(s)
-    out = np.empty((s.shape[0], 2))
-    a, r, kernel = _address(s), _address(out), _LIBRARY.rs_complex_from_spinor
-    _in_ranges(lambda lo, hi: kernel(a + lo * 16, r + lo * 16, hi - lo), s.shape[0], out)
-    return out
+    return _row_map(_LIBRARY.rs_complex_from_spinor, s, (2,))
 
 
 def spinor_from_complex(z: np.ndarray) -> np.ndarray:
     """Canonical half-angle spinors (N, 2) of unit complex numbers (N, 2)."""
     assert _LIBRARY is not None
-    z = _rows(z)
-    out = np.empty((z.shape[0], 2))
-    a, r, kernel = _address(z), _address(out), _LIBRARY.rs_spinor_from_complex
-    _in_ranges(lambda lo, hi: kernel(a + lo * 16, r + lo * 16, hi - lo), z.shape[0], out)
-    return out
+    return _row_map(_LIBRARY.rs_spinor_from_complex, z, (2,))
 
 
 def complex_from_matrix_2d(m: np.ndarray) -> np.ndarray:
@@ -475,21 +459,13 @@ def complex_from_matrix_2d(m: np.ndarray) -> np.ndarray:
 def complex_from_angle(theta: np.ndarray) -> np.ndarray:
     """Unit complex numbers (N, 2) of angles (N,) in radians."""
     assert _LIBRARY is not None
-    theta = _rows(theta)
-    out = np.empty((theta.shape[0], 2))
-    a, r, kernel = _address(theta), _address(out), _LIBRARY.rs_complex_from_angle
-    _in_ranges(lambda lo, hi: kernel(a + lo * _F8, r + lo * 16, hi - lo), theta.shape[0], out)
-    return out
+    return _row_map(_LIBRARY.rs_complex_from_angle, theta, (2,))
 
 
 def angle_from_complex(z: np.ndarray) -> np.ndarray:
     """Angles (N,) in (-pi, pi] of complex rows (N, 2)."""
     assert _LIBRARY is not None
-    z = _rows(z)
-    out = np.empty(z.shape[0])
-    a, r, kernel = _address(z), _address(out), _LIBRARY.rs_angle_from_complex
-    _in_ranges(lambda lo, hi: kernel(a + lo * 16, r + lo * _F8, hi - lo), z.shape[0], out)
-    return out
+    return _row_map(_LIBRARY.rs_angle_from_complex, z, ())
 
 
 def nlerp(
