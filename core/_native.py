@@ -179,17 +179,27 @@ def _row_map(kernel: Callable[..., int | None], rows: np.ndarray, shape: tuple[i
     return out
 
 
+def _pair_map(
+    kernel: Callable[..., int | None], left: np.ndarray, right: np.ndarray, width: int
+) -> tuple[np.ndarray, bool]:
+    """``kernel(left, stride, right, stride, out, n)`` of two operands of N rows or one (a row stride of 0
+    broadcasts it) into rows (N, width), and whether its status is 0 (for rs_rotate and rs_complex_multiply,
+    every output component finite)."""
+    left, right = _rows(left), _rows(right)
+    n = max(left.shape[0], right.shape[0])
+    out = np.empty((n, width))
+    ls, rs = left.shape[1] * (left.shape[0] > 1), right.shape[1] * (right.shape[0] > 1)
+    a, b, r = _address(left), _address(right), _address(out)
+    status = _in_ranges(
+        lambda lo, hi: kernel(a + lo * ls * _F8, ls, b + lo * rs * _F8, rs, r + lo * width * _F8, hi - lo), n, out
+    )
+    return out, status == 0
+
+
 def compose(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Hamilton products ``p q`` of (N, 4) or (1, 4) quaternions (w, x, y, z)."""
     assert _LIBRARY is not None
-    p, q = _rows(p), _rows(q)
-    n = max(p.shape[0], q.shape[0])
-    out = np.empty((n, 4))
-    ps, qs = 4 * (p.shape[0] > 1), 4 * (q.shape[0] > 1)
-    a, b, r = _address(p), _address(q), _address(out)
-    compose_rows = _LIBRARY.rs_compose
-    _in_ranges(lambda lo, hi: compose_rows(a + lo * ps * _F8, ps, b + lo * qs * _F8, qs, r + lo * 32, hi - lo), n, out)
-    return out
+    return _pair_map(_LIBRARY.rs_compose, p, q, 4)[0]
 
 
 def matrix_from_quaternion(q: np.ndarray, rows: bool) -> np.ndarray:
@@ -202,15 +212,27 @@ def rotate(q: np.ndarray, vectors: np.ndarray) -> tuple[np.ndarray, bool]:
     """``v' = R(q) v`` for (N, 4) or (1, 4) quaternions and (N, 3) or (1, 3) vectors, and whether every output
     component is finite (checked in the same pass: a non-finite input or an overflowed sum leaves an inf or NaN)."""
     assert _LIBRARY is not None
-    q, vectors = _rows(q), _rows(vectors)
-    n = max(q.shape[0], vectors.shape[0])
-    out = np.empty((n, 3))
-    qs, vs = 4 * (q.shape[0] > 1), 3 * (vectors.shape[0] > 1)
-    a, v, r, kernel = _address(q), _address(vectors), _address(out), _LIBRARY.rs_rotate
+    return _pair_map(_LIBRARY.rs_rotate, q, vectors, 3)
+
+
+def _checked_decode(
+    kernel: Callable[..., int], matrices: np.ndarray, width: int, rows: bool
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """``kernel(in, out, det, defect, n, rows)`` of a matrix decoder: its rows (N, width), determinants and
+    orthogonality defects, or None when its status is not 0 (the caller takes the careful path)."""
+    matrices = _rows(matrices)
+    n = matrices.shape[0]
+    out, det, defect = np.empty((n, width)), np.empty(n), np.empty(n)
+    m, r, d, e, transpose = _address(matrices), _address(out), _address(det), _address(defect), int(rows)
+    read = matrices.nbytes // n if n else 0
     status = _in_ranges(
-        lambda lo, hi: kernel(a + lo * qs * _F8, qs, v + lo * vs * _F8, vs, r + lo * 24, hi - lo), n, out
+        lambda lo, hi: kernel(m + lo * read, r + lo * width * _F8, d + lo * _F8, e + lo * _F8, hi - lo, transpose),
+        n,
+        out,
+        det,
+        defect,
     )
-    return out, status == 0
+    return None if status else (out, det, defect)
 
 
 def shepperd(flat: np.ndarray, rows: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
@@ -218,25 +240,7 @@ def shepperd(flat: np.ndarray, rows: bool) -> tuple[np.ndarray, np.ndarray, np.n
     (N, 9); ``rows``: the matrices are in the row-vector convention. None when a number is not finite or a
     matrix needs rescaling (``core._matrix._rescale_extreme``): the caller takes the careful path."""
     assert _LIBRARY is not None
-    flat = _rows(flat)
-    n = flat.shape[0]
-    q, det, defect = np.empty((n, 4)), np.empty(n), np.empty(n)
-    m, a, d, e, transpose, kernel = (
-        _address(flat),
-        _address(q),
-        _address(det),
-        _address(defect),
-        int(rows),
-        _LIBRARY.rs_shepperd,
-    )
-    status = _in_ranges(
-        lambda lo, hi: kernel(m + lo * 72, a + lo * 32, d + lo * _F8, e + lo * _F8, hi - lo, transpose),
-        n,
-        q,
-        det,
-        defect,
-    )
-    return None if status else (q, det, defect)
+    return _checked_decode(_LIBRARY.rs_shepperd, flat, 4, rows)
 
 
 def all_finite(a: np.ndarray) -> bool | None:
@@ -408,15 +412,7 @@ def rotate_points(z: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, bool]:
     """Products ``z p`` of (N, 2) or (1, 2) complex rows and 2D points, and whether every output component is
     finite (checked in the same pass, as in :func:`rotate`)."""
     assert _LIBRARY is not None
-    z, points = _rows(z), _rows(points)
-    n = max(z.shape[0], points.shape[0])
-    out = np.empty((n, 2))
-    zs, ps = 2 * (z.shape[0] > 1), 2 * (points.shape[0] > 1)
-    a, b, r, kernel = _address(z), _address(points), _address(out), _LIBRARY.rs_complex_multiply
-    status = _in_ranges(
-        lambda lo, hi: kernel(a + lo * zs * _F8, zs, b + lo * ps * _F8, ps, r + lo * 16, hi - lo), n, out
-    )
-    return out, status == 0
+    return _pair_map(_LIBRARY.rs_complex_multiply, z, points, 2)
 
 
 def conjugate(rows: np.ndarray) -> np.ndarray:
@@ -496,22 +492,4 @@ def complex_from_matrix_2d_checked(m: np.ndarray, rows: bool) -> tuple[np.ndarra
     ``rows``: the matrices are in the row-vector convention. None when a number is not finite or a matrix needs
     rescaling (``core._matrix._rescale_extreme``): the caller takes the careful path."""
     assert _LIBRARY is not None
-    m = _rows(m)
-    n = m.shape[0]
-    z, det, defect = np.empty((n, 2)), np.empty(n), np.empty(n)
-    a, r, d, e, transpose, kernel = (
-        _address(m),
-        _address(z),
-        _address(det),
-        _address(defect),
-        int(rows),
-        _LIBRARY.rs_complex_from_matrix_2d_checked,
-    )
-    status = _in_ranges(
-        lambda lo, hi: kernel(a + lo * 32, r + lo * 16, d + lo * _F8, e + lo * _F8, hi - lo, transpose),
-        n,
-        z,
-        det,
-        defect,
-    )
-    return None if status else (z, det, defect)
+    return _checked_decode(_LIBRARY.rs_complex_from_matrix_2d_checked, m, 2, rows)
