@@ -646,18 +646,14 @@ void rs_complex_from_spinor(const double *restrict s, double *restrict out, i64 
 /* Canonical half-angle spinors of unit complex numbers (c, s), by the half-angle identity on whichever of 1 + c
  * and 1 - c is not small (core._planar.spinor_from_complex_reference): a half turn gives exactly (0, 1). */
 void rs_spinor_from_complex(const double *restrict z, double *restrict out, i64 n) {
+    /* both branches as selections, one square root and one quotient each, so that the loop vectorises */
     for (i64 i = 0; i < n; i++) {
-        double c = z[2 * i], s = z[2 * i + 1], re, im;
-        if (c >= 0) {
-            re = sqrt((1.0 + c) / 2.0);
-            im = s / (2.0 * re);
-        } else {
-            double b = sqrt((1.0 - c) / 2.0);
-            im = s < 0 ? -b : b;
-            re = fabs(s) / (2.0 * b);
-        }
-        out[2 * i] = re;
-        out[2 * i + 1] = im;
+        double c = z[2 * i], s = z[2 * i + 1];
+        int right = c >= 0;
+        double r = sqrt(right ? (1.0 + c) / 2.0 : (1.0 - c) / 2.0);
+        double q = (right ? s : fabs(s)) / (2.0 * r);
+        out[2 * i] = right ? r : q;
+        out[2 * i + 1] = right ? q : (s < 0 ? -r : r);
     }
 }
 
@@ -722,19 +718,23 @@ void rs_nlerp(const double *restrict keys, const double *restrict chord, const d
  * (check_rotation_matrices) and the projection of rs_complex_from_matrix_2d, term for term. Returns 0, or as
  * rs_shepperd bit 1 when a number is not finite and bit 2 when a matrix needs rescaling (an entry beyond 1e100,
  * or every entry below 1e-100 in size and one not zero, as _rescale_extreme decides): then the outputs are void,
- * and the caller takes the careful path. */
-int rs_complex_from_matrix_2d_checked(const double *restrict in, double *restrict z, double *restrict det,
-                                      double *restrict defect, i64 n, int rows) {
-    int not_finite = 0, out_of_range = 0;
+ * and the caller takes the careful path. The body is inlined twice, with rows a constant, so that each copy
+ * vectorises. */
+static inline __attribute__((always_inline)) int complex_from_matrix_2d_checked(
+    const double *restrict in, double *restrict z, double *restrict det, double *restrict defect, i64 n,
+    const int rows) {
+    /* the checks as conditional double reductions, so that the loop vectorises: zero is NaN when a number is not
+     * finite (x * 0), and a NaN largest entry sets out_of_range too, which is void then */
+    double not_finite = 0.0, out_of_range = 0.0;
     for (i64 i = 0; i < n; i++) {
         const double *a = in + 4 * i;
         double m00 = a[0], m01 = rows ? a[2] : a[1], m10 = rows ? a[1] : a[2], m11 = a[3];
-        double largest = 0.0;
-        for (int k = 0; k < 4; k++) {
-            not_finite |= !(fabs(a[k]) <= 1.7976931348623157e308);
-            largest = fabs(a[k]) > largest ? fabs(a[k]) : largest;
-        }
-        out_of_range |= (!(largest <= 1e100)) | ((largest < 1e-100) & (largest > 0.0));
+        double zero = (m00 * 0.0 + m01 * 0.0) + (m10 * 0.0 + m11 * 0.0);
+        double high = fabs(m00) > fabs(m01) ? fabs(m00) : fabs(m01);
+        double low = fabs(m10) > fabs(m11) ? fabs(m10) : fabs(m11);
+        double largest = high > low ? high : low;
+        not_finite = !(zero == 0.0) ? 1.0 : not_finite;
+        out_of_range = (!(largest <= 1e100)) | ((largest < 1e-100) & (largest > 0.0)) ? 1.0 : out_of_range;
         det[i] = m00 * m11 - m01 * m10;
         /* columns (m00, m10) and (m01, m11) */
         double e = m00 * m00 + m10 * m10 - 1.0, diagonal = e * e;
@@ -743,11 +743,17 @@ int rs_complex_from_matrix_2d_checked(const double *restrict in, double *restric
         e = m00 * m01 + m10 * m11;
         e *= e;
         double total = diagonal + (e + e);
-        defect[i] = sqrt(fmax(total, diagonal));
+        defect[i] = sqrt(total > diagonal ? total : diagonal); /* fmax: total is NaN when diagonal is */
         double re = m00 + m11, im = m10 - m01;
         double norm = sqrt(re * re + im * im);
         z[2 * i] = re / norm;
         z[2 * i + 1] = im / norm;
     }
-    return not_finite | (out_of_range << 1);
+    return (not_finite != 0.0) | ((out_of_range != 0.0) << 1);
+}
+
+int rs_complex_from_matrix_2d_checked(const double *restrict in, double *restrict z, double *restrict det,
+                                      double *restrict defect, i64 n, int rows) {
+    return rows ? complex_from_matrix_2d_checked(in, z, det, defect, n, 1)
+                : complex_from_matrix_2d_checked(in, z, det, defect, n, 0);
 }
