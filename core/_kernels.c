@@ -713,6 +713,41 @@ void rs_nlerp(const double *restrict keys, const double *restrict chord, const d
     }
 }
 
+/* Segments and fractions of n sample times t among k >= 2 increasing keyframe times: index[i] is the last j in
+ * [0, k - 2] with times[j] <= t[i] (numpy's searchsorted(times, t, "right") - 1, clipped) and fraction[i] is
+ * (t - times[j]) / (times[j + 1] - times[j]), as core.interpolate._base._locate_reference computes them; with
+ * k == 2 (one segment) index is not written. Samples are finite and within [times[0], times[k - 1]] (checked
+ * before). */
+void rs_locate(const double *restrict times, i64 k, const double *restrict t, int64_t *restrict index,
+               double *restrict fraction, i64 n) {
+    if (k == 2) {
+        double start = times[0], span = times[1] - times[0];
+        for (i64 i = 0; i < n; i++) fraction[i] = (t[i] - start) / span;
+        return;
+    }
+    /* a branch-free binary search (the answer is in [low, low + size), and each step halves size), on 8 samples
+     * in step: the searches' loads do not wait on one another, and the steps depend on k alone */
+    enum { lanes = 8 };
+    for (i64 i = 0; i < n; i += lanes) {
+        i64 m = n - i < lanes ? n - i : lanes, low[lanes];
+        double x[lanes];
+        for (int j = 0; j < lanes; j++) {
+            low[j] = 0;
+            x[j] = j < m ? t[i + j] : times[0];
+        }
+        for (i64 size = k - 1; size > 1;) {
+            i64 half = size / 2;
+            for (int j = 0; j < lanes; j++) low[j] = times[low[j] + half] <= x[j] ? low[j] + half : low[j];
+            size -= half;
+        }
+        for (int j = 0; j < m; j++) {
+            i64 at = low[j];
+            index[i + j] = at;
+            fraction[i + j] = (x[j] - times[at]) / (times[at + 1] - times[at]);
+        }
+    }
+}
+
 /* Unit complex numbers of 2x2 matrices (row-major; rows != 0 reads each as its transpose) with each matrix's
  * determinant and orthogonality defect |M^T M - I|_F, in one pass: the checks of core._matrix
  * (check_rotation_matrices) and the projection of rs_complex_from_matrix_2d, term for term. Returns 0, or as

@@ -108,6 +108,7 @@ _SIGNATURES: dict[str, tuple[list[type], type[ctypes.c_int] | None]] = {
     "rs_complex_from_angle": ([_PTR, _PTR, _I64], None),
     "rs_angle_from_complex": ([_PTR, _PTR, _I64], None),
     "rs_nlerp": ([_PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _I64, _INT], None),
+    "rs_locate": ([_PTR, _I64, _PTR, _PTR, _PTR, _I64], None),
     "rs_complex_from_matrix_2d_checked": ([_PTR, _PTR, _PTR, _PTR, _I64, _INT], _INT),
 }
 _LIBRARY = _load()
@@ -462,6 +463,24 @@ def angle_from_complex(z: np.ndarray) -> np.ndarray:
     """Angles (N,) in (-pi, pi] of complex rows (N, 2)."""
     assert _LIBRARY is not None
     return _row_map(_LIBRARY.rs_angle_from_complex, z, ())
+
+
+def locate(times: np.ndarray, t: np.ndarray) -> tuple[np.ndarray | None, np.ndarray]:
+    """Segment index (N,) of each sample time among the keyframe ``times`` (K,), or None when K = 2, and the
+    fraction (N,) of its segment (``core.interpolate._base._locate``, whose checks the samples have passed)."""
+    assert _LIBRARY is not None
+    times, t = _rows(times), _rows(t)
+    n, k = t.shape[0], times.shape[0]
+    index = None if k == 2 else np.empty(n, dtype=np.int64)
+    fraction = np.empty(n)
+    s, x, f, kernel = _address(times), _address(t), _address(fraction), _LIBRARY.rs_locate
+    i = None if index is None else _address(index)
+    _in_ranges(
+        lambda lo, hi: kernel(s, k, x + lo * _F8, None if i is None else i + lo * _F8, f + lo * _F8, hi - lo),
+        n,
+        fraction,
+    )
+    return index, fraction
 
 
 def nlerp(

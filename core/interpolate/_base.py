@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from .. import _native
 from .._arrays import row_norms
 from .._errors import InterpolationError
 
@@ -132,6 +133,13 @@ def _check_path(path: str) -> str:
 
 def _locate(times: np.ndarray, t: np.ndarray) -> tuple[np.ndarray | None, np.ndarray]:
     """Segment index (or None when there is one segment) and fraction in [0, 1] of each sample time."""
+    if _native.KERNELS == "c":  # one pass, a binary search a sample
+        return _native.locate(times, t)
+    return _locate_reference(times, t)
+
+
+def _locate_reference(times: np.ndarray, t: np.ndarray) -> tuple[np.ndarray | None, np.ndarray]:
+    """``_locate`` in numpy: the reference of the C kernel, and its fallback."""
     if times.shape[0] == 2:
         return None, (t - times[0]) / (times[1] - times[0])
     index = np.searchsorted(times, t, side="right") - 1
@@ -226,10 +234,15 @@ class Interpolator:
     def _evaluate(self, t: np.ndarray) -> np.ndarray:
         raise NotImplementedError
 
+    #: True where ``_evaluate`` with the C kernels is one pass whose only temporaries are the samples' segment
+    #: indices and fractions (16 bytes a sample, beside the reply's 16 or 32): it then takes every sample at
+    #: once, which lets core._native cut a large batch across threads, and writes the reply with no copy.
+    _one_pass = False
+
     def __call__(self, t: npt.ArrayLike) -> np.ndarray:
         """Unit hub rotations, shape (M, 4) or (M, 2), at the sample times ``t`` (M,)."""
         samples = _check_sample_times(t, self.times[0], self.times[-1])
-        if samples.shape[0] <= _CHUNK:
+        if samples.shape[0] <= _CHUNK or (self._one_pass and _native.KERNELS == "c"):
             return self._evaluate(samples) if samples.size else np.empty((0, self.keys.shape[1]))
         out = np.empty((samples.shape[0], self.keys.shape[1]))
         for begin in range(0, samples.shape[0], _CHUNK):  # blocks of samples: temporaries stay in cache, memory bounded

@@ -102,6 +102,7 @@ def _wrapped_steps(z: np.ndarray) -> np.ndarray:
 
 class _Slerp(Interpolator):
     method = "slerp"
+    _one_pass = True  # with the C kernels: rs_arc
 
     def _prepare(self) -> None:
         """Per segment: start key, unit direction ``u`` and angle, so that the slerp is ``_arc``."""

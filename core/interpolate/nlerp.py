@@ -43,6 +43,7 @@ def blow_coefficient(one_minus_cos: np.ndarray) -> np.ndarray:
 
 class _Nlerp(Interpolator):
     method = "nlerp"
+    _one_pass = True  # with the C kernels: rs_nlerp
     #: Each segment's coefficient of Blow's corrected fraction, for the C kernel; None: the fraction as it is.
     _blow: np.ndarray | None = None
 
