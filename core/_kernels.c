@@ -698,19 +698,45 @@ void rs_angle_from_complex(const double *restrict z, double *restrict out, i64 n
  * width 4 (3D) or 2. With blow != NULL (nlerp_blow), f is first corrected to f + blow[k] f (f - 1) (2 f - 1).
  * For unit keys |(1 - f) p + f q|^2 = (1 - 2 f)^2 + f (1 - f) chord[k], chord[k] = |p + q|^2, as the reference
  * (core.interpolate.nlerp) computes it. */
+static inline __attribute__((always_inline)) void nlerp_body(const double *restrict keys, const double *restrict chord,
+                                                             const double *restrict blow, const int64_t *restrict index,
+                                                             const double *restrict fraction, double *restrict out,
+                                                             i64 n, const int width, const int corrected) {
+    /* per block: the segments' chords (and coefficients) gathered, then the weights in a loop that vectorises
+     * (its square roots and quotients), then the sums */
+    double c[RS_BLOCK], coefficient[RS_BLOCK], a[RS_BLOCK], b[RS_BLOCK];
+    for (i64 start = 0; start < n; start += RS_BLOCK) {
+        i64 m = n - start < RS_BLOCK ? n - start : RS_BLOCK;
+        for (i64 i = 0; i < m; i++) {
+            i64 k = index ? index[start + i] : 0;
+            c[i] = chord[k];
+            if (corrected) coefficient[i] = blow[k];
+        }
+        for (i64 i = 0; i < m; i++) {
+            double f = fraction[start + i];
+            if (corrected) f = f + coefficient[i] * f * (f - 1.0) * (2.0 * f - 1.0);
+            double g = 1.0 - f, d = g - f;
+            double inverse = 1.0 / sqrt(d * d + (f * g) * c[i]);
+            a[i] = g * inverse;
+            b[i] = f * inverse;
+        }
+        for (i64 i = 0; i < m; i++) {
+            i64 k = index ? index[start + i] : 0;
+            const double *p = keys + (i64)width * k, *q = p + width;
+            double *o = out + (i64)width * (start + i);
+            for (int j = 0; j < width; j++) o[j] = a[i] * p[j] + b[i] * q[j];
+        }
+    }
+}
+
 void rs_nlerp(const double *restrict keys, const double *restrict chord, const double *restrict blow,
               const int64_t *restrict index, const double *restrict fraction, double *restrict out, i64 n, int width) {
-    for (i64 i = 0; i < n; i++) {
-        i64 k = index ? index[i] : 0;
-        double f = fraction[i];
-        if (blow) f = f + blow[k] * f * (f - 1.0) * (2.0 * f - 1.0);
-        double g = 1.0 - f, d = g - f;
-        double inverse = 1.0 / sqrt(d * d + (f * g) * chord[k]);
-        double a = g * inverse, b = f * inverse;
-        const double *p = keys + (i64)width * k, *q = p + width;
-        double *o = out + (i64)width * i;
-        for (int j = 0; j < width; j++) o[j] = a * p[j] + b * q[j];
-    }
+    if (width == 4)
+        blow ? nlerp_body(keys, chord, blow, index, fraction, out, n, 4, 1)
+             : nlerp_body(keys, chord, blow, index, fraction, out, n, 4, 0);
+    else
+        blow ? nlerp_body(keys, chord, blow, index, fraction, out, n, 2, 1)
+             : nlerp_body(keys, chord, blow, index, fraction, out, n, 2, 0);
 }
 
 /* Segments and fractions of n sample times t among k >= 2 increasing keyframe times: index[i] is the last j in
