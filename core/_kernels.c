@@ -751,3 +751,133 @@ int rs_complex_from_matrix_2d_checked(const double *restrict in, double *restric
     }
     return not_finite | (out_of_range << 1);
 }
+
+/* vectorised sine and cosine */
+
+/* The 2D angle decoder and slerp need a cosine and a sine per angle. libm's (numpy's sin and cos call them, one
+ * number at a time) cost about 30 ns the pair here, twenty times what the rest of the work costs, so those kernels
+ * take theirs from a vectorised sine and cosine (below), a block of angles at a time, as the encoders take their
+ * atan2. Measured at N = 1,000,000 on one thread (x86-64, 2 shared cores, best of 5): angle -> complex 4.9 ms
+ * (libm's sincos in a C loop 35, the numpy reference 34), slerp 14 ms (libm's 33, the reference 52). The sine and
+ * cosine are within 1 ulp of glibc's, and its very bits for about 97% of random arguments.
+ *
+ * sin and cos over LANES numbers at once, in the compiler's vector extensions as atan2_lanes is (SSE2 or AVX2 on
+ * x86-64, NEON on arm64): every step an IEEE operation, so each width gives the same bits. One argument reduction
+ * serves both: x = n pi/2 + r, |r| <= pi/4 (a little more, by rounding), r carried as y0 + y1, by fdlibm's
+ * __ieee754_rem_pio2 medium case: n = rint(x 2/pi), then pi/2 in three parts of 33 bits, each with its tail. Its
+ * precision check is kept: the second part is taken where the first subtraction cancelled more than 16 bits, the
+ * third where the second cancelled more than 49, so each lane's (y0, y1) is fdlibm's; one branch skips both for a
+ * vector where no lane needs them (x within 2^-16 of a multiple of pi/2, relatively, is rare). The bound: below
+ * 2^20 pi/2, |n| <= 2^20 has at most 21 bits, so n times each 33-bit part is exact, and the three parts carry pi/2
+ * to 151 bits, where the doubles nearest a multiple of pi/2 cancel at most 73 (an exhaustive search over n; the
+ * tests hold the closest). Beyond it, and for inf and NaN, the lane computes 0 and is flagged, and the block
+ * redoes those numbers with libm's sin and cos: angles of slerp and of rotations lie far inside. sin(r) and cos(r)
+ * are fdlibm's __kernel_sin and __kernel_cos (FreeBSD's, with y1), and n mod 4 picks and signs them. */
+#define RS_SINCOS_BOUND 1647099.3291652855 /* 2^20 pi/2, rounded down */
+#define RS_SINCOS_LANES(NAME, VD, VI, ATTRIBUTES)                                                                    \
+    static inline ATTRIBUTES VI NAME(VD x, VD *restrict sine, VD *restrict cosine) {                                \
+        const VD zero = {0}, one = zero + 1.0;                                                                       \
+        const VI sign_bit = (VI){0} + INT64_MIN, exponent_mask = (VI){0} + 0x7ff;                                    \
+        VI slow = ~((VD)((VI)x & ~sign_bit) < RS_SINCOS_BOUND); /* also inf and NaN */                              \
+        x = RS_SELECT(VI, slow, zero, x);                                                                            \
+        VD shifted = x * 6.36619772367581382433e-01 + 0x1.8p52; /* rint by the 1.5 2^52 shift: n in the low bits */ \
+        VD fn = shifted - 0x1.8p52;                                                                                  \
+        VI n = (VI)shifted;                                                                                          \
+        VD r = x - fn * 1.57079632673412561417e+00, w = fn * 6.07710050650619224932e-11, y0 = r - w;                \
+        VI j = ((VI)x >> 52) & exponent_mask;                                                                        \
+        VI second = (j - (((VI)y0 >> 52) & exponent_mask)) > 16;                                                     \
+        int any = 0;                                                                                                 \
+        for (int k = 0; k < (int)(sizeof(VD) / sizeof(double)); k++) any |= second[k] != 0;                          \
+        if (any) { /* rare: x within 2^-16 of a multiple of pi/2, relatively */                                      \
+            VD t = r, w2 = fn * 6.07710050630396597660e-11, r2 = t - w2;                                            \
+            w2 = fn * 2.02226624879595063154e-21 - ((t - r2) - w2);                                                  \
+            VD y2 = r2 - w2;                                                                                         \
+            VI third = second & ((j - (((VI)y2 >> 52) & exponent_mask)) > 49);                                       \
+            t = r2;                                                                                                  \
+            VD w3 = fn * 2.02226624871116645580e-21, r3 = t - w3;                                                   \
+            w3 = fn * 8.47842766036889956997e-32 - ((t - r3) - w3);                                                  \
+            VD y3 = r3 - w3;                                                                                         \
+            r = RS_SELECT(VI, third, r3, RS_SELECT(VI, second, r2, r));                                              \
+            w = RS_SELECT(VI, third, w3, RS_SELECT(VI, second, w2, w));                                              \
+            y0 = RS_SELECT(VI, third, y3, RS_SELECT(VI, second, y2, y0));                                            \
+        }                                                                                                            \
+        VD y1 = (r - y0) - w;                                                                                        \
+        VD z = y0 * y0, zz = z * z, v = z * y0;                                                                      \
+        VD rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06) +  \
+                z * zz * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);                             \
+        VD s = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);                             \
+        VD rc = z * (4.16666666666666019037e-02 +                                                                    \
+                     z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05)) +                           \
+                zz * zz * (-2.75573143513906633035e-07 +                                                            \
+                           z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));                      \
+        VD hz = 0.5 * z, ww = one - hz;                                                                              \
+        VD c = ww + (((one - ww) - hz) + (z * rc - y0 * y1));                                                        \
+        VI odd = (n & 1) != 0;                                                                                       \
+        VD sin_r = RS_SELECT(VI, odd, c, s), cos_r = RS_SELECT(VI, odd, s, c);                                       \
+        *sine = (VD)((VI)sin_r ^ (-((n >> 1) & 1) & sign_bit));         /* negated for n = 2, 3 mod 4 */         \
+        *cosine = (VD)((VI)cos_r ^ (-(((n + 1) >> 1) & 1) & sign_bit)); /* for n = 1, 2 mod 4 */                 \
+        return slow;                                                                                                 \
+    }
+/* sin and cos of n numbers, LANES at a time, the last few padded; the flagged ones again with libm's */
+#define RS_SINCOS_BLOCK(NAME, LANES_FUNCTION, VD, VI, ATTRIBUTES)                                                    \
+    static ATTRIBUTES void NAME(const double *restrict x, double *restrict sine, double *restrict cosine, i64 n) {  \
+        enum { lanes = sizeof(VD) / sizeof(double) };                                                                \
+        VI slow = {0};                                                                                               \
+        VD s, c;                                                                                                     \
+        i64 i = 0;                                                                                                   \
+        for (; i + lanes <= n; i += lanes) {                                                                         \
+            VD a;                                                                                                    \
+            memcpy(&a, x + i, sizeof a);                                                                             \
+            slow |= LANES_FUNCTION(a, &s, &c);                                                                       \
+            memcpy(sine + i, &s, sizeof s);                                                                          \
+            memcpy(cosine + i, &c, sizeof c);                                                                        \
+        }                                                                                                            \
+        if (i < n) {                                                                                                 \
+            VD a = {0};                                                                                              \
+            memcpy(&a, x + i, (size_t)(n - i) * sizeof(double));                                                     \
+            slow |= LANES_FUNCTION(a, &s, &c);                                                                       \
+            memcpy(sine + i, &s, (size_t)(n - i) * sizeof(double));                                                  \
+            memcpy(cosine + i, &c, (size_t)(n - i) * sizeof(double));                                                \
+        }                                                                                                            \
+        int any = 0;                                                                                                 \
+        for (int k = 0; k < lanes; k++) any |= slow[k] != 0;                                                         \
+        if (any)                                                                                                     \
+            for (i = 0; i < n; i++)                                                                                  \
+                if (!(fabs(x[i]) < RS_SINCOS_BOUND)) {                                                               \
+                    sine[i] = sin(x[i]);                                                                             \
+                    cosine[i] = cos(x[i]);                                                                           \
+                }                                                                                                    \
+    }
+
+RS_SINCOS_LANES(sincos_lanes2, rs_d2, rs_i2, )
+RS_SINCOS_BLOCK(sincos_block2, sincos_lanes2, rs_d2, rs_i2, )
+
+#if defined(__x86_64__) && defined(__GNUC__)
+RS_SINCOS_LANES(sincos_lanes4, rs_d4, rs_i4, __attribute__((target("avx2"))))
+RS_SINCOS_BLOCK(sincos_block4, sincos_lanes4, rs_d4, rs_i4, __attribute__((target("avx2"))))
+
+static void sincos_block(const double *restrict x, double *restrict sine, double *restrict cosine, i64 n) {
+    static int avx2 = -1; /* a benign race, as in atan2_block */
+    if (avx2 < 0) {
+        __builtin_cpu_init();
+        avx2 = __builtin_cpu_supports("avx2") ? 1 : 0;
+    }
+    if (avx2)
+        sincos_block4(x, sine, cosine, n);
+    else
+        sincos_block2(x, sine, cosine, n);
+}
+#else
+static void sincos_block(const double *restrict x, double *restrict sine, double *restrict cosine, i64 n) {
+    sincos_block2(x, sine, cosine, n); /* declared before the kernels that use it, so a function, not a macro */
+}
+#endif
+
+/* sin and cos of n numbers, as the kernels compute them (for the tests): lanes 2 forces the two-lane version,
+ * 0 takes the widest this processor has. */
+void rs_sincos(const double *restrict x, double *restrict sine, double *restrict cosine, i64 n, int lanes) {
+    if (lanes == 2)
+        sincos_block2(x, sine, cosine, n);
+    else
+        sincos_block(x, sine, cosine, n);
+}

@@ -109,6 +109,7 @@ _SIGNATURES: dict[str, tuple[list[type], type[ctypes.c_int] | None]] = {
     "rs_angle_from_complex": ([_PTR, _PTR, _I64], None),
     "rs_nlerp": ([_PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _I64, _INT], None),
     "rs_complex_from_matrix_2d_checked": ([_PTR, _PTR, _PTR, _PTR, _I64, _INT], _INT),
+    "rs_sincos": ([_PTR, _PTR, _PTR, _I64, _INT], None),
 }
 _LIBRARY = _load()
 #: The backend of the hot kernels: "c" (core/_kernels.c) or "numpy" (the reference).
@@ -493,3 +494,15 @@ def complex_from_matrix_2d_checked(m: np.ndarray, rows: bool) -> tuple[np.ndarra
     rescaling (``core._matrix._rescale_extreme``): the caller takes the careful path."""
     assert _LIBRARY is not None
     return _checked_decode(_LIBRARY.rs_complex_from_matrix_2d_checked, m, 2, rows)
+
+
+def sin_cos(x: np.ndarray, lanes: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """``sin(x)`` and ``cos(x)`` elementwise (1-D), by the vectorised sine and cosine of the 2D angle and slerp
+    kernels: within 1 ulp of libm's. ``lanes=2`` forces the two-lane version (the widest otherwise)."""
+    assert _LIBRARY is not None
+    x = _rows(x)
+    sine, cosine = np.empty(x.shape[0]), np.empty(x.shape[0])
+    a, s, c, kernel = _address(x), _address(sine), _address(cosine), _LIBRARY.rs_sincos
+    n = x.shape[0]
+    _in_ranges(lambda lo, hi: kernel(a + lo * _F8, s + lo * _F8, c + lo * _F8, hi - lo, lanes), n, sine, cosine)
+    return sine, cosine

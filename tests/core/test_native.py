@@ -664,3 +664,63 @@ def test_the_2d_matrix_decoder_refuses_and_projects_as_the_reference_does(normal
         np.testing.assert_allclose(c[1], numpy_[1], rtol=1e-15, atol=TOLERANCE)
     else:
         assert c == numpy_ and c[1] == 100
+
+
+# The vectorised sine and cosine (core/_kernels.c, at its end) of the 2D angle and slerp kernels: fdlibm's
+# polynomials after its three-part reduction by pi/2 below 2^20 pi/2, libm's sin and cos beyond (and for inf and NaN).
+
+SINCOS_BOUND = 2**20 * np.pi / 2  # the double below 2^20 pi/2: the last numbers of the vector path lie under it
+#: The doubles below the bound nearest a multiple k pi/2, where the reduction cancels most (70 to 72 bits, found
+#: over every k up to 2^20 by exact integer arithmetic): the third part of pi/2 makes them libm's to the bit.
+CLOSEST_TO_QUARTER_TURNS = np.array(
+    [1285231.8377688916, 642615.9188844458, 321307.9594422229, 1240324.3415821523, 871790.3905748408]
+    + [826882.8943881015, 413441.44719405076, 1330139.333955631, 1195416.845395413, 597708.4226977065]
+)
+
+
+def _sin_cos_edges() -> np.ndarray:
+    """Signed zeros, subnormals, tiny numbers, multiples of pi/4 and pi/2 and their neighbours, both sides of the
+    reduction bound, huge numbers, infinities and NaN."""
+    tiny = [0.0, 5e-324, 1e-310, 2.2250738585072014e-308, 1e-300, 2.0**-27, 1e-8]
+    multiples = np.array([k * np.pi / 4 for k in range(1, 17)] + [k * np.pi / 2 for k in (1e3, 2**19, 2**20 - 1)])
+    near = np.concatenate([multiples, np.nextafter(multiples, 0.0), np.nextafter(multiples, np.inf)])
+    bound = [SINCOS_BOUND, np.nextafter(SINCOS_BOUND, 0.0), np.nextafter(SINCOS_BOUND, np.inf), 2.0**20 * 1.5]
+    huge = [2.0**21, 1e8, 1e22, 1e300, 1.7976931348623157e308, np.inf, np.nan]
+    values = np.concatenate([tiny, near, CLOSEST_TO_QUARTER_TURNS, bound, huge])
+    return np.concatenate([values, -values])
+
+
+def test_the_vectorised_sine_and_cosine_are_within_an_ulp_of_libms() -> None:
+    rng = np.random.default_rng(40)
+    n = 600_000
+    samples = [
+        rng.uniform(-np.pi / 4, np.pi / 4, n),  # no reduction
+        rng.uniform(-2 * np.pi, 2 * np.pi, n),
+        rng.uniform(-1e3, 1e3, n),
+        rng.uniform(-SINCOS_BOUND, SINCOS_BOUND, n),
+        rng.choice([-1.0, 1.0], n) * 10.0 ** rng.uniform(-310, 7, n),  # every scale, across the bound
+        rng.integers(-(2**20), 2**20, n) * (np.pi / 2),  # the reduction's second and third parts
+        np.nextafter(rng.integers(-(2**21), 2**21, n) * (np.pi / 4), rng.choice([-np.inf, np.inf], n)),
+    ]
+    for x in samples:
+        sine, cosine = _native.sin_cos(x)
+        for got, expected in ((sine, np.sin(x)), (cosine, np.cos(x))):  # numpy's sin and cos are libm's here
+            apart = _ulps_apart(got, expected)
+            assert apart.max() <= 1
+            assert (apart == 0).mean() > 0.9  # mostly the same bits
+            assert (np.signbit(got) == np.signbit(expected)).all()
+        two = _native.sin_cos(x, lanes=2)  # each width gives the same bits
+        np.testing.assert_array_equal(two[0], sine)
+        np.testing.assert_array_equal(two[1], cosine)
+    x = _sin_cos_edges()
+    with np.errstate(invalid="ignore"):
+        expected_sine, expected_cosine = np.sin(x), np.cos(x)
+    for lanes in (0, 2):
+        sine, cosine = _native.sin_cos(x, lanes)
+        assert _ulps_apart(sine, expected_sine)[~np.isnan(x)].max() <= 1
+        assert _ulps_apart(cosine, expected_cosine)[~np.isnan(x)].max() <= 1
+        assert (np.signbit(sine) == np.signbit(expected_sine))[~np.isnan(x)].all()  # sin(-0.0) = -0.0, ...
+        exact = (np.abs(x) <= 1e-8) | ~(np.abs(x) < SINCOS_BOUND)  # sin x = x and cos x = 1; libm's own beyond
+        exact |= np.isin(np.abs(x), CLOSEST_TO_QUARTER_TURNS)
+        np.testing.assert_array_equal(sine[exact], expected_sine[exact])
+        np.testing.assert_array_equal(cosine[exact], expected_cosine[exact])
