@@ -169,17 +169,39 @@ int rs_all_finite(const double *restrict a, i64 count) {
     return 1;
 }
 
-/* Points cos(f a) p + sin(f a) u of great circles, for slerp: sample i takes row k = index[i] (k = 0 for all when
- * index is NULL, one segment) of start p, direction u and angle a, at fraction f[i]. Rows are width 4 (3D) or 2. */
-void rs_arc(const double *restrict start, const double *restrict direction, const double *restrict angle,
-            const int64_t *restrict index, const double *restrict fraction, double *restrict out, i64 n, int width) {
-    for (i64 i = 0; i < n; i++) {
+static void sincos_block(const double *restrict x, double *restrict sine, double *restrict cosine, i64 n);
+
+/* The rows of one block of rs_arc, given their cosines and sines; inlined for each width, so that its loop over
+ * the components unrolls. */
+static inline __attribute__((always_inline)) void arc_rows(const double *restrict start,
+                                                           const double *restrict direction,
+                                                           const int64_t *restrict index, const double *restrict s,
+                                                           const double *restrict c, double *restrict out, i64 m,
+                                                           int width) {
+    for (i64 i = 0; i < m; i++) {
         i64 k = index ? index[i] : 0;
-        double theta = fraction[i] * angle[k];
-        double c = cos(theta), s = sin(theta);
         const double *p = start + width * k, *u = direction + width * k;
         double *o = out + width * i;
-        for (int j = 0; j < width; j++) o[j] = c * p[j] + s * u[j];
+        for (int j = 0; j < width; j++) o[j] = c[i] * p[j] + s[i] * u[j];
+    }
+}
+
+/* Points cos(f a) p + sin(f a) u of great circles, for slerp: sample i takes row k = index[i] (k = 0 for all when
+ * index is NULL, one segment) of start p, direction u and angle a, at fraction f[i]. Rows are width 4 (3D) or 2.
+ * The cosines and sines come from the vectorised sine and cosine (at the end of this file), a block at a time. */
+void rs_arc(const double *restrict start, const double *restrict direction, const double *restrict angle,
+            const int64_t *restrict index, const double *restrict fraction, double *restrict out, i64 n, int width) {
+    enum { block = 256 }; /* as the encoders' RS_BLOCK: the scratch stays in the L1 cache */
+    double theta[block], s[block], c[block];
+    for (i64 first = 0; first < n; first += block) {
+        i64 m = n - first < block ? n - first : block;
+        const int64_t *segment = index ? index + first : index; /* NULL stays NULL */
+        for (i64 i = 0; i < m; i++) theta[i] = fraction[first + i] * angle[segment ? segment[i] : 0];
+        sincos_block(theta, s, c, m);
+        if (width == 4)
+            arc_rows(start, direction, segment, s, c, out + 4 * first, m, 4);
+        else
+            arc_rows(start, direction, segment, s, c, out + 2 * first, m, 2);
     }
 }
 
@@ -673,27 +695,43 @@ void rs_complex_from_matrix_2d(const double *restrict m, double *restrict out, i
     }
 }
 
-#ifdef __GLIBC__
-void sincos(double, double *, double *); /* a GNU extension: one argument reduction for both */
-#endif
-
-/* Unit complex numbers (cos theta, sin theta) of angles in radians. */
+/* Unit complex numbers (cos theta, sin theta) of angles in radians, by the vectorised sine and cosine (at the end
+ * of this file: within an ulp of libm's, numpy's), a block of angles at a time. */
 void rs_complex_from_angle(const double *restrict theta, double *restrict out, i64 n) {
-    for (i64 i = 0; i < n; i++) {
-#ifdef __GLIBC__
-        sincos(theta[i], &out[2 * i + 1], &out[2 * i]);
-#else
-        out[2 * i] = cos(theta[i]);
-        out[2 * i + 1] = sin(theta[i]);
-#endif
+    double s[RS_BLOCK], c[RS_BLOCK];
+    for (i64 start = 0; start < n; start += RS_BLOCK) {
+        i64 m = n - start < RS_BLOCK ? n - start : RS_BLOCK;
+        sincos_block(theta + start, s, c, m);
+        double *o = out + 2 * start;
+        for (i64 i = 0; i < m; i++) {
+            o[2 * i] = c[i];
+            o[2 * i + 1] = s[i];
+        }
     }
 }
 
-/* Angles atan2(s, c) of complex rows (c, s), in (-pi, pi]: the -pi of a -0.0 imaginary part is pi. */
+/* Angles atan2(s, c) of complex rows (c, s), in (-pi, pi]: the -pi of a -0.0 imaginary part is pi. By the
+ * encoders' vectorised atan2, a block of rows at a time; a row whose angle lies within 1e-14 of +-pi, or with a
+ * number not finite, is done again with libm's atan2, so the wrap is decided as the reference decides it. */
 void rs_angle_from_complex(const double *restrict z, double *restrict out, i64 n) {
-    for (i64 i = 0; i < n; i++) {
-        double angle = atan2(z[2 * i + 1], z[2 * i]);
-        out[i] = angle <= -3.141592653589793 ? 3.141592653589793 : angle;
+    const double pi = 3.141592653589793;
+    double y[RS_BLOCK], x[RS_BLOCK];
+    for (i64 start = 0; start < n; start += RS_BLOCK) {
+        i64 m = n - start < RS_BLOCK ? n - start : RS_BLOCK;
+        const double *a = z + 2 * start;
+        for (i64 i = 0; i < m; i++) {
+            x[i] = a[2 * i];
+            y[i] = a[2 * i + 1];
+        }
+        double *o = out + start;
+        atan2_block(y, x, o, m);
+        for (i64 i = 0; i < m; i++) {
+            double angle = o[i];
+            if (!(fabs(fabs(angle) - pi) > 1e-14) | !(fabs(x[i]) <= 1.7976931348623157e308) |
+                !(fabs(y[i]) <= 1.7976931348623157e308))
+                angle = atan2(y[i], x[i]);
+            o[i] = angle <= -pi ? pi : angle;
+        }
     }
 }
 
@@ -755,11 +793,13 @@ int rs_complex_from_matrix_2d_checked(const double *restrict in, double *restric
 /* vectorised sine and cosine */
 
 /* The 2D angle decoder and slerp need a cosine and a sine per angle. libm's (numpy's sin and cos call them, one
- * number at a time) cost about 30 ns the pair here, twenty times what the rest of the work costs, so those kernels
+ * number at a time) cost 20 to 30 ns the pair here, where writing the pair costs 1 or 2, so those kernels
  * take theirs from a vectorised sine and cosine (below), a block of angles at a time, as the encoders take their
- * atan2. Measured at N = 1,000,000 on one thread (x86-64, 2 shared cores, best of 5): angle -> complex 4.9 ms
- * (libm's sincos in a C loop 35, the numpy reference 34), slerp 14 ms (libm's 33, the reference 52). The sine and
- * cosine are within 1 ulp of glibc's, and its very bits for about 97% of random arguments.
+ * atan2. Measured at N = 1,000,000 on one thread (x86-64 with AVX2, 2 shared cores), the kernels with libm's
+ * sincos and with these, in one run, best of 7: angle -> complex 22 and 5.2 ms, slerp's arc 23 and 6.9 (3D) and
+ * 22 and 5.4 (2D); through the core (benchmarks/bench_core.py, best of 5), angle -> complex 5.0 ms against the
+ * numpy reference's 33, slerp at 1M times 10.8 against 46. The sine and cosine are within 1 ulp of glibc's, and
+ * its very bits for about 97% of random arguments.
  *
  * sin and cos over LANES numbers at once, in the compiler's vector extensions as atan2_lanes is (SSE2 or AVX2 on
  * x86-64, NEON on arm64): every step an IEEE operation, so each width gives the same bits. One argument reduction

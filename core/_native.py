@@ -256,7 +256,8 @@ def all_finite(a: np.ndarray) -> bool | None:
 def arc(
     start: np.ndarray, direction: np.ndarray, angle: np.ndarray, index: np.ndarray | None, fraction: np.ndarray
 ) -> np.ndarray:
-    """``cos(f a) p + sin(f a) u`` per sample, of segment ``index`` (None: the one segment) at ``fraction``."""
+    """``cos(f a) p + sin(f a) u`` per sample, of segment ``index`` (None: the one segment) at ``fraction``; the
+    cosines and sines by the vectorised sine and cosine (:func:`sin_cos`)."""
     assert _LIBRARY is not None
     start, direction, angle, fraction = _rows(start), _rows(direction), _rows(angle), _rows(fraction)
     positions = None if index is None else np.ascontiguousarray(index, dtype=np.int64)
@@ -454,13 +455,13 @@ def complex_from_matrix_2d(m: np.ndarray) -> np.ndarray:
 
 
 def complex_from_angle(theta: np.ndarray) -> np.ndarray:
-    """Unit complex numbers (N, 2) of angles (N,) in radians."""
+    """Unit complex numbers (N, 2) of angles (N,) in radians, by the vectorised sine and cosine (:func:`sin_cos`)."""
     assert _LIBRARY is not None
     return _row_map(_LIBRARY.rs_complex_from_angle, theta, (2,))
 
 
 def angle_from_complex(z: np.ndarray) -> np.ndarray:
-    """Angles (N,) in (-pi, pi] of complex rows (N, 2)."""
+    """Angles (N,) in (-pi, pi] of complex rows (N, 2), by the encoders' vectorised atan2 (libm's near +-pi)."""
     assert _LIBRARY is not None
     return _row_map(_LIBRARY.rs_angle_from_complex, z, ())
 

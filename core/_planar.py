@@ -29,8 +29,8 @@ from ._quaternion import MEAN_RESOLUTION, normalize_rows, scaled_weights
 
 def complex_from_angle(theta: np.ndarray) -> np.ndarray:
     """Unit complex numbers (N, 2) of angles (N,) in radians."""
-    # numpy's float64 cosine and sine give libm's numbers here (AVX2), a call each: the C kernel's one sincos
-    # per angle took 24 ms for a million against numpy's 36 ms (best of 5), bit for bit the same
+    # numpy's float64 cosine and sine are libm's here, a call per number: the C kernel's vectorised sine and
+    # cosine (within an ulp of libm's) took 5.0 ms for a million on one thread against numpy's 33 ms (best of 5)
     if _native.KERNELS == "c":
         return _native.complex_from_angle(theta)
     return complex_from_angle_reference(theta)
@@ -43,8 +43,9 @@ def complex_from_angle_reference(theta: np.ndarray) -> np.ndarray:
 
 def angle_from_complex(z: np.ndarray) -> np.ndarray:
     """Angles in (-pi, pi] of unit complex numbers (N, 2)."""
-    # libm's atan2 is the cost either way (28 ms for a million, C and numpy alike, bit for bit the same); the
-    # C kernel wraps in the same pass, with no temporaries
+    # the C kernel's vectorised atan2 (within an ulp of libm's, and libm's own within 1e-14 of +-pi, where the
+    # angle wraps) took 10.1 ms for a million on one thread against numpy's 27 ms (best of 5); it wraps in the
+    # same pass, with no temporaries
     if _native.KERNELS == "c":
         return _native.angle_from_complex(z)
     return angle_from_complex_reference(z)

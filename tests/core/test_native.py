@@ -2,8 +2,9 @@
 
 The C kernels repeat the references' arithmetic term for term (and forbid fused multiply-adds), so on this
 machine they agree to the last bit; 1e-15 leaves room for a BLAS that sums the reference's products otherwise.
-The encoders to Euler angles, rotation vectors and axis-angle take a vectorised atan2 within an ulp of libm's
-(numpy's), so they agree to an ulp or two, with the reference's gimbal-lock flags and signs of zero.
+The encoders to Euler angles, rotation vectors and axis-angle, and the 2D angle encoder, take a vectorised atan2
+within an ulp of libm's (numpy's), so they agree to an ulp or two, with the reference's gimbal-lock flags, wraps
+at +-pi and signs of zero; the 2D angle decoder and slerp take a vectorised sine and cosine, within an ulp too.
 """
 
 from __future__ import annotations
@@ -400,8 +401,8 @@ def test_rotation_vectors_and_axis_angles_encode_as_the_reference_does(n: int) -
 
 
 # 2D, inverse and nlerp: each kernel repeats its reference's arithmetic, so they agree to the last bit, signed
-# zeros included; libm's cosine, sine and arctangent are numpy's too on this machine (a numpy with SIMD
-# trigonometry may differ by an ulp, which the 1e-15 leaves room for).
+# zeros included; but angles and complex numbers, whose vectorised atan2, sine and cosine are within an ulp of
+# libm's (numpy's), which the 1e-15 leaves room for.
 
 COMPLEX_EDGES = np.array(
     [
@@ -565,7 +566,10 @@ def test_the_2d_operations_give_the_same_answers_with_either_backend() -> None:
             ("matrix_2d", {"convention": "row_vectors"}),
         ]:
             encoded = core.encode(unit, 2, name, conventions)
-            out += [np.asarray(v) for v in encoded.values.values()]
+            # degrees compared in radians: the C kernel's atan2 is within an ulp of libm's in radians, which
+            # is 57 times more in degrees
+            scale = np.rad2deg(1.0) if conventions.get("unit") == "deg" else 1.0
+            out += [np.asarray(v) / scale for v in encoded.values.values()]
             out.append(core.decode(name, encoded.values, conventions).hub)
         return out
 
@@ -724,3 +728,77 @@ def test_the_vectorised_sine_and_cosine_are_within_an_ulp_of_libms() -> None:
         exact |= np.isin(np.abs(x), CLOSEST_TO_QUARTER_TURNS)
         np.testing.assert_array_equal(sine[exact], expected_sine[exact])
         np.testing.assert_array_equal(cosine[exact], expected_cosine[exact])
+
+
+@pytest.mark.parametrize("n", [1, 3, 255, 256, 257, 5_003])
+def test_angles_become_complex_numbers_as_the_reference_does(n: int) -> None:
+    """Blocks of 256 and lanes of 4 or 2, cut anywhere; random angles of every size and the edges, a slow (huge)
+    number in some blocks; a non-finite angle (refused before the kernel) gives libm's NaN, and no crash."""
+    from core import _planar
+
+    rng = np.random.default_rng(41)
+    theta = np.concatenate([rng.uniform(-4.0, 4.0, n) * 10.0 ** rng.integers(-300, 9, n), _sin_cos_edges()])
+    theta = theta[np.random.default_rng(42).permutation(len(theta))][: max(n, 3)]
+    theta = np.concatenate([theta, _sin_cos_edges()])
+    with np.errstate(invalid="ignore"):
+        expected = _planar.complex_from_angle_reference(theta)
+    got = _native.complex_from_angle(theta)
+    finite = np.isfinite(theta)
+    same(got[finite], expected[finite])
+    np.testing.assert_array_equal(got[~finite], expected[~finite])  # NaN
+
+
+def _complex_near_half_turns() -> np.ndarray:
+    """Rows whose angle is within a few ulps of +-pi or exactly +-pi (a -0.0 imaginary part gives -pi, then pi)."""
+    tiny = np.array([0.0, 5e-324, 1e-300, 1e-17, 1.2246467991473532e-16, 4e-16, 1e-15, 1e-14, 2e-14])
+    rows = [np.stack([-np.ones_like(tiny), tiny], axis=1), np.stack([-np.ones_like(tiny), -tiny], axis=1)]
+    theta = np.pi - np.arange(1, 40) * 2.0**-51
+    rows += [np.stack([np.cos(t), np.sin(t)], axis=1) for t in (theta, -theta)]
+    rows.append([[-1.0, -0.0], [-0.0, -0.0], [-5e-324, -0.0], [-1e300, -1e-300], [-1e-300, -0.0]])
+    # about the midpoint between -pi and the next double up, where atan2's rounding decides whether the angle
+    # becomes pi: an ulp there would be a jump of 2 pi
+    y = -np.linspace(3.2e-16, 3.6e-16, 401)
+    rows.append(np.stack([-np.ones_like(y), y], axis=1))
+    return np.vstack(rows)
+
+
+@pytest.mark.parametrize("n", [1, 3, 255, 256, 257, 5_003])
+def test_complex_numbers_become_angles_as_the_reference_does(n: int) -> None:
+    from core import _planar
+
+    z = np.vstack([complex_rows(n, 43), _complex_near_half_turns(), COMPLEX_EDGES])
+    z = z[np.random.default_rng(44).permutation(len(z))]  # the edges in every lane and block
+    got, expected = _native.angle_from_complex(z), _planar.angle_from_complex_reference(z)
+    same(got, expected)
+    assert (np.signbit(got) == np.signbit(expected)).all()  # +-0.0 as the reference has them
+    assert ((got > -np.pi) & (got <= np.pi)).all()
+    near = np.abs(np.abs(expected) - np.pi) <= 1e-14  # done again with libm's atan2: the same bits
+    np.testing.assert_array_equal(got[near], expected[near])
+    assert near.sum() > 50
+    huge = np.array([[np.inf, 1.0], [-np.inf, -0.0], [1.0, np.inf], [np.inf, -np.inf], [np.nan, 1.0], [1e308, 1e308]])
+    np.testing.assert_array_equal(_native.angle_from_complex(huge), _planar.angle_from_complex_reference(huge))
+
+
+@pytest.mark.parametrize("dimension", [3, 2])
+@pytest.mark.parametrize("keys", [2, 9])
+@pytest.mark.parametrize("n", [1, 255, 257, 5_003])
+def test_the_arc_kernel_of_slerp_matches_the_reference(dimension: int, keys: int, n: int) -> None:
+    from core.interpolate import geodesic
+
+    rotations = core.random(keys, dimension, 45)
+    times = np.cumsum(np.random.default_rng(46).uniform(0.1, 1.0, keys))
+    interpolator = core.make_interpolator("slerp", times, rotations, dimension=dimension)
+    t = np.concatenate([np.random.default_rng(47).uniform(times[0], times[-1], n), times])
+    index, fraction = geodesic._locate(times, t)
+    got = _native.arc(interpolator._start, interpolator._direction, np.atleast_1d(interpolator._angle), index, fraction)
+    expected = geodesic._arc(
+        geodesic._take(interpolator._start, index),
+        geodesic._take(interpolator._direction, index),
+        geodesic._take(interpolator._angle, index),
+        fraction,
+    )
+    same(got, expected)
+    half = np.array([[1.0, 0.0], [-1.0, 0.0]])  # 2D, a half turn: angle pi, sin(f pi) and cos(f pi) exactly at f = 1
+    fractions = np.array([0.0, 0.25, 0.5, 1.0 - 2.0**-53, 1.0])
+    start, direction, angle = half[:1], np.array([[0.0, 1.0]]), np.array([np.pi])
+    same(_native.arc(start, direction, angle, None, fractions), geodesic._arc(start, direction, angle, fractions))
