@@ -110,6 +110,7 @@ _SIGNATURES: dict[str, tuple[list[type], type[ctypes.c_int] | None]] = {
     "rs_nlerp": ([_PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _I64, _INT], None),
     "rs_locate": ([_PTR, _I64, _PTR, _PTR, _PTR, _I64], None),
     "rs_complex_from_matrix_2d_checked": ([_PTR, _PTR, _PTR, _PTR, _I64, _INT], _INT),
+    "rs_sincos": ([_PTR, _PTR, _PTR, _I64, _INT], None),
 }
 _LIBRARY = _load()
 #: The backend of the hot kernels: "c" (core/_kernels.c) or "numpy" (the reference).
@@ -256,7 +257,8 @@ def all_finite(a: np.ndarray) -> bool | None:
 def arc(
     start: np.ndarray, direction: np.ndarray, angle: np.ndarray, index: np.ndarray | None, fraction: np.ndarray
 ) -> np.ndarray:
-    """``cos(f a) p + sin(f a) u`` per sample, of segment ``index`` (None: the one segment) at ``fraction``."""
+    """``cos(f a) p + sin(f a) u`` per sample, of segment ``index`` (None: the one segment) at ``fraction``; the
+    cosines and sines by the vectorised sine and cosine (:func:`sin_cos`)."""
     assert _LIBRARY is not None
     start, direction, angle, fraction = _rows(start), _rows(direction), _rows(angle), _rows(fraction)
     positions = None if index is None else np.ascontiguousarray(index, dtype=np.int64)
@@ -454,13 +456,13 @@ def complex_from_matrix_2d(m: np.ndarray) -> np.ndarray:
 
 
 def complex_from_angle(theta: np.ndarray) -> np.ndarray:
-    """Unit complex numbers (N, 2) of angles (N,) in radians."""
+    """Unit complex numbers (N, 2) of angles (N,) in radians, by the vectorised sine and cosine (:func:`sin_cos`)."""
     assert _LIBRARY is not None
     return _row_map(_LIBRARY.rs_complex_from_angle, theta, (2,))
 
 
 def angle_from_complex(z: np.ndarray) -> np.ndarray:
-    """Angles (N,) in (-pi, pi] of complex rows (N, 2)."""
+    """Angles (N,) in (-pi, pi] of complex rows (N, 2), by the encoders' vectorised atan2 (libm's near +-pi)."""
     assert _LIBRARY is not None
     return _row_map(_LIBRARY.rs_angle_from_complex, z, ())
 
@@ -512,3 +514,15 @@ def complex_from_matrix_2d_checked(m: np.ndarray, rows: bool) -> tuple[np.ndarra
     rescaling (``core._matrix._rescale_extreme``): the caller takes the careful path."""
     assert _LIBRARY is not None
     return _checked_decode(_LIBRARY.rs_complex_from_matrix_2d_checked, m, 2, rows)
+
+
+def sin_cos(x: np.ndarray, lanes: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """``sin(x)`` and ``cos(x)`` elementwise (1-D), by the vectorised sine and cosine of the 2D angle and slerp
+    kernels: within 1 ulp of libm's. ``lanes=2`` forces the two-lane version (the widest otherwise)."""
+    assert _LIBRARY is not None
+    x = _rows(x)
+    sine, cosine = np.empty(x.shape[0]), np.empty(x.shape[0])
+    a, s, c, kernel = _address(x), _address(sine), _address(cosine), _LIBRARY.rs_sincos
+    n = x.shape[0]
+    _in_ranges(lambda lo, hi: kernel(a + lo * _F8, s + lo * _F8, c + lo * _F8, hi - lo, lanes), n, sine, cosine)
+    return sine, cosine
