@@ -1,7 +1,9 @@
-"""`make test` runs the lint gate (ruff check, ruff format --check, mypy) before pytest and fails when it fails.
+"""`make test` runs the lint gate (ruff check, ruff format --check, mypy) before pytest and fails when it fails;
+its stages (scripts/run_checks.sh) run side by side only where that is safe.
 
-A gate whose tool is missing fails; it never skips. make itself shows what `make test` would run (``make -n``),
-and runs `make lint` against stand-in tools, so that what the Makefile does is checked and not only what it says.
+A gate whose tool is missing fails; it never skips. make itself shows what `make test` would run (``make -n``), and
+`make lint` and scripts/run_checks.sh run against stand-in tools that log what they were asked and when, so that
+what the Makefile and the script do is checked and not only what they say.
 """
 
 from __future__ import annotations
@@ -58,22 +60,15 @@ def _fake_venv(venv: Path, log: Path) -> None:
     os.utime(stamp, (newer, newer))
 
 
-def test_make_test_runs_the_lint_gate_first_and_fails_when_it_fails(tmp_path: Path) -> None:
+def test_make_test_runs_every_stage_through_the_checks_script(tmp_path: Path) -> None:
     venv = tmp_path / "venv"
     _fake_venv(venv, tmp_path / "calls.log")
     result = _make(venv, "-n", "test")
     assert result.returncode == 0, result.stdout + result.stderr
     recipe = result.stdout.replace("\\\n", " ")
-    checks = [
-        f"{venv}/bin/ruff check . || lint_rc=1;",
-        f"{venv}/bin/ruff format --check . || lint_rc=1;",
-        f"{venv}/bin/mypy || lint_rc=1;",
-    ]
-    places = [recipe.find(check) for check in checks]
-    assert -1 not in places, (checks, recipe)
-    assert recipe.index("lint_rc=0;") < places[0] < places[1] < places[2] < recipe.index("-m pytest"), recipe
-    assert 'echo "make test: lint exit $lint_rc,' in recipe, recipe
-    assert '[ "$lint_rc" -eq 0 ] && [ "$pytest_rc" -eq 0 ] && [ "$smoke_rc" -eq 0 ]' in recipe, recipe
+    assert "bash scripts/install_system_deps.sh" in recipe, recipe
+    checks = f"VENV={venv} PYTEST_WORKERS=2 bash scripts/run_checks.sh --name 'make test' --smoke --lint --pytest"
+    assert checks in recipe, recipe
     assert not (tmp_path / "calls.log").exists(), "make -n ran a tool"
 
 
@@ -126,14 +121,11 @@ def test_make_check_runs_the_lint_gate_and_every_test_but_those_needing_root_or_
     _fake_venv(tmp_path / "venv", tmp_path / "log")
     dry = _make(tmp_path / "venv", "-n", "check")
     assert dry.returncode == 0, dry.stderr
-    recipe = dry.stdout
-    for check in ("ruff check .", "ruff format --check .", "mypy"):
-        assert check in recipe, check
-    narrow = "not browser and not load and not docker and "
-    assert f"-m pytest tests -m '{narrow}not serial' -n 2 --dist loadfile" in recipe
-    assert f"-m pytest tests -m '{narrow}serial' ||" in recipe
-    assert "install_system_deps" not in recipe and "docker_smoke" not in recipe
-    assert "left out the Debian packages" in recipe  # it says what it did not run
+    recipe = dry.stdout.replace("\\\n", " ")
+    assert "bash scripts/run_checks.sh --name 'make check' --lint --pytest" in recipe, recipe
+    assert "--narrow 'not browser and not load and not docker and '" in recipe, recipe
+    assert "install_system_deps" not in recipe and "--smoke" not in recipe
+    assert recipe.count("left out the Debian packages") == 2  # it says what it did not run, before and after
 
 
 def test_the_markers_make_check_leaves_out_are_registered() -> None:
@@ -141,23 +133,107 @@ def test_the_markers_make_check_leaves_out_are_registered() -> None:
     assert {"browser", "load", "docker", "server", "serial"} <= markers
 
 
-def test_make_test_runs_the_gates_alone_after_the_rest_on_two_processes(tmp_path: Path) -> None:
-    _fake_venv(tmp_path / "venv", tmp_path / "log")
-    recipe = _make(tmp_path / "venv", "-n", "test").stdout
-    parallel = recipe.index("-m pytest tests -m 'not serial' -n 2 --dist loadfile")
-    serial = recipe.index("-m pytest tests -m 'serial'")
-    assert parallel < serial < recipe.index("docker_smoke.sh"), recipe
-    # each pass's failure fails the target, and one that collects nothing does too
-    assert "|| pytest_rc=$?;" in recipe and '[ "$pytest_rc" -eq 5 ]' in recipe, recipe
+# The stand-ins for scripts/run_checks.sh: each logs when it starts and ends. The parallel pass and the schema
+# fuzzing each wait (up to 30 s) until the other has started, and the smoke test until the parallel pass has: run one
+# after the other, they would time out and log it. Each exits with the status in FAKE_RC_<stage>.
+_FAKE_PYTHON = """#!/bin/sh
+case "$*" in
+*" -n "*) stage=parallel other=fuzz ;;
+*--ignore=*) stage=serial other= ;;
+*) stage=fuzz other=parallel ;;
+esac
+echo "start $stage $*" >> "$CHECKS_LOG"
+waited=0
+while [ -n "$other" ] && ! grep -q "^start $other" "$CHECKS_LOG"; do
+    waited=$((waited + 1)); [ $waited -gt 300 ] && { echo "timeout $stage" >> "$CHECKS_LOG"; break; }; sleep 0.1
+done
+echo "end $stage" >> "$CHECKS_LOG"
+eval "exit \\${FAKE_RC_$stage:-0}"
+"""
+_FAKE_SMOKE = """#!/bin/sh
+echo "start smoke" >> "$CHECKS_LOG"
+waited=0
+while ! grep -q "^start parallel" "$CHECKS_LOG"; do
+    waited=$((waited + 1)); [ $waited -gt 300 ] && { echo "timeout smoke" >> "$CHECKS_LOG"; break; }; sleep 0.1
+done
+echo "the smoke test's own output"
+echo "end smoke" >> "$CHECKS_LOG"
+exit "${FAKE_RC_smoke:-0}"
+"""
 
 
-def test_the_latency_and_memory_gates_and_the_fuzzing_are_all_in_the_serial_pass() -> None:
-    gates = [
-        "tests/reliability/test_faults.py",
-        "tests/reliability/test_load.py",
-        "tests/service/test_request_path.py",
-        "tests/reliability/test_fuzz_schema.py",
-    ]
+def _run_checks(tmp_path: Path, *args: str, **status: str) -> tuple[subprocess.CompletedProcess[str], list[str]]:
+    """scripts/run_checks.sh with stand-in tools; its result and the stand-ins' log, a line per event."""
+    log = tmp_path / "checks.log"
+    venv = tmp_path / "venv"
+    if not venv.exists():
+        _fake_venv(venv, log)
+        (venv / "bin" / "python").write_text(_FAKE_PYTHON)
+        smoke = tmp_path / "smoke.sh"
+        smoke.write_text(_FAKE_SMOKE)
+        smoke.chmod(0o755)
+    log.unlink(missing_ok=True)
+    env = {**os.environ, "VENV": str(venv), "CHECKS_LOG": str(log), "SMOKE_COMMAND": f"sh {tmp_path / 'smoke.sh'}"}
+    result = subprocess.run(
+        ["bash", str(ROOT / "scripts" / "run_checks.sh"), *args],
+        env={**env, **status},
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    return result, log.read_text().splitlines() if log.exists() else []
+
+
+def _index(events: list[str], prefix: str) -> int:
+    return next(i for i, event in enumerate(events) if event.startswith(prefix))
+
+
+def test_the_checks_run_lint_first_then_the_passes_with_the_fuzzing_and_the_smoke_test_beside(tmp_path: Path) -> None:
+    result, events = _run_checks(tmp_path, "--name", "make test", "--smoke", "--lint", "--pytest")
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert not [event for event in events if event.startswith("timeout")], events  # they overlapped
+    assert _index(events, "mypy") < _index(events, "start parallel") < _index(events, "end parallel")
+    serial = _index(events, "start serial")
+    # the gates start once everything else has ended
+    assert max(_index(events, f"end {stage}") for stage in ("parallel", "fuzz", "smoke")) < serial, events
+    parallel, fuzz, gates = (events[_index(events, f"start {stage}")] for stage in ("parallel", "fuzz", "serial"))
+    fuzzing = "tests/reliability/test_fuzz_schema.py"
+    assert "-m not serial -n 2 --dist loadfile" in parallel and f"--ignore={fuzzing}" in parallel, parallel
+    assert f"-m pytest {fuzzing} -m not serial -p no:xdist" in fuzz, fuzz
+    assert gates.endswith(f"-m pytest tests --ignore={fuzzing} -m serial"), gates
+    assert "the smoke test's own output" in result.stdout  # a background stage's log is printed
+    assert "make test: lint exit 0, pytest exit 0, container smoke test exit 0" in result.stdout, result.stdout
+    assert result.stdout.rstrip().splitlines()[-1].endswith("s in all"), result.stdout
+
+
+@pytest.mark.parametrize("stage", ["parallel", "fuzz", "serial", "smoke"])
+@pytest.mark.parametrize("code", ["1", "5"])
+def test_a_failing_or_empty_stage_fails_the_checks_and_the_others_still_run(
+    tmp_path: Path, stage: str, code: str
+) -> None:
+    result, events = _run_checks(tmp_path, "--smoke", "--lint", "--pytest", **{f"FAKE_RC_{stage}": code})
+    assert result.returncode != 0, result.stdout + result.stderr
+    assert all(f"end {other}" in events for other in ("parallel", "fuzz", "serial", "smoke")), events
+    if code == "5" and stage != "smoke":
+        assert "collected no tests; that counts as a failure" in result.stderr
+
+
+def test_a_lint_failure_fails_the_checks_and_pytest_still_runs(tmp_path: Path) -> None:
+    result, events = _run_checks(tmp_path, "--lint", "--pytest", "--narrow", "not browser and ", MYPY_RC="1")
+    assert result.returncode != 0
+    assert "lint exit 1, pytest exit 0" in result.stdout, result.stdout
+    assert "-m not browser and serial" in events[_index(events, "start serial")]
+    assert "smoke" not in " ".join(events)
+
+
+def test_the_checks_refuse_an_unknown_argument(tmp_path: Path) -> None:
+    result, _ = _run_checks(tmp_path, "--pytset")
+    assert result.returncode == 2 and "unknown argument '--pytset'" in result.stderr
+
+
+def test_the_latency_and_memory_gates_are_in_the_serial_pass() -> None:
+    gates = ["tests/reliability/test_faults.py", "tests/reliability/test_load.py", "tests/service/test_request_path.py"]
     command = [sys.executable, "-m", "pytest", *gates, "--collect-only", "-q", "-p", "no:cacheprovider"]
     left = subprocess.run([*command, "-m", "not serial"], cwd=ROOT, capture_output=True, text=True, check=False)
     assert left.returncode == 5, left.stdout  # none of their tests runs in the parallel pass

@@ -39,11 +39,10 @@ from .conftest import LONG
 
 # numpy's overflow warnings would become exceptions (filterwarnings = error) and so 500s that production,
 # where warnings are only logged, does not answer: ignore exactly those, to see what a client sees.
-# serial: schemathesis's items of one parametrized test share one node id, which pytest-xdist cannot hand out
-# (it ran one operation of 24), so this file runs in make's serial pass
+# schemathesis's items of one parametrized test share one node id, which pytest-xdist cannot hand out (it ran one
+# operation of 24): scripts/run_checks.sh runs this file in a pytest process of its own, beside the parallel pass
 pytestmark = [
     pytest.mark.reliability,
-    pytest.mark.serial,
     pytest.mark.filterwarnings(
         "ignore:overflow encountered:RuntimeWarning",
         "ignore:invalid value encountered:RuntimeWarning",
