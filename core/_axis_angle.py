@@ -127,10 +127,9 @@ def quaternion_from_rotation_vector(
     angle and a quaternion of NaN, for the caller to refuse.
     """
     if _native.KERNELS == "c":
-        angles = np.sqrt(sum_squares(rotvec))
-        if angles.max(initial=0.0) < 1e150:  # else |r|^2 overflowed: the careful path below
-            q = _native.quaternion_from_rotation_vector(rotvec, angles)
-            return (q, angles) if with_angle else q
+        fused = _native.quaternion_from_rotation_vector(rotvec)
+        if fused is not None:  # else |r|^2 may have overflowed: the careful path below
+            return fused if with_angle else fused[0]
     n = rotvec.shape[0]
     q = np.empty((n, 4))
     angles = np.empty(n)

@@ -111,7 +111,8 @@ def quaternion_from_euler(angles: np.ndarray, sequence: str, frame: str) -> np.n
 
     ``q`` is trilinear in the cosines and sines of the half angles, so each
     block is one tangent (:func:`cos_sin`), the 8 triple products and one
-    small matrix product (:func:`_product_table`).
+    small matrix product (:func:`_product_table`). The C kernel takes the
+    cosines and sines from its vectorised sine and cosine, in one pass.
     """
     return quaternion_of_spec(angles, check_sequence(sequence), check_frame(frame))
 

@@ -205,22 +205,39 @@ void rs_arc(const double *restrict start, const double *restrict direction, cons
     }
 }
 
-/* Unit quaternions of rotation vectors (radians), given their angles |r| and the tangents of their quarter
- * angles (numpy's tangent is vectorised): the cosine and sine of the half angle follow as in the numpy reference
- * (core._arrays.cos_sin). */
-void rs_quaternion_from_rotation_vector(const double *restrict r, const double *restrict angles,
-                                        const double *restrict tangents, double *restrict q, i64 n) {
-    for (i64 i = 0; i < n; i++) {
-        const double *v = r + 3 * i;
-        double angle = angles[i], t = tangents[i], t2 = t * t, inv = 1.0 / (1.0 + t2);
-        double c = (1.0 - t2) * inv, s = inv * 2.0 * t;
-        double scale = angle > 0.0 ? s / angle : 0.5; /* sin(theta/2) / theta, 1/2 at the identity */
-        double *o = q + 4 * i;
-        o[0] = c;
-        o[1] = v[0] * scale;
-        o[2] = v[1] * scale;
-        o[3] = v[2] * scale;
+/* Unit quaternions (cos(theta/2), sin(theta/2) r / theta) of rotation vectors r (radians), with their angles
+ * theta = |r| = sqrt(x^2 + y^2 + z^2) (added as core._arrays.sum_squares adds them) written to angles, a block at a
+ * time. The half angles' cosines and sines come from the vectorised sine and cosine, within an ulp of libm's (the
+ * numpy reference takes them from one tangent, core._arrays.cos_sin, a few ulps from libm's). Returns 1, the
+ * outputs void, when an angle reaches 1e150 (|r|^2 may have overflowed) or is NaN: the caller takes the careful
+ * path. */
+int rs_quaternion_from_rotation_vector(const double *restrict r, double *restrict q, double *restrict angles, i64 n) {
+    enum { block = 256 };
+    double half[block], s[block], c[block];
+    for (i64 first = 0; first < n; first += block) {
+        i64 m = n - first < block ? n - first : block;
+        double large = 0.0;
+        for (i64 i = 0; i < m; i++) {
+            const double *v = r + 3 * (first + i);
+            double angle = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+            angles[first + i] = angle;
+            half[i] = angle * 0.5;
+            large = !(angle < 1e150) ? 1.0 : large;
+        }
+        if (large != 0.0) return 1;
+        sincos_block(half, s, c, m);
+        for (i64 i = 0; i < m; i++) {
+            const double *v = r + 3 * (first + i);
+            double angle = angles[first + i];
+            double scale = angle > 0.0 ? s[i] / angle : 0.5; /* sin(theta/2) / theta, 1/2 at the identity */
+            double *o = q + 4 * (first + i);
+            o[0] = c[i];
+            o[1] = v[0] * scale;
+            o[2] = v[1] * scale;
+            o[3] = v[2] * scale;
+        }
     }
+    return 0;
 }
 
 /* Unit quaternions of modified Rodrigues parameters: ((1 - |p|^2), 2 p) / (1 + |p|^2). Returns 1 when |p|^2
@@ -242,13 +259,13 @@ int rs_quaternion_from_mrp(const double *restrict p, double *restrict q, i64 n) 
     return big;
 }
 
-/* Unit quaternions of Euler angles (n rows of 3) through the (8, 4) table of their convention
+/* Unit quaternions of Euler angles (n rows of 3, radians) through the (8, 4) table of their convention
  * (core._euler._product_table): q = t T with t the 8 products of the half angles' cosines and sines, index
- * 4 a + 2 b + c for (cos or sin) of angles 0, 1, 2; every table row holds one entry, +-1. The caller passes the tangents of the quarter angles
- * (numpy's tangent is vectorised; libm's, one at a time, costs ten times as much); the cosines and sines follow
- * from them as in the numpy reference (core._arrays.cos_sin). */
-void rs_quaternion_from_euler(const double *restrict tangents, const double *restrict table, double *restrict q,
-                              i64 n) {
+ * 4 a + 2 b + c for (cos or sin) of angles 0, 1, 2; every table row holds one entry, +-1. The cosines and sines
+ * come from the vectorised sine and cosine, a block of rows at a time, within an ulp of libm's (the numpy
+ * reference takes them from one tangent, core._arrays.cos_sin, a few ulps from libm's). */
+void rs_quaternion_from_euler(const double *restrict angles, double *restrict q, i64 n,
+                              const double *restrict table) {
     /* Each row of the table has one entry, +-1: product p goes to component slot[p] with sign[p]. In index order,
      * as the reference's matrix product adds them (its zero terms change nothing). */
     int slot[8];
@@ -262,17 +279,20 @@ void rs_quaternion_from_euler(const double *restrict tangents, const double *res
                 sign[p] = table[4 * p + j];
             }
     }
-    for (i64 i = 0; i < n; i++) {
-        double trig[2][3];
-        for (int k = 0; k < 3; k++) {
-            double t = tangents[3 * i + k], t2 = t * t, inv = 1.0 / (1.0 + t2);
-            trig[0][k] = (1.0 - t2) * inv;
-            trig[1][k] = inv * 2.0 * t;
+    enum { block = 256 };
+    double half[3 * block], s[3 * block], c[3 * block];
+    for (i64 first = 0; first < n; first += block) {
+        i64 m = n - first < block ? n - first : block;
+        for (i64 i = 0; i < 3 * m; i++) half[i] = angles[3 * first + i] * 0.5;
+        sincos_block(half, s, c, 3 * m);
+        for (i64 i = 0; i < m; i++) {
+            const double *trig[2] = {c + 3 * i, s + 3 * i};
+            double o[4] = {0.0, 0.0, 0.0, 0.0};
+            for (int p = 0; p < 8; p++)
+                o[slot[p]] += sign[p] * (trig[p >> 2][0] * trig[(p >> 1) & 1][1] * trig[p & 1][2]);
+            double *out = q + 4 * (first + i);
+            for (int j = 0; j < 4; j++) out[j] = o[j];
         }
-        double o[4] = {0.0, 0.0, 0.0, 0.0};
-        for (int p = 0; p < 8; p++) o[slot[p]] += sign[p] * (trig[p >> 2][0] * trig[(p >> 1) & 1][1] * trig[p & 1][2]);
-        double *out = q + 4 * i;
-        for (int j = 0; j < 4; j++) out[j] = o[j];
     }
 }
 

@@ -85,9 +85,9 @@ _SIGNATURES: dict[str, tuple[list[type], type[ctypes.c_int] | None]] = {
     "rs_rotate": ([_PTR, _I64, _PTR, _I64, _PTR, _I64], _INT),
     "rs_shepperd": ([_PTR, _PTR, _PTR, _PTR, _I64, _INT], _INT),
     "rs_all_finite": ([_PTR, _I64], _INT),
-    "rs_quaternion_from_rotation_vector": ([_PTR, _PTR, _PTR, _PTR, _I64], None),
+    "rs_quaternion_from_rotation_vector": ([_PTR, _PTR, _PTR, _I64], _INT),
     "rs_quaternion_from_mrp": ([_PTR, _PTR, _I64], _INT),
-    "rs_quaternion_from_euler": ([_PTR, _PTR, _PTR, _I64], None),
+    "rs_quaternion_from_euler": ([_PTR, _PTR, _I64, _PTR], None),
     "rs_unit_rows": ([_PTR, _PTR, _PTR, _I64, _INT, _PTR, ctypes.c_double], _INT),
     "rs_arc": ([_PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _I64, _INT], None),
     "rs_mrp_from_quaternion": ([_PTR, _PTR, _I64, ctypes.c_double, ctypes.c_double], None),
@@ -282,21 +282,16 @@ def arc(
     return out
 
 
-def quaternion_from_rotation_vector(rotvec: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """Unit quaternions (N, 4) of rotation vectors (N, 3) and their norms ``angles`` (N,), each below 1e150."""
+def quaternion_from_rotation_vector(rotvec: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Unit quaternions (N, 4) of rotation vectors (N, 3) and their norms, the angles (N,), in one pass; None when
+    a norm reaches 1e150 or is NaN (the caller's careful path rescales)."""
     assert _LIBRARY is not None
-    rotvec, angles = _rows(rotvec), _rows(angles)
-    q = np.empty((rotvec.shape[0], 4))
-    v, r, kernel = _address(rotvec), _address(q), _LIBRARY.rs_quaternion_from_rotation_vector
-
-    def part(lo: int, hi: int) -> None:
-        # the tangents of the quarter angles: numpy's vectorised tangent (it releases the GIL), range by range
-        chunk = angles[lo:hi]
-        tangents = np.tan(chunk * 0.25)
-        kernel(v + lo * 24, _address(chunk), _address(tangents), r + lo * 32, hi - lo)
-
-    _in_ranges(part, rotvec.shape[0], q)
-    return q
+    rotvec = _rows(rotvec)
+    n = rotvec.shape[0]
+    q, angles = np.empty((n, 4)), np.empty(n)
+    v, r, a, kernel = _address(rotvec), _address(q), _address(angles), _LIBRARY.rs_quaternion_from_rotation_vector
+    status = _in_ranges(lambda lo, hi: kernel(v + lo * 24, r + lo * 32, a + lo * _F8, hi - lo), n, q, angles)
+    return None if status else (q, angles)
 
 
 def quaternion_from_mrp(mrp: np.ndarray) -> np.ndarray | None:
@@ -309,18 +304,10 @@ def quaternion_from_mrp(mrp: np.ndarray) -> np.ndarray | None:
 
 
 def quaternion_from_euler(angles: np.ndarray, table: np.ndarray) -> np.ndarray:
-    """Unit quaternions (N, 4) of Euler angles (N, 3) through their convention's (8, 4) product table."""
+    """Unit quaternions (N, 4) of Euler angles (N, 3, radians) through their convention's (8, 4) product table."""
     assert _LIBRARY is not None
-    angles, table = _rows(angles), _rows(table)
-    q = np.empty((angles.shape[0], 4))
-    t, r, kernel = _address(table), _address(q), _LIBRARY.rs_quaternion_from_euler
-
-    def part(lo: int, hi: int) -> None:
-        tangents = np.tan(angles[lo:hi] * 0.25)  # of the quarter angles: numpy's vectorised tangent
-        kernel(_address(tangents), t, r + lo * 32, hi - lo)
-
-    _in_ranges(part, angles.shape[0], q)
-    return q
+    table = _rows(table)  # alive through the calls
+    return _row_map(_LIBRARY.rs_quaternion_from_euler, angles, (4,), _address(table))
 
 
 def mrp_from_quaternion(q: np.ndarray, half_w: float, tolerance: float) -> np.ndarray:

@@ -43,7 +43,7 @@ def every_kernel() -> dict[str, object]:
         "shepperd": _native.shepperd(matrices.reshape(-1, 9), False),
         "arc": _native.arc(start, direction, np.ones(4), index, fraction),
         "arc, one segment": _native.arc(start[:1], direction[:1], np.ones(1), None, fraction),
-        "rotation vectors": _native.quaternion_from_rotation_vector(rotvec, np.linalg.norm(rotvec, axis=1)),
+        "rotation vectors": _native.quaternion_from_rotation_vector(rotvec),
         "mrps": _native.quaternion_from_mrp(vectors),
         "euler": _native.quaternion_from_euler(angles, _product_table("ZYX", "intrinsic")),
         "mrp encoder": _native.mrp_from_quaternion(q, 1e-9, 1e-12),

@@ -4,7 +4,9 @@ The C kernels repeat the references' arithmetic term for term (and forbid fused 
 machine they agree to the last bit; 1e-15 leaves room for a BLAS that sums the reference's products otherwise.
 The encoders to Euler angles, rotation vectors and axis-angle, and the 2D angle encoder, take a vectorised atan2
 within an ulp of libm's (numpy's), so they agree to an ulp or two, with the reference's gimbal-lock flags, wraps
-at +-pi and signs of zero; the 2D angle decoder and slerp take a vectorised sine and cosine, within an ulp too.
+at +-pi and signs of zero; the 2D angle decoder, slerp and the Euler angle and rotation vector decoders take a
+vectorised sine and cosine, within an ulp too, where their references take the cosine and sine from one tangent
+(core._arrays.cos_sin, a few ulps from libm's): those agree to 3 ulps (6.7e-16 at most over every convention).
 """
 
 from __future__ import annotations
@@ -228,6 +230,12 @@ def test_rotation_vectors_and_mrps_decode_as_the_reference_does(n: int) -> None:
 
 def test_the_decoders_leave_huge_vectors_to_the_careful_path() -> None:
     assert _native.quaternion_from_mrp(np.array([[1e151, 0.0, 0.0]])) is None
+    beyond = np.zeros((300, 3))
+    beyond[299] = [1e150, 0.0, 0.0]  # in the second block of the kernel
+    assert _native.quaternion_from_rotation_vector(beyond) is None
+    assert _native.quaternion_from_rotation_vector(np.array([[np.nan, 0.0, 0.0]])) is None
+    q = core.decode("rotation_vector", {"rotation_vector": [[1e200, 0.0, 0.0]]}).hub  # finite: rescaled
+    assert np.all(np.isfinite(q)) and np.isclose(np.linalg.norm(q), 1.0)
     q = core.decode("mrp", {"mrp": [[1e200, 0.0, 0.0], [0.0, 0.0, 1.0]]}).hub  # the shadow set
     np.testing.assert_allclose(np.abs(q[0]), [1.0, 0.0, 0.0, 0.0], atol=1e-15)  # a turn of 4 atan(1e200): 2 pi
 
