@@ -475,13 +475,18 @@ typedef int64_t rs_i4 __attribute__((vector_size(32)));
 RS_ATAN2_LANES(atan2_lanes4, rs_d4, rs_i4, __attribute__((target("avx2"))))
 RS_ATAN2_BLOCK(atan2_block4, atan2_lanes4, rs_d4, __attribute__((target("avx2"))))
 
-static void atan2_block(const double *restrict y, const double *restrict x, double *restrict out, i64 n) {
-    static int avx2 = -1; /* a benign race: every thread stores the same answer */
+/* Whether the CPU has AVX2, asked once: a benign race, every thread stores the same answer. */
+static int has_avx2(void) {
+    static int avx2 = -1;
     if (avx2 < 0) {
         __builtin_cpu_init();
         avx2 = __builtin_cpu_supports("avx2") ? 1 : 0;
     }
-    if (avx2)
+    return avx2;
+}
+
+static void atan2_block(const double *restrict y, const double *restrict x, double *restrict out, i64 n) {
+    if (has_avx2())
         atan2_block4(y, x, out, n);
     else
         atan2_block2(y, x, out, n);
@@ -991,12 +996,7 @@ RS_SINCOS_LANES(sincos_lanes4, rs_d4, rs_i4, __attribute__((target("avx2"))))
 RS_SINCOS_BLOCK(sincos_block4, sincos_lanes4, rs_d4, rs_i4, __attribute__((target("avx2"))))
 
 static void sincos_block(const double *restrict x, double *restrict sine, double *restrict cosine, i64 n) {
-    static int avx2 = -1; /* a benign race, as in atan2_block */
-    if (avx2 < 0) {
-        __builtin_cpu_init();
-        avx2 = __builtin_cpu_supports("avx2") ? 1 : 0;
-    }
-    if (avx2)
+    if (has_avx2())
         sincos_block4(x, sine, cosine, n);
     else
         sincos_block2(x, sine, cosine, n);
