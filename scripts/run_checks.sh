@@ -52,9 +52,12 @@ done
 
 LOGS=$(mktemp -d "${TMPDIR:-/tmp}/rotation-checks.XXXXXX")
 declare -A PIDS=()
-cleanup() {
+cleanup() { # on an early exit: the background stages' commands first, then their subshells
     local pid
-    for pid in "${PIDS[@]}"; do kill -TERM "$pid" 2>/dev/null; done
+    for pid in "${PIDS[@]}"; do
+        pkill -TERM -P "$pid" 2>/dev/null
+        kill -TERM "$pid" 2>/dev/null
+    done
     wait 2>/dev/null
     rm -rf "$LOGS"
 }
