@@ -468,6 +468,7 @@ def locate(times: np.ndarray, t: np.ndarray) -> tuple[np.ndarray | None, np.ndar
         lambda lo, hi: kernel(s, k, x + lo * _F8, None if i is None else i + lo * _F8, f + lo * _F8, hi - lo),
         n,
         fraction,
+        *([] if index is None else [index]),
     )
     return index, fraction
 

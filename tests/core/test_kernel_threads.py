@@ -68,6 +68,9 @@ def every_kernel() -> dict[str, object]:
         "angles": _native.angle_from_complex(z),
         "nlerp": _native.nlerp(start, np.full(3, 2.0), None, index % 3, fraction),
         "nlerp_blow": _native.nlerp(start, np.full(3, 2.0), np.full(3, 0.1), index % 3, fraction),
+        "segments": _native.locate(np.array([0.0, 0.25, 0.5, 2.0]), 2.0 * fraction),
+        "one segment": _native.locate(np.array([0.0, 2.0]), 2.0 * fraction),
+        "sine and cosine": _native.sin_cos(10.0 * vectors[:, 0]),
     }
 
 
