@@ -12,6 +12,9 @@
 
 typedef int64_t i64;
 
+/* Rows per block of the kernels that work a block at a time: their scratch stays in the L1 cache. */
+#define RS_BLOCK 256
+
 /* Hamilton products r = p q, quaternions as (w, x, y, z). */
 void rs_compose(const double *restrict p, i64 p_stride, const double *restrict q, i64 q_stride,
                 double *restrict r, i64 n) {
@@ -198,10 +201,9 @@ static inline __attribute__((always_inline)) void arc_rows(const double *restric
  * The cosines and sines come from the vectorised sine and cosine (at the end of this file), a block at a time. */
 void rs_arc(const double *restrict start, const double *restrict direction, const double *restrict angle,
             const int64_t *restrict index, const double *restrict fraction, double *restrict out, i64 n, int width) {
-    enum { block = 256 }; /* as the encoders' RS_BLOCK: the scratch stays in the L1 cache */
-    double theta[block], s[block], c[block];
-    for (i64 first = 0; first < n; first += block) {
-        i64 m = n - first < block ? n - first : block;
+    double theta[RS_BLOCK], s[RS_BLOCK], c[RS_BLOCK];
+    for (i64 first = 0; first < n; first += RS_BLOCK) {
+        i64 m = n - first < RS_BLOCK ? n - first : RS_BLOCK;
         const int64_t *segment = index ? index + first : index; /* NULL stays NULL */
         for (i64 i = 0; i < m; i++) theta[i] = fraction[first + i] * angle[segment ? segment[i] : 0];
         sincos_block(theta, s, c, m);
@@ -219,10 +221,9 @@ void rs_arc(const double *restrict start, const double *restrict direction, cons
  * outputs void, when an angle reaches 1e150 (|r|^2 may have overflowed) or is NaN: the caller takes the careful
  * path. */
 int rs_quaternion_from_rotation_vector(const double *restrict r, double *restrict q, double *restrict angles, i64 n) {
-    enum { block = 256 };
-    double half[block], s[block], c[block];
-    for (i64 first = 0; first < n; first += block) {
-        i64 m = n - first < block ? n - first : block;
+    double half[RS_BLOCK], s[RS_BLOCK], c[RS_BLOCK];
+    for (i64 first = 0; first < n; first += RS_BLOCK) {
+        i64 m = n - first < RS_BLOCK ? n - first : RS_BLOCK;
         double large = 0.0;
         for (i64 i = 0; i < m; i++) {
             const double *v = r + 3 * (first + i);
@@ -286,10 +287,9 @@ void rs_quaternion_from_euler(const double *restrict angles, double *restrict q,
                 sign[p] = table[4 * p + j];
             }
     }
-    enum { block = 256 };
-    double half[3 * block], s[3 * block], c[3 * block];
-    for (i64 first = 0; first < n; first += block) {
-        i64 m = n - first < block ? n - first : block;
+    double half[3 * RS_BLOCK], s[3 * RS_BLOCK], c[3 * RS_BLOCK];
+    for (i64 first = 0; first < n; first += RS_BLOCK) {
+        i64 m = n - first < RS_BLOCK ? n - first : RS_BLOCK;
         for (i64 i = 0; i < 3 * m; i++) half[i] = angles[3 * first + i] * 0.5;
         sincos_block(half, s, c, 3 * m);
         for (i64 i = 0; i < m; i++) {
@@ -499,9 +499,6 @@ static void atan2_block(const double *restrict y, const double *restrict x, doub
 void rs_atan2(const double *restrict y, const double *restrict x, double *restrict out, i64 n) {
     atan2_block(y, x, out, n);
 }
-
-/* Rows per block of the encoders: their scratch stays in the L1 cache. */
-#define RS_BLOCK 256
 
 /* One row's Euler angles from its three arctangents (core._euler.euler_of_spec): middle = atan2(|(d, c)|, |(b, a)|),
  * half_sum = atan2(b, a) and half_diff = atan2(d, c). Returns 1, writing nothing, when the middle angle is within
