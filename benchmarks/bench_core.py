@@ -56,6 +56,7 @@ sys.path.insert(0, str(ROOT))
 
 import core
 from core import _axis_angle, _euler, _matrix, _native, _quaternion
+from core.interpolate import _base
 
 EULER = [(seq, frame) for seq in core.SEQUENCES for frame in core.FRAMES]
 
@@ -475,6 +476,9 @@ def _unshared_operations(
     times = np.array([0.0, 1.0])
     nlerp = core.make_interpolator("nlerp", times, keys, dimension=3)
     nlerp_blow = core.make_interpolator("nlerp_blow", times, keys, dimension=3)
+    euler = np.random.default_rng(13).uniform(-np.pi, np.pi, size=(n, 3))
+    rotvec = np.random.default_rng(14).normal(size=(n, 3))
+    keyframe_times = np.linspace(0.0, 1.0, 50)
     return [
         ("nlerp at N times", {"core": lambda: nlerp(t)}, n * (8 + 32)),
         ("nlerp_blow at N times", {"core": lambda: nlerp_blow(t)}, n * (8 + 32)),
@@ -487,6 +491,18 @@ def _unshared_operations(
         ("spinor -> complex", {"core": lambda: core.complex_from_spinor(spinors)}, n * (16 + 16)),
         ("angle -> complex", {"core": lambda: core.complex_from_angle(angles)}, n * (8 + 16)),
         ("complex -> angle", {"core": lambda: core.angle_from_complex(a)}, n * (16 + 8)),
+        # the raw decoders, with no validation around them (peers' rows above include their own)
+        (
+            "euler ZYX -> quaternion, raw",
+            {"core": lambda: _euler.quaternion_of_spec(euler, "ZYX", "intrinsic")},
+            n * (24 + 32),
+        ),
+        (
+            "rotvec -> quaternion, raw",
+            {"core": lambda: _axis_angle.quaternion_from_rotation_vector(rotvec, with_angle=True)},
+            n * (24 + 32 + 8),
+        ),
+        ("segments among 50 keyframes", {"core": lambda: _base._locate(keyframe_times, t)}, n * (8 + 8 + 8)),
     ]
 
 
