@@ -479,6 +479,7 @@ def _unshared_operations(
     euler = np.random.default_rng(13).uniform(-np.pi, np.pi, size=(n, 3))
     rotvec = np.random.default_rng(14).normal(size=(n, 3))
     keyframe_times = np.linspace(0.0, 1.0, 50)
+    shuffled = np.random.default_rng(15).permutation(t)
     return [
         ("nlerp at N times", {"core": lambda: nlerp(t)}, n * (8 + 32)),
         ("nlerp_blow at N times", {"core": lambda: nlerp_blow(t)}, n * (8 + 32)),
@@ -502,7 +503,9 @@ def _unshared_operations(
             {"core": lambda: _axis_angle.quaternion_from_rotation_vector(rotvec, with_angle=True)},
             n * (24 + 32 + 8),
         ),
+        # ordered samples (the usual request) mostly take the segment of the run before; shuffled, each is searched
         ("segments among 50 keyframes", {"core": lambda: _base._locate(keyframe_times, t)}, n * (8 + 8 + 8)),
+        ("segments, shuffled samples", {"core": lambda: _base._locate(keyframe_times, shuffled)}, n * (8 + 8 + 8)),
     ]
 
 

@@ -8,6 +8,7 @@
  * multiply-add (-ffp-contract=off forbids it).
  */
 #include <math.h>
+#include <stddef.h>
 #include <stdint.h>
 
 typedef int64_t i64;
@@ -181,6 +182,60 @@ int rs_all_finite(const double *restrict a, i64 count) {
 
 static void sincos_block(const double *restrict x, double *restrict sine, double *restrict cosine, i64 n);
 
+/* Segments and fractions of n sample times t among k >= 2 increasing keyframe times: index[i] is the last j in
+ * [0, k - 2] with times[j] <= t[i] (numpy's searchsorted(times, t, "right") - 1, clipped) and fraction[i] is
+ * (t - times[j]) / (times[j + 1] - times[j]), as core.interpolate._base._locate_reference computes them; with
+ * k == 2 (one segment) index is not written. Samples are finite and within [times[0], times[k - 1]] (checked
+ * before). */
+static inline __attribute__((always_inline)) void locate_rows(const double *restrict times, i64 k,
+                                                              const double *restrict t, int64_t *restrict index,
+                                                              double *restrict fraction, i64 n) {
+    if (k == 2) {
+        double start = times[0], span = times[1] - times[0];
+        for (i64 i = 0; i < n; i++) fraction[i] = (t[i] - start) / span;
+        return;
+    }
+    /* 8 samples at a time. Where all 8 lie in the segment of the 8 before (times[j] <= t < times[j + 1], so j is
+     * their index), as ordered samples nearly always do, that is their segment; else a branch-free binary search
+     * (the answer is in [low, low + size), and each step halves size) on the 8 in step: the searches' loads do not
+     * wait on one another, and the steps depend on k alone. */
+    enum { lanes = 8 };
+    i64 last = 0;
+    for (i64 i = 0; i < n; i += lanes) {
+        i64 m = n - i < lanes ? n - i : lanes, low[lanes];
+        double x[lanes];
+        for (int j = 0; j < lanes; j++) x[j] = t[i + (j < m ? j : 0)];
+        double begin = times[last], end = times[last + 1];
+        int inside = 1;
+        for (int j = 0; j < lanes; j++) inside &= (begin <= x[j]) & (x[j] < end);
+        if (inside) {
+            for (int j = 0; j < m; j++) {
+                index[i + j] = last;
+                fraction[i + j] = (x[j] - begin) / (end - begin);
+            }
+            continue;
+        }
+        for (int j = 0; j < lanes; j++) low[j] = 0;
+        for (i64 size = k - 1; size > 1;) {
+            i64 half = size / 2;
+            for (int j = 0; j < lanes; j++) low[j] = times[low[j] + half] <= x[j] ? low[j] + half : low[j];
+            size -= half;
+        }
+        for (int j = 0; j < m; j++) {
+            i64 at = low[j];
+            index[i + j] = at;
+            fraction[i + j] = (x[j] - times[at]) / (times[at + 1] - times[at]);
+        }
+        last = low[m - 1];
+    }
+}
+
+void rs_locate(const double *restrict times, i64 k, const double *restrict t, int64_t *restrict index,
+               double *restrict fraction, i64 n) {
+    locate_rows(times, k, t, index, fraction, n);
+}
+
+
 /* The rows of one block of rs_arc, given their cosines and sines; inlined for each width, so that its loop over
  * the components unrolls. */
 static inline __attribute__((always_inline)) void arc_rows(const double *restrict start,
@@ -196,16 +251,19 @@ static inline __attribute__((always_inline)) void arc_rows(const double *restric
     }
 }
 
-/* Points cos(f a) p + sin(f a) u of great circles, for slerp: sample i takes row k = index[i] (k = 0 for all when
- * index is NULL, one segment) of start p, direction u and angle a, at fraction f[i]. Rows are width 4 (3D) or 2.
- * The cosines and sines come from the vectorised sine and cosine (at the end of this file), a block at a time. */
+/* Slerp at n sample times t among k keyframe times: the points cos(f a) p + sin(f a) u of great circles, where
+ * sample i falls in segment j at fraction f (locate_rows) and takes row j of start p, direction u and angle a.
+ * Rows are width 4 (3D) or 2. Each block's segments, fractions and the cosines and sines (the vectorised sine and
+ * cosine at the end of this file) stay in scratch: the kernel reads the times and writes the points. */
 void rs_arc(const double *restrict start, const double *restrict direction, const double *restrict angle,
-            const int64_t *restrict index, const double *restrict fraction, double *restrict out, i64 n, int width) {
-    double theta[RS_BLOCK], s[RS_BLOCK], c[RS_BLOCK];
+            const double *restrict times, i64 k, const double *restrict t, double *restrict out, i64 n, int width) {
+    double theta[RS_BLOCK], s[RS_BLOCK], c[RS_BLOCK], fraction[RS_BLOCK];
+    int64_t index[RS_BLOCK];
+    int64_t *segment = k == 2 ? NULL : index;
     for (i64 first = 0; first < n; first += RS_BLOCK) {
         i64 m = n - first < RS_BLOCK ? n - first : RS_BLOCK;
-        const int64_t *segment = index ? index + first : index; /* NULL stays NULL */
-        for (i64 i = 0; i < m; i++) theta[i] = fraction[first + i] * angle[segment ? segment[i] : 0];
+        locate_rows(times, k, t + first, index, fraction, m);
+        for (i64 i = 0; i < m; i++) theta[i] = fraction[i] * angle[segment ? segment[i] : 0];
         sincos_block(theta, s, c, m);
         if (width == 4)
             arc_rows(start, direction, segment, s, c, out + 4 * first, m, 4);
@@ -760,27 +818,30 @@ void rs_angle_from_complex(const double *restrict z, double *restrict out, i64 n
     }
 }
 
-/* nlerp: ((1 - f) p + f q) / |(1 - f) p + f q| per sample i, between keys p = keys[k] and q = keys[k + 1] of
- * segment k = index[i] (k = 0 for all when index is NULL, one segment), at fraction f = fraction[i]; rows of
- * width 4 (3D) or 2. With blow != NULL (nlerp_blow), f is first corrected to f + blow[k] f (f - 1) (2 f - 1).
- * For unit keys |(1 - f) p + f q|^2 = (1 - 2 f)^2 + f (1 - f) chord[k], chord[k] = |p + q|^2, as the reference
+/* nlerp at n sample times t among k keyframe times: ((1 - f) p + f q) / |(1 - f) p + f q| per sample, where it
+ * falls in segment j at fraction f (locate_rows), between keys p = keys[j] and q = keys[j + 1]; rows of width 4
+ * (3D) or 2. With blow != NULL (nlerp_blow), f is first corrected to f + blow[j] f (f - 1) (2 f - 1). For unit
+ * keys |(1 - f) p + f q|^2 = (1 - 2 f)^2 + f (1 - f) chord[j], chord[j] = |p + q|^2, as the reference
  * (core.interpolate.nlerp) computes it. */
 static inline __attribute__((always_inline)) void nlerp_body(const double *restrict keys, const double *restrict chord,
-                                                             const double *restrict blow, const int64_t *restrict index,
-                                                             const double *restrict fraction, double *restrict out,
+                                                             const double *restrict blow, const double *restrict times,
+                                                             i64 k, const double *restrict t, double *restrict out,
                                                              i64 n, const int width, const int corrected) {
-    /* per block: the segments' chords (and coefficients) gathered, then the weights in a loop that vectorises
-     * (its square roots and quotients), then the sums */
-    double c[RS_BLOCK], coefficient[RS_BLOCK], a[RS_BLOCK], b[RS_BLOCK];
+    /* per block: the segments and fractions, the segments' chords (and coefficients) gathered, then the weights
+     * in a loop that vectorises (its square roots and quotients), then the sums; all in scratch */
+    double c[RS_BLOCK], coefficient[RS_BLOCK], a[RS_BLOCK], b[RS_BLOCK], fraction[RS_BLOCK];
+    int64_t index[RS_BLOCK];
+    const int one_segment = k == 2;
     for (i64 start = 0; start < n; start += RS_BLOCK) {
         i64 m = n - start < RS_BLOCK ? n - start : RS_BLOCK;
+        locate_rows(times, k, t + start, index, fraction, m);
         for (i64 i = 0; i < m; i++) {
-            i64 k = index ? index[start + i] : 0;
-            c[i] = chord[k];
-            if (corrected) coefficient[i] = blow[k];
+            i64 j = one_segment ? 0 : index[i];
+            c[i] = chord[j];
+            if (corrected) coefficient[i] = blow[j];
         }
         for (i64 i = 0; i < m; i++) {
-            double f = fraction[start + i];
+            double f = fraction[i];
             if (corrected) f = f + coefficient[i] * f * (f - 1.0) * (2.0 * f - 1.0);
             double g = 1.0 - f, d = g - f;
             double inverse = 1.0 / sqrt(d * d + (f * g) * c[i]);
@@ -788,57 +849,22 @@ static inline __attribute__((always_inline)) void nlerp_body(const double *restr
             b[i] = f * inverse;
         }
         for (i64 i = 0; i < m; i++) {
-            i64 k = index ? index[start + i] : 0;
-            const double *p = keys + (i64)width * k, *q = p + width;
+            i64 j = one_segment ? 0 : index[i];
+            const double *p = keys + (i64)width * j, *q = p + width;
             double *o = out + (i64)width * (start + i);
-            for (int j = 0; j < width; j++) o[j] = a[i] * p[j] + b[i] * q[j];
+            for (int l = 0; l < width; l++) o[l] = a[i] * p[l] + b[i] * q[l];
         }
     }
 }
 
 void rs_nlerp(const double *restrict keys, const double *restrict chord, const double *restrict blow,
-              const int64_t *restrict index, const double *restrict fraction, double *restrict out, i64 n, int width) {
+              const double *restrict times, i64 k, const double *restrict t, double *restrict out, i64 n, int width) {
     if (width == 4)
-        blow ? nlerp_body(keys, chord, blow, index, fraction, out, n, 4, 1)
-             : nlerp_body(keys, chord, blow, index, fraction, out, n, 4, 0);
+        blow ? nlerp_body(keys, chord, blow, times, k, t, out, n, 4, 1)
+             : nlerp_body(keys, chord, blow, times, k, t, out, n, 4, 0);
     else
-        blow ? nlerp_body(keys, chord, blow, index, fraction, out, n, 2, 1)
-             : nlerp_body(keys, chord, blow, index, fraction, out, n, 2, 0);
-}
-
-/* Segments and fractions of n sample times t among k >= 2 increasing keyframe times: index[i] is the last j in
- * [0, k - 2] with times[j] <= t[i] (numpy's searchsorted(times, t, "right") - 1, clipped) and fraction[i] is
- * (t - times[j]) / (times[j + 1] - times[j]), as core.interpolate._base._locate_reference computes them; with
- * k == 2 (one segment) index is not written. Samples are finite and within [times[0], times[k - 1]] (checked
- * before). */
-void rs_locate(const double *restrict times, i64 k, const double *restrict t, int64_t *restrict index,
-               double *restrict fraction, i64 n) {
-    if (k == 2) {
-        double start = times[0], span = times[1] - times[0];
-        for (i64 i = 0; i < n; i++) fraction[i] = (t[i] - start) / span;
-        return;
-    }
-    /* a branch-free binary search (the answer is in [low, low + size), and each step halves size), on 8 samples
-     * in step: the searches' loads do not wait on one another, and the steps depend on k alone */
-    enum { lanes = 8 };
-    for (i64 i = 0; i < n; i += lanes) {
-        i64 m = n - i < lanes ? n - i : lanes, low[lanes];
-        double x[lanes];
-        for (int j = 0; j < lanes; j++) {
-            low[j] = 0;
-            x[j] = j < m ? t[i + j] : times[0];
-        }
-        for (i64 size = k - 1; size > 1;) {
-            i64 half = size / 2;
-            for (int j = 0; j < lanes; j++) low[j] = times[low[j] + half] <= x[j] ? low[j] + half : low[j];
-            size -= half;
-        }
-        for (int j = 0; j < m; j++) {
-            i64 at = low[j];
-            index[i + j] = at;
-            fraction[i + j] = (x[j] - times[at]) / (times[at + 1] - times[at]);
-        }
-    }
+        blow ? nlerp_body(keys, chord, blow, times, k, t, out, n, 2, 1)
+             : nlerp_body(keys, chord, blow, times, k, t, out, n, 2, 0);
 }
 
 /* Unit complex numbers of 2x2 matrices (row-major; rows != 0 reads each as its transpose) with each matrix's

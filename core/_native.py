@@ -89,7 +89,7 @@ _SIGNATURES: dict[str, tuple[list[type], type[ctypes.c_int] | None]] = {
     "rs_quaternion_from_mrp": ([_PTR, _PTR, _I64], _INT),
     "rs_quaternion_from_euler": ([_PTR, _PTR, _I64, _PTR], None),
     "rs_unit_rows": ([_PTR, _PTR, _PTR, _I64, _INT, _PTR, ctypes.c_double], _INT),
-    "rs_arc": ([_PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _I64, _INT], None),
+    "rs_arc": ([_PTR, _PTR, _PTR, _PTR, _I64, _PTR, _PTR, _I64, _INT], None),
     "rs_mrp_from_quaternion": ([_PTR, _PTR, _I64, ctypes.c_double, ctypes.c_double], None),
     "rs_atan2": ([_PTR, _PTR, _PTR, _I64], None),
     "rs_euler_from_quaternion": (
@@ -107,7 +107,7 @@ _SIGNATURES: dict[str, tuple[list[type], type[ctypes.c_int] | None]] = {
     "rs_complex_from_matrix_2d": ([_PTR, _PTR, _I64, _INT], None),
     "rs_complex_from_angle": ([_PTR, _PTR, _I64], None),
     "rs_angle_from_complex": ([_PTR, _PTR, _I64], None),
-    "rs_nlerp": ([_PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _I64, _INT], None),
+    "rs_nlerp": ([_PTR, _PTR, _PTR, _PTR, _I64, _PTR, _PTR, _I64, _INT], None),
     "rs_locate": ([_PTR, _I64, _PTR, _PTR, _PTR, _I64], None),
     "rs_complex_from_matrix_2d_checked": ([_PTR, _PTR, _PTR, _PTR, _I64, _INT], _INT),
     "rs_sincos": ([_PTR, _PTR, _PTR, _I64, _INT], None),
@@ -254,31 +254,27 @@ def all_finite(a: np.ndarray) -> bool | None:
     return not _in_ranges(lambda lo, hi: 1 - kernel(start + lo * _F8, hi - lo), a.size)
 
 
-def arc(
-    start: np.ndarray, direction: np.ndarray, angle: np.ndarray, index: np.ndarray | None, fraction: np.ndarray
-) -> np.ndarray:
-    """``cos(f a) p + sin(f a) u`` per sample, of segment ``index`` (None: the one segment) at ``fraction``; the
-    cosines and sines by the vectorised sine and cosine (:func:`sin_cos`)."""
+def arc(start: np.ndarray, direction: np.ndarray, angle: np.ndarray, times: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Slerp at the sample times ``t`` (N,) among the keyframe ``times`` (K,): ``cos(f a) p + sin(f a) u`` per
+    sample, of its segment's row of ``start``, ``direction`` and ``angle`` (K - 1 rows) at its fraction ``f``. The
+    segments and fractions are ``locate``'s, the cosines and sines :func:`sin_cos`'s, a block at a time in scratch:
+    one pass from the times to the points (the samples have passed ``_check_sample_times``)."""
     assert _LIBRARY is not None
-    start, direction, angle, fraction = _rows(start), _rows(direction), _rows(angle), _rows(fraction)
-    positions = None if index is None else np.ascontiguousarray(index, dtype=np.int64)
-    width = start.shape[1]
-    out = np.empty((fraction.shape[0], width))
-    p, u, a, f, r, kernel = (
+    start, direction, angle, times, t = _rows(start), _rows(direction), _rows(angle), _rows(times), _rows(t)
+    width, k = start.shape[1], times.shape[0]
+    out = np.empty((t.shape[0], width))
+    p, u, a, s, x, r, kernel = (
         _address(start),
         _address(direction),
         _address(angle),
-        _address(fraction),
+        _address(times),
+        _address(t),
         _address(out),
         _LIBRARY.rs_arc,
     )
-    k = None if positions is None else _address(positions)
-
-    def part(lo: int, hi: int) -> None:
-        segment = None if k is None else k + lo * _F8
-        kernel(p, u, a, segment, f + lo * _F8, r + lo * width * _F8, hi - lo, width)
-
-    _in_ranges(part, fraction.shape[0], out)
+    _in_ranges(
+        lambda lo, hi: kernel(p, u, a, s, k, x + lo * _F8, r + lo * width * _F8, hi - lo, width), t.shape[0], out
+    )
     return out
 
 
@@ -473,26 +469,27 @@ def locate(times: np.ndarray, t: np.ndarray) -> tuple[np.ndarray | None, np.ndar
     return index, fraction
 
 
-def nlerp(
-    keys: np.ndarray, chord: np.ndarray, blow: np.ndarray | None, index: np.ndarray | None, fraction: np.ndarray
-) -> np.ndarray:
-    """Normalised lerps of keys ``index`` and ``index + 1`` (None: 0 and 1) at ``fraction``, given the segments'
-    ``chord = |p + q|^2``; ``blow``: each segment's coefficient of Blow's corrected fraction (nlerp_blow)."""
+def nlerp(keys: np.ndarray, chord: np.ndarray, blow: np.ndarray | None, times: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Normalised lerps at the sample times ``t`` (N,) among the keyframe ``times`` (K,): of the keys (K rows) of
+    each sample's segment at its fraction (``locate``'s), given the segments' ``chord = |p + q|^2``; ``blow``: each
+    segment's coefficient of Blow's corrected fraction (nlerp_blow). One pass from the times to the rows."""
     assert _LIBRARY is not None
-    keys, chord, fraction = _rows(keys), _rows(chord), _rows(fraction)
+    keys, chord, times, t = _rows(keys), _rows(chord), _rows(times), _rows(t)
     corrections = None if blow is None else _rows(blow)
-    positions = None if index is None else np.ascontiguousarray(index, dtype=np.int64)
-    width = keys.shape[1]
-    out = np.empty((fraction.shape[0], width))
-    k, c, f, r, kernel = _address(keys), _address(chord), _address(fraction), _address(out), _LIBRARY.rs_nlerp
+    width, k = keys.shape[1], times.shape[0]
+    out = np.empty((t.shape[0], width))
+    q, c, s, x, r, kernel = (
+        _address(keys),
+        _address(chord),
+        _address(times),
+        _address(t),
+        _address(out),
+        _LIBRARY.rs_nlerp,
+    )
     b = None if corrections is None else _address(corrections)
-    i = None if positions is None else _address(positions)
-
-    def part(lo: int, hi: int) -> None:
-        segment = None if i is None else i + lo * _F8
-        kernel(k, c, b, segment, f + lo * _F8, r + lo * width * _F8, hi - lo, width)
-
-    _in_ranges(part, fraction.shape[0], out)
+    _in_ranges(
+        lambda lo, hi: kernel(q, c, b, s, k, x + lo * _F8, r + lo * width * _F8, hi - lo, width), t.shape[0], out
+    )
     return out
 
 

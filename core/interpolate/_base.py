@@ -234,9 +234,9 @@ class Interpolator:
     def _evaluate(self, t: np.ndarray) -> np.ndarray:
         raise NotImplementedError
 
-    #: True where ``_evaluate`` with the C kernels is one pass whose only temporaries are the samples' segment
-    #: indices and fractions (16 bytes a sample, beside the reply's 16 or 32): it then takes every sample at
-    #: once, which lets core._native cut a large batch across threads, and writes the reply with no copy.
+    #: True where ``_evaluate`` with the C kernels is one pass from the sample times to the reply, with no
+    #: temporary the size of the batch: it then takes every sample at once, which lets core._native cut a large
+    #: batch across threads, and writes the reply with no copy.
     _one_pass = False
 
     def __call__(self, t: npt.ArrayLike) -> np.ndarray:

@@ -102,7 +102,7 @@ def _wrapped_steps(z: np.ndarray) -> np.ndarray:
 
 class _Slerp(Interpolator):
     method = "slerp"
-    _one_pass = True  # with the C kernels: rs_arc
+    _one_pass = True  # with the C kernels: rs_arc, from the sample times to the points
 
     def _prepare(self) -> None:
         """Per segment: start key, unit direction ``u`` and angle, so that the slerp is ``_arc``."""
@@ -115,7 +115,7 @@ class _Slerp(Interpolator):
         self._start, self._direction, self._angle = self.keys[:-1], u, angle
 
     def _evaluate(self, t: np.ndarray) -> np.ndarray:
+        if _native.KERNELS == "c":  # one pass: no segments, fractions, gathered rows, cosines or sines as arrays
+            return _native.arc(self._start, self._direction, np.atleast_1d(self._angle), self.times, t)
         index, fraction = _locate(self.times, t)
-        if _native.KERNELS == "c":  # one pass: no gathered rows, no cosines and sines as arrays
-            return _native.arc(self._start, self._direction, np.atleast_1d(self._angle), index, fraction)
         return _arc(_take(self._start, index), _take(self._direction, index), _take(self._angle, index), fraction)

@@ -43,7 +43,7 @@ def blow_coefficient(one_minus_cos: np.ndarray) -> np.ndarray:
 
 class _Nlerp(Interpolator):
     method = "nlerp"
-    _one_pass = True  # with the C kernels: rs_nlerp
+    _one_pass = True  # with the C kernels: rs_nlerp, from the sample times to the rows
     #: Each segment's coefficient of Blow's corrected fraction, for the C kernel; None: the fraction as it is.
     _blow: np.ndarray | None = None
 
@@ -72,10 +72,9 @@ class _Nlerp(Interpolator):
         return fraction
 
     def _evaluate(self, t: np.ndarray) -> np.ndarray:
-        index, fraction = _locate(self.times, t)
-        if _native.KERNELS == "c":  # one pass: no gathered rows, no fraction or norm arrays
-            return _native.nlerp(self.keys, self._chord_sum, self._blow, index, fraction)
-        return self._evaluate_reference(index, fraction)
+        if _native.KERNELS == "c":  # one pass: no segment, fraction, gathered-row or norm arrays
+            return _native.nlerp(self.keys, self._chord_sum, self._blow, self.times, t)
+        return self._evaluate_reference(*_locate(self.times, t))
 
     def _evaluate_reference(self, index: np.ndarray | None, fraction: np.ndarray) -> np.ndarray:
         """The evaluation in numpy, at the located samples: the reference of the C kernel, and its fallback."""

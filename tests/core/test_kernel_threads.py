@@ -30,7 +30,6 @@ def every_kernel() -> dict[str, object]:
     angles = np.random.default_rng(4).uniform(-3, 3, size=(N, 3))
     rotvec = angles.copy()
     fraction = np.random.default_rng(5).uniform(0, 1, size=N)
-    index = np.random.default_rng(6).integers(0, 4, size=N)
     start, direction = unit_rows(4, 7), unit_rows(4, 8)
     z, points = unit_rows(N, 9, width=2), np.random.default_rng(10).normal(size=(N, 2))
     matrices_2d = _native.matrix_2d_from_complex(z, False)
@@ -41,8 +40,8 @@ def every_kernel() -> dict[str, object]:
         "rotate": _native.rotate(q, vectors),
         "rotate, one rotation": _native.rotate(q[:1], vectors),
         "shepperd": _native.shepperd(matrices.reshape(-1, 9), False),
-        "arc": _native.arc(start, direction, np.ones(4), index, fraction),
-        "arc, one segment": _native.arc(start[:1], direction[:1], np.ones(1), None, fraction),
+        "arc": _native.arc(start, direction, np.ones(4), np.array([0.0, 0.25, 0.5, 0.75, 2.0]), 2.0 * fraction),
+        "arc, one segment": _native.arc(start[:1], direction[:1], np.ones(1), np.array([0.0, 1.0]), fraction),
         "rotation vectors": _native.quaternion_from_rotation_vector(rotvec),
         "mrps": _native.quaternion_from_mrp(vectors),
         "euler": _native.quaternion_from_euler(angles, _product_table("ZYX", "intrinsic")),
@@ -66,8 +65,10 @@ def every_kernel() -> dict[str, object]:
         "2D matrices, checked": _native.complex_from_matrix_2d_checked(matrices_2d, False),
         "from angles": _native.complex_from_angle(angles[:, 0]),
         "angles": _native.angle_from_complex(z),
-        "nlerp": _native.nlerp(start, np.full(3, 2.0), None, index % 3, fraction),
-        "nlerp_blow": _native.nlerp(start, np.full(3, 2.0), np.full(3, 0.1), index % 3, fraction),
+        "nlerp": _native.nlerp(start, np.full(3, 2.0), None, np.array([0.0, 0.25, 0.5, 2.0]), 2.0 * fraction),
+        "nlerp_blow": _native.nlerp(
+            start, np.full(3, 2.0), np.full(3, 0.1), np.array([0.0, 0.25, 0.5, 2.0]), 2.0 * fraction
+        ),
         "segments": _native.locate(np.array([0.0, 0.25, 0.5, 2.0]), 2.0 * fraction),
         "one segment": _native.locate(np.array([0.0, 2.0]), 2.0 * fraction),
         "sine and cosine": _native.sin_cos(10.0 * vectors[:, 0]),

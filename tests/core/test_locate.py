@@ -3,8 +3,9 @@
 ``_locate`` gives each sample time its segment (numpy's ``searchsorted(times, t, "right") - 1``, clipped to the
 last segment) and its fraction of that segment. The kernel does a binary search a sample and the same two IEEE
 operations for the fraction, so index and fraction are equal to the last bit, keyframe times and the floats
-beside them included. The interpolators that evaluate in one pass take every sample at once; they must give what
-the chunked evaluation gives.
+beside them included, whether a run of samples takes the segment of the run before (ordered samples) or is
+searched for. The interpolators that evaluate in one pass (the search fused into slerp's and nlerp's kernels) take
+every sample at once; they must give what the chunked evaluation gives.
 """
 
 from __future__ import annotations
@@ -52,6 +53,24 @@ def test_random_keyframes_and_samples(raw: np.ndarray, positions: list[float]) -
     times = np.sort(raw)
     t = np.clip(times[0] + np.array(positions) * (times[-1] - times[0]), times[0], times[-1])
     _check(times, np.concatenate([t, times]))
+
+
+@pytest.mark.parametrize("k", [3, 4, 7, 64])
+@pytest.mark.parametrize("order", ["ascending", "descending", "repeated"])
+def test_ordered_samples_through_every_keyframe_time_land_where_numpy_puts_them(k: int, order: str) -> None:
+    # Eight samples in the segment of the eight before take that segment without a search: dense ordered samples
+    # cross each keyframe time (and its neighbours) inside such a run, where the segment must change exactly there.
+    times = np.unique(np.concatenate([[0.0], np.random.default_rng(k).uniform(0.0, 5.0, k - 2), [5.0]]))
+    edges = np.concatenate([times, np.nextafter(times, np.inf), np.nextafter(times, -np.inf)])
+    t = np.sort(np.clip(np.concatenate([edges, np.linspace(0.0, 5.0, 4_001)]), 0.0, 5.0))
+    if order == "descending":
+        t = t[::-1].copy()
+    elif order == "repeated":
+        t = np.repeat(t, 9)
+    _check(times, t)
+    for n in range(1, 18):  # every length of a last, partial group of eight
+        _check(times, t[:n])
+        _check(times, t[-n:])
 
 
 def test_a_large_batch_cut_across_threads_is_the_same() -> None:

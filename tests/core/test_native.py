@@ -602,9 +602,9 @@ def test_nlerp_matches_the_reference(n: int, keys: int, dimension: int, method: 
     t = np.random.default_rng(35).uniform(times[0], times[-1], n)
     if n:
         t[: min(n, keys)] = times[: min(n, keys)]  # fractions of 0 and 1: the keys themselves
-    index, fraction = _base._locate(times, t)
+    index, fraction = _base._locate_reference(times, t)
     expected = interpolator._evaluate_reference(index, fraction)
-    same(_native.nlerp(interpolator.keys, interpolator._chord_sum, interpolator._blow, index, fraction), expected)
+    same(_native.nlerp(interpolator.keys, interpolator._chord_sum, interpolator._blow, times, t), expected)
     same(interpolator(t), expected)
     if n:
         at_keys = interpolator(times)
@@ -791,14 +791,14 @@ def test_complex_numbers_become_angles_as_the_reference_does(n: int) -> None:
 @pytest.mark.parametrize("keys", [2, 9])
 @pytest.mark.parametrize("n", [1, 255, 257, 5_003])
 def test_the_arc_kernel_of_slerp_matches_the_reference(dimension: int, keys: int, n: int) -> None:
-    from core.interpolate import geodesic
+    from core.interpolate import _base, geodesic
 
     rotations = core.random(keys, dimension, 45)
     times = np.cumsum(np.random.default_rng(46).uniform(0.1, 1.0, keys))
     interpolator = core.make_interpolator("slerp", times, rotations, dimension=dimension)
     t = np.concatenate([np.random.default_rng(47).uniform(times[0], times[-1], n), times])
-    index, fraction = geodesic._locate(times, t)
-    got = _native.arc(interpolator._start, interpolator._direction, np.atleast_1d(interpolator._angle), index, fraction)
+    index, fraction = _base._locate_reference(times, t)
+    got = _native.arc(interpolator._start, interpolator._direction, np.atleast_1d(interpolator._angle), times, t)
     expected = geodesic._arc(
         geodesic._take(interpolator._start, index),
         geodesic._take(interpolator._direction, index),
@@ -809,4 +809,5 @@ def test_the_arc_kernel_of_slerp_matches_the_reference(dimension: int, keys: int
     half = np.array([[1.0, 0.0], [-1.0, 0.0]])  # 2D, a half turn: angle pi, sin(f pi) and cos(f pi) exactly at f = 1
     fractions = np.array([0.0, 0.25, 0.5, 1.0 - 2.0**-53, 1.0])
     start, direction, angle = half[:1], np.array([[0.0, 1.0]]), np.array([np.pi])
-    same(_native.arc(start, direction, angle, None, fractions), geodesic._arc(start, direction, angle, fractions))
+    ends = np.array([0.0, 1.0])  # one segment over [0, 1]: its fractions are the sample times
+    same(_native.arc(start, direction, angle, ends, fractions), geodesic._arc(start, direction, angle, fractions))
