@@ -89,7 +89,8 @@ int rs_rotate(const double *restrict q, i64 q_stride, const double *restrict v, 
  * Returns 0, or bit 1 when a number is not finite and bit 2 when a matrix needs rescaling (an entry beyond 1e100,
  * or a first entry below 1e-100 in size): then the outputs are void, and the caller takes the careful path. The
  * body is inlined twice, with rows a constant, and picks its pivot's row by selections, not a branch: 11% less time
- * than a switch on random rotations (17.1 against 19.2 ms for 1M). */
+ * than a switch on random rotations (17.1 against 19.2 ms for 1M). rs_shepperd (below) takes it for the last
+ * rows, after the same steps on several matrices at once (RS_SHEPPERD_LANES). */
 static inline __attribute__((always_inline)) int shepperd(const double *restrict in, double *restrict q,
                                                           double *restrict det, double *restrict defect, i64 n,
                                                           const int rows) {
@@ -163,10 +164,6 @@ static inline __attribute__((always_inline)) int shepperd(const double *restrict
     return (not_finite != 0.0) | ((out_of_range != 0.0) << 1);
 }
 
-int rs_shepperd(const double *restrict in, double *restrict q, double *restrict det, double *restrict defect,
-                i64 n, int rows) {
-    return rows ? shepperd(in, q, det, defect, n, 1) : shepperd(in, q, det, defect, n, 0);
-}
 
 /* 1 when every one of count numbers is finite, else 0. Blocks of 512 without a branch, then one test each:
  * the compiler vectorizes the blocks, and a bad block ends the scan. */
@@ -552,6 +549,112 @@ static void atan2_block(const double *restrict y, const double *restrict x, doub
 #else
 #define atan2_block atan2_block2
 #endif
+
+/* shepperd() over LANES matrices at once, in the compiler's vector types: the compiler does not vectorise the
+ * scalar loop (rows of nine numbers), so each step is written once for all lanes, the same IEEE operations in the
+ * same order, and gives the same bits. Takes the first n - n % LANES rows; returns their status. */
+#define RS_SHEPPERD_LANES(NAME, VD, VI, ATTRIBUTES)                                                                 \
+    static ATTRIBUTES int NAME(const double *restrict in, double *restrict q, double *restrict det,                  \
+                               double *restrict defect, i64 n, const int rows) {                                     \
+        enum { lanes = sizeof(VD) / sizeof(double) };                                                                \
+        const VD zero = {0};                                                                                         \
+        const VI sign_bit = (VI){0} + INT64_MIN;                                                                     \
+        VI not_finite = {0}, out_of_range = {0};                                                                     \
+        for (i64 i = 0; i + lanes <= n; i += lanes) {                                                                \
+            VD a[9], m[9];                                                                                           \
+            for (int k = 0; k < 9; k++) {                                                                            \
+                double column[lanes];                                                                                \
+                for (int l = 0; l < lanes; l++) column[l] = in[9 * (i + l) + k];                                     \
+                memcpy(&a[k], column, sizeof a[k]);                                                                  \
+            }                                                                                                        \
+            for (int r = 0; r < 3; r++)                                                                              \
+                for (int c = 0; c < 3; c++) m[3 * r + c] = rows ? a[3 * c + r] : a[3 * r + c];                       \
+            VD z = zero, largest = zero;                                                                             \
+            for (int k = 0; k < 9; k++) {                                                                            \
+                z += a[k] * 0.0;                                                                                     \
+                VD size = (VD)((VI)a[k] & ~sign_bit);                                                                \
+                largest = RS_SELECT(VI, size > largest, size, largest);                                              \
+            }                                                                                                        \
+            not_finite |= ~(z == 0.0);                                                                               \
+            out_of_range |= ~((VD)((VI)a[0] & ~sign_bit) >= 1e-100) | ~(largest <= 1e100);                            \
+            VD d = m[4] * m[8];                                                                                      \
+            d -= m[7] * m[5];                                                                                        \
+            d *= m[0];                                                                                               \
+            VD t = m[7] * m[2];                                                                                      \
+            t -= m[1] * m[8];                                                                                        \
+            t *= m[3];                                                                                               \
+            d += t;                                                                                                  \
+            t = m[1] * m[5];                                                                                         \
+            t -= m[4] * m[2];                                                                                        \
+            t *= m[6];                                                                                               \
+            d += t;                                                                                                  \
+            memcpy(det + i, &d, sizeof d);                                                                           \
+            VD diagonal = zero, total;                                                                               \
+            for (int k = 0; k < 3; k++) {                                                                            \
+                VD e = m[k] * m[k] + m[3 + k] * m[3 + k] + m[6 + k] * m[6 + k] - 1.0;                                \
+                diagonal = k ? diagonal + e * e : e * e;                                                             \
+            }                                                                                                        \
+            total = diagonal;                                                                                        \
+            static const int pairs[3][2] = {{0, 1}, {0, 2}, {1, 2}};                                                 \
+            for (int k = 0; k < 3; k++) {                                                                            \
+                int u = pairs[k][0], v = pairs[k][1];                                                                \
+                VD e = m[u] * m[v] + m[3 + u] * m[3 + v] + m[6 + u] * m[6 + v];                                      \
+                e *= e;                                                                                              \
+                total += e + e;                                                                                      \
+            }                                                                                                        \
+            VD w = RS_SELECT(VI, total > diagonal, total, diagonal), root = zero;                                    \
+            for (int l = 0; l < lanes; l++) root[l] = sqrt(w[l]);                                                    \
+            memcpy(defect + i, &root, sizeof root);                                                                  \
+            VD s0 = m[0] + m[4] + m[8] + 1.0, s1 = m[0] - m[4] - m[8] + 1.0;                                         \
+            VD s2 = -m[0] + m[4] - m[8] + 1.0, s3 = -m[0] - m[4] + m[8] + 1.0;                                       \
+            VD s4 = -m[5] + m[7], s5 = m[2] - m[6], s6 = -m[1] + m[3];                                               \
+            VD s7 = m[1] + m[3], s8 = m[2] + m[6], s9 = m[5] + m[7];                                                 \
+            VD low = RS_SELECT(VI, s0 > s1, s0, s1), high = RS_SELECT(VI, s2 > s3, s2, s3);                          \
+            VI top = high > low, pick = RS_SELECT(VI, top, s3 > s2, s1 > s0);                                        \
+            VD o[4];                                                                                                 \
+            o[0] = RS_SELECT(VI, top, RS_SELECT(VI, pick, s6, s5), RS_SELECT(VI, pick, s4, s0));                     \
+            o[1] = RS_SELECT(VI, top, RS_SELECT(VI, pick, s8, s7), RS_SELECT(VI, pick, s1, s4));                     \
+            o[2] = RS_SELECT(VI, top, RS_SELECT(VI, pick, s9, s2), RS_SELECT(VI, pick, s7, s5));                     \
+            o[3] = RS_SELECT(VI, top, RS_SELECT(VI, pick, s3, s9), RS_SELECT(VI, pick, s8, s6));                     \
+            VD norm = o[0] * o[0] + o[1] * o[1] + o[2] * o[2] + o[3] * o[3], scale = zero;                           \
+            for (int l = 0; l < lanes; l++) scale[l] = sqrt(norm[l]);                                                \
+            scale = 1.0 / scale;                                                                                     \
+            for (int j = 0; j < 4; j++) o[j] *= scale;                                                               \
+            for (int l = 0; l < lanes; l++)                                                                          \
+                for (int j = 0; j < 4; j++) q[4 * (i + l) + j] = o[j][l];                                            \
+        }                                                                                                            \
+        int bad = 0, range = 0;                                                                                      \
+        for (int l = 0; l < lanes; l++) {                                                                            \
+            bad |= not_finite[l] != 0;                                                                               \
+            range |= out_of_range[l] != 0;                                                                           \
+        }                                                                                                            \
+        return bad | (range << 1);                                                                                   \
+    }
+
+RS_SHEPPERD_LANES(shepperd_lanes2, rs_d2, rs_i2, )
+#if defined(__x86_64__) && defined(__GNUC__)
+RS_SHEPPERD_LANES(shepperd_lanes4, rs_d4, rs_i4, __attribute__((target("avx2"))))
+#endif
+
+/* Shepperd's kernel with its checks (shepperd()), LANES matrices at a time: 4 with AVX2, else 2 (lanes = 2 asks
+ * for 2, for the tests), the last few one at a time. At N = 1,000,000 on one thread (outputs touched before):
+ * 30.3 ms one at a time, 23.6 on 2 lanes, 13.5 on 4, where a copy of 72 MB takes 8.0. */
+int rs_shepperd(const double *restrict in, double *restrict q, double *restrict det, double *restrict defect,
+                i64 n, int rows, int lanes) {
+#if defined(__x86_64__) && defined(__GNUC__)
+    lanes = lanes != 2 && has_avx2() ? 4 : 2;
+    int status = lanes == 4 ? shepperd_lanes4(in, q, det, defect, n, rows) : shepperd_lanes2(in, q, det, defect, n, rows);
+#else
+    lanes = 2;
+    int status = shepperd_lanes2(in, q, det, defect, n, rows);
+#endif
+    i64 done = n - n % lanes; /* the last rows, fewer than the lanes, one at a time */
+    in += 9 * done;
+    q += 4 * done;
+    det += done;
+    defect += done;
+    return status | (rows ? shepperd(in, q, det, defect, n - done, 1) : shepperd(in, q, det, defect, n - done, 0));
+}
 
 /* atan2(y, x) of n pairs, as the encoders compute them (for the tests). */
 void rs_atan2(const double *restrict y, const double *restrict x, double *restrict out, i64 n) {

@@ -83,7 +83,7 @@ _SIGNATURES: dict[str, tuple[list[type], type[ctypes.c_int] | None]] = {
     "rs_compose": ([_PTR, _I64, _PTR, _I64, _PTR, _I64], None),
     "rs_matrix_from_quaternion": ([_PTR, _PTR, _I64, _INT], None),
     "rs_rotate": ([_PTR, _I64, _PTR, _I64, _PTR, _I64], _INT),
-    "rs_shepperd": ([_PTR, _PTR, _PTR, _PTR, _I64, _INT], _INT),
+    "rs_shepperd": ([_PTR, _PTR, _PTR, _PTR, _I64, _INT, _INT], _INT),
     "rs_all_finite": ([_PTR, _I64], _INT),
     "rs_quaternion_from_rotation_vector": ([_PTR, _PTR, _PTR, _I64], _INT),
     "rs_quaternion_from_mrp": ([_PTR, _PTR, _I64], _INT),
@@ -218,9 +218,9 @@ def rotate(q: np.ndarray, vectors: np.ndarray) -> tuple[np.ndarray, bool]:
 
 
 def _checked_decode(
-    kernel: Callable[..., int], matrices: np.ndarray, width: int, rows: bool
+    kernel: Callable[..., int], matrices: np.ndarray, width: int, rows: bool, *extra: object
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """``kernel(in, out, det, defect, n, rows)`` of a matrix decoder: its rows (N, width), determinants and
+    """``kernel(in, out, det, defect, n, rows, *extra)`` of a matrix decoder: its rows (N, width), determinants and
     orthogonality defects, or None when its status is not 0 (the caller takes the careful path)."""
     matrices = _rows(matrices)
     n = matrices.shape[0]
@@ -228,7 +228,9 @@ def _checked_decode(
     m, r, d, e, transpose = _address(matrices), _address(out), _address(det), _address(defect), int(rows)
     read = matrices.nbytes // n if n else 0
     status = _in_ranges(
-        lambda lo, hi: kernel(m + lo * read, r + lo * width * _F8, d + lo * _F8, e + lo * _F8, hi - lo, transpose),
+        lambda lo, hi: kernel(
+            m + lo * read, r + lo * width * _F8, d + lo * _F8, e + lo * _F8, hi - lo, transpose, *extra
+        ),
         n,
         out,
         det,
@@ -237,12 +239,13 @@ def _checked_decode(
     return None if status else (out, det, defect)
 
 
-def shepperd(flat: np.ndarray, rows: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+def shepperd(flat: np.ndarray, rows: bool, lanes: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """Shepperd's unit quaternions (N, 4), determinants (N,) and orthogonality defects (N,) of flat matrices
     (N, 9); ``rows``: the matrices are in the row-vector convention. None when a number is not finite or a
-    matrix needs rescaling (``core._matrix._rescale_extreme``): the caller takes the careful path."""
+    matrix needs rescaling (``core._matrix._rescale_extreme``): the caller takes the careful path. ``lanes=2``
+    forces the two-lane version (the widest otherwise)."""
     assert _LIBRARY is not None
-    return _checked_decode(_LIBRARY.rs_shepperd, flat, 4, rows)
+    return _checked_decode(_LIBRARY.rs_shepperd, flat, 4, rows, lanes)
 
 
 def all_finite(a: np.ndarray) -> bool | None:

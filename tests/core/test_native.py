@@ -152,13 +152,35 @@ def test_shepperd_with_its_checks_matches_the_reference(convention: str) -> None
         np.testing.assert_allclose(a, b, rtol=1e-15, atol=TOLERANCE)
 
 
+@pytest.mark.parametrize("rows", [False, True])
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 5, 7, 9, 5_003])
+def test_shepperd_gives_the_same_bits_on_two_lanes_four_lanes_and_one_row_at_a_time(n: int, rows: bool) -> None:
+    # The kernel takes four matrices at a time with AVX2, else two, and the last few one at a time: the same IEEE
+    # operations in each, so a row's result cannot depend on where it falls.
+    from scipy.spatial.transform import Rotation as ScipyRotation
+
+    rotations = ScipyRotation.random(n, random_state=n).as_matrix()
+    noisy = rotations + np.random.default_rng(n).normal(scale=1e-7, size=rotations.shape)
+    flat = np.concatenate([noisy, -noisy, np.eye(3)[None]]).reshape(-1, 9)[: 2 * n]
+    widest, two = _native.shepperd(flat, rows), _native.shepperd(flat, rows, lanes=2)
+    assert widest is not None and two is not None
+    singly = [_native.shepperd(flat[i : i + 1], rows) for i in range(min(flat.shape[0], 9))]
+    for k in range(3):
+        np.testing.assert_array_equal(widest[k], two[k])
+        for i, alone in enumerate(singly):
+            assert alone is not None
+            np.testing.assert_array_equal(widest[k][i], alone[k][0])
+
+
+@pytest.mark.parametrize("lanes", [0, 2])
+@pytest.mark.parametrize("at", [0, 57, 95, 98], ids=["first", "in a group", "last group", "after the groups"])
 @pytest.mark.parametrize("odd", [np.nan, np.inf, 1e101, -1e101], ids=["nan", "inf", "above 1e100", "below -1e100"])
-def test_shepperd_declines_what_needs_the_careful_path(odd: float) -> None:
-    flat = np.tile(np.eye(3).ravel(), (100, 1))
-    flat[57, 4] = odd
-    assert _native.shepperd(flat, False) is None
+def test_shepperd_declines_what_needs_the_careful_path(odd: float, at: int, lanes: int) -> None:
+    flat = np.tile(np.eye(3).ravel(), (99, 1))  # 99 rows: 24 groups of four and three rows one at a time
+    flat[at, 4] = odd
+    assert _native.shepperd(flat, False, lanes) is None
     tiny = np.tile(np.eye(3).ravel() * 1e-101, (3, 1))  # all tiny: rescaled first
-    assert _native.shepperd(tiny, False) is None
+    assert _native.shepperd(tiny, False, lanes) is None
 
 
 def test_the_matrix_decoder_gives_the_same_answers_with_either_backend() -> None:
