@@ -661,6 +661,51 @@ void rs_atan2(const double *restrict y, const double *restrict x, double *restri
     atan2_block(y, x, out, n);
 }
 
+/* The first pass of rs_euler_from_quaternion over LANES rows at once, in the compiler's vector types (the
+ * compiler does not vectorise the scalar loop, whose components are picked by the tables): the same operations in
+ * the same order, so the same bits. Takes the first m - m % LANES rows of the block and returns how many it took. */
+#define RS_EULER_TERMS_LANES(NAME, VD, ATTRIBUTES)                                                                  \
+    static ATTRIBUTES i64 NAME(const double *restrict q, i64 m, const int64_t *restrict index,                      \
+                               const double *restrict coefficient, double *restrict y, double *restrict x) {        \
+        enum { lanes = sizeof(VD) / sizeof(double) };                                                                \
+        i64 i = 0;                                                                                                   \
+        for (; i + lanes <= m; i += lanes) {                                                                         \
+            VD column[4], s[4];                                                                                      \
+            for (int j = 0; j < 4; j++) {                                                                            \
+                double part[lanes];                                                                                  \
+                for (int l = 0; l < lanes; l++) part[l] = q[4 * (i + l) + j];                                        \
+                memcpy(&column[j], part, sizeof column[j]);                                                          \
+            }                                                                                                        \
+            for (int k = 0; k < 4; k++)                                                                              \
+                s[k] = (0.0 + coefficient[2 * k] * column[index[2 * k]]) +                                          \
+                       coefficient[2 * k + 1] * column[index[2 * k + 1]];                                           \
+            VD b = s[0], d = s[1], aa = s[2], c = s[3], across = d * d + c * c, along = b * b + aa * aa;             \
+            double root[2][lanes];                                                                                   \
+            for (int l = 0; l < lanes; l++) {                                                                        \
+                root[0][l] = sqrt(across[l]);                                                                        \
+                root[1][l] = sqrt(along[l]);                                                                         \
+            }                                                                                                        \
+            memcpy(y + i, root[0], sizeof root[0]);                                                                  \
+            memcpy(x + i, root[1], sizeof root[1]);                                                                  \
+            memcpy(y + RS_BLOCK + i, &b, sizeof b);                                                                  \
+            memcpy(x + RS_BLOCK + i, &aa, sizeof aa);                                                                \
+            memcpy(y + 2 * RS_BLOCK + i, &d, sizeof d);                                                              \
+            memcpy(x + 2 * RS_BLOCK + i, &c, sizeof c);                                                              \
+        }                                                                                                            \
+        return i;                                                                                                    \
+    }
+
+RS_EULER_TERMS_LANES(euler_terms2, rs_d2, )
+#if defined(__x86_64__) && defined(__GNUC__)
+RS_EULER_TERMS_LANES(euler_terms4, rs_d4, __attribute__((target("avx2"))))
+static i64 euler_terms(const double *restrict q, i64 m, const int64_t *restrict index,
+                       const double *restrict coefficient, double *restrict y, double *restrict x) {
+    return has_avx2() ? euler_terms4(q, m, index, coefficient, y, x) : euler_terms2(q, m, index, coefficient, y, x);
+}
+#else
+#define euler_terms euler_terms2
+#endif
+
 /* One row's Euler angles from its three arctangents (core._euler.euler_of_spec): middle = atan2(|(d, c)|, |(b, a)|),
  * half_sum = atan2(b, a) and half_diff = atan2(d, c). Returns 1, writing nothing, when the middle angle is within
  * a few ulps of a gimbal-lock bound or the first or third angle within a few ulps of +-pi: those decisions must
@@ -692,6 +737,64 @@ static inline int euler_finish(double middle, double half_sum, double half_diff,
     return 0;
 }
 
+/* euler_finish over LANES rows at once, with exact = 0: the same operations in the same order, as selections.
+ * Writes every row it takes (the first m - m % LANES of the block), and again[i] = 1 where euler_finish would
+ * have returned 1: the caller finishes those rows again. Returns how many rows it took. With the first pass's
+ * (RS_EULER_TERMS_LANES), 28.8 against 36.8 ms for 1M rows (ZYX) on one thread, of which the arctangents take 23. */
+#define RS_EULER_FINISH_LANES(NAME, VD, VI, ATTRIBUTES)                                                             \
+    static ATTRIBUTES i64 NAME(const double *restrict t, const double *restrict outer, int proper, int extrinsic,    \
+                               double third_sign, double low, double high, double *restrict angles,                 \
+                               uint8_t *restrict locked, uint8_t *restrict again, i64 m) {                          \
+        enum { lanes = sizeof(VD) / sizeof(double) };                                                                \
+        const double pi = 3.141592653589793;                                                                         \
+        const VD zero = {0};                                                                                         \
+        const VI sign_bit = (VI){0} + INT64_MIN;                                                                     \
+        const double scale = extrinsic ? 2.0 : 2.0 * third_sign, other = extrinsic ? -2.0 : 2.0 * third_sign;        \
+        i64 i = 0;                                                                                                   \
+        for (; i + lanes <= m; i += lanes) {                                                                         \
+            VD middle, half_sum, half_diff;                                                                          \
+            memcpy(&middle, t + i, sizeof middle);                                                                   \
+            memcpy(&half_sum, t + RS_BLOCK + i, sizeof half_sum);                                                    \
+            memcpy(&half_diff, t + 2 * RS_BLOCK + i, sizeof half_diff);                                              \
+            middle *= 2.0;                                                                                           \
+            VD first = outer[0] * half_sum + outer[2] * half_diff, third = outer[1] * half_sum + outer[3] * half_diff; \
+            VI at_zero = middle <= low, at_pi = middle >= high, lock = at_zero | at_pi;                              \
+            first = RS_SELECT(VI, lock, RS_SELECT(VI, at_zero, scale * half_sum, other * half_diff), first);         \
+            third = RS_SELECT(VI, lock, zero, third);                                                                \
+            VD size_first = (VD)((VI)first & ~sign_bit), size_third = (VD)((VI)third & ~sign_bit);                   \
+            VD off_low = (VD)((VI)(middle - low) & ~sign_bit), off_high = (VD)((VI)(middle - high) & ~sign_bit);     \
+            VD off_first = (VD)((VI)(size_first - pi) & ~sign_bit), off_third = (VD)((VI)(size_third - pi) & ~sign_bit); \
+            VI near = (off_low <= 1e-14 * low) | (off_high <= 1e-14) | (off_first <= 1e-14) | (off_third <= 1e-14);  \
+            first -= RS_SELECT(VI, first > pi, zero + 2.0 * pi, zero);                                               \
+            first += RS_SELECT(VI, first <= -pi, zero + 2.0 * pi, zero);                                             \
+            third -= RS_SELECT(VI, third > pi, zero + 2.0 * pi, zero);                                               \
+            third += RS_SELECT(VI, third <= -pi, zero + 2.0 * pi, zero);                                             \
+            VD second = proper ? middle : middle - pi / 2;                                                           \
+            for (int l = 0; l < lanes; l++) {                                                                        \
+                double *o = angles + 3 * (i + l);                                                                    \
+                o[0] = first[l];                                                                                     \
+                o[1] = second[l];                                                                                    \
+                o[2] = third[l];                                                                                     \
+                locked[i + l] = (uint8_t)(lock[l] != 0);                                                             \
+                again[i + l] = (uint8_t)(near[l] != 0);                                                              \
+            }                                                                                                        \
+        }                                                                                                            \
+        return i;                                                                                                    \
+    }
+
+RS_EULER_FINISH_LANES(euler_finish_rows2, rs_d2, rs_i2, )
+#if defined(__x86_64__) && defined(__GNUC__)
+RS_EULER_FINISH_LANES(euler_finish_rows4, rs_d4, rs_i4, __attribute__((target("avx2"))))
+static i64 euler_finish_rows(const double *restrict t, const double *restrict outer, int proper, int extrinsic,
+                             double third_sign, double low, double high, double *restrict angles,
+                             uint8_t *restrict locked, uint8_t *restrict again, i64 m) {
+    return has_avx2() ? euler_finish_rows4(t, outer, proper, extrinsic, third_sign, low, high, angles, locked, again, m)
+                      : euler_finish_rows2(t, outer, proper, extrinsic, third_sign, low, high, angles, locked, again, m);
+}
+#else
+#define euler_finish_rows euler_finish_rows2
+#endif
+
 /* Euler angles (n, 3) and gimbal-lock flags of unit quaternions (n, 4), as core._euler.euler_of_spec computes them,
  * for one convention's tables: (b, d, a, c) = q @ linear, each a sum of at most two terms, given as column k's
  * component indices index[2k], index[2k + 1] and coefficients coefficient[2k], coefficient[2k + 1] (0 for none);
@@ -701,9 +804,10 @@ void rs_euler_from_quaternion(const double *restrict q, double *restrict angles,
                               const double *restrict outer, int proper, int extrinsic, double third_sign, double low,
                               double high) {
     double y[3 * RS_BLOCK], x[3 * RS_BLOCK], t[3 * RS_BLOCK];
+    uint8_t again[RS_BLOCK];
     for (i64 start = 0; start < n; start += RS_BLOCK) {
         i64 m = n - start < RS_BLOCK ? n - start : RS_BLOCK;
-        for (i64 i = 0; i < m; i++) {
+        for (i64 i = euler_terms(q + 4 * start, m, index, coefficient, y, x); i < m; i++) {
             const double *a = q + 4 * (start + i);
             double s[4];
             for (int k = 0; k < 4; k++) /* as a matrix product adds them: from +0.0 (no -0.0 sum) */
@@ -719,11 +823,14 @@ void rs_euler_from_quaternion(const double *restrict q, double *restrict angles,
         atan2_block(y, x, t, m);
         atan2_block(y + RS_BLOCK, x + RS_BLOCK, t + RS_BLOCK, m);
         atan2_block(y + 2 * RS_BLOCK, x + 2 * RS_BLOCK, t + 2 * RS_BLOCK, m);
+        i64 done = euler_finish_rows(t, outer, proper, extrinsic, third_sign, low, high, angles + 3 * start,
+                                     locked + start, again, m);
         for (i64 i = 0; i < m; i++) {
             double *o = angles + 3 * (start + i);
             uint8_t *l = locked + start + i;
-            if (euler_finish(t[i], t[RS_BLOCK + i], t[2 * RS_BLOCK + i], outer, proper, extrinsic, third_sign, low, high,
-                             o, l, 0))
+            if (i < done ? again[i]
+                         : euler_finish(t[i], t[RS_BLOCK + i], t[2 * RS_BLOCK + i], outer, proper, extrinsic, third_sign,
+                                        low, high, o, l, 0))
                 euler_finish(atan2(y[i], x[i]), atan2(y[RS_BLOCK + i], x[RS_BLOCK + i]),
                              atan2(y[2 * RS_BLOCK + i], x[2 * RS_BLOCK + i]), outer, proper, extrinsic, third_sign,
                              low, high, o, l, 1);

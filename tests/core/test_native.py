@@ -398,6 +398,27 @@ def test_euler_angles_encode_as_the_reference_does(sequence: str, frame: str) ->
     assert (np.abs(angles[:, [0, 2]]) <= np.pi).all()
 
 
+@pytest.mark.parametrize("frame", core.FRAMES)
+@pytest.mark.parametrize("sequence", ["ZYX", "XYX", "YZY", "XZY"])
+def test_euler_angles_are_the_same_bits_a_row_at_a_time_and_several_at_once(sequence: str, frame: str) -> None:
+    # The kernel's first and last passes take four rows at a time with AVX2 (two otherwise) and the last rows of a
+    # block one at a time (the scalar code): a row's angles, lock flag and signed zeros cannot depend on which.
+    from core._euler import GIMBAL_LOCK_TOLERANCE, _kernel_tables
+
+    def kernel(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        bounds = (GIMBAL_LOCK_TOLERANCE, np.pi - GIMBAL_LOCK_TOLERANCE)
+        return _native.euler_from_quaternion(rows, *_kernel_tables(sequence, frame), bounds)
+
+    q = np.vstack([_euler_edges(sequence, frame), unit_rows(40, 24)])
+    angles, locked = kernel(q)
+    assert locked.sum() > 10  # the edges reach the locks, and the rows finished again near them
+    for i in range(q.shape[0]):
+        alone, alone_locked = kernel(q[i : i + 1])
+        assert alone_locked[0] == locked[i]
+        np.testing.assert_array_equal(alone[0], angles[i])
+        assert (np.signbit(alone[0]) == np.signbit(angles[i])).all()
+
+
 def _axis_angle_edges() -> np.ndarray:
     """Identity, w = -1, half turns within and just outside HALF_TURN_TOLERANCE, tiny turns, signed zeros."""
     from core import _axis_angle
