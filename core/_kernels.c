@@ -13,6 +13,20 @@
 
 typedef int64_t i64;
 
+/* A kernel whose loop the compiler vectorises, built twice on x86-64 with glibc: for the baseline's 2 lanes and
+ * for AVX2's 4, the loader choosing by the CPU (an ifunc). The same operations, so the same bits; measured at
+ * N = 1,000,000 on one thread, AVX2 took the 2D matrix decoder from 7.7 to 4.8 ms, the spinor encoder from 4.4 to
+ * 2.7, 2D products from 2.5 to 2.0, quaternion -> matrix from 7.1 to 6.3 and the rotation of vectors from 8.1 to
+ * 7.2 (others gained nothing, or lost, and are built once). */
+#if defined(__x86_64__) && defined(__GLIBC__) && defined(__has_attribute)
+#if __has_attribute(target_clones)
+#define RS_WIDE __attribute__((target_clones("avx2", "default")))
+#endif
+#endif
+#ifndef RS_WIDE
+#define RS_WIDE
+#endif
+
 /* Rows per block of the kernels that work a block at a time: their scratch stays in the L1 cache. */
 #define RS_BLOCK 256
 
@@ -48,7 +62,7 @@ static inline void matrix_of(const double *a, double m[9]) {
 }
 
 /* Rotation matrices (n, 3, 3) of unit quaternions; rows != 0 gives the transpose (v' = v M). */
-void rs_matrix_from_quaternion(const double *restrict q, double *restrict out, i64 n, int rows) {
+RS_WIDE void rs_matrix_from_quaternion(const double *restrict q, double *restrict out, i64 n, int rows) {
     for (i64 i = 0; i < n; i++) {
         double m[9];
         matrix_of(q + 4 * i, m);
@@ -64,7 +78,7 @@ void rs_matrix_from_quaternion(const double *restrict q, double *restrict out, i
 }
 
 /* v' = R(q) v for 3D vectors, through the matrix of q. */
-int rs_rotate(const double *restrict q, i64 q_stride, const double *restrict v, i64 v_stride,
+RS_WIDE int rs_rotate(const double *restrict q, i64 q_stride, const double *restrict v, i64 v_stride,
               double *restrict out, i64 n) {
     double m[9] = {0.0};
     int not_finite = 0;
@@ -643,7 +657,8 @@ int rs_shepperd(const double *restrict in, double *restrict q, double *restrict 
                 i64 n, int rows, int lanes) {
 #if defined(__x86_64__) && defined(__GNUC__)
     lanes = lanes != 2 && has_avx2() ? 4 : 2;
-    int status = lanes == 4 ? shepperd_lanes4(in, q, det, defect, n, rows) : shepperd_lanes2(in, q, det, defect, n, rows);
+    int status = lanes == 4 ? shepperd_lanes4(in, q, det, defect, n, rows)
+                            : shepperd_lanes2(in, q, det, defect, n, rows);
 #else
     lanes = 2;
     int status = shepperd_lanes2(in, q, det, defect, n, rows);
@@ -763,7 +778,8 @@ static inline int euler_finish(double middle, double half_sum, double half_diff,
             third = RS_SELECT(VI, lock, zero, third);                                                                \
             VD size_first = (VD)((VI)first & ~sign_bit), size_third = (VD)((VI)third & ~sign_bit);                   \
             VD off_low = (VD)((VI)(middle - low) & ~sign_bit), off_high = (VD)((VI)(middle - high) & ~sign_bit);     \
-            VD off_first = (VD)((VI)(size_first - pi) & ~sign_bit), off_third = (VD)((VI)(size_third - pi) & ~sign_bit); \
+            VD off_first = (VD)((VI)(size_first - pi) & ~sign_bit);                                                  \
+            VD off_third = (VD)((VI)(size_third - pi) & ~sign_bit);                                                  \
             VI near = (off_low <= 1e-14 * low) | (off_high <= 1e-14) | (off_first <= 1e-14) | (off_third <= 1e-14);  \
             first -= RS_SELECT(VI, first > pi, zero + 2.0 * pi, zero);                                               \
             first += RS_SELECT(VI, first <= -pi, zero + 2.0 * pi, zero);                                             \
@@ -788,8 +804,9 @@ RS_EULER_FINISH_LANES(euler_finish_rows4, rs_d4, rs_i4, __attribute__((target("a
 static i64 euler_finish_rows(const double *restrict t, const double *restrict outer, int proper, int extrinsic,
                              double third_sign, double low, double high, double *restrict angles,
                              uint8_t *restrict locked, uint8_t *restrict again, i64 m) {
-    return has_avx2() ? euler_finish_rows4(t, outer, proper, extrinsic, third_sign, low, high, angles, locked, again, m)
-                      : euler_finish_rows2(t, outer, proper, extrinsic, third_sign, low, high, angles, locked, again, m);
+    if (has_avx2())
+        return euler_finish_rows4(t, outer, proper, extrinsic, third_sign, low, high, angles, locked, again, m);
+    return euler_finish_rows2(t, outer, proper, extrinsic, third_sign, low, high, angles, locked, again, m);
 }
 #else
 #define euler_finish_rows euler_finish_rows2
@@ -829,8 +846,8 @@ void rs_euler_from_quaternion(const double *restrict q, double *restrict angles,
             double *o = angles + 3 * (start + i);
             uint8_t *l = locked + start + i;
             if (i < done ? again[i]
-                         : euler_finish(t[i], t[RS_BLOCK + i], t[2 * RS_BLOCK + i], outer, proper, extrinsic, third_sign,
-                                        low, high, o, l, 0))
+                         : euler_finish(t[i], t[RS_BLOCK + i], t[2 * RS_BLOCK + i], outer, proper, extrinsic,
+                                        third_sign, low, high, o, l, 0))
                 euler_finish(atan2(y[i], x[i]), atan2(y[RS_BLOCK + i], x[RS_BLOCK + i]),
                              atan2(y[2 * RS_BLOCK + i], x[2 * RS_BLOCK + i]), outer, proper, extrinsic, third_sign,
                              low, high, o, l, 1);
@@ -907,7 +924,7 @@ void rs_axis_angle_from_quaternion(const double *restrict q, double *restrict ax
 
 /* Products a b of complex rows (re, im): rotation by both angles (core._planar.complex_multiply), and of points.
  * Returns 1 when an output component is not finite (a non-finite input, or a sum that overflowed), else 0. */
-int rs_complex_multiply(const double *restrict a, i64 a_stride, const double *restrict b, i64 b_stride,
+RS_WIDE int rs_complex_multiply(const double *restrict a, i64 a_stride, const double *restrict b, i64 b_stride,
                         double *restrict out, i64 n) {
     int not_finite = 0;
     for (i64 i = 0; i < n; i++) {
@@ -964,7 +981,7 @@ void rs_complex_from_spinor(const double *restrict s, double *restrict out, i64 
 
 /* Canonical half-angle spinors of unit complex numbers (c, s), by the half-angle identity on whichever of 1 + c
  * and 1 - c is not small (core._planar.spinor_from_complex_reference): a half turn gives exactly (0, 1). */
-void rs_spinor_from_complex(const double *restrict z, double *restrict out, i64 n) {
+RS_WIDE void rs_spinor_from_complex(const double *restrict z, double *restrict out, i64 n) {
     /* both branches as selections, one square root and one quotient each, so that the loop vectorises */
     for (i64 i = 0; i < n; i++) {
         double c = z[2 * i], s = z[2 * i + 1];
@@ -1116,7 +1133,7 @@ static inline __attribute__((always_inline)) int complex_from_matrix_2d_checked(
     return (not_finite != 0.0) | ((out_of_range != 0.0) << 1);
 }
 
-int rs_complex_from_matrix_2d_checked(const double *restrict in, double *restrict z, double *restrict det,
+RS_WIDE int rs_complex_from_matrix_2d_checked(const double *restrict in, double *restrict z, double *restrict det,
                                       double *restrict defect, i64 n, int rows) {
     return rows ? complex_from_matrix_2d_checked(in, z, det, defect, n, 1)
                 : complex_from_matrix_2d_checked(in, z, det, defect, n, 0);
