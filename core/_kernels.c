@@ -564,6 +564,14 @@ static void atan2_block(const double *restrict y, const double *restrict x, doub
 #define atan2_block atan2_block2
 #endif
 
+/* columns[k], k < width: component k of the LANES rows of width numbers from rows, the rows as vector lanes */
+#define RS_COLUMNS(VD, columns, rows, width)                                                                        \
+    for (int k_ = 0; k_ < (width); k_++) {                                                                           \
+        double part_[sizeof(VD) / sizeof(double)];                                                                   \
+        for (size_t l_ = 0; l_ < sizeof(VD) / sizeof(double); l_++) part_[l_] = (rows)[(width) * l_ + k_];          \
+        memcpy(&(columns)[k_], part_, sizeof part_);                                                                 \
+    }
+
 /* shepperd() over LANES matrices at once, in the compiler's vector types: the compiler does not vectorise the
  * scalar loop (rows of nine numbers), so each step is written once for all lanes, the same IEEE operations in the
  * same order, and gives the same bits. Takes the first n - n % LANES rows; returns their status. */
@@ -576,11 +584,7 @@ static void atan2_block(const double *restrict y, const double *restrict x, doub
         VI not_finite = {0}, out_of_range = {0};                                                                     \
         for (i64 i = 0; i + lanes <= n; i += lanes) {                                                                \
             VD a[9], m[9];                                                                                           \
-            for (int k = 0; k < 9; k++) {                                                                            \
-                double column[lanes];                                                                                \
-                for (int l = 0; l < lanes; l++) column[l] = in[9 * (i + l) + k];                                     \
-                memcpy(&a[k], column, sizeof a[k]);                                                                  \
-            }                                                                                                        \
+            RS_COLUMNS(VD, a, in + 9 * i, 9);                                                                        \
             for (int r = 0; r < 3; r++)                                                                              \
                 for (int c = 0; c < 3; c++) m[3 * r + c] = rows ? a[3 * c + r] : a[3 * r + c];                       \
             VD z = zero, largest = zero;                                                                             \
@@ -686,11 +690,7 @@ void rs_atan2(const double *restrict y, const double *restrict x, double *restri
         i64 i = 0;                                                                                                   \
         for (; i + lanes <= m; i += lanes) {                                                                         \
             VD column[4], s[4];                                                                                      \
-            for (int j = 0; j < 4; j++) {                                                                            \
-                double part[lanes];                                                                                  \
-                for (int l = 0; l < lanes; l++) part[l] = q[4 * (i + l) + j];                                        \
-                memcpy(&column[j], part, sizeof column[j]);                                                          \
-            }                                                                                                        \
+            RS_COLUMNS(VD, column, q + 4 * i, 4);                                                                    \
             for (int k = 0; k < 4; k++)                                                                              \
                 s[k] = (0.0 + coefficient[2 * k] * column[index[2 * k]]) +                                          \
                        coefficient[2 * k + 1] * column[index[2 * k + 1]];                                           \
