@@ -478,6 +478,7 @@ def _unshared_operations(
     nlerp_blow = core.make_interpolator("nlerp_blow", times, keys, dimension=3)
     euler = np.random.default_rng(13).uniform(-np.pi, np.pi, size=(n, 3))
     rotvec = np.random.default_rng(14).normal(size=(n, 3))
+    quaternions = core.random(n, 3, 16)
     keyframe_times = np.linspace(0.0, 1.0, 50)
     shuffled = np.random.default_rng(15).permutation(t)
     return [
@@ -502,6 +503,17 @@ def _unshared_operations(
             "rotvec -> quaternion, raw",
             {"core": lambda: _axis_angle.quaternion_from_rotation_vector(rotvec, with_angle=True)},
             n * (24 + 32 + 8),
+        ),
+        # and the encoders: three arctangents a row for Euler angles (and the lock flags), one for rotation vectors
+        (
+            "quaternion -> euler ZYX, raw",
+            {"core": lambda: _euler.euler_of_spec(quaternions, "ZYX", "intrinsic")},
+            n * (32 + 24 + 1),
+        ),
+        (
+            "quaternion -> rotvec, raw",
+            {"core": lambda: _axis_angle.rotation_vector_from_quaternion(quaternions)},
+            n * (32 + 24),
         ),
         # ordered samples (the usual request) mostly take the segment of the run before; shuffled, each is searched
         ("segments among 50 keyframes", {"core": lambda: _base._locate(keyframe_times, t)}, n * (8 + 8 + 8)),
