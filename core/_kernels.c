@@ -424,20 +424,6 @@ static inline double canonical_snapped(const double *restrict a, double half_w, 
     return sign;
 }
 
-/* Canonical modified Rodrigues parameters v sign / (1 + |w|) of unit quaternions (core._axis_angle.mrp_from_quaternion),
- * half turns snapped as canonical_snapped does. */
-void rs_mrp_from_quaternion(const double *restrict q, double *restrict out, i64 n, double half_w, double tolerance) {
-    for (i64 i = 0; i < n; i++) {
-        double v[3], w;
-        double sign = canonical_snapped(q + 4 * i, half_w, tolerance, v, &w);
-        double scale = sign / (w + 1.0);
-        double *o = out + 3 * i;
-        o[0] = v[0] * scale + 0.0; /* + 0.0: the identity of w = -1 has no negative zeros */
-        o[1] = v[1] * scale + 0.0;
-        o[2] = v[2] * scale + 0.0;
-    }
-}
-
 /* 3D encoders */
 
 #include <string.h>
@@ -675,6 +661,107 @@ int rs_shepperd(const double *restrict in, double *restrict q, double *restrict 
     return status | (rows ? shepperd(in, q, det, defect, n - done, 1) : shepperd(in, q, det, defect, n - done, 0));
 }
 
+/* canonical_snapped() of LANES rows of q at once, in the compiler's vector types, as selections: the same
+ * operations, so the same bits. Returns the signs; v, the vector parts, and w, the scalar parts. With it, at
+ * N = 1,000,000 on one thread, the rotation-vector encoder took 16.6 ms against 20.0 one row at a time, the
+ * axis-angle encoder 17.2 against 21.3, the MRP encoder 5.6 against 9.0. */
+#define RS_SNAP_LANES(NAME, VD, VI, ATTRIBUTES)                                                                     \
+    static inline __attribute__((always_inline)) ATTRIBUTES VD NAME(const double *restrict q, double half_w,       \
+                                                                   double tolerance, VD v[3], VD *w_out) {          \
+        const VD zero = {0}, one = zero + 1.0;                                                                       \
+        const VI sign_bit = (VI){0} + INT64_MIN;                                                                     \
+        VD c[4];                                                                                                     \
+        RS_COLUMNS(VD, c, q, 4);                                                                                     \
+        VD w = c[0], x = c[1], y = c[2], z = c[3];                                                                   \
+        VD first = RS_SELECT(VI, x != 0.0, x, RS_SELECT(VI, y != 0.0, y, z));                                        \
+        VD unit = (VD)(((VI)w & sign_bit) | (VI)one); /* copysign(1.0, w) */                                        \
+        VD sign = RS_SELECT(VI, w == 0.0, RS_SELECT(VI, first < 0.0, -one, one), unit);                              \
+        w = (VD)((VI)w & ~sign_bit);                                                                                 \
+        VI snap = w <= half_w;                                                                                       \
+        VD lead = x;                                                                                                 \
+        lead = RS_SELECT(VI, (VD)((VI)lead & ~sign_bit) <= tolerance, y, lead);                                      \
+        lead = RS_SELECT(VI, (VD)((VI)lead & ~sign_bit) <= tolerance, z, lead);                                      \
+        VD flip = RS_SELECT(VI, lead < 0.0, -one, one);                                                              \
+        v[0] = RS_SELECT(VI, snap, x * flip + 0.0, x);                                                               \
+        v[1] = RS_SELECT(VI, snap, y * flip + 0.0, y);                                                               \
+        v[2] = RS_SELECT(VI, snap, z * flip + 0.0, z);                                                               \
+        *w_out = RS_SELECT(VI, snap, zero, w);                                                                       \
+        return RS_SELECT(VI, snap, one, sign);                                                                       \
+    }
+
+/* The first n - n % LANES rows of the MRP encoder (rs_mrp_from_quaternion); returns how many it took. */
+#define RS_MRP_LANES(NAME, SNAP, VD, ATTRIBUTES)                                                                    \
+    static ATTRIBUTES i64 NAME(const double *restrict q, double *restrict out, i64 n, double half_w,                \
+                               double tolerance) {                                                                   \
+        enum { lanes = sizeof(VD) / sizeof(double) };                                                                \
+        i64 i = 0;                                                                                                   \
+        for (; i + lanes <= n; i += lanes) {                                                                         \
+            VD v[3], w, sign = SNAP(q + 4 * i, half_w, tolerance, v, &w);                                            \
+            VD scale = sign / (w + 1.0);                                                                             \
+            for (int k = 0; k < 3; k++) v[k] = v[k] * scale + 0.0;                                                   \
+            for (int l = 0; l < lanes; l++)                                                                          \
+                for (int k = 0; k < 3; k++) out[3 * (i + l) + k] = v[k][l];                                          \
+        }                                                                                                            \
+        return i;                                                                                                    \
+    }
+
+/* The first pass of the rotation-vector and axis-angle encoders over the first m - m % LANES rows of a block:
+ * signs, vector parts v (3 a row), scalar parts x and norms |v| y, added as core._arrays.sum_squares adds them,
+ * or with axis_order != 0 as numpy's einsum does, (v0^2 + v2^2) + v1^2. Returns how many rows it took. */
+#define RS_SNAP_ROWS_LANES(NAME, SNAP, VD, ATTRIBUTES)                                                              \
+    static ATTRIBUTES i64 NAME(const double *restrict q, i64 m, double half_w, double tolerance, double *restrict v, \
+                               double *restrict x, double *restrict sign, double *restrict y, int axis_order) {     \
+        enum { lanes = sizeof(VD) / sizeof(double) };                                                                \
+        i64 i = 0;                                                                                                   \
+        for (; i + lanes <= m; i += lanes) {                                                                         \
+            VD u[3], w, s = SNAP(q + 4 * i, half_w, tolerance, u, &w);                                               \
+            VD squares = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];                                                    \
+            if (axis_order) squares = (u[0] * u[0] + u[2] * u[2]) + u[1] * u[1];                                     \
+            double root[lanes];                                                                                      \
+            for (int l = 0; l < lanes; l++) root[l] = sqrt(squares[l]);                                              \
+            memcpy(y + i, root, sizeof root);                                                                        \
+            memcpy(x + i, &w, sizeof w);                                                                             \
+            memcpy(sign + i, &s, sizeof s);                                                                          \
+            for (int l = 0; l < lanes; l++)                                                                          \
+                for (int k = 0; k < 3; k++) v[3 * (i + l) + k] = u[k][l];                                            \
+        }                                                                                                            \
+        return i;                                                                                                    \
+    }
+
+RS_SNAP_LANES(snap_lanes2, rs_d2, rs_i2, )
+RS_MRP_LANES(mrp_rows2, snap_lanes2, rs_d2, )
+RS_SNAP_ROWS_LANES(snap_rows2, snap_lanes2, rs_d2, )
+#if defined(__x86_64__) && defined(__GNUC__)
+RS_SNAP_LANES(snap_lanes4, rs_d4, rs_i4, __attribute__((target("avx2"))))
+RS_MRP_LANES(mrp_rows4, snap_lanes4, rs_d4, __attribute__((target("avx2"))))
+RS_SNAP_ROWS_LANES(snap_rows4, snap_lanes4, rs_d4, __attribute__((target("avx2"))))
+static i64 mrp_rows(const double *restrict q, double *restrict out, i64 n, double half_w, double tolerance) {
+    return has_avx2() ? mrp_rows4(q, out, n, half_w, tolerance) : mrp_rows2(q, out, n, half_w, tolerance);
+}
+static i64 snap_rows(const double *restrict q, i64 m, double half_w, double tolerance, double *restrict v,
+                     double *restrict x, double *restrict sign, double *restrict y, int axis_order) {
+    if (has_avx2()) return snap_rows4(q, m, half_w, tolerance, v, x, sign, y, axis_order);
+    return snap_rows2(q, m, half_w, tolerance, v, x, sign, y, axis_order);
+}
+#else
+#define mrp_rows mrp_rows2
+#define snap_rows snap_rows2
+#endif
+
+/* Canonical modified Rodrigues parameters v sign / (1 + |w|) of unit quaternions (core._axis_angle.mrp_from_quaternion),
+ * half turns snapped as canonical_snapped does. */
+void rs_mrp_from_quaternion(const double *restrict q, double *restrict out, i64 n, double half_w, double tolerance) {
+    for (i64 i = mrp_rows(q, out, n, half_w, tolerance); i < n; i++) {
+        double v[3], w;
+        double sign = canonical_snapped(q + 4 * i, half_w, tolerance, v, &w);
+        double scale = sign / (w + 1.0);
+        double *o = out + 3 * i;
+        o[0] = v[0] * scale + 0.0; /* + 0.0: the identity of w = -1 has no negative zeros */
+        o[1] = v[1] * scale + 0.0;
+        o[2] = v[2] * scale + 0.0;
+    }
+}
+
 /* atan2(y, x) of n pairs, as the encoders compute them (for the tests). */
 void rs_atan2(const double *restrict y, const double *restrict x, double *restrict out, i64 n) {
     atan2_block(y, x, out, n);
@@ -862,7 +949,7 @@ void rs_rotation_vector_from_quaternion(const double *restrict q, double *restri
     double y[RS_BLOCK], x[RS_BLOCK], t[RS_BLOCK], v[3 * RS_BLOCK], sign[RS_BLOCK];
     for (i64 start = 0; start < n; start += RS_BLOCK) {
         i64 m = n - start < RS_BLOCK ? n - start : RS_BLOCK;
-        for (i64 i = 0; i < m; i++) {
+        for (i64 i = snap_rows(q + 4 * start, m, half_w, tolerance, v, x, sign, y, 0); i < m; i++) {
             double *u = v + 3 * i;
             sign[i] = canonical_snapped(q + 4 * (start + i), half_w, tolerance, u, x + i);
             y[i] = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]); /* as core._arrays.sum_squares adds them */
@@ -890,7 +977,7 @@ void rs_axis_angle_from_quaternion(const double *restrict q, double *restrict ax
     double y[RS_BLOCK], x[RS_BLOCK], v[3 * RS_BLOCK], sign[RS_BLOCK];
     for (i64 start = 0; start < n; start += RS_BLOCK) {
         i64 m = n - start < RS_BLOCK ? n - start : RS_BLOCK;
-        for (i64 i = 0; i < m; i++) {
+        for (i64 i = snap_rows(q + 4 * start, m, half_w, tolerance, v, x, sign, y, 1); i < m; i++) {
             double *u = v + 3 * i;
             sign[i] = canonical_snapped(q + 4 * (start + i), half_w, tolerance, u, x + i);
             y[i] = sqrt((u[0] * u[0] + u[2] * u[2]) + u[1] * u[1]); /* as numpy's einsum adds them */

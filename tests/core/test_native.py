@@ -434,6 +434,29 @@ def _axis_angle_edges() -> np.ndarray:
     return np.vstack(edges)
 
 
+@pytest.mark.parametrize("encoder", ["rotation vector", "axis-angle", "MRP"])
+def test_the_snapping_encoders_give_the_same_bits_a_row_at_a_time_and_several_at_once(encoder: str) -> None:
+    # Their first passes (the canonical sign and the half-turn snap) take four rows at a time with AVX2, two
+    # otherwise, and the last rows one at a time: a row's result, signed zeros included, cannot depend on which.
+    from core._axis_angle import _HALF_TURN_W, HALF_TURN_TOLERANCE
+
+    def kernel(rows: np.ndarray) -> list[np.ndarray]:
+        if encoder == "rotation vector":
+            return [_native.rotation_vector_from_quaternion(rows, _HALF_TURN_W, HALF_TURN_TOLERANCE)]
+        if encoder == "axis-angle":
+            return list(_native.axis_angle_from_quaternion(rows, _HALF_TURN_W, HALF_TURN_TOLERANCE))
+        return [_native.mrp_from_quaternion(rows, _HALF_TURN_W, HALF_TURN_TOLERANCE)]
+
+    t = HALF_TURN_TOLERANCE  # half turns whose first component is the tolerance itself: the next one leads
+    at_tolerance = [[0.0, t, -0.6, 0.8], [0.0, -t, 0.0, -1.0], [1e-17, t, t, -1.0], [-1e-17, -t, -t, 1.0]]
+    q = np.vstack([_axis_angle_edges(), at_tolerance, unit_rows(40, 25)])
+    together = kernel(q)
+    for i in range(q.shape[0]):
+        for whole, alone in zip(together, kernel(q[i : i + 1]), strict=True):
+            np.testing.assert_array_equal(alone[0], whole[i])
+            assert (np.signbit(alone[0]) == np.signbit(whole[i])).all()
+
+
 @pytest.mark.parametrize("n", [1, 7, 300, 20_000])
 def test_rotation_vectors_and_axis_angles_encode_as_the_reference_does(n: int) -> None:
     from core import _axis_angle
