@@ -1,0 +1,366 @@
+#!/usr/bin/env bash
+# Builds the core's C kernels (core/_kernels.c) on other Linux platforms and runs the core tests there.
+#
+# Usage: scripts/check_platforms.sh [SUITE/ARCH...]   (default: trixie/amd64 trixie/arm64 bookworm/arm64)
+#
+# For each platform, a Debian root file system made by debootstrap (Debian 13 "trixie" has Python 3.13, Debian 12
+# "bookworm" Python 3.11); a foreign architecture runs under qemu's user-mode emulation, through binfmt_misc:
+#   1. makes the root (minbase, plus gcc, python3-dev and python3-venv), cached between runs, see
+#      PLATFORM_CACHE_DIR;
+#   2. copies the project in (the working tree's tracked files, edits included), makes a venv and pip-installs the
+#      project, which builds core/_kernels.c with the root's own gcc, plus what tests/core imports (pytest,
+#      hypothesis, scipy and pytransform3d, pinned as the `test` extra pins them), from PyPI;
+#   3. fails unless the installed core runs its C kernels (`core.KERNELS == "c"`): the build is optional, so a
+#      failed compile would otherwise fall back to numpy quietly;
+#   4. runs PLATFORM_TESTS from a folder without the sources, so that the installed wheel is what is tested;
+#   5. prints one line per platform (architecture, Python, gcc, kernels, tests passed and failed, seconds) and
+#      exits non-zero if any platform failed.
+# It is too long for CI: a cold run takes about an hour on two cores, most of it the emulated test runs. It runs
+# one platform at a time, niced, and each root's mounts live in a private mount namespace, gone when it ends.
+#
+# Needs root (debootstrap, chroot, mount), debootstrap, and for a foreign architecture qemu-user-static
+# registered with binfmt_misc's fix-binary flag (it installs both through scripts/install_system_deps.sh when
+# missing), plus PyPI and a Debian mirror.
+#
+# Environment:
+#   PLATFORM_CACHE_DIR  where the root file systems are kept (default ${TMPDIR:-/tmp}/rotation-service-platforms)
+#   PLATFORM_MIRROR     the Debian mirror (default: the host's, from its apt sources)
+#   PLATFORM_TESTS      the pytest arguments (default: tests/core)
+#   PLATFORM_TIMEOUT    seconds one platform's test run may take (default 10800)
+set -euo pipefail
+
+if ((EUID != 0)); then
+    if command -v sudo >/dev/null 2>&1; then
+        exec sudo --preserve-env=TMPDIR,PLATFORM_CACHE_DIR,PLATFORM_MIRROR,PLATFORM_TESTS,PLATFORM_TIMEOUT \
+            bash "$0" "$@"
+    fi
+    echo "Expected to run as root (or with sudo), got uid $EUID" >&2
+    exit 1
+fi
+
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+PLATFORMS=("$@")
+((${#PLATFORMS[@]})) || PLATFORMS=(trixie/amd64 trixie/arm64 bookworm/arm64)
+PLATFORM_CACHE_DIR=${PLATFORM_CACHE_DIR:-${TMPDIR:-/tmp}/rotation-service-platforms}
+PLATFORM_TESTS=${PLATFORM_TESTS:-tests/core}
+PLATFORM_TIMEOUT=${PLATFORM_TIMEOUT:-10800}
+ROOT_PACKAGES=(python3 python3-dev python3-venv gcc libc6-dev)
+ROOT_RECIPE_VERSION=1 # bump to invalidate cached roots
+#: What tests/core imports besides the project's own dependencies, as the `test` extra pins it.
+TEST_PACKAGES=(pytest hypothesis scipy pytransform3d)
+HOST_SOURCES=/etc/apt/sources.list.d/debian.sources
+HOST_CA_BUNDLE=/etc/ssl/certs/ca-certificates.crt
+WORK=/opt/rotation-check # inside each root
+
+log() { printf '\n==> %s\n' "$*"; }
+fail() {
+    printf 'FAIL: %s\n' "$*" >&2
+    exit 1
+}
+now() { date +%s.%N; }
+seconds_since() { awk -v start="$1" -v end="$(now)" 'BEGIN { printf "%.0f", end - start }'; }
+
+for tool in debootstrap unshare chroot git tar python3 awk sha256sum nice timeout; do
+    command -v "$tool" >/dev/null 2>&1 || fail "Expected '$tool' on PATH"
+done
+[[ $PLATFORM_TIMEOUT =~ ^[1-9][0-9]*$ ]] || fail "Expected PLATFORM_TIMEOUT in whole seconds, got '$PLATFORM_TIMEOUT'"
+
+qemu_name() { # the binfmt_misc entry that runs a Debian architecture's binaries
+    case $1 in
+    amd64) echo x86_64 ;;
+    arm64) echo aarch64 ;;
+    armhf) echo arm ;;
+    ppc64el) echo ppc64le ;;
+    *) echo "$1" ;;
+    esac
+}
+
+HOST_ARCH=$(dpkg --print-architecture)
+needs_emulation() { [[ $1 != "$HOST_ARCH" ]]; }
+emulation_ready() { # a registered, enabled entry with the fix-binary flag, so chroot needs no qemu inside the root
+    local entry
+    entry=/proc/sys/fs/binfmt_misc/qemu-$(qemu_name "$1")
+    [[ -r $entry ]] && grep -qx enabled "$entry" && grep -q '^flags: .*F' "$entry"
+}
+
+for platform in "${PLATFORMS[@]}"; do
+    [[ $platform =~ ^[a-z]+/[a-z0-9]+$ ]] || fail "Expected SUITE/ARCH (like trixie/arm64), got '$platform'"
+    arch=${platform#*/}
+    if needs_emulation "$arch" && ! emulation_ready "$arch"; then
+        [[ -d /proc/sys/fs/binfmt_misc ]] || fail "Expected binfmt_misc at /proc/sys/fs/binfmt_misc for $arch"
+        [[ -e /proc/sys/fs/binfmt_misc/register ]] ||
+            mount -t binfmt_misc binfmt_misc /proc/sys/fs/binfmt_misc
+        bash "$ROOT/scripts/install_system_deps.sh" qemu-user-static binfmt-support
+        if command -v update-binfmts >/dev/null 2>&1; then
+            update-binfmts --enable "qemu-$(qemu_name "$arch")" || true
+        fi
+        emulation_ready "$arch" ||
+            fail "Expected binfmt_misc to run $arch binaries through qemu (fix-binary flag); see update-binfmts"
+    fi
+done
+
+# ---------------------------------------------------------------- clean-up --
+mkdir -p "$PLATFORM_CACHE_DIR"
+SCRATCH=$(mktemp -d "${TMPDIR:-/tmp}/rotation-platforms.XXXXXX")
+PARTIAL=""
+
+remove_tree() { # remove_tree DIR: never across a mount point, and never while anything is mounted beneath it
+    local dir=$1
+    [[ -e $dir ]] || return 0
+    if awk -v prefix="$(realpath "$dir")/" 'index($5 "/", prefix) == 1 { found = 1 } END { exit !found }' \
+        /proc/self/mountinfo; then
+        echo "Something is still mounted under $dir: not removing it" >&2
+        return 1
+    fi
+    rm -rf --one-file-system "$dir"
+}
+
+cleanup() {
+    local rc=$?
+    set +e
+    trap - EXIT INT TERM
+    [[ -n $PARTIAL ]] && remove_tree "$PARTIAL"
+    rm -rf "$SCRATCH"
+    exit "$rc"
+}
+trap cleanup EXIT
+trap 'exit 130' INT
+trap 'exit 143' TERM
+
+# Niced, in a private mount namespace: whatever debootstrap or in_root mounts there goes away with it, even on a kill.
+private_mounts() { nice -n 10 unshare --mount --propagation private -- "$@"; }
+
+in_root() { # in_root ROOTFS COMMAND...: COMMAND in ROOTFS with /proc, /sys and /dev, a clean environment and nice
+    local rootfs=$1
+    shift
+    # shellcheck disable=SC2016 # the inner shell expands its own arguments
+    nice -n 10 unshare --mount --propagation private -- /bin/sh -c '
+        rootfs=$1
+        shift
+        mount -t proc proc "$rootfs/proc" &&
+            mount -t sysfs -o ro sysfs "$rootfs/sys" &&
+            mount --rbind /dev "$rootfs/dev" &&
+            exec chroot "$rootfs" /usr/bin/env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin HOME=/root LC_ALL=C.UTF-8 \
+                DEBIAN_FRONTEND=noninteractive PIP_CERT=/etc/ssl/certs/ca-certificates.crt \
+                PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_DEFAULT_TIMEOUT=180 PYTHONDONTWRITEBYTECODE=1 "$@"
+    ' sh "$rootfs" "$@"
+}
+
+# ----------------------------------------------------------------- 1. root --
+debian_mirror() {
+    # The first URI of the host's deb822 stanza that serves its own release: the same archive serves the others.
+    local codename
+    # shellcheck disable=SC1091 # the host's
+    codename=$(. /etc/os-release && echo "${VERSION_CODENAME:-}")
+    if [[ -r $HOST_SOURCES && -n $codename ]]; then
+        awk -v suite="$codename" '
+            function flush() { if (uri != "" && found && !printed) { print uri; printed = 1 } uri = ""; found = 0 }
+            /^[[:space:]]*#/ { next }
+            /^[[:space:]]*$/ { flush(); next }
+            tolower($1) == "uris:" { uri = $2 }
+            tolower($1) == "suites:" { for (i = 2; i <= NF; i++) if ($i == suite) found = 1 }
+            END { flush() }
+        ' "$HOST_SOURCES"
+    fi
+}
+MIRROR=${PLATFORM_MIRROR:-$(debian_mirror)}
+[[ -n $MIRROR ]] || fail "Expected PLATFORM_MIRROR, or a URIs: line for this host's release in $HOST_SOURCES"
+
+build_root() { # build_root SUITE ARCH OUTPUT_DIR
+    local suite=$1 arch=$2 output=$3 log_file="$SCRATCH/debootstrap-$1-$2.log"
+    PARTIAL="$output.partial.$$"
+    remove_tree "$PARTIAL"
+    private_mounts debootstrap --variant=minbase --arch="$arch" "$suite" "$PARTIAL" "$MIRROR" \
+        >"$log_file" 2>&1 || {
+        tail -n 30 "$log_file" >&2
+        fail "Expected debootstrap of $suite/$arch to succeed"
+    }
+    # The host's apt settings, so that apt works inside as outside, and its resolver.
+    cp -a /etc/apt/apt.conf.d/. "$PARTIAL/etc/apt/apt.conf.d/"
+    cp -L /etc/resolv.conf "$PARTIAL/etc/resolv.conf"
+    {
+        in_root "$PARTIAL" apt-get update &&
+            in_root "$PARTIAL" apt-get install -y --no-install-recommends "${ROOT_PACKAGES[@]}" &&
+            in_root "$PARTIAL" apt-get clean
+    } >>"$log_file" 2>&1 || {
+        tail -n 30 "$log_file" >&2
+        fail "Expected ${ROOT_PACKAGES[*]} to install in the $suite/$arch root"
+    }
+    rm -rf "$PARTIAL"/var/lib/apt/lists/* "$PARTIAL"/usr/share/doc/* "$PARTIAL"/usr/share/man/*
+    mv "$PARTIAL" "$output"
+    PARTIAL=""
+}
+
+ROOTFS=""
+root_for() { # root_for SUITE ARCH: sets ROOTFS to the cached root's path, made first if missing
+    local suite=$1 arch=$2 key dir
+    key=$(printf '%s\n' "$ROOT_RECIPE_VERSION" "$suite" "$arch" "$MIRROR" "${ROOT_PACKAGES[*]}" |
+        sha256sum | cut -c1-16)
+    dir="$PLATFORM_CACHE_DIR/debian-$suite-$arch-$key"
+    if [[ ! -d $dir ]]; then
+        # drop roots of older recipes for this platform
+        find "$PLATFORM_CACHE_DIR" -mindepth 1 -maxdepth 1 -name "debian-$suite-$arch-*" -print0 |
+            while IFS= read -r -d '' old; do remove_tree "$old"; done
+        build_root "$suite" "$arch" "$dir"
+    fi
+    ROOTFS=$dir
+}
+
+# ------------------------------------------------------ 2. source, build --
+# The working tree's tracked files with their edits (a stash commit, which changes nothing), else HEAD.
+SOURCE_COMMIT=$(git -C "$ROOT" stash create 2>/dev/null || true)
+SOURCE_COMMIT=${SOURCE_COMMIT:-HEAD}
+SOURCE_LABEL=$(git -C "$ROOT" describe --always --dirty)
+git -C "$ROOT" archive --format=tar -o "$SCRATCH/source.tar" "$SOURCE_COMMIT"
+
+python3 - "$ROOT/pyproject.toml" "${TEST_PACKAGES[@]}" >"$SCRATCH/test-requirements.txt" <<'PY'
+import re
+import sys
+import tomllib
+
+with open(sys.argv[1], "rb") as handle:
+    extra = tomllib.load(handle)["project"]["optional-dependencies"]["test"]
+wanted = set(sys.argv[2:])
+picked = [item for item in extra if re.match(r"[A-Za-z0-9._-]+", item).group(0).lower() in wanted]
+missing = wanted - {re.match(r"[A-Za-z0-9._-]+", item).group(0).lower() for item in picked}
+if missing:
+    sys.exit(f"Expected {sorted(missing)} in the test extra of pyproject.toml")
+print("\n".join(picked))
+PY
+
+# The check inside a root: venv, install (the build), the backend gate, the tests.
+# Arguments: the work folder, the test run's time limit in seconds, then pytest's.
+cat >"$SCRATCH/check.sh" <<'SH'
+set -eu
+work=$1
+limit=$2
+shift 2
+cd "$work"
+python3 -m venv venv
+start=$(date +%s)
+if ! venv/bin/pip install -v --progress-bar off ./src -r test-requirements.txt >install.log 2>&1; then
+    tail -n 40 install.log >&2
+    echo "STAGE install failed" >&2
+    exit 2
+fi
+echo "install_seconds $(($(date +%s) - start))"
+# the compiler's command line for the kernels, for the log
+grep -m 1 -o "[^ ]*gcc .*core/_kernels\.c.*" install.log | sed 's/^/compile /' || true
+cd run
+if ! ../venv/bin/python - <<'PY'; then
+import platform
+import sys
+from pathlib import Path
+
+import numpy
+import scipy
+
+import core
+
+print("machine", platform.machine())
+print("python", platform.python_version())
+print("numpy", numpy.__version__)
+print("scipy", scipy.__version__)
+print("kernels", core.KERNELS, core.KERNEL_THREADS)
+print("core_from", "site-packages" if "site-packages" in Path(core.__file__).parts else core.__file__)
+sys.exit(0 if core.KERNELS == "c" else 4)
+PY
+    # the build is optional: show why it did not happen
+    grep -n -i -A 3 "_kernels\|error" ../install.log | tail -n 60 >&2
+    echo "STAGE expected core.KERNELS == c" >&2
+    exit 4
+fi
+echo "gcc $(gcc -dumpfullversion)"
+start=$(date +%s)
+set +e
+timeout --kill-after=30 "$limit" ../venv/bin/python -m pytest "$@" -q -p no:cacheprovider \
+    --junitxml="$work/junit.xml" >"$work/tests.log" 2>&1
+status=$?
+set -e
+echo "test_seconds $(($(date +%s) - start))"
+echo "pytest_status $status"
+SH
+
+# -------------------------------------------------------------- 3. check ---
+read -r -a TEST_ARGS <<<"$PLATFORM_TESTS"
+RESULTS=()
+FAILED=0
+
+junit_counts() { # junit_counts FILE: "passed failed skipped" (errors count as failed)
+    python3 - "$1" <<'PY'
+import sys
+import xml.etree.ElementTree as ET
+
+root = ET.parse(sys.argv[1]).getroot()
+suites = [root] if root.tag == "testsuite" else list(root.iter("testsuite"))
+total = sum(int(s.get("tests", 0)) for s in suites)
+failed = sum(int(s.get("failures", 0)) + int(s.get("errors", 0)) for s in suites)
+skipped = sum(int(s.get("skipped", 0)) for s in suites)
+print(total - failed - skipped, failed, skipped)
+PY
+}
+
+value_of() { awk -v key="$1" '$1 == key { $1 = ""; sub(/^ /, ""); print; exit }' "$2"; }
+
+check_platform() { # check_platform SUITE/ARCH: appends one line to RESULTS, and counts a failure in FAILED
+    local platform=$1 suite=${1%/*} arch=${1#*/} start rootfs out status=ok
+    local mode=native
+    needs_emulation "$arch" && mode="emulated"
+    start=$(now)
+    log "$platform ($mode): root"
+    root_for "$suite" "$arch"
+    rootfs=$ROOTFS
+    [[ -n $rootfs && -d $rootfs/usr ]] || fail "Expected a root file system for $platform, got '$rootfs'"
+    echo "root: $rootfs"
+
+    log "$platform: install (builds core/_kernels.c) and tests: ${TEST_ARGS[*]}"
+    remove_tree "$rootfs$WORK"
+    mkdir -p "$rootfs$WORK/src" "$rootfs$WORK/run"
+    tar -x -C "$rootfs$WORK/src" -f "$SCRATCH/source.tar"
+    # The tests and their configuration, without the sources: `import core` finds the installed wheel.
+    cp -a "$rootfs$WORK/src/tests" "$rootfs$WORK/src/pyproject.toml" "$rootfs$WORK/run/"
+    cp "$SCRATCH/test-requirements.txt" "$SCRATCH/check.sh" "$rootfs$WORK/"
+    # The host's CA bundle (pip's trust, as outside) and resolver, fresh for each run.
+    mkdir -p "$rootfs/etc/ssl/certs"
+    if [[ -r $HOST_CA_BUNDLE ]]; then cp "$HOST_CA_BUNDLE" "$rootfs/etc/ssl/certs/ca-certificates.crt"; fi
+    cp -L /etc/resolv.conf "$rootfs/etc/resolv.conf"
+    out="$SCRATCH/$suite-$arch.out"
+    if ! in_root "$rootfs" /bin/sh "$WORK/check.sh" "$WORK" "$PLATFORM_TIMEOUT" "${TEST_ARGS[@]}" \
+        >"$out" 2>"$out.err"; then
+        status="failed"
+    fi
+    cat "$out"
+    [[ $status == ok ]] || tail -n 40 "$out.err" >&2
+
+    local machine python gcc kernels numpy_version tests="no test run" test_seconds pytest_status
+    machine=$(value_of machine "$out")
+    python=$(value_of python "$out")
+    gcc=$(value_of gcc "$out")
+    kernels=$(value_of kernels "$out")
+    numpy_version=$(value_of numpy "$out")
+    test_seconds=$(value_of test_seconds "$out")
+    pytest_status=$(value_of pytest_status "$out")
+    if [[ -s $rootfs$WORK/junit.xml ]]; then
+        local passed failed skipped
+        read -r passed failed skipped < <(junit_counts "$rootfs$WORK/junit.xml")
+        tests="$passed passed, $failed failed, $skipped skipped"
+        ((failed == 0)) || status=failed
+        tail -n 15 "$rootfs$WORK/tests.log"
+    fi
+    [[ ${kernels%% *} == c ]] || status=failed
+    [[ -n $pytest_status && $pytest_status == 0 ]] || status=failed
+    RESULTS+=("$(printf '%-15s %s: %s, Python %s, gcc %s, numpy %s, KERNELS %s; %s in %ss; %ss in all' \
+        "$platform" "${status^^}" "${machine:-?}" "${python:-?}" "${gcc:-?}" "${numpy_version:-?}" \
+        "${kernels:-?}" "$tests" "${test_seconds:-?}" "$(seconds_since "$start")")")
+    echo "${RESULTS[-1]}"
+    if [[ $status != ok ]]; then FAILED=$((FAILED + 1)); fi
+}
+
+for platform in "${PLATFORMS[@]}"; do
+    check_platform "$platform"
+done
+
+log "Results (source $SOURCE_LABEL; tests: ${TEST_ARGS[*]})"
+printf '%s\n' "${RESULTS[@]}"
+((FAILED == 0)) || fail "$FAILED of ${#PLATFORMS[@]} platforms failed"
+echo "all ${#PLATFORMS[@]} platforms passed"
