@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the core's C kernels (core/_kernels.c) on other Linux platforms and runs the core tests there.
 #
-# Usage: scripts/check_platforms.sh [SUITE/ARCH...]   (default: trixie/amd64 trixie/arm64 bookworm/arm64)
+# Usage: scripts/check_platforms.sh [--roots-only] [SUITE/ARCH...]
+#        (default: trixie/amd64 trixie/arm64 bookworm/arm64; --roots-only makes the cached roots and stops)
 #
 # For each platform, a Debian root file system made by debootstrap (Debian 13 "trixie" has Python 3.13, Debian 12
 # "bookworm" Python 3.11); a foreign architecture runs under qemu's user-mode emulation, through binfmt_misc:
@@ -27,11 +28,15 @@
 #   PLATFORM_MIRROR     the Debian mirror (default: the host's, from its apt sources)
 #   PLATFORM_TESTS      the pytest arguments (default: tests/core)
 #   PLATFORM_TIMEOUT    seconds one platform's test run may take (default 10800)
+#   PLATFORM_QEMU_CPU   the CPU that qemu emulates for a foreign architecture (default for arm64: neoverse-n1,
+#                       as in Graviton 2 and Ampere Altra; qemu's own default, "max", also offers SME, whose
+#                       emulation in Debian 12's qemu 7.2 makes OpenBLAS's armv9sme kernels, and so numpy's
+#                       matmul that the references use, give wrong products)
 set -euo pipefail
 
 if ((EUID != 0)); then
     if command -v sudo >/dev/null 2>&1; then
-        exec sudo --preserve-env=TMPDIR,PLATFORM_CACHE_DIR,PLATFORM_MIRROR,PLATFORM_TESTS,PLATFORM_TIMEOUT \
+        exec sudo --preserve-env=TMPDIR,PLATFORM_CACHE_DIR,PLATFORM_MIRROR,PLATFORM_TESTS,PLATFORM_TIMEOUT,PLATFORM_QEMU_CPU \
             bash "$0" "$@"
     fi
     echo "Expected to run as root (or with sudo), got uid $EUID" >&2
@@ -39,11 +44,17 @@ if ((EUID != 0)); then
 fi
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+ROOTS_ONLY=0
+if [[ ${1-} == --roots-only ]]; then
+    ROOTS_ONLY=1
+    shift
+fi
 PLATFORMS=("$@")
 ((${#PLATFORMS[@]})) || PLATFORMS=(trixie/amd64 trixie/arm64 bookworm/arm64)
 PLATFORM_CACHE_DIR=${PLATFORM_CACHE_DIR:-${TMPDIR:-/tmp}/rotation-service-platforms}
 PLATFORM_TESTS=${PLATFORM_TESTS:-tests/core}
 PLATFORM_TIMEOUT=${PLATFORM_TIMEOUT:-10800}
+PLATFORM_QEMU_CPU=${PLATFORM_QEMU_CPU-}
 ROOT_PACKAGES=(python3 python3-dev python3-venv gcc libc6-dev)
 ROOT_RECIPE_VERSION=1 # bump to invalidate cached roots
 #: What tests/core imports besides the project's own dependencies, as the `test` extra pins it.
@@ -77,6 +88,13 @@ qemu_name() { # the binfmt_misc entry that runs a Debian architecture's binaries
 
 HOST_ARCH=$(dpkg --print-architecture)
 needs_emulation() { [[ $1 != "$HOST_ARCH" ]]; }
+qemu_cpu() { # the CPU model to emulate for a Debian architecture; empty: qemu's default
+    if [[ -n $PLATFORM_QEMU_CPU ]]; then
+        echo "$PLATFORM_QEMU_CPU"
+    elif [[ $1 == arm64 ]]; then
+        echo neoverse-n1
+    fi
+}
 emulation_ready() { # a registered, enabled entry with the fix-binary flag, so chroot needs no qemu inside the root
     local entry
     entry=/proc/sys/fs/binfmt_misc/qemu-$(qemu_name "$1")
@@ -130,7 +148,8 @@ trap 'exit 143' TERM
 # Niced, in a private mount namespace: whatever debootstrap or in_root mounts there goes away with it, even on a kill.
 private_mounts() { nice -n 10 unshare --mount --propagation private -- "$@"; }
 
-in_root() { # in_root ROOTFS COMMAND...: COMMAND in ROOTFS with /proc, /sys and /dev, a clean environment and nice
+in_root() { # in_root ROOTFS [NAME=VALUE...] COMMAND...: COMMAND in ROOTFS with /proc, /sys and /dev, a clean
+    # environment (plus the NAME=VALUE pairs) and nice
     local rootfs=$1
     shift
     # shellcheck disable=SC2016 # the inner shell expands its own arguments
@@ -206,6 +225,15 @@ root_for() { # root_for SUITE ARCH: sets ROOTFS to the cached root's path, made 
     ROOTFS=$dir
 }
 
+if ((ROOTS_ONLY)); then
+    for platform in "${PLATFORMS[@]}"; do
+        log "$platform: root"
+        root_for "${platform%/*}" "${platform#*/}"
+        echo "root: $ROOTFS"
+    done
+    exit 0
+fi
+
 # ------------------------------------------------------ 2. source, build --
 # The working tree's tracked files with their edits (a stash commit, which changes nothing), else HEAD.
 SOURCE_COMMIT=$(git -C "$ROOT" stash create 2>/dev/null || true)
@@ -238,7 +266,7 @@ shift 2
 cd "$work"
 python3 -m venv venv
 start=$(date +%s)
-if ! venv/bin/pip install -v --progress-bar off ./src -r test-requirements.txt >install.log 2>&1; then
+if ! venv/bin/pip install -v --no-compile --progress-bar off ./src -r test-requirements.txt >install.log 2>&1; then
     tail -n 40 install.log >&2
     echo "STAGE install failed" >&2
     exit 2
@@ -304,8 +332,15 @@ value_of() { awk -v key="$1" '$1 == key { $1 = ""; sub(/^ /, ""); print; exit }'
 
 check_platform() { # check_platform SUITE/ARCH: appends one line to RESULTS, and counts a failure in FAILED
     local platform=$1 suite=${1%/*} arch=${1#*/} start rootfs out status=ok
-    local mode=native
-    needs_emulation "$arch" && mode="emulated"
+    local mode=native cpu cpu_env=()
+    if needs_emulation "$arch"; then
+        mode="emulated"
+        cpu=$(qemu_cpu "$arch")
+        if [[ -n $cpu ]]; then
+            mode="emulated, qemu cpu $cpu"
+            cpu_env=("QEMU_CPU=$cpu")
+        fi
+    fi
     start=$(now)
     log "$platform ($mode): root"
     root_for "$suite" "$arch"
@@ -325,7 +360,7 @@ check_platform() { # check_platform SUITE/ARCH: appends one line to RESULTS, and
     if [[ -r $HOST_CA_BUNDLE ]]; then cp "$HOST_CA_BUNDLE" "$rootfs/etc/ssl/certs/ca-certificates.crt"; fi
     cp -L /etc/resolv.conf "$rootfs/etc/resolv.conf"
     out="$SCRATCH/$suite-$arch.out"
-    if ! in_root "$rootfs" /bin/sh "$WORK/check.sh" "$WORK" "$PLATFORM_TIMEOUT" "${TEST_ARGS[@]}" \
+    if ! in_root "$rootfs" "${cpu_env[@]}" /bin/sh "$WORK/check.sh" "$WORK" "$PLATFORM_TIMEOUT" "${TEST_ARGS[@]}" \
         >"$out" 2>"$out.err"; then
         status="failed"
     fi
@@ -349,8 +384,8 @@ check_platform() { # check_platform SUITE/ARCH: appends one line to RESULTS, and
     fi
     [[ ${kernels%% *} == c ]] || status=failed
     [[ -n $pytest_status && $pytest_status == 0 ]] || status=failed
-    RESULTS+=("$(printf '%-15s %s: %s, Python %s, gcc %s, numpy %s, KERNELS %s; %s in %ss; %ss in all' \
-        "$platform" "${status^^}" "${machine:-?}" "${python:-?}" "${gcc:-?}" "${numpy_version:-?}" \
+    RESULTS+=("$(printf '%-15s %s: %s (%s), Python %s, gcc %s, numpy %s, KERNELS %s; %s in %ss; %ss in all' \
+        "$platform" "${status^^}" "${machine:-?}" "$mode" "${python:-?}" "${gcc:-?}" "${numpy_version:-?}" \
         "${kernels:-?}" "$tests" "${test_seconds:-?}" "$(seconds_since "$start")")")
     echo "${RESULTS[-1]}"
     if [[ $status != ok ]]; then FAILED=$((FAILED + 1)); fi
