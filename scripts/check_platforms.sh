@@ -29,9 +29,9 @@
 #   PLATFORM_TESTS      the pytest arguments (default: tests/core)
 #   PLATFORM_TIMEOUT    seconds one platform's test run may take (default 10800)
 #   PLATFORM_QEMU_CPU   the CPU that qemu emulates for a foreign architecture (default for arm64: neoverse-n1,
-#                       as in Graviton 2 and Ampere Altra; qemu's own default, "max", also offers SME, whose
-#                       emulation in Debian 12's qemu 7.2 makes OpenBLAS's armv9sme kernels, and so numpy's
-#                       matmul that the references use, give wrong products)
+#                       as in Graviton 2 and Ampere Altra). Not qemu's own default, "max": it offers SME, and
+#                       under Debian 12's qemu 7.2 OpenBLAS then picks its armv9sme kernels, with which numpy's
+#                       matmul (the references use it) gives wrong products, off by whole units
 set -euo pipefail
 
 if ((EUID != 0)); then
