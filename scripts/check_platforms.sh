@@ -36,7 +36,8 @@ set -euo pipefail
 
 if ((EUID != 0)); then
     if command -v sudo >/dev/null 2>&1; then
-        exec sudo --preserve-env=TMPDIR,PLATFORM_CACHE_DIR,PLATFORM_MIRROR,PLATFORM_TESTS,PLATFORM_TIMEOUT,PLATFORM_QEMU_CPU \
+        exec sudo \
+            --preserve-env=TMPDIR,PLATFORM_CACHE_DIR,PLATFORM_MIRROR,PLATFORM_TESTS,PLATFORM_TIMEOUT,PLATFORM_QEMU_CPU \
             bash "$0" "$@"
     fi
     echo "Expected to run as root (or with sudo), got uid $EUID" >&2
@@ -274,6 +275,7 @@ fi
 echo "install_seconds $(($(date +%s) - start))"
 # the compiler's command line for the kernels, for the log
 grep -m 1 -o "[^ ]*gcc .*core/_kernels\.c.*" install.log | sed 's/^/compile /' || true
+echo "compile_warnings $(grep -c "core/_kernels\.c:[0-9]*:[0-9]*: warning" install.log || true)"
 cd run
 if ! ../venv/bin/python - <<'PY'; then
 import platform
@@ -367,10 +369,11 @@ check_platform() { # check_platform SUITE/ARCH: appends one line to RESULTS, and
     cat "$out"
     [[ $status == ok ]] || tail -n 40 "$out.err" >&2
 
-    local machine python gcc kernels numpy_version tests="no test run" test_seconds pytest_status
+    local machine python gcc warnings kernels numpy_version tests="no test run" test_seconds pytest_status
     machine=$(value_of machine "$out")
     python=$(value_of python "$out")
     gcc=$(value_of gcc "$out")
+    warnings=$(value_of compile_warnings "$out")
     kernels=$(value_of kernels "$out")
     numpy_version=$(value_of numpy "$out")
     test_seconds=$(value_of test_seconds "$out")
@@ -384,9 +387,11 @@ check_platform() { # check_platform SUITE/ARCH: appends one line to RESULTS, and
     fi
     [[ ${kernels%% *} == c ]] || status=failed
     [[ -n $pytest_status && $pytest_status == 0 ]] || status=failed
-    RESULTS+=("$(printf '%-15s %s: %s (%s), Python %s, gcc %s, numpy %s, KERNELS %s; %s in %ss; %ss in all' \
-        "$platform" "${status^^}" "${machine:-?}" "$mode" "${python:-?}" "${gcc:-?}" "${numpy_version:-?}" \
-        "${kernels:-?}" "$tests" "${test_seconds:-?}" "$(seconds_since "$start")")")
+    local format='%-15s %s: %s (%s), Python %s, gcc %s (%s warnings), numpy %s, KERNELS %s; %s in %ss; %ss in all'
+    # shellcheck disable=SC2059 # the format is the line above
+    RESULTS+=("$(printf "$format" "$platform" "${status^^}" "${machine:-?}" "$mode" "${python:-?}" "${gcc:-?}" \
+        "${warnings:-?}" "${numpy_version:-?}" "${kernels:-?}" "$tests" "${test_seconds:-?}" \
+        "$(seconds_since "$start")")")
     echo "${RESULTS[-1]}"
     if [[ $status != ok ]]; then FAILED=$((FAILED + 1)); fi
 }
