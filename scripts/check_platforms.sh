@@ -72,7 +72,7 @@ fail() {
 now() { date +%s.%N; }
 seconds_since() { awk -v start="$1" -v end="$(now)" 'BEGIN { printf "%.0f", end - start }'; }
 
-for tool in debootstrap unshare chroot git tar python3 awk sha256sum nice timeout; do
+for tool in debootstrap unshare chroot flock git tar python3 awk sha256sum nice timeout; do
     command -v "$tool" >/dev/null 2>&1 || fail "Expected '$tool' on PATH"
 done
 [[ $PLATFORM_TIMEOUT =~ ^[1-9][0-9]*$ ]] || fail "Expected PLATFORM_TIMEOUT in whole seconds, got '$PLATFORM_TIMEOUT'"
@@ -120,6 +120,10 @@ done
 
 # ---------------------------------------------------------------- clean-up --
 mkdir -p "$PLATFORM_CACHE_DIR"
+# One run at a time per cache: two would share each root's work folder, and each clears it before it starts.
+exec {LOCK_FD}>"$PLATFORM_CACHE_DIR/.lock"
+flock --nonblock "$LOCK_FD" ||
+    fail "Expected no other run on $PLATFORM_CACHE_DIR, but one holds its lock: wait for it, or set PLATFORM_CACHE_DIR"
 SCRATCH=$(mktemp -d "${TMPDIR:-/tmp}/rotation-platforms.XXXXXX")
 PARTIAL=""
 
