@@ -280,6 +280,7 @@ echo "install_seconds $(($(date +%s) - start))"
 # the compiler's command line for the kernels, for the log
 grep -m 1 -o "[^ ]*gcc .*core/_kernels\.c.*" install.log | sed 's/^/compile /' || true
 echo "compile_warnings $(grep -c "core/_kernels\.c:[0-9]*:[0-9]*: warning" install.log || true)"
+echo "gcc $(gcc -dumpfullversion)"
 cd run
 if ! ../venv/bin/python - <<'PY'; then
 import platform
@@ -300,11 +301,10 @@ print("core_from", "site-packages" if "site-packages" in Path(core.__file__).par
 sys.exit(0 if core.KERNELS == "c" else 4)
 PY
     # the build is optional: show why it did not happen
-    grep -n -i -A 3 "_kernels\|error" ../install.log | tail -n 60 >&2
+    grep -E "core/_kernels\.c:[0-9]+:[0-9]+: error|building extension .* failed" ../install.log | head -n 20 >&2
     echo "STAGE expected core.KERNELS == c" >&2
     exit 4
 fi
-echo "gcc $(gcc -dumpfullversion)"
 start=$(date +%s)
 set +e
 timeout --kill-after=30 "$limit" ../venv/bin/python -m pytest "$@" -q -p no:cacheprovider \
@@ -385,17 +385,16 @@ check_platform() { # check_platform SUITE/ARCH: appends one line to RESULTS, and
     if [[ -s $rootfs$WORK/junit.xml ]]; then
         local passed failed skipped
         read -r passed failed skipped < <(junit_counts "$rootfs$WORK/junit.xml")
-        tests="$passed passed, $failed failed, $skipped skipped"
+        tests="$passed passed, $failed failed, $skipped skipped in ${test_seconds:-?}s"
         ((failed == 0)) || status=failed
         tail -n 15 "$rootfs$WORK/tests.log"
     fi
     [[ ${kernels%% *} == c ]] || status=failed
     [[ -n $pytest_status && $pytest_status == 0 ]] || status=failed
-    local format='%-15s %s: %s (%s), Python %s, gcc %s (%s warnings), numpy %s, KERNELS %s; %s in %ss; %ss in all'
+    local format='%-15s %s: %s (%s), Python %s, gcc %s (%s warnings), numpy %s, KERNELS %s; %s; %ss in all'
     # shellcheck disable=SC2059 # the format is the line above
     RESULTS+=("$(printf "$format" "$platform" "${status^^}" "${machine:-?}" "$mode" "${python:-?}" "${gcc:-?}" \
-        "${warnings:-?}" "${numpy_version:-?}" "${kernels:-?}" "$tests" "${test_seconds:-?}" \
-        "$(seconds_since "$start")")")
+        "${warnings:-?}" "${numpy_version:-?}" "${kernels:-?}" "$tests" "$(seconds_since "$start")")")
     echo "${RESULTS[-1]}"
     if [[ $status != ok ]]; then FAILED=$((FAILED + 1)); fi
 }
