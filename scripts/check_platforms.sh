@@ -16,12 +16,13 @@
 #   4. runs PLATFORM_TESTS from a folder without the sources, so that the installed wheel is what is tested;
 #   5. prints one line per platform (architecture, Python, gcc, kernels, tests passed and failed, seconds) and
 #      exits non-zero if any platform failed.
-# It is too long for CI: a cold run takes about an hour on two cores, most of it the emulated test runs. It runs
-# one platform at a time, niced, and each root's mounts live in a private mount namespace, gone when it ends.
+# It is too long for CI: about 30 minutes on two cores with the roots cached, most of it the emulated test runs,
+# and 7 to 10 minutes more for each arm64 root made. It runs one platform at a time, niced (one run per cache
+# folder, by a lock), and each root's mounts live in a private mount namespace, gone when it ends.
 #
-# Needs root (debootstrap, chroot, mount), debootstrap, and for a foreign architecture qemu-user-static
-# registered with binfmt_misc's fix-binary flag (it installs both through scripts/install_system_deps.sh when
-# missing), plus PyPI and a Debian mirror.
+# Needs root (for debootstrap, chroot and mount), debootstrap (scripts/install_system_deps.sh installs it), for
+# a foreign architecture qemu-user-static registered with binfmt_misc's fix-binary flag (installed through
+# scripts/install_system_deps.sh when missing), and PyPI and a Debian mirror.
 #
 # Environment:
 #   PLATFORM_CACHE_DIR  where the root file systems are kept (default ${TMPDIR:-/tmp}/rotation-service-platforms)
