@@ -459,9 +459,12 @@ static inline double canonical_snapped(const double *restrict a, double half_w, 
         v = RS_SELECT(VI, v > 0.0, v, one); /* atan2(+-0, +-0): u = 0 */                                             \
         /* v below 1 (from 2^-1074) or beyond 2^900 scaled by 2^(1023 - e) into [1, 2), else by 1: scaling u down  \
          * would round it where it is subnormal */                                                                 \
-        VI exponent = ((VI)v >> 52) & 0x7ff, bits = 2046 - exponent;                                                 \
-        bits = RS_SELECT(VI, (exponent < 1023) | (exponent > 1923), bits, (VI){0} + 1023);                          \
-        VD scale = (VD)(bits << 52);                                                                                 \
+        /* in the exponent's place, with no shift: AVX2 has no 64-bit arithmetic shift, and emulating one cost \
+         * a fifth of this function */                                                                             \
+        VI exponent = (VI)v & 0x7ff0000000000000, bits = 0x7fe0000000000000 - exponent; /* (2046 - e) << 52 */     \
+        bits = RS_SELECT(VI, (exponent < 0x3ff0000000000000) | (exponent > 0x7830000000000000), bits,                \
+                         (VI){0} + 0x3ff0000000000000);                                                             \
+        VD scale = (VD)bits;                                                                                         \
         u *= scale;                                                                                                  \
         v *= scale;                                                                                                  \
         VI mid = u >= v * 0.4375, top = u >= v * 0.6875;                                                             \
@@ -1253,22 +1256,23 @@ RS_WIDE int rs_complex_from_matrix_2d_checked(const double *restrict in, double 
 #define RS_SINCOS_LANES(NAME, VD, VI, ATTRIBUTES)                                                                    \
     static inline ATTRIBUTES VI NAME(VD x, VD *restrict sine, VD *restrict cosine) {                                \
         const VD zero = {0}, one = zero + 1.0;                                                                       \
-        const VI sign_bit = (VI){0} + INT64_MIN, exponent_mask = (VI){0} + 0x7ff;                                    \
+        const VI sign_bit = (VI){0} + INT64_MIN, exponent_mask = (VI){0} + 0x7ff0000000000000;                                    \
         VI slow = ~((VD)((VI)x & ~sign_bit) < RS_SINCOS_BOUND); /* also inf and NaN */                              \
         x = RS_SELECT(VI, slow, zero, x);                                                                            \
         VD shifted = x * 6.36619772367581382433e-01 + 0x1.8p52; /* rint by the 1.5 2^52 shift: n in the low bits */ \
         VD fn = shifted - 0x1.8p52;                                                                                  \
         VI n = (VI)shifted;                                                                                          \
         VD r = x - fn * 1.57079632673412561417e+00, w = fn * 6.07710050650619224932e-11, y0 = r - w;                \
-        VI j = ((VI)x >> 52) & exponent_mask;                                                                        \
-        VI second = (j - (((VI)y0 >> 52) & exponent_mask)) > 16;                                                     \
+        /* exponents compared in their place, with no shift (AVX2 has no 64-bit arithmetic shift) */             \
+        VI j = (VI)x & exponent_mask;                                                                                \
+        VI second = (j - ((VI)y0 & exponent_mask)) > 0x0100000000000000; /* more than 16 */                          \
         int any = 0;                                                                                                 \
         for (int k = 0; k < (int)(sizeof(VD) / sizeof(double)); k++) any |= second[k] != 0;                          \
         if (any) { /* rare: x within 2^-16 of a multiple of pi/2, relatively */                                      \
             VD t = r, w2 = fn * 6.07710050630396597660e-11, r2 = t - w2;                                            \
             w2 = fn * 2.02226624879595063154e-21 - ((t - r2) - w2);                                                  \
             VD y2 = r2 - w2;                                                                                         \
-            VI third = second & ((j - (((VI)y2 >> 52) & exponent_mask)) > 49);                                       \
+            VI third = second & ((j - ((VI)y2 & exponent_mask)) > 0x0310000000000000); /* more than 49 */           \
             t = r2;                                                                                                  \
             VD w3 = fn * 2.02226624871116645580e-21, r3 = t - w3;                                                   \
             w3 = fn * 8.47842766036889956997e-32 - ((t - r3) - w3);                                                  \
@@ -1290,8 +1294,8 @@ RS_WIDE int rs_complex_from_matrix_2d_checked(const double *restrict in, double 
         VD c = ww + (((one - ww) - hz) + (z * rc - y0 * y1));                                                        \
         VI odd = (n & 1) != 0;                                                                                       \
         VD sin_r = RS_SELECT(VI, odd, c, s), cos_r = RS_SELECT(VI, odd, s, c);                                       \
-        *sine = (VD)((VI)sin_r ^ (-((n >> 1) & 1) & sign_bit));         /* negated for n = 2, 3 mod 4 */         \
-        *cosine = (VD)((VI)cos_r ^ (-(((n + 1) >> 1) & 1) & sign_bit)); /* for n = 1, 2 mod 4 */                 \
+        *sine = (VD)((VI)sin_r ^ ((n << 62) & sign_bit));         /* bit 1 of n: negated for n = 2, 3 mod 4 */   \
+        *cosine = (VD)((VI)cos_r ^ (((n + 1) << 62) & sign_bit)); /* for n = 1, 2 mod 4 */                       \
         return slow;                                                                                                 \
     }
 /* sin and cos of n numbers, LANES at a time, the last few padded; the flagged ones again with libm's */
