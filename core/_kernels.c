@@ -17,8 +17,10 @@ typedef int64_t i64;
 /* A kernel whose loop the compiler vectorises, built twice on x86-64 with glibc: for the baseline's 2 lanes and
  * for AVX2's 4, the loader choosing by the CPU (an ifunc). The same operations, so the same bits; measured at
  * N = 1,000,000 on one thread, AVX2 took the 2D matrix decoder from 7.7 to 4.8 ms, the spinor encoder from 4.4 to
- * 2.7, 2D products from 2.5 to 2.0, quaternion -> matrix from 7.1 to 6.3 and the rotation of vectors from 8.1 to
- * 7.2 (others gained nothing, or lost, and are built once). */
+ * 2.7, 2D products from 2.5 to 2.0, quaternion -> matrix from 7.1 to 6.3, the rotation of vectors from 8.1 to
+ * 7.2, nlerp from 7.0 to 5.5 (8.8 to 7.0 among 50 keyframes) and Euler angles -> quaternion from 25.8 to 18.6
+ * with its table's products summed as a vectorisable loop (others gained nothing, or lost, and are built once:
+ * slerp's arc lost 10% among 50 keyframes). */
 #if defined(__x86_64__) && defined(__GLIBC__) && defined(__has_attribute)
 #if __has_attribute(target_clones)
 #define RS_WIDE __attribute__((target_clones("avx2", "default")))
@@ -1174,7 +1176,7 @@ static inline __attribute__((always_inline)) void nlerp_body(const double *restr
     }
 }
 
-void rs_nlerp(const double *restrict keys, const double *restrict chord, const double *restrict blow,
+RS_WIDE void rs_nlerp(const double *restrict keys, const double *restrict chord, const double *restrict blow,
               const double *restrict times, i64 k, const double *restrict t, double *restrict out, i64 n, int width) {
     if (width == 4)
         blow ? nlerp_body(keys, chord, blow, times, k, t, out, n, 4, 1)
