@@ -534,6 +534,31 @@ def _on_the_reference(call: Callable[[], object]) -> Callable[[], object]:
     return run
 
 
+#: The rows bound by their trigonometry: the vectorised function each kernel calls, and how many numbers a row
+#: gives it. The kernels cannot be faster than that function alone, however near the memory floor.
+_ARITHMETIC = {
+    "slerp at N times": ("sin_cos", 1),
+    "angle -> complex": ("sin_cos", 1),
+    "complex -> angle": ("atan2", 1),
+    "euler ZYX -> quaternion, raw": ("sin_cos", 3),
+    "rotvec -> quaternion, raw": ("sin_cos", 1),
+    "quaternion -> euler ZYX, raw": ("atan2", 3),
+    "quaternion -> rotvec, raw": ("atan2", 1),
+}
+
+
+def _arithmetic(name: str, n: int) -> Callable[[], object]:
+    """The vectorised sine and cosine, or arctangent, alone over as many numbers as row ``name`` gives it, from
+    arguments in the kernels' range, into fresh outputs as the kernels write theirs."""
+    function, per_row = _ARITHMETIC[name]
+    rng = np.random.default_rng(17)
+    if function == "sin_cos":
+        x = rng.uniform(-np.pi, np.pi, n * per_row)
+        return lambda: _native.sin_cos(x)
+    y, x = rng.normal(size=n * per_row), rng.normal(size=n * per_row)
+    return lambda: _native.atan2(y, x)
+
+
 def anchors(n: int, repeat: int, only: str = "") -> None:
     """The core against scipy, numpy-quaternion and quaternionic, and each operation's memory floor.
 
@@ -549,6 +574,7 @@ def anchors(n: int, repeat: int, only: str = "") -> None:
         f"{'operation':<22}" + "".join(f"{name:>17}" for name in libraries) + f"{'floor':>8}"
         f"{'core vs fastest other':>23}{'core, 1 vs it':>15}{'core / floor':>14}{'core, 1 / floor':>17}"
     )
+    bound: dict[str, tuple[float, ...]] = {}
     for name, calls, moved in _anchor_operations(n):
         if only not in name:
             continue
@@ -569,7 +595,35 @@ def anchors(n: int, repeat: int, only: str = "") -> None:
         cells = "".join(f"{times[lib] * 1e3:17.1f}" if lib in times else f"{'-':>17}" for lib in libraries)
         floors = f"{times['core'] / floor:13.1f}x{times['core, 1'] / floor:16.1f}x"
         print(f"{name:<22}{cells}{floor * 1e3:8.1f}{versus}{floors}", flush=True)
+        if name in _ARITHMETIC and core.KERNELS == "c":
+            bound[name] = (times["core"], times["core, 1"], floor, *_time_arithmetic(name, n, repeat, threads))
     print()
+    if bound:
+        print("## Bound by arithmetic: each trigonometric kernel against its sines and cosines, or arctangents,")
+        print("alone over as many numbers (the vectorised ones it calls, into fresh outputs); ms")
+        print(
+            f"{'operation':<30}{'function':>14}{'core':>8}{'alone':>8}{'core, 1':>9}{'alone, 1':>10}"
+            f"{'core / alone':>14}{'core, 1 / alone, 1':>20}{'alone / floor':>15}"
+        )
+        for name, (ours, ours_1, floor, alone, alone_1) in bound.items():
+            function, per_row = _ARITHMETIC[name]
+            label = f"{function} x{per_row}"
+            print(
+                f"{name:<30}{label:>14}{ours * 1e3:8.1f}{alone * 1e3:8.1f}{ours_1 * 1e3:9.1f}{alone_1 * 1e3:10.1f}"
+                f"{ours / alone:13.2f}x{ours_1 / alone_1:19.2f}x{alone / floor:14.1f}x"
+            )
+        print()
+
+
+def _time_arithmetic(name: str, n: int, repeat: int, threads: int) -> tuple[float, float]:
+    """Best times of row ``name``'s trigonometry alone, on the kernels' threads and on one."""
+    call = _arithmetic(name, n)
+    alone = best_seconds(call, repeat)
+    _native.KERNEL_THREADS = 1
+    try:
+        return alone, best_seconds(call, repeat)
+    finally:
+        _native.KERNEL_THREADS = threads
 
 
 def memory(n: int) -> None:

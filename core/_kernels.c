@@ -1127,13 +1127,21 @@ void rs_angle_from_complex(const double *restrict z, double *restrict out, i64 n
         }
         double *o = out + start;
         atan2_block(y, x, o, m);
-        for (i64 i = 0; i < m; i++) {
-            double angle = o[i];
-            if (!(fabs(fabs(angle) - pi) > 1e-14) | !(fabs(x[i]) <= 1.7976931348623157e308) |
-                !(fabs(y[i]) <= 1.7976931348623157e308))
-                angle = atan2(y[i], x[i]);
-            o[i] = angle <= -pi ? pi : angle;
-        }
+        /* whether some row is to be done again, in a loop that vectorises; then those rows. Only they can wrap:
+         * an angle at -pi is within 1e-14 of it. */
+        double again = 0.0; /* a double, as the loop's other numbers are, so that it vectorises */
+        for (i64 i = 0; i < m; i++)
+            again = !(fabs(fabs(o[i]) - pi) > 1e-14) | !(fabs(x[i]) <= 1.7976931348623157e308) |
+                            !(fabs(y[i]) <= 1.7976931348623157e308)
+                        ? 1.0
+                        : again;
+        if (again != 0.0)
+            for (i64 i = 0; i < m; i++)
+                if (!(fabs(fabs(o[i]) - pi) > 1e-14) | !(fabs(x[i]) <= 1.7976931348623157e308) |
+                    !(fabs(y[i]) <= 1.7976931348623157e308)) {
+                    double angle = atan2(y[i], x[i]);
+                    o[i] = angle <= -pi ? pi : angle;
+                }
     }
 }
 
