@@ -223,10 +223,16 @@ static inline __attribute__((always_inline)) void locate_rows(const double *rest
         int inside = 1;
         for (int j = 0; j < lanes; j++) inside &= (begin <= x[j]) & (x[j] < end);
         if (inside) {
-            for (int j = 0; j < m; j++) {
-                index[i + j] = last;
-                fraction[i + j] = (x[j] - begin) / (end - begin);
-            }
+            if (m == lanes)
+                for (int j = 0; j < lanes; j++) {
+                    index[i + j] = last;
+                    fraction[i + j] = (x[j] - begin) / (end - begin);
+                }
+            else
+                for (int j = 0; j < m; j++) {
+                    index[i + j] = last;
+                    fraction[i + j] = (x[j] - begin) / (end - begin);
+                }
             continue;
         }
         for (int j = 0; j < lanes; j++) low[j] = 0;
@@ -235,9 +241,15 @@ static inline __attribute__((always_inline)) void locate_rows(const double *rest
             for (int j = 0; j < lanes; j++) low[j] = times[low[j] + half] <= x[j] ? low[j] + half : low[j];
             size -= half;
         }
+        /* a full group stored with a fixed count, here and above: a loop of m stores became the compiler's
+         * memcpy, a rep movsq (a microcoded string move) per group. At 1M samples among 50 keyframes on one
+         * thread, 2.7 -> 2.0 ms ordered and 7.4 -> 6.5 shuffled, the same bits */
+        if (m == lanes)
+            for (int j = 0; j < lanes; j++) index[i + j] = low[j];
+        else
+            for (int j = 0; j < m; j++) index[i + j] = low[j];
         for (int j = 0; j < m; j++) {
             i64 at = low[j];
-            index[i + j] = at;
             fraction[i + j] = (x[j] - times[at]) / (times[at + 1] - times[at]);
         }
         last = low[m - 1];
