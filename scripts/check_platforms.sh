@@ -172,21 +172,14 @@ in_root() { # in_root ROOTFS [NAME=VALUE...] COMMAND...: COMMAND in ROOTFS with 
 }
 
 # ----------------------------------------------------------------- 1. root --
+# shellcheck source=scripts/deb822_mirror.sh
+. "$ROOT/scripts/deb822_mirror.sh"
 debian_mirror() {
     # The first URI of the host's deb822 stanza that serves its own release: the same archive serves the others.
     local codename
     # shellcheck disable=SC1091 # the host's
     codename=$(. /etc/os-release && echo "${VERSION_CODENAME:-}")
-    if [[ -r $HOST_SOURCES && -n $codename ]]; then
-        awk -v suite="$codename" '
-            function flush() { if (uri != "" && found && !printed) { print uri; printed = 1 } uri = ""; found = 0 }
-            /^[[:space:]]*#/ { next }
-            /^[[:space:]]*$/ { flush(); next }
-            tolower($1) == "uris:" { uri = $2 }
-            tolower($1) == "suites:" { for (i = 2; i <= NF; i++) if ($i == suite) found = 1 }
-            END { flush() }
-        ' "$HOST_SOURCES"
-    fi
+    if [[ -n $codename ]]; then deb822_mirror "$HOST_SOURCES" "$codename"; fi
 }
 MIRROR=${PLATFORM_MIRROR:-$(debian_mirror)}
 [[ -n $MIRROR ]] || fail "Expected PLATFORM_MIRROR, or a URIs: line for this host's release in $HOST_SOURCES"

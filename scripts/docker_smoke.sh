@@ -137,19 +137,9 @@ docker info >/dev/null 2>&1 || fail "Expected the engine to answer 'docker info'
 echo "engine: $(docker version --format 'server {{.Server.Version}}, client {{.Client.Version}}')"
 
 # --------------------------------------------------------- 2. base image ----
-debian_mirror() {
-    # The first URI of the deb822 stanza that serves $SUITE itself.
-    if [[ -r $HOST_SOURCES ]]; then
-        awk -v suite="$SUITE" '
-            function flush() { if (uri != "" && found && !printed) { print uri; printed = 1 } uri = ""; found = 0 }
-            /^[[:space:]]*#/ { next }
-            /^[[:space:]]*$/ { flush(); next }
-            tolower($1) == "uris:" { uri = $2 }
-            tolower($1) == "suites:" { for (i = 2; i <= NF; i++) if ($i == suite) found = 1 }
-            END { flush() }
-        ' "$HOST_SOURCES"
-    fi
-}
+# shellcheck source=scripts/deb822_mirror.sh
+. "$ROOT/scripts/deb822_mirror.sh"
+debian_mirror() { deb822_mirror "$HOST_SOURCES" "$SUITE"; } # the stanza that serves $SUITE itself
 
 build_rootfs_tar() { # build_rootfs_tar MIRROR OUTPUT_TAR
     local mirror=$1 output=$2 rootfs="$SCRATCH/rootfs"
