@@ -1043,7 +1043,36 @@ RS_WIDE int rs_complex_multiply(const double *restrict a, i64 a_stride, const do
 
 /* Conjugates, the inverse rotations: the first component kept, the others negated; rows of width 4
  * (quaternions) or 2 (complex numbers). */
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <emmintrin.h>
+/* Conjugates by streaming stores, which write around the cache: a plain store first reads its line in, so a
+ * conjugate moved 1.5 times its bytes. Only for a call's output of 8 MiB or more (half the last-level cache here: it
+ * would mostly leave the cache anyway), aligned to 16 bytes (numpy's buffers are). At N = 1,000,000 quaternions on one thread: 4.35 -> 3.1
+ * ms, against numpy-quaternion's 4.1. The same bits: the signs flipped by an exclusive or, as negation flips them.
+ * Compose, quaternion -> matrix and the others gained nothing from it, measured. */
+#define RS_STREAM_BYTES (8 * 1024 * 1024)
+static int conjugate_streamed(const double *restrict in, double *restrict out, i64 n, int width) {
+    if ((i64)sizeof(double) * width * n < RS_STREAM_BYTES || ((uintptr_t)out & 15) != 0) return 0;
+    const __m128d flip_second = _mm_set_pd(-0.0, 0.0), flip_both = _mm_set_pd(-0.0, -0.0);
+    if (width == 4)
+        for (i64 i = 0; i < n; i++) {
+            _mm_stream_pd(out + 4 * i, _mm_xor_pd(_mm_loadu_pd(in + 4 * i), flip_second));
+            _mm_stream_pd(out + 4 * i + 2, _mm_xor_pd(_mm_loadu_pd(in + 4 * i + 2), flip_both));
+        }
+    else
+        for (i64 i = 0; i < n; i++) _mm_stream_pd(out + 2 * i, _mm_xor_pd(_mm_loadu_pd(in + 2 * i), flip_second));
+    _mm_sfence(); /* streaming stores are weakly ordered: visible to every thread before the kernel returns */
+    return 1;
+}
+#else
+static int conjugate_streamed(const double *restrict in, double *restrict out, i64 n, int width) {
+    (void)in, (void)out, (void)n, (void)width;
+    return 0;
+}
+#endif
+
 void rs_conjugate(const double *restrict in, double *restrict out, i64 n, int width) {
+    if (conjugate_streamed(in, out, n, width)) return;
     if (width == 4) {
         for (i64 i = 0; i < n; i++) {
             const double *a = in + 4 * i;

@@ -556,6 +556,28 @@ def test_quaternion_conjugates_match_the_reference(n: int) -> None:
     same(quaternion_conjugate(q), q * np.array([1.0, -1.0, -1.0, -1.0]))  # and what a conjugate is
 
 
+@pytest.mark.parametrize("width", [4, 2])
+def test_conjugates_beyond_the_streaming_size_are_exact(width: int) -> None:
+    """From 8 MiB of output the kernel writes by streaming stores, aligned to 16 bytes; else by plain ones. Both give
+    the very bits of a negation (NaN's sign included), from an input aligned or not."""
+    assert _native._LIBRARY is not None
+    n = 8 * 1024 * 1024 // (8 * width) + 3  # past the threshold, and not a multiple of anything
+    rows = np.random.default_rng(40).normal(size=(n, width))
+    rows[:4] = np.array([[np.nan], [-np.nan], [0.0], [-0.0]])  # rows of NaNs and of zeros, of both signs
+    expected = rows * np.array([1.0] + [-1.0] * (width - 1))
+    expected.view(np.int64)[:, 1:] = rows.view(np.int64)[:, 1:] ^ np.int64(-(2**63))  # negation flips NaN's sign too
+    assert_same_bits = np.testing.assert_array_equal
+    assert_same_bits(_native.conjugate(rows).view(np.int64), expected.view(np.int64))
+    buffer = np.zeros(n * width + 2)
+    for in_offset, out_offset in [(1, 0), (0, 1), (1, 1)]:  # by 8 bytes: out unaligned takes the plain stores
+        source = buffer[in_offset : in_offset + n * width]
+        source[:] = rows.ravel()
+        out = np.full(n * width + 1, 7.0)
+        _native._LIBRARY.rs_conjugate(source.ctypes.data, out[out_offset:].ctypes.data, n, width)
+        assert_same_bits(out[out_offset : out_offset + n * width].view(np.int64), expected.ravel().view(np.int64))
+        assert out[n * width if out_offset == 0 else 0] == 7.0  # and nothing beyond the output
+
+
 @pytest.mark.parametrize("convention", ["column_vectors", "row_vectors"])
 @pytest.mark.parametrize("n", SIZES)
 def test_2d_matrices_and_spinors_match_the_reference(n: int, convention: str) -> None:
