@@ -1046,10 +1046,10 @@ RS_WIDE int rs_complex_multiply(const double *restrict a, i64 a_stride, const do
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <emmintrin.h>
 /* Conjugates by streaming stores, which write around the cache: a plain store first reads its line in, so a
- * conjugate moved 1.5 times its bytes. Only for a call's output of 8 MiB or more (half the last-level cache here: it
- * would mostly leave the cache anyway), aligned to 16 bytes (numpy's buffers are). At N = 1,000,000 quaternions on one thread: 4.35 -> 3.1
- * ms, against numpy-quaternion's 4.1. The same bits: the signs flipped by an exclusive or, as negation flips them.
- * Compose, quaternion -> matrix and the others gained nothing from it, measured. */
+ * conjugate moved 1.5 times its bytes. Only for a call's output of 8 MiB or more (half the last-level cache here:
+ * it would mostly leave the cache anyway), aligned to 16 bytes (numpy's buffers are). At N = 1,000,000 quaternions
+ * on one thread: 4.35 -> 3.1 ms, against numpy-quaternion's 4.1. The same bits: the signs flipped by an exclusive
+ * or, as negation flips them. Compose and quaternion -> matrix gained nothing from such stores, measured. */
 #define RS_STREAM_BYTES (8 * 1024 * 1024)
 static int conjugate_streamed(const double *restrict in, double *restrict out, i64 n, int width) {
     if ((i64)sizeof(double) * width * n < RS_STREAM_BYTES || ((uintptr_t)out & 15) != 0) return 0;
@@ -1226,7 +1226,8 @@ static inline __attribute__((always_inline)) void nlerp_body(const double *restr
 }
 
 RS_WIDE void rs_nlerp(const double *restrict keys, const double *restrict chord, const double *restrict blow,
-              const double *restrict times, i64 k, const double *restrict t, double *restrict out, i64 n, int width) {
+                      const double *restrict times, i64 k, const double *restrict t, double *restrict out, i64 n,
+                      int width) {
     if (width == 4)
         blow ? nlerp_body(keys, chord, blow, times, k, t, out, n, 4, 1)
              : nlerp_body(keys, chord, blow, times, k, t, out, n, 4, 0);
@@ -1307,7 +1308,7 @@ RS_WIDE int rs_complex_from_matrix_2d_checked(const double *restrict in, double 
 #define RS_SINCOS_LANES(NAME, VD, VI, ATTRIBUTES)                                                                    \
     static inline ATTRIBUTES VI NAME(VD x, VD *restrict sine, VD *restrict cosine) {                                \
         const VD zero = {0}, one = zero + 1.0;                                                                       \
-        const VI sign_bit = (VI){0} + INT64_MIN, exponent_mask = (VI){0} + 0x7ff0000000000000;                                    \
+        const VI sign_bit = (VI){0} + INT64_MIN, exponent_mask = (VI){0} + 0x7ff0000000000000;                      \
         VI slow = ~((VD)((VI)x & ~sign_bit) < RS_SINCOS_BOUND); /* also inf and NaN */                              \
         x = RS_SELECT(VI, slow, zero, x);                                                                            \
         VD shifted = x * 6.36619772367581382433e-01 + 0x1.8p52; /* rint by the 1.5 2^52 shift: n in the low bits */ \
@@ -1345,8 +1346,9 @@ RS_WIDE int rs_complex_from_matrix_2d_checked(const double *restrict in, double 
         VD c = ww + (((one - ww) - hz) + (z * rc - y0 * y1));                                                        \
         VI odd = (n & 1) != 0;                                                                                       \
         VD sin_r = RS_SELECT(VI, odd, c, s), cos_r = RS_SELECT(VI, odd, s, c);                                       \
-        *sine = (VD)((VI)sin_r ^ ((n << 62) & sign_bit));         /* bit 1 of n: negated for n = 2, 3 mod 4 */   \
-        *cosine = (VD)((VI)cos_r ^ (((n + 1) << 62) & sign_bit)); /* for n = 1, 2 mod 4 */                       \
+        /* bit 1 of n as a mask by a comparison, with no shift (AVX2 has no 64-bit arithmetic shift) */          \
+        *sine = (VD)((VI)sin_r ^ (((n & 2) != 0) & sign_bit));         /* negated for n = 2, 3 mod 4 */          \
+        *cosine = (VD)((VI)cos_r ^ ((((n + 1) & 2) != 0) & sign_bit)); /* for n = 1, 2 mod 4 */                  \
         return slow;                                                                                                 \
     }
 /* sin and cos of n numbers, LANES at a time, the last few padded; the flagged ones again with libm's */
