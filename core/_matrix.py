@@ -92,9 +92,17 @@ def orthogonality_defect(m: np.ndarray) -> np.ndarray:
     over many tiny matrix products.
     """
     if m.shape[0] < SMALL_BATCH:
-        gram = np.matmul(m.transpose(0, 2, 1), m)
+        with np.errstate(invalid="ignore"):  # the NaN of inf - inf, as below
+            gram = np.matmul(m.transpose(0, 2, 1), m)
         gram -= np.eye(m.shape[1])
-        return row_norms(gram, rescale=False)
+        defect = row_norms(gram, rescale=False)
+        # Products beyond the float range can make an entry inf - inf = NaN: with fused multiply-adds a BLAS
+        # kernel's sums stay inf, without them (a CPU with no FMA) they do not. The diagonal, sums of squares, is
+        # inf then, and so is the norm; a NaN input leaves the diagonal NaN.
+        if np.isnan(defect).any():
+            diagonal = np.diagonal(gram, axis1=1, axis2=2)
+            defect = np.where(np.isnan(defect), np.sqrt(np.einsum("ni,ni->n", diagonal, diagonal)), defect)
+        return defect
     columns = [m[:, :, k] for k in range(m.shape[1])]  # (N, d) views
     diagonal = np.einsum("ij,ij->i", columns[0], columns[0]) - 1
     diagonal *= diagonal

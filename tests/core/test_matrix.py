@@ -71,6 +71,24 @@ def test_matrices_whose_gram_matrix_overflows_are_refused_or_projected(n, rng):
         core.decode("matrix_2d", {"matrix": core.matrix_2d_from_complex(z) * 1e200})
 
 
+@pytest.mark.parametrize("n", [1, 100])
+def test_a_gram_entry_of_inf_minus_inf_gives_an_inf_defect_not_nan(n):
+    """Columns (s, s, 0) and (-s, s, 0) at s = 1e200: their dot product rounds to -inf + inf = NaN where the BLAS
+    kernel (chosen by the CPU) has no fused multiply-add, and a NaN defect passes every tolerance. The diagonal is
+    inf, and so must be the defect: the matrix is refused, not rescaled into a rotation. With FMA the kernel's sums
+    stay inf, so this fails only on a CPU without it (as under `qemu-x86_64 -cpu Nehalem`), where it did."""
+    s = 1e200
+    m = np.broadcast_to(np.array([[s, -s, 0.0], [s, s, 0.0], [0.0, 0.0, 1.0]]), (n, 3, 3)).copy()  # det 2 s^2 > 0
+    with np.errstate(over="ignore"):
+        assert np.isposinf(orthogonality_defect(m)).all()
+    with pytest.raises(core.InvalidRotationError, match=r"got \|M\^T M - I\| = inf$"):
+        quaternion_from_matrix(m)
+    nan = m.copy()
+    nan[0, 2, 2] = np.nan  # a NaN entry stays NaN (inputs are checked for it before)
+    with np.errstate(over="ignore", invalid="ignore"):
+        assert np.isnan(orthogonality_defect(nan)[0])
+
+
 def test_projection_is_the_svd_polar_factor(rng):
     r = Rotation.random(200, rng=rng).as_matrix()
     m = r + rng.normal(scale=0.05, size=r.shape)
