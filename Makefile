@@ -48,7 +48,7 @@ serve: $(INSTALL_STAMP) ## Serve the API on 127.0.0.1:8000 (ROTATION_SERVICE_* s
 PYTEST_WORKERS ?= 2
 RUN_CHECKS = VENV=$(VENV) PYTEST_WORKERS=$(PYTEST_WORKERS) bash scripts/run_checks.sh
 CHECK_LEAVES_OUT = make check: left out the Debian packages (apt), the browser tests (Chromium), the load tests \
-	(wrk) and the container smoke test (Docker); make test runs them, as root
+	(wrk), the emulated-CPU test (qemu) and the container smoke test (Docker); make test runs them, as root
 
 pytest: $(TEST_STAMP) ## Run the pytest suite alone (both passes)
 	$(RUN_CHECKS) --name 'make pytest' --pytest
@@ -82,7 +82,7 @@ bench: $(TEST_STAMP) ## Run every benchmark (figures in docs/benchmarks.md); ins
 check: $(TEST_STAMP) ## Lint and run every test that needs neither root nor Docker (says what it left out)
 	@echo "$(CHECK_LEAVES_OUT)"
 	@rc=0; $(RUN_CHECKS) --name 'make check' --lint --pytest \
-		--narrow 'not browser and not load and not docker and ' || rc=$$?; \
+		--narrow 'not browser and not load and not docker and not emulator and ' || rc=$$?; \
 	echo "$(CHECK_LEAVES_OUT)"; exit $$rc
 
 clean: ## Remove build leftovers and the install stamps (keeps .venv)

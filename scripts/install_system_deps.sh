@@ -4,12 +4,13 @@
 # Usage: scripts/install_system_deps.sh [PACKAGE...]
 #
 # With no argument it installs the full set (browser, browser driver, container
-# engine, debootstrap, load generator, and a C compiler for the core's kernels). It is idempotent: packages already
+# engine, debootstrap, load generator, a C compiler for the core's kernels, and qemu's user-mode emulators, which
+# run the kernels' baseline builds on an emulated CPU without AVX2: tests/test_baseline_cpu.py). It is idempotent: packages already
 # installed are skipped, and `apt-get update` runs once, only when something is
 # missing. It uses sudo only when not run as root.
 set -euo pipefail
 
-DEFAULT_PACKAGES=(chromium chromium-driver docker.io debootstrap wrk gcc libc6-dev)
+DEFAULT_PACKAGES=(chromium chromium-driver docker.io debootstrap wrk gcc libc6-dev qemu-user-static)
 
 if (($# > 0)); then
     packages=("$@")

@@ -123,7 +123,7 @@ def test_make_check_runs_the_lint_gate_and_every_test_but_those_needing_root_or_
     assert dry.returncode == 0, dry.stderr
     recipe = dry.stdout.replace("\\\n", " ")
     assert "bash scripts/run_checks.sh --name 'make check' --lint --pytest" in recipe, recipe
-    assert "--narrow 'not browser and not load and not docker and '" in recipe, recipe
+    assert "--narrow 'not browser and not load and not docker and not emulator and '" in recipe, recipe
     assert "install_system_deps" not in recipe and "--smoke" not in recipe
     assert recipe.count("left out the Debian packages") == 2  # it says what it did not run, before and after
 
