@@ -65,13 +65,8 @@ HOST_SOURCES=/etc/apt/sources.list.d/debian.sources
 HOST_CA_BUNDLE=/etc/ssl/certs/ca-certificates.crt
 WORK=/opt/rotation-check # inside each root
 
-log() { printf '\n==> %s\n' "$*"; }
-fail() {
-    printf 'FAIL: %s\n' "$*" >&2
-    exit 1
-}
-now() { date +%s.%N; }
-seconds_since() { awk -v start="$1" -v end="$(now)" 'BEGIN { printf "%.0f", end - start }'; }
+# shellcheck source=scripts/common.sh
+. "$ROOT/scripts/common.sh" # log, fail, now, seconds_since, deb822_mirror
 
 for tool in debootstrap unshare chroot flock git tar python3 awk sha256sum nice timeout; do
     command -v "$tool" >/dev/null 2>&1 || fail "Expected '$tool' on PATH"
@@ -172,8 +167,6 @@ in_root() { # in_root ROOTFS [NAME=VALUE...] COMMAND...: COMMAND in ROOTFS with 
 }
 
 # ----------------------------------------------------------------- 1. root --
-# shellcheck source=scripts/deb822_mirror.sh
-. "$ROOT/scripts/deb822_mirror.sh"
 debian_mirror() {
     # The first URI of the host's deb822 stanza that serves its own release: the same archive serves the others.
     local codename
@@ -388,7 +381,7 @@ check_platform() { # check_platform SUITE/ARCH: appends one line to RESULTS, and
     local format='%-15s %s: %s (%s), Python %s, gcc %s (%s warnings), numpy %s, KERNELS %s; %s; %ss in all'
     # shellcheck disable=SC2059 # the format is the line above
     RESULTS+=("$(printf "$format" "$platform" "${status^^}" "${machine:-?}" "$mode" "${python:-?}" "${gcc:-?}" \
-        "${warnings:-?}" "${numpy_version:-?}" "${kernels:-?}" "$tests" "$(seconds_since "$start")")")
+        "${warnings:-?}" "${numpy_version:-?}" "${kernels:-?}" "$tests" "$(seconds_since "$start" 0)")")
     echo "${RESULTS[-1]}"
     if [[ $status != ok ]]; then FAILED=$((FAILED + 1)); fi
 }

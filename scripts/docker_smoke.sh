@@ -42,13 +42,8 @@ SMOKE_WORKERS=${SMOKE_WORKERS:-2}
 HOST_SOURCES=/etc/apt/sources.list.d/debian.sources
 HOST_CA_BUNDLE=/etc/ssl/certs/ca-certificates.crt
 
-log() { printf '\n==> %s\n' "$*"; }
-fail() {
-    printf 'FAIL: %s\n' "$*" >&2
-    exit 1
-}
-now() { date +%s.%N; }
-seconds_since() { awk -v start="$1" -v end="$(now)" 'BEGIN { printf "%.1f", end - start }'; }
+# shellcheck source=scripts/common.sh
+. "$ROOT/scripts/common.sh" # log, fail, now, seconds_since, deb822_mirror
 
 for tool in dockerd docker debootstrap chroot python3 tar awk; do
     command -v "$tool" >/dev/null 2>&1 ||
@@ -137,8 +132,6 @@ docker info >/dev/null 2>&1 || fail "Expected the engine to answer 'docker info'
 echo "engine: $(docker version --format 'server {{.Server.Version}}, client {{.Client.Version}}')"
 
 # --------------------------------------------------------- 2. base image ----
-# shellcheck source=scripts/deb822_mirror.sh
-. "$ROOT/scripts/deb822_mirror.sh"
 debian_mirror() { deb822_mirror "$HOST_SOURCES" "$SUITE"; } # the stanza that serves $SUITE itself
 
 build_rootfs_tar() { # build_rootfs_tar MIRROR OUTPUT_TAR
