@@ -65,12 +65,12 @@ docker-smoke: system-deps ## Build the image and check the running container
 lint-docker: $(TEST_STAMP) ## Lint the Dockerfile (hadolint, warning level)
 	$(VENV)/bin/hadolint --failure-threshold warning Dockerfile
 
-# Every benchmark in turn; only wrk (for bench_service) and Chromium (for bench_playground) are installed, and no
-# image is built.
+# Every benchmark in turn; only wrk (for bench_service), Chromium (for bench_playground) and SLEEF's headers (for
+# bench_trig) are installed, and no image is built.
 BENCHMARKS = bench_core bench_single bench_interpolate bench_rigid bench_service bench_request_path bench_binary \
-	bench_cli bench_client bench_playground bench_frames
-bench: $(TEST_STAMP) ## Run every benchmark (figures in docs/benchmarks.md); installs wrk, Chromium and the peers, builds no image
-	bash scripts/install_system_deps.sh wrk chromium
+	bench_cli bench_client bench_playground bench_frames bench_trig
+bench: $(TEST_STAMP) ## Run every benchmark (figures in docs/benchmarks.md); installs wrk, Chromium, SLEEF and the peers, builds no image
+	bash scripts/install_system_deps.sh wrk chromium libsleef-dev
 	$(PIP) install --quiet -e '.[test,bench]'
 	@for name in $(BENCHMARKS); do \
 		echo "==> benchmarks/$$name.py"; \
