@@ -11,9 +11,9 @@
 // slider dragged meanwhile sends only its latest twist when they return).
 
 import * as THREE from "../vendor/three.module.js";
-import { OrbitControls } from "../vendor/OrbitControls.js";
 import { ApiError, postJson } from "./api.js";
 import { announce, el, plainWords } from "./format.js";
+import { CellStage } from "./view3d.js";
 
 const RINGS = 29; // odd, so that one ring sits at x = 0, where both weights are 1/2
 const SIDES = 24;
@@ -99,23 +99,9 @@ const bones = (twist) => ({
   translation: [[0, 0, 0], [0, 0, 0]],
 });
 
-class Stage {
+class Stage extends CellStage {
   constructor(canvas, mesh) {
-    this.canvas = canvas;
-    // preserveDrawingBuffer keeps the last frame readable for screenshots and pixel checks.
-    this.renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
-    this.renderer.setClearColor(0xf4f6f9);
-    this.renderer.setScissorTest(true);
-    this.scene = new THREE.Scene();
-    this.scene.add(new THREE.AmbientLight(0xffffff, 1.2));
-    const light = new THREE.DirectionalLight(0xffffff, 2.4);
-    light.position.set(2, -3, 5);
-    this.scene.add(light);
-    this.camera = new THREE.PerspectiveCamera(30, 1, 0.1, 100);
-    this.camera.up.set(0, 0, 1);
-    this.camera.position.set(2.4, -6.2, 2.6);
-    this.controls = new OrbitControls(this.camera, canvas);
-    this.controls.addEventListener("change", () => this.requestRender());
+    super(canvas, { ambient: 1.2, direct: 2.4, light: [2, -3, 5], fov: 30, eye: [2.4, -6.2, 2.6] });
     const index = mesh.triangles.flat();
     this.bodies = METHODS.map(({ colour }) => {
       // One position buffer per body, shared by its surface and its wireframe, rewritten in place.
@@ -133,8 +119,6 @@ class Stage {
       this.scene.add(body);
       return body;
     });
-    this.pending = false;
-    new ResizeObserver(() => this.requestRender()).observe(canvas);
   }
 
   setPoints(i, points) {
@@ -153,35 +137,10 @@ class Stage {
     return METHODS.map((_, i) => (columns === 2 ? [i, 0, 2, 1] : [0, i, 1, 2]));
   }
 
-  requestRender() {
-    if (this.pending) return;
-    this.pending = true;
-    requestAnimationFrame(() => {
-      this.pending = false;
-      this.render();
-    });
-  }
-
-  render() {
-    const width = this.canvas.clientWidth;
-    const height = this.canvas.clientHeight;
-    if (!width || !height) return;
-    this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
-    this.renderer.setSize(width, height, false);
-    this.cells().forEach(([column, row, columns, rows], i) => {
-      const w = width / columns;
-      const h = height / rows;
-      const x = column * w;
-      const y = height - (row + 1) * h;
-      this.renderer.setViewport(x, y, w, h);
-      this.renderer.setScissor(x, y, w, h);
-      this.camera.aspect = w / h;
-      // A tall cell zooms out to keep the whole length of the cylinder in view; a wide, low one zooms in.
-      this.camera.zoom = Math.min(1.4, (w / h) / 1.35);
-      this.camera.updateProjectionMatrix();
-      this.bodies.forEach((body, j) => { body.visible = i === j; });
-      this.renderer.render(this.scene, this.camera);
-    });
+  showCell(i, count, w, h) {
+    // A tall cell zooms out to keep the whole length of the cylinder in view; a wide, low one zooms in.
+    this.camera.zoom = Math.min(1.4, (w / h) / 1.35);
+    this.bodies.forEach((body, j) => { body.visible = i === j; });
   }
 }
 

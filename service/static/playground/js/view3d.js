@@ -78,35 +78,93 @@ class Body {
   }
 }
 
-export class RotationView {
+/**
+ * A scene drawn on demand in one canvas, in cells that share its camera: a renderer, the lights, an orbiting
+ * camera (z up) and at most one frame per animation frame. Subclasses give their cells (`cells`) and, for each,
+ * its zoom and what it shows (`showCell`).
+ */
+export class CellStage {
   /**
    * @param {HTMLCanvasElement} canvas
-   * @param {{triad?: boolean}} options  triad: draw the labelled world axes X, Y, Z (the frame view draws its own).
+   * @param {{ambient: number, direct: number, light: number[], fov: number, eye: number[]}} setup
+   *   the lights' intensities, the directional light's position, the camera's field of view and position.
    */
-  constructor(canvas, { triad = true } = {}) {
+  constructor(canvas, { ambient, direct, light, fov, eye }) {
     this.canvas = canvas;
     // preserveDrawingBuffer keeps the last frame readable for screenshots and pixel checks.
     this.renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
     this.renderer.setClearColor(0xf4f6f9);
     this.renderer.setScissorTest(true);
     this.scene = new THREE.Scene();
-    this.scene.add(new THREE.AmbientLight(0xffffff, 1.6));
-    const light = new THREE.DirectionalLight(0xffffff, 2.2);
-    light.position.set(3, 2, 5);
-    this.scene.add(light);
-    this.camera = new THREE.PerspectiveCamera(38, 1, 0.1, 100);
+    this.scene.add(new THREE.AmbientLight(0xffffff, ambient));
+    const sun = new THREE.DirectionalLight(0xffffff, direct);
+    sun.position.set(...light);
+    this.scene.add(sun);
+    this.camera = new THREE.PerspectiveCamera(fov, 1, 0.1, 100);
     this.camera.up.set(0, 0, 1);
-    this.camera.position.set(5.9, 4.3, 3.4);
+    this.camera.position.set(...eye);
     this.controls = new OrbitControls(this.camera, canvas);
+    this.controls.addEventListener("change", () => this.requestRender());
+    this.pending = false;
+    new ResizeObserver(() => this.requestRender()).observe(canvas);
+  }
+
+  /** Cells as [column, row, columns, rows]: one, the whole canvas. */
+  cells() {
+    return [[0, 0, 1, 1]];
+  }
+
+  /** Before cell `i` of `count` is drawn, `w` by `h` pixels: set the camera's zoom and what the cell shows. */
+  showCell(i, count, w, h) {}
+
+  requestRender() {
+    if (this.pending) return;
+    this.pending = true;
+    requestAnimationFrame(() => {
+      this.pending = false;
+      this.render();
+    });
+  }
+
+  render() {
+    const width = this.canvas.clientWidth;
+    const height = this.canvas.clientHeight;
+    if (!width || !height) return;
+    this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
+    this.renderer.setSize(width, height, false);
+    // Clear the whole canvas first: a cell grid may not cover it all.
+    this.renderer.setViewport(0, 0, width, height);
+    this.renderer.setScissor(0, 0, width, height);
+    this.renderer.clear();
+    const cells = this.cells();
+    cells.forEach(([column, row, columns, rows], i) => {
+      const w = width / columns;
+      const h = height / rows;
+      const x = column * w;
+      const y = height - (row + 1) * h;
+      this.renderer.setViewport(x, y, w, h);
+      this.renderer.setScissor(x, y, w, h);
+      this.camera.aspect = w / h;
+      this.showCell(i, cells.length, w, h);
+      this.camera.updateProjectionMatrix();
+      this.renderer.render(this.scene, this.camera);
+    });
+  }
+}
+
+export class RotationView extends CellStage {
+  /**
+   * @param {HTMLCanvasElement} canvas
+   * @param {{triad?: boolean}} options  triad: draw the labelled world axes X, Y, Z (the frame view draws its own).
+   */
+  constructor(canvas, { triad = true } = {}) {
+    super(canvas, { ambient: 1.6, direct: 2.2, light: [3, 2, 5], fov: 38, eye: [5.9, 4.3, 3.4] });
     this.controls.target.set(0, 0, 0.3);
     this.controls.update();
-    this.controls.addEventListener("change", () => this.requestRender());
     if (triad) this.addTriad();
     this.bodies = [];
     this.arrows = [];
     this.layout = "overlay";
-    this.pending = false;
-    new ResizeObserver(() => this.requestRender()).observe(canvas);
   }
 
   addTriad() {
@@ -165,40 +223,10 @@ export class RotationView {
     return this.bodies.map((_, i) => [i % columns, Math.floor(i / columns), columns, rows]);
   }
 
-  requestRender() {
-    if (this.pending) return;
-    this.pending = true;
-    requestAnimationFrame(() => {
-      this.pending = false;
-      this.render();
-    });
-  }
-
-  render() {
-    const width = this.canvas.clientWidth;
-    const height = this.canvas.clientHeight;
-    if (!width || !height) return;
-    this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
-    this.renderer.setSize(width, height, false);
-    // Clear the whole canvas first: a cell grid may not cover it all.
-    this.renderer.setViewport(0, 0, width, height);
-    this.renderer.setScissor(0, 0, width, height);
-    this.renderer.clear();
-    const cells = this.cells();
-    cells.forEach(([column, row, columns, rows], i) => {
-      const w = width / columns;
-      const h = height / rows;
-      const x = column * w;
-      const y = height - (row + 1) * h;
-      this.renderer.setViewport(x, y, w, h);
-      this.renderer.setScissor(x, y, w, h);
-      this.camera.aspect = w / h;
-      // Narrow cells zoom out to keep the triad in view; grid cells are small, so zoom in a little.
-      this.camera.zoom = Math.min(1, (w / h) / 1.1) * (cells.length > 1 ? 1.3 : 1);
-      this.camera.updateProjectionMatrix();
-      if (cells.length > 1) this.bodies.forEach((body, j) => { body.group.visible = j === i; });
-      else this.bodies.forEach((body) => { body.group.visible = true; });
-      this.renderer.render(this.scene, this.camera);
-    });
+  showCell(i, count, w, h) {
+    // Narrow cells zoom out to keep the triad in view; grid cells are small, so zoom in a little.
+    this.camera.zoom = Math.min(1, (w / h) / 1.1) * (count > 1 ? 1.3 : 1);
+    if (count > 1) this.bodies.forEach((body, j) => { body.group.visible = j === i; });
+    else this.bodies.forEach((body) => { body.group.visible = true; });
   }
 }
