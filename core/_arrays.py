@@ -72,22 +72,23 @@ def require_finite(arr: np.ndarray, name: str) -> None:
         raise NonFiniteError(f"Expected finite numbers in `{name}`, got {value}", field=name, index=index)
 
 
-_ONES = {k: np.ones(k) for k in (2, 3, 4)}
-
-
 def sum_squares(rows: np.ndarray) -> np.ndarray:
-    """Sum of the squares of each row (N, k), k from 2 to 4; inf where it overflows.
+    """Sum of the squares of each row (N, k), added in index order, ``((r0^2 + r1^2) + r2^2) + r3^2``; inf where
+    it overflows.
 
-    On a block, one square and one BLAS matrix-vector product beat
-    ``einsum("ij,ij->i")``, whose inner loop runs over only k columns; for a
-    few rows the single einsum call is the cheaper.
+    The C kernels and the one-rotation path add them in this order too, so a norm, and whether it is within a
+    tolerance, does not depend on the path a row takes or on the batch it comes in. (numpy's einsum and BLAS add
+    three or four squares in other orders, which differ by an ulp in a quarter to a third of rows.)
     """
     sums: np.ndarray
-    if rows.shape[0] < SMALL_BATCH:
-        sums = np.einsum("ij,ij->i", rows, rows)
-        return sums
-    with np.errstate(over="ignore"):  # as silent as einsum: callers check for inf
-        sums = np.square(rows) @ _ONES[rows.shape[1]]
+    with np.errstate(over="ignore"):  # callers check for inf
+        squares = np.square(rows)
+        if rows.shape[0] < SMALL_BATCH:  # numpy adds fewer than 8 numbers along a row one after another
+            sums = np.add.reduce(squares, axis=1)
+            return sums
+        sums = squares[:, 0] + squares[:, 1] if rows.shape[1] > 1 else squares[:, 0].copy()
+        for k in range(2, rows.shape[1]):
+            sums += squares[:, k]
     return sums
 
 
@@ -103,7 +104,8 @@ def row_norms(rows: np.ndarray, *, rescale: bool = True) -> np.ndarray:
     """
     if rows.ndim != 2:
         rows = rows.reshape(rows.shape[0], -1)
-    norm: np.ndarray = np.sqrt(np.einsum("ij,ij->i", rows, rows))
+    # up to 4 components (vectors, complex numbers, quaternions) in sum_squares' order; more (matrices) by einsum
+    norm: np.ndarray = np.sqrt(sum_squares(rows) if rows.shape[1] <= 4 else np.einsum("ij,ij->i", rows, rows))
     if not rescale or norm.size == 0:
         return norm
     if norm.max() < 1e150 and norm.min() >= 1e-150:  # the common case: two reductions, no temporaries

@@ -187,7 +187,7 @@ def quaternion_from_mrp(mrp: np.ndarray) -> np.ndarray:
     fused = _native.quaternion_from_mrp(mrp) if _native.KERNELS == "c" else None
     if fused is not None:
         return fused
-    s = np.einsum("ij,ij->i", mrp, mrp)
+    s = sum_squares(mrp)  # as the C kernel adds them
     if s.max() < 1e300:
         q = np.empty((mrp.shape[0], 4))
         for rows in row_blocks(mrp.shape[0], STREAM_BLOCK_ROWS):

@@ -723,17 +723,16 @@ int rs_shepperd(const double *restrict in, double *restrict q, double *restrict 
     }
 
 /* The first pass of the rotation-vector and axis-angle encoders over the first m - m % LANES rows of a block:
- * signs, vector parts v (3 a row), scalar parts x and norms |v| y, added as core._arrays.sum_squares adds them,
- * or with axis_order != 0 as numpy's einsum does, (v0^2 + v2^2) + v1^2. Returns how many rows it took. */
+ * signs, vector parts v (3 a row), scalar parts x and norms |v| y, added as core._arrays.sum_squares adds them.
+ * Returns how many rows it took. */
 #define RS_SNAP_ROWS_LANES(NAME, SNAP, VD, ATTRIBUTES)                                                              \
     static ATTRIBUTES i64 NAME(const double *restrict q, i64 m, double half_w, double tolerance, double *restrict v, \
-                               double *restrict x, double *restrict sign, double *restrict y, int axis_order) {     \
+                               double *restrict x, double *restrict sign, double *restrict y) {                     \
         enum { lanes = sizeof(VD) / sizeof(double) };                                                                \
         i64 i = 0;                                                                                                   \
         for (; i + lanes <= m; i += lanes) {                                                                         \
             VD u[3], w, s = SNAP(q + 4 * i, half_w, tolerance, u, &w);                                               \
             VD squares = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];                                                    \
-            if (axis_order) squares = (u[0] * u[0] + u[2] * u[2]) + u[1] * u[1];                                     \
             double root[lanes];                                                                                      \
             for (int l = 0; l < lanes; l++) root[l] = sqrt(squares[l]);                                              \
             memcpy(y + i, root, sizeof root);                                                                        \
@@ -756,9 +755,9 @@ static i64 mrp_rows(const double *restrict q, double *restrict out, i64 n, doubl
     return has_avx2() ? mrp_rows4(q, out, n, half_w, tolerance) : mrp_rows2(q, out, n, half_w, tolerance);
 }
 static i64 snap_rows(const double *restrict q, i64 m, double half_w, double tolerance, double *restrict v,
-                     double *restrict x, double *restrict sign, double *restrict y, int axis_order) {
-    if (has_avx2()) return snap_rows4(q, m, half_w, tolerance, v, x, sign, y, axis_order);
-    return snap_rows2(q, m, half_w, tolerance, v, x, sign, y, axis_order);
+                     double *restrict x, double *restrict sign, double *restrict y) {
+    if (has_avx2()) return snap_rows4(q, m, half_w, tolerance, v, x, sign, y);
+    return snap_rows2(q, m, half_w, tolerance, v, x, sign, y);
 }
 #else
 #define mrp_rows mrp_rows2
@@ -966,7 +965,7 @@ void rs_rotation_vector_from_quaternion(const double *restrict q, double *restri
     double y[RS_BLOCK], x[RS_BLOCK], t[RS_BLOCK], v[3 * RS_BLOCK], sign[RS_BLOCK];
     for (i64 start = 0; start < n; start += RS_BLOCK) {
         i64 m = n - start < RS_BLOCK ? n - start : RS_BLOCK;
-        for (i64 i = snap_rows(q + 4 * start, m, half_w, tolerance, v, x, sign, y, 0); i < m; i++) {
+        for (i64 i = snap_rows(q + 4 * start, m, half_w, tolerance, v, x, sign, y); i < m; i++) {
             double *u = v + 3 * i;
             sign[i] = canonical_snapped(q + 4 * (start + i), half_w, tolerance, u, x + i);
             y[i] = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]); /* as core._arrays.sum_squares adds them */
@@ -994,10 +993,10 @@ void rs_axis_angle_from_quaternion(const double *restrict q, double *restrict ax
     double y[RS_BLOCK], x[RS_BLOCK], v[3 * RS_BLOCK], sign[RS_BLOCK];
     for (i64 start = 0; start < n; start += RS_BLOCK) {
         i64 m = n - start < RS_BLOCK ? n - start : RS_BLOCK;
-        for (i64 i = snap_rows(q + 4 * start, m, half_w, tolerance, v, x, sign, y, 1); i < m; i++) {
+        for (i64 i = snap_rows(q + 4 * start, m, half_w, tolerance, v, x, sign, y); i < m; i++) {
             double *u = v + 3 * i;
             sign[i] = canonical_snapped(q + 4 * (start + i), half_w, tolerance, u, x + i);
-            y[i] = sqrt((u[0] * u[0] + u[2] * u[2]) + u[1] * u[1]); /* as numpy's einsum adds them */
+            y[i] = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]); /* as core._arrays.sum_squares adds them */
         }
         atan2_block(y, x, angle + start, m);
         for (i64 i = 0; i < m; i++) {
@@ -1016,7 +1015,7 @@ void rs_axis_angle_from_quaternion(const double *restrict q, double *restrict ax
                 } else {
                     double s[3], length;
                     for (int k = 0; k < 3; k++) s[k] = u[k] / largest;
-                    length = sqrt((s[0] * s[0] + s[2] * s[2]) + s[1] * s[1]);
+                    length = sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
                     for (int k = 0; k < 3; k++) o[k] = s[k] / length * sign[i];
                 }
             }

@@ -95,7 +95,7 @@ def decode_quaternion(value: object, order: str, tolerance: float) -> Decoding |
         return None
     (a, b, c, d), single = got
     w, x, y, z = (a, b, c, d) if order == "wxyz" else (d, a, b, c)
-    squares = w * w + x * x + y * y + z * z
+    squares = a * a + b * b + c * c + d * d  # in the order given, as the array path adds them
     if not 1e-300 < squares < 1e300:  # zero or extreme: the careful path
         return None
     norm = math.sqrt(squares)

@@ -16,7 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import core
-from core import _one
+from core import _native, _one
 from core._axis_angle import HALF_TURN_TOLERANCE
 from core._euler import FRAMES, SEQUENCES
 
@@ -102,7 +102,8 @@ def decode_both(name: str, conventions: dict[str, str], values: dict[str, np.nda
         close(one.hub, batch.hub[:1])
         assert (one.defect is None) == (batch.defect is None)
         if one.defect is not None and batch.defect is not None:
-            close(one.defect, batch.defect[:1])  # the norm's three or four squares may be summed in another order
+            # a norm's squares are added in one order on every path; a matrix's Gram entries are not
+            close(one.defect, batch.defect[:1])
         hint, expected = one.radians_look_like_degrees, batch.radians_look_like_degrees
         assert (hint is None) == (expected is None)
         if hint is not None and expected is not None:
@@ -259,3 +260,72 @@ def test_the_identity_prints_without_negative_zeros(target: str, rows: int) -> N
     for value in values.values():
         array = np.asarray(value, dtype=float)
         assert not np.signbit(array[array == 0.0]).any(), (target, value)
+
+
+#: A unit check's formats: the value's field, its other fields, and the identity in the format.
+UNIT_CHECKS = {
+    "quaternion": ("quaternion", {}, [1.0, 0.0, 0.0, 0.0]),
+    "axis_angle": ("axis", {"angle": 0.3}, [0.0, 0.0, 1.0]),
+    "complex_2d": ("complex", {}, [1.0, 0.0]),
+}
+
+
+def _accepted(name: str, rows: list[list[float]], single: bool) -> bool:
+    field, others = UNIT_CHECKS[name][:2]
+    extra = {key: value if single else [value] * len(rows) for key, value in others.items()}
+    try:
+        core.decode(name, {field: rows[0] if single else rows, **extra})
+    except core.RotationError:
+        return False
+    return True
+
+
+@pytest.mark.parametrize("name", list(UNIT_CHECKS))
+def test_a_norm_at_the_tolerance_edge_is_decided_alike_on_every_path(
+    name: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Rows whose norm lies within 3 ulps of 1 + 1e-6 or 1 - 1e-6: accepted or refused alike alone (the scalar
+    # path), in a batch of two (numpy's few-row path), in a batch of 100 (the C kernel's fused check) and there on
+    # the numpy kernels, as each adds the squares in sum_squares' order. With einsum's order on the few-row path
+    # (before), 19 of these 2,000 quaternions, and 19 of the axes, were decided otherwise there (two squares add
+    # alike in either order).
+    identity = UNIT_CHECKS[name][2]
+    rng = np.random.default_rng(31)
+    directions = rng.normal(size=(2000, len(identity)))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    edges = np.repeat([1 + 1e-6, 1 - 1e-6], 1000) + rng.integers(-3, 4, 2000) * 2.0**-52
+    candidates = (directions * edges[:, None]).tolist()
+    decisions = {}
+    for path, rows_of in (
+        ("alone", lambda x: [x]),
+        ("two", lambda x: [x, identity]),
+        ("hundred", lambda x: [x] + [identity] * 99),
+    ):
+        decisions[path] = [_accepted(name, rows_of(x), path == "alone") for x in candidates]
+    monkeypatch.setattr(_native, "KERNELS", "numpy")
+    decisions["hundred, numpy"] = [_accepted(name, [x] + [identity] * 99, False) for x in candidates]
+    assert 200 < sum(decisions["alone"]) < 1800  # both outcomes occur: the edge is where the paths could differ
+    for path, decided in decisions.items():
+        assert decided == decisions["alone"], (
+            path,
+            [x for x, a, b in zip(candidates, decided, decisions["alone"], strict=True) if a != b][:3],
+        )
+
+
+@pytest.mark.parametrize("kernels", ["c", "numpy"])
+def test_a_rotation_vectors_angle_does_not_depend_on_its_batch(kernels: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    # At 1e3 rad an ulp of the angle is 1.1e-13 rad of rotation: the squares of the norm added in another order
+    # for a few rows (as einsum adds them) moved the rotation by that much. Every path and batch size now gives
+    # the angle of the scalar path, |r| with the squares added in index order.
+    from core import _axis_angle
+
+    monkeypatch.setattr(_native, "KERNELS", kernels)
+    rng = np.random.default_rng(32)
+    vectors = rng.normal(size=(256, 3)) * 10.0 ** rng.uniform(0, 6, (256, 1))
+    expected = np.array([np.sqrt((x * x + y * y) + z * z) for x, y, z in vectors.tolist()])
+    for size in (1, 2, 63, 64, 256):
+        angles = [
+            _axis_angle.quaternion_from_rotation_vector(vectors[i : i + size], with_angle=True)[1]
+            for i in range(0, 256, size)
+        ]
+        np.testing.assert_array_equal(np.concatenate(angles), expected)
