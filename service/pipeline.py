@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import inspect
 import mmap
+import os
+import resource
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -46,6 +48,57 @@ JSON_MEDIA_TYPE = "application/json"
 
 #: Work items (rotations, vectors, samples...) up to which a request is computed on the event loop.
 INLINE_ITEMS = 2048
+
+
+#: Bodies longer than this are weighed before orjson parses them; a shorter one's objects take 36 MiB at most.
+WEIGH_ABOVE_BYTES = 1024 * 1024
+#: At most what orjson's Python objects take (measured at the process's peak, over two million of each) per JSON
+#: byte of each kind: an object or list opened (a dict or list, and its place in its parent: 2M `{}` took 206 MiB),
+#: a comma (a value: 4M floats took 339 MiB), a colon (a member), a double quote (half a string) and a digit (a
+#: long integer: 2M of 11 digits took 352 MiB). A body whose weight passes the room left under the process's
+#: address-space ceiling is refused before parsing: orjson crashes the process, rather than raising MemoryError,
+#: when an allocation fails.
+_WEIGHTS = ((b"{", 112), (b"[", 112), (b",", 96), (b":", 112), (b'"', 96))
+_DIGIT_WEIGHT = 10
+_DIGITS = bytes.maketrans(b"0123456789", b"0" * 10)
+#: Address space kept free beyond a body's weight, for the allocator's own rounding.
+_SLACK_BYTES = 32 * 1024 * 1024
+_PAGE_BYTES = os.sysconf("SC_PAGE_SIZE") if hasattr(os, "sysconf") else 4096
+
+
+def parsed_weight(body: bytes) -> int:
+    """An upper bound on the bytes of the Python objects that orjson makes of ``body`` (``_WEIGHTS``)."""
+    weight = _WEIGHTS[2][1] + _DIGIT_WEIGHT * body.translate(_DIGITS).count(b"0")
+    return weight + sum(cost * body.count(byte) for byte, cost in _WEIGHTS)
+
+
+def free_address_space() -> int | None:
+    """Bytes this process may still map under its address-space ceiling (RLIMIT_AS: a pool process), or None."""
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    if soft == resource.RLIM_INFINITY:
+        return None
+    try:
+        with open("/proc/self/statm", "rb") as statm:
+            return soft - int(statm.read().split()[0]) * _PAGE_BYTES
+    except OSError:
+        return None
+
+
+def _too_heavy(body: bytes, settings: Settings) -> ProblemError | None:
+    """413 for a body whose parsed objects would not fit under this process's ceiling, before it is parsed."""
+    free = free_address_space()
+    if free is None:
+        return None
+    weight = parsed_weight(body)
+    if weight + _SLACK_BYTES <= free:
+        return None
+    mib = 1024 * 1024
+    message = (
+        f"Expected a JSON body whose parsed values fit this worker's memory ceiling (MEMORY_LIMIT_MIB = "
+        f"{settings.memory_limit_mib}), got {len(body)} bytes that would take about {weight // mib} MiB, where "
+        f"{max(free - _SLACK_BYTES, 0) // mib} MiB are free: send a smaller batch, or its arrays as a binary batch"
+    )
+    return ProblemError.of(BATCH_TOO_LARGE, message, errors=[{"loc": ["body"], "message": message}])
 
 
 #: Each batch dimension of a request: its location and its size.
@@ -156,8 +209,14 @@ def parse(
         body = body[:]
     if not body:
         return problem_reply(validation_problem([], prefix=("body",)), instance=op.path, request_id=request_id)
+    if len(body) > WEIGH_ABOVE_BYTES:
+        heavy = _too_heavy(body, settings)
+        if heavy is not None:
+            return problem_reply(heavy, instance=op.path, request_id=request_id)
     try:
         document = orjson.loads(body)
+    except SystemError as error:  # orjson met an allocation that failed, and returned with MemoryError set
+        raise MemoryError(str(error)) from None
     except orjson.JSONDecodeError as error:
         if "memory" in error.msg:  # orjson could not allocate: the worker's memory ceiling, not the client's JSON
             raise MemoryError(error.msg) from None

@@ -23,8 +23,10 @@ Memory is capped, not estimated. Each pool process runs under an
 address-space limit (``RLIMIT_AS``): its share of ``MEMORY_LIMIT_MIB`` less
 ``LOOP_RESERVE_MIB``, which is kept for the event-loop process. Work that
 would pass it fails inside the pool process (Python raises ``MemoryError``;
-the Rust inside orjson and pydantic-core aborts the process) and answers
-413, never an OOM kill of the pod. After each request the pool process
+the Rust inside pydantic-core aborts the process) and answers 413, never an
+OOM kill of the pod. orjson crashes instead (a segmentation fault), so a JSON
+body is weighed before it is parsed (``service.pipeline.parsed_weight``), and
+such a crash during a request is a 413 as well. After each request the pool process
 trims its heap; when its resident memory stays more than
 ``RECYCLE_ABOVE_MIB`` above its idle size, it is replaced, so idle memory
 comes back after big requests.
@@ -67,8 +69,9 @@ RETRY_AFTER_SECONDS = 1
 START_TIMEOUT_SECONDS = 60
 
 _PAGE = os.sysconf("SC_PAGE_SIZE") if hasattr(os, "sysconf") else 4096
-#: The exit status of a pool process that ran out of memory: the Rust in orjson and pydantic-core aborts when an
-#: allocation fails. Any other end (a SIGKILL from outside, say) is the server's trouble, not the request's: 503.
+#: The exit status of a pool process that ran out of memory: the Rust in pydantic-core aborts when an allocation
+#: fails (orjson's segmentation fault is answered alike, in its own words). Any other end (a SIGKILL from outside,
+#: say) is the server's trouble, not the request's: 503.
 _OUT_OF_MEMORY = frozenset({-signal.SIGABRT})
 
 
@@ -96,10 +99,18 @@ def trim_heap(collect: bool = True) -> None:
         pass
 
 
-def _memory_reply(path: str, request_id: str | None, settings: Settings) -> Reply:
+def _memory_reply(path: str, request_id: str | None, settings: Settings, *, crashed: bool = False) -> Reply:
+    """413: the request's work passed the pool process's memory ceiling. ``crashed``: the process ended by a
+    segmentation fault instead, as orjson's does when an allocation fails; the same request would end it again,
+    so it is not one to retry."""
+    got = (
+        "one whose pool process crashed (a segmentation fault, as orjson's when an allocation fails)"
+        if crashed
+        else "one that needs more"
+    )
     message = (
         f"Expected a request whose work fits this worker's memory ceiling (MEMORY_LIMIT_MIB = "
-        f"{settings.memory_limit_mib}), got one that needs more: send a smaller batch"
+        f"{settings.memory_limit_mib}), got {got}: send a smaller batch"
     )
     problem = ProblemError.of(BATCH_TOO_LARGE, message, errors=[{"loc": ["body"], "message": message}])
     return problem_reply(problem, instance=path, request_id=request_id)
@@ -455,6 +466,8 @@ class WorkerPool:
             self._retire(worker)
             if status in _OUT_OF_MEMORY:
                 reply = _memory_reply(path, request_id, settings)
+            elif status == -signal.SIGSEGV:
+                reply = _memory_reply(path, request_id, settings, crashed=True)
             else:
                 reply = busy_reply(
                     path,

@@ -339,6 +339,23 @@ def _plural(count: int, noun: str) -> str:
     return f"{count} {noun}" if count == 1 else f"{count} {noun}s"
 
 
+def _quotable(value: Any, nodes: int = _MAX_INPUT_CHARS) -> bool:
+    """Whether ``value`` holds at most ``nodes`` values, lists and objects in all, found by looking at no more than
+    that many: in JSON each takes a character at least, so one that holds more is too long to quote, and it is
+    described without being written out (writing a list of a million objects, to measure it, took 250 MB)."""
+    pending = [value]
+    while pending:
+        item = pending.pop()
+        nodes -= 1
+        if isinstance(item, Mapping | list | tuple):
+            if len(item) > nodes:
+                return False
+            pending.extend(item.values() if isinstance(item, Mapping) else item)
+        elif nodes < 0:
+            return False
+    return nodes >= 0
+
+
 def _got(value: Any) -> str:
     """The input as a client wrote it in JSON, or its JSON type and size when that is too long to quote."""
     if isinstance(getattr(value, "shape", None), tuple):  # a numpy array, from a binary body's .npy part
@@ -347,6 +364,8 @@ def _got(value: Any) -> str:
         text = repr(value)
     elif isinstance(value, float) and not math.isfinite(value):
         text = "NaN" if math.isnan(value) else "Infinity" if value > 0 else "-Infinity"  # orjson would write null
+    elif not _quotable(value):
+        text = ""
     else:
         try:
             text = orjson.dumps(value, option=orjson.OPT_SERIALIZE_NUMPY).decode()

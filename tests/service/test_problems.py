@@ -301,3 +301,27 @@ def test_unexpected_error_is_500_problem_without_traceback(counter: BodyCounter)
     assert "secret" not in response.text
     assert "Traceback" not in response.text
     assert body["detail"] == "The server failed to handle this request; the error has been logged."
+
+
+def test_a_huge_input_is_described_without_being_written_out() -> None:
+    # A message quotes an input of up to 40 characters. Writing a list of a million objects out to measure it
+    # took 250 MB (orjson's buffer), in a pool process whose ceiling a 6 MB body then passed.
+    import tracemalloc
+
+    from service.problems import _got
+
+    values: list[Any] = [{}] * 1_000_000
+    tracemalloc.start()
+    try:
+        described = [_got(values), _got([values]), _got({"a": values}), _got([[1, 2], [3, 4]]), _got([0] * 19)]
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert described == [
+        "a list of 1000000 items",
+        "a list of 1 item",
+        "an object with 1 field",
+        "[[1,2],[3,4]]",
+        "[" + ",".join(["0"] * 19) + "]",
+    ]
+    assert peak < 1_000_000

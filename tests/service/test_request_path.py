@@ -312,6 +312,51 @@ def test_work_beyond_the_memory_ceiling_is_413_and_the_pool_recovers() -> None:
         app.state.pool.close()
 
 
+def test_a_body_whose_parsed_values_would_pass_the_ceiling_is_413_before_it_is_parsed() -> None:
+    # A million empty objects: 3 MB of JSON, 200 MiB of Python dicts, far beyond what the least ceiling leaves the
+    # pool process. orjson does not raise MemoryError when an allocation fails: it crashed the process (a 503,
+    # "retry the request", and the same crash again on the retry).
+    settings = Settings(memory_limit_mib=pool_module.LOOP_RESERVE_MIB + pool_module.MIN_POOL_PROCESS_MIB)
+    app = create_app(settings)
+    body = b'{"rotation": {"format": "quaternion", "quaternion": [1, 0, 0, 0]}, "x": [' + b",".join([b"{}"] * 10**6)
+    try:
+        with asgi_client(app, raise_app_exceptions=False) as client:
+            problem = assert_problem(
+                post(client, "/v1/convert", body + b"]}"), 413, ["body"], problem_type=BATCH_TOO_LARGE
+            )
+            assert problem["detail"].startswith(
+                f"Expected a JSON body whose parsed values fit this worker's memory ceiling (MEMORY_LIMIT_MIB = "
+                f"{settings.memory_limit_mib}), got {len(body) + 2} bytes that would take about "
+            )
+            assert app.state.pool.replaced == 0  # refused, not crashed
+            assert post(client, "/v1/convert", convert_body(5_000)).status_code == 200
+    finally:
+        app.state.pool.close()
+
+
+def test_parsed_weights_bound_what_orjson_makes() -> None:
+    # The weights against what tracemalloc sees orjson allocate, for the costliest JSON of each kind per byte.
+    import tracemalloc
+
+    shapes = [b"{}", b"[]", b"[0]", b"1.5", b"[0.1,0.2,0.3,0.4]", b'"a"', b'{"a":1}', b"12345678901", b"true"]
+    shapes.append(b'{"format":"quaternion","quaternion":[1,0,0,0]}')
+    for shape in shapes:
+        body = b"[" + b",".join([shape] * 50_000) + b"]"
+        tracemalloc.start()
+        try:
+            document = pipeline.orjson.loads(body)
+            peak = tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+        del document
+        assert peak < pipeline.parsed_weight(body), (shape, peak, pipeline.parsed_weight(body))
+    # And a body at MAX_BODY_BYTES (32 MiB) of quaternions written in full still fits under the default ceiling,
+    # where a pool process has about 600 MiB free.
+    rows = np.random.default_rng(3).normal(size=(10_000, 4))
+    body = json.dumps((rows / np.linalg.norm(rows, axis=1, keepdims=True)).tolist()).encode()
+    assert pipeline.parsed_weight(body) / len(body) * Settings().max_body_bytes < 500 * 2**20
+
+
 def test_a_pool_process_that_grew_is_replaced(
     app: BodyCounter, client: PortalClient, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -343,6 +388,40 @@ def test_a_pool_process_killed_from_outside_is_replaced(app: BodyCounter, client
             assert response.headers["retry-after"] == "1"
     assert statuses in ([200], [503, 200]), statuses
     assert pid not in pool.pids()
+
+
+def test_a_pool_process_that_crashes_during_a_request_is_413_not_a_retry(
+    app: BodyCounter, client: PortalClient
+) -> None:
+    # orjson's answer to an allocation that fails under the ceiling is a segmentation fault: the same request
+    # would crash the next process too, so it is no 503 to retry. The crash is sent once the process is busy
+    # with the request (its CPU time has moved), a compose of 100,000 members that takes seconds.
+    import threading
+
+    pool = app.state.pool
+    assert post(client, "/v1/convert", convert_body(5_000)).status_code == 200
+    (pid,) = pool.pids()
+    body = json.dumps({"rotations": [Q] * 100_000}).encode()
+    replies: list[Any] = []
+    sender = threading.Thread(target=lambda: replies.append(post(client, "/v1/compose", body)))
+    before = _cpu_ticks(pid)
+    sender.start()
+    deadline = time.monotonic() + 30
+    while _cpu_ticks(pid) < before + 20 and time.monotonic() < deadline:  # 0.2 s of work at 100 ticks a second
+        time.sleep(0.01)
+    os.kill(pid, signal.SIGSEGV)
+    sender.join(60)
+    problem = assert_problem(replies[0], 413, ["body"], problem_type=BATCH_TOO_LARGE)
+    assert "segmentation fault" in problem["detail"]
+    assert post(client, "/v1/convert", convert_body(5_000)).status_code == 200
+    assert pid not in pool.pids()
+
+
+def _cpu_ticks(pid: int) -> int:
+    """User and system CPU time of a process, in clock ticks (/proc/PID/stat)."""
+    with open(f"/proc/{pid}/stat", encoding="ascii") as stat:
+        fields = stat.read().rsplit(")", 1)[1].split()
+    return int(fields[11]) + int(fields[12])
 
 
 def _running(pid: int) -> bool:
