@@ -151,17 +151,20 @@ class RandomResult(RotationResult):
 
 @dataclass(frozen=True, eq=False)
 class VectorsResult:
-    """Rotated vectors, shaped as the request's vectors (N, 3) or (3,) (2 for 2D)."""
+    """Rotated vectors, shaped as the request's vectors (N, 3) or (3,) (2 for 2D), and the rotation's warnings."""
 
     vectors: FloatArray
+    warnings: tuple[ReplyWarning, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)
 class DistanceResult:
-    """Geodesic angles in [0, pi] rad or [0, 180] deg: a float for two single rotations, else an (N,) array."""
+    """Geodesic angles in [0, pi] rad or [0, 180] deg: a float for two single rotations, else an (N,) array; and
+    the warnings of ``a``, then of ``b``."""
 
     angle: FloatArray | float
     unit: str
+    warnings: tuple[ReplyWarning, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)

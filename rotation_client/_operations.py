@@ -84,14 +84,15 @@ def apply(rotation: Rotations, vectors: npt.ArrayLike) -> Plan[VectorsResult]:
     return Plan(
         "/v1/apply",
         lambda part: {"rotation": rotation_json(rotation, part), "vectors": _cut(points, part)},
-        lambda reply: VectorsResult(as_float64(reply["vectors"])),
+        lambda reply: VectorsResult(as_float64(reply["vectors"]), warnings_from(reply.get("warnings", []))),
         (batch_length(rotation), _vectors_length(points)),
     )
 
 
 def _distance(reply: dict[str, Any]) -> DistanceResult:
     angle = reply["angle"]
-    return DistanceResult(float(angle) if np.ndim(angle) == 0 else as_float64(angle), reply["unit"])
+    angles = float(angle) if np.ndim(angle) == 0 else as_float64(angle)
+    return DistanceResult(angles, reply["unit"], warnings_from(reply.get("warnings", [])))
 
 
 def distance(a: Rotations, b: Rotations, unit: str) -> Plan[DistanceResult]:

@@ -823,11 +823,18 @@ class ChangeFrameResponse(_Model):
 
 class ApplyResponse(_Model):
     vectors: Vectors = Field(description="The rotated vectors, in the shape of the request's vectors (or batch).")
+    warnings: list[ReplyWarning] = Field(
+        description="The rotation's warnings (`normalized`, `angle_looks_like_degrees`)."
+    )
 
 
 class DistanceResponse(_Model):
     angle: AngleValue = Field(description="Geodesic angle in [0, pi] rad or [0, 180] deg; a list for batches.")
     unit: Unit
+    warnings: list[ReplyWarning] = Field(
+        description="The warnings of `a`, then of `b` (`normalized`, `angle_looks_like_degrees`), each naming its "
+        "input."
+    )
 
 
 class ConventionInfo(_Model):

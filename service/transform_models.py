@@ -304,6 +304,9 @@ class TransformApplyRequest(_Model):
 class TransformApplyResponse(_Model):
     points: Vectors | None = Field(description="The moved points, in the shape sent; null when none were sent.")
     vectors: Vectors | None = Field(description="The turned vectors, in the shape sent; null when none were sent.")
+    warnings: list[TransformWarning] = Field(
+        description="The transform's warnings (`normalized`, `angle_looks_like_degrees`)."
+    )
 
 
 class TransformChangeFrameRequest(_Model):
@@ -376,6 +379,10 @@ class TransformDistanceResponse(_Model):
         description="The length of the translation of a^-1 b, |t_b - t_a|; a list for batches."
     )
     unit: Unit
+    warnings: list[TransformWarning] = Field(
+        description="The warnings of `a`, then of `b` (`normalized`, `angle_looks_like_degrees`), each naming its "
+        "input."
+    )
 
 
 class TransformMeanRequest(_Model):

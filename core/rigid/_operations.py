@@ -58,12 +58,20 @@ def apply_transforms(
 
 
 def distance_transforms(a: np.ndarray, b: np.ndarray, dimension: int) -> tuple[np.ndarray, np.ndarray]:
-    """The rotation angle in [0, pi] of ``a^-1 b`` and the length of its translation, ``|t_b - t_a|``."""
+    """The rotation angle in [0, pi] of ``a^-1 b`` and the length of its translation, ``|t_b - t_a|``: inf where
+    that passes the float range (finite translations 1.5e308 and -1.5e308 are 3e308 apart)."""
     same_length("a", a, "b", b)
     ra, ta = _se3.split(a, dimension)
     rb, tb = _se3.split(b, dimension)
     angle = rotation_distance(np.ascontiguousarray(ra), np.ascontiguousarray(rb), dimension)
-    return angle, row_norms(tb - ta)
+    with np.errstate(over="ignore"):  # a difference beyond the float range is inf, and so is its length
+        difference = tb - ta
+    within = np.isfinite(difference).all(axis=1)
+    if within.all():
+        return angle, row_norms(difference)
+    length = np.full(difference.shape[0], np.inf)
+    length[within] = row_norms(difference[within])
+    return angle, length
 
 
 def mean_transforms(hub: np.ndarray, dimension: int, weights: npt.ArrayLike | None = None) -> np.ndarray:

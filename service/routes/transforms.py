@@ -164,6 +164,7 @@ def apply(body: TransformApplyRequest, settings: Settings) -> dict[str, Any]:
         assert moved is not None
         glue.finite(moved, ["body", name])
         reply[name] = moved[0] if single_row and decoded.single else moved
+    reply["warnings"] = glue.cap_warnings(glue.input_warnings(decoded, body.transform, settings))
     return reply
 
 
@@ -186,12 +187,16 @@ def distance(body: TransformDistanceRequest, settings: Settings) -> dict[str, An
     b = glue.decode(body.b, ["body", "b"], settings, axes)
     glue.same_dimension([a, b], [["body", "a"], ["body", "b"]])
     angle, length = rigid.distance_transforms(a.hub, b.hub, a.dimension)
+    glue.finite(length, ["body", "b"])  # |t_b - t_a| beyond the float range: JSON would carry null
     angle = core.from_radians(angle, body.unit)
     single = a.single and b.single
+    warnings = glue.input_warnings(a, body.a, settings, "transform `a`")
+    warnings += glue.input_warnings(b, body.b, settings, "transform `b`")
     return {
         "angle": float(angle[0]) if single else angle,
         "translation": float(length[0]) if single else length,
         "unit": body.unit,
+        "warnings": glue.cap_warnings(warnings),
     }
 
 

@@ -256,7 +256,8 @@ def apply(body: ApplyRequest, settings: Settings) -> dict[str, Any]:
     points, single_vector = glue.vectors(body.vectors, decoded.dimension, ["body", "vectors"])
     rotated = core.apply(decoded.hub, points, decoded.dimension)
     glue.finite(rotated, ["body", "vectors"])
-    return {"vectors": rotated[0] if single_vector and decoded.single else rotated}
+    warnings = glue.cap_warnings(glue.input_warnings(decoded, body.rotation.format, settings))
+    return {"vectors": rotated[0] if single_vector and decoded.single else rotated, "warnings": warnings}
 
 
 @operation(
@@ -279,7 +280,10 @@ def distance(body: DistanceRequest, settings: Settings) -> dict[str, Any]:
         message = f"Expected `b` to have the dimension of `a` ({a.dimension}), got {b.dimension}"
         raise invalid_problem(["body", "b"], message)
     angle = core.from_radians(core.distance(a.hub, b.hub, a.dimension), body.unit)
-    return {"angle": float(angle[0]) if a.single and b.single else angle, "unit": body.unit}
+    warnings = glue.input_warnings(a, body.a.format, settings, "rotation `a`")
+    warnings += glue.input_warnings(b, body.b.format, settings, "rotation `b`")
+    single = a.single and b.single
+    return {"angle": float(angle[0]) if single else angle, "unit": body.unit, "warnings": glue.cap_warnings(warnings)}
 
 
 @operation(

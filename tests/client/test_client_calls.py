@@ -173,6 +173,12 @@ def test_apply(call: Call, shape: str) -> None:
     result = call("apply", Rotations.of("quaternion", q_in), v_in.tolist())
     assert isinstance(result, VectorsResult) and result.vectors.shape == np.shape(scipy_of(q_in).apply(v_in))
     np.testing.assert_allclose(result.vectors, scipy_of(q_in).apply(v_in), rtol=0, atol=1e-12)
+    assert result.warnings == ()
+
+
+def test_apply_passes_on_the_rotations_warnings(call: Call) -> None:
+    result = call("apply", Rotations.of("quaternion", [[2.0, 0, 0, 0], [1.0, 0, 0, 0]], normalize=True), [1.0, 0, 0])
+    assert [(w.code, w.index) for w in result.warnings] == [("normalized", 0)]
 
 
 def test_distance_pairs_batches_and_gives_a_float_for_two_single_rotations(call: Call) -> None:

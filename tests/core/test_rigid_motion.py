@@ -240,3 +240,13 @@ def test_dlb_keeps_the_volume_of_a_twisted_cylinder_that_linear_blending_collaps
     assert linear < 0.75 * rest
     losses = [1 - twisted_cylinder_volumes(a)[1] / rest for a in np.radians([90, 135, 180])]
     assert losses == sorted(losses) and losses[0] > 0.05
+
+
+def test_a_translation_distance_beyond_the_float_range_is_inf_without_a_warning() -> None:
+    # Finite translations 1.5e308 and -1.5e308 are 3e308 apart: inf, for the caller to refuse, and the row beside
+    # it keeps its length. (warnings are errors in the tests: an overflow warning fails this.)
+    identity = [1.0, 0.0, 0.0, 0.0]
+    a = np.array([identity + [1.5e308, 0.0, 0.0], identity + [1.0, 2.0, 2.0]])
+    b = np.array([identity + [-1.5e308, 0.0, 0.0], identity + [0.0, 0.0, 0.0]])
+    angle, length = rigid.distance_transforms(a, b, 3)
+    assert length.tolist() == [np.inf, 3.0] and angle.tolist() == [0.0, 0.0]

@@ -477,7 +477,7 @@ def test_problems_are_problem_json_whatever_the_accept(api: Api) -> None:
 def test_lone_numbers_stay_in_the_json_of_a_multipart_reply(api: Api) -> None:
     request = {"a": {"format": "angle_2d", "angle": 0.5}, "b": {"format": "angle_2d", "angle": 0.25}}
     document, arrays = parts_of(api.post("/v1/distance", request, headers={"accept": MULTIPART}))
-    assert document == {"angle": 0.25, "unit": "rad"} and arrays == {}
+    assert document == {"angle": 0.25, "unit": "rad", "warnings": []} and arrays == {}
 
 
 # The codec alone

@@ -60,10 +60,12 @@ def test_first_rotation_is_applied_first(api: Api) -> None:
         atol=1e-12,
     )
     rotated = api.ok("/v1/apply", {"rotation": body["rotation"], "vectors": [1, 0, 0]})
-    assert_close(rotated, {"vectors": [0, 0, 1]}, atol=1e-12)
+    assert_close(rotated, {"vectors": [0, 0, 1], "warnings": []}, atol=1e-12)
     other_order = compose(api, X90, Z90, to={"format": "matrix"})["rotation"]
     assert_close(
-        api.ok("/v1/apply", {"rotation": other_order, "vectors": [1, 0, 0]}), {"vectors": [0, 1, 0]}, atol=1e-12
+        api.ok("/v1/apply", {"rotation": other_order, "vectors": [1, 0, 0]}),
+        {"vectors": [0, 1, 0], "warnings": []},
+        atol=1e-12,
     )
 
 

@@ -336,7 +336,7 @@ def test_talks_gimbal_lock_pair_is_one_rotation(api: Api) -> None:
     distance = api.ok(
         "/v1/distance", {"a": {**ZYX_DEG, "angles": [0, 90, 0]}, "b": {**ZYX_DEG, "angles": [90, 90, 90]}}
     )
-    assert_close(distance, {"angle": 0.0, "unit": "rad"}, atol=1e-7)
+    assert_close(distance, {"angle": 0.0, "unit": "rad", "warnings": []}, atol=1e-7)
 
 
 def test_gimbal_lock_warning_single_has_null_index(api: Api) -> None:

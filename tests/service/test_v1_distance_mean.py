@@ -36,7 +36,9 @@ def random_3d(seed: int, count: int) -> ScipyRotation:
 
 def distance(api: Api, a: dict[str, Any], b: dict[str, Any], unit: str | None = None) -> dict[str, Any]:
     body = {"a": a, "b": b} if unit is None else {"a": a, "b": b, "unit": unit}
-    return api.ok("/v1/distance", body)
+    reply = api.ok("/v1/distance", body)
+    assert reply.pop("warnings") == []  # the inputs here are exact
+    return reply
 
 
 # distance
@@ -376,3 +378,15 @@ def test_each_mean_output_is_a_valid_input(api: Api, spec: dict[str, str], weigh
     assert_close(
         api.ok("/v1/convert", {"rotation": output, "to": spec}), {"rotation": output, "warnings": []}, atol=1e-12
     )
+
+
+def test_distance_passes_on_the_warnings_of_a_and_b(api: Api) -> None:
+    a = {"format": "axis_angle", "axis": [0, 0, 1], "angle": 90}  # radians that look like degrees
+    b = {"format": "quaternion", "quaternion": [[1, 0, 0, 0], [0, 0, 0, 3]], "normalize": True}
+    reply = api.ok("/v1/distance", {"a": a, "b": b})
+    assert [(w["code"], w["index"]) for w in reply["warnings"]] == [
+        ("angle_looks_like_degrees", None),
+        ("normalized", 1),
+    ]
+    assert reply["warnings"][0]["message"].startswith("The rotation `a` has an angle above 2 pi in `unit: rad`")
+    assert reply["warnings"][1]["message"].startswith("The rotation `b` was normalized: | |q| - 1 | = 2")

@@ -101,7 +101,7 @@ def test_inverse_keeps_the_format_by_default(api: Api) -> None:
 def test_apply_moves_points_and_turns_vectors(api: Api) -> None:
     pose = {"format": "pose", "rotation": Z90, "translation": [1, 2, 3]}
     reply = api.ok("/v1/transforms/apply", {"transform": pose, "points": [1, 0, 0], "vectors": [[1, 0, 0], [0, 0, 1]]})
-    assert_close(reply, {"points": [1, 3, 3], "vectors": [[0, 1, 0], [0, 0, 1]]}, atol=1e-15)
+    assert_close(reply, {"points": [1, 3, 3], "vectors": [[0, 1, 0], [0, 0, 1]], "warnings": []}, atol=1e-15)
     reply = api.ok("/v1/transforms/apply", {"transform": pose, "vectors": [1, 0, 0]})
     assert reply["points"] is None
     t = _scipy(6, 5)
@@ -330,3 +330,26 @@ def test_many_not_rigid_rows_are_listed_up_to_the_cap_and_counted(api: Api) -> N
     warnings = api.ok("/v1/transforms/blend", body)["warnings"]
     assert [w["code"] for w in warnings] == ["not_rigid"] * 20 + ["more_warnings"]
     assert warnings[-1]["message"] == "5 more `not_rigid` warnings are not listed"
+
+
+def test_apply_and_distance_pass_on_the_transforms_warnings(api: Api) -> None:
+    pose = {
+        "format": "pose",
+        "rotation": {"format": "axis_angle", "axis": [0, 0, 1], "angle": 90},
+        "translation": [0, 0, 0],
+    }
+    reply = api.ok("/v1/transforms/apply", {"transform": pose, "points": [1, 0, 0]})
+    assert [(w["code"], w["index"]) for w in reply["warnings"]] == [("angle_looks_like_degrees", None)]
+    reply = api.ok("/v1/transforms/distance", {"a": {"format": "exp_coords", "exp_coords": [0] * 6}, "b": pose})
+    assert [w["message"][:18] for w in reply["warnings"]] == ["The transform `b` "]
+
+
+def test_a_distance_beyond_the_float_range_is_refused_not_null(api: Api) -> None:
+    # |t_b - t_a| of translations 1.5e308 and -1.5e308 is 3e308: JSON would have carried null in a 200.
+    def matrix(x: float) -> dict[str, Any]:
+        return {"format": "transform_matrix", "matrix": [[1, 0, 0, x], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]}
+
+    problem = assert_problem(
+        api.post("/v1/transforms/distance", {"a": matrix(1.5e308), "b": matrix(-1.5e308)}), 422, ["body", "b"]
+    )
+    assert problem["detail"] == "Expected values whose result fits a 64-bit float, got an overflow"

@@ -67,7 +67,7 @@ def test_apply_shapes_mirror_the_request(api: Api) -> None:
 def test_quarter_turn_about_z(api: Api) -> None:
     assert_close(
         api.ok("/v1/apply", {"rotation": Z90, "vectors": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}),
-        {"vectors": [[0, 1, 0], [-1, 0, 0], [0, 0, 1]]},
+        {"vectors": [[0, 1, 0], [-1, 0, 0], [0, 0, 1]], "warnings": []},
         atol=1e-12,
     )
 
@@ -359,3 +359,28 @@ def test_apply_3d_keeps_huge_vectors_whose_result_fits(api: Api, count: int) -> 
     got = np.array(apply(api, EIGHTH_TURN_Z, vectors if count > 1 else vectors[0])).reshape(-1, 3)
     expected = ScipyRotation.from_rotvec([0, 0, np.pi / 4]).apply(np.array(vectors))
     np.testing.assert_allclose(got, expected, rtol=1e-15)
+
+
+def test_apply_passes_on_the_rotations_warnings(api: Api) -> None:
+    # Nothing lost: a normalized rotation, or radians that look like degrees, are said as /v1/convert says them.
+    reply = api.ok(
+        "/v1/apply",
+        {
+            "rotation": {"format": "quaternion", "quaternion": [[2, 0, 0, 0], [1, 0, 0, 0]], "normalize": True},
+            "vectors": [1, 0, 0],
+        },
+    )
+    assert [(w["code"], w["index"]) for w in reply["warnings"]] == [("normalized", 0)]
+    assert (
+        reply["warnings"][0]["message"] == "The rotation was normalized: | |q| - 1 | = 1 exceeded the tolerance 1e-06"
+    )
+    reply = api.ok(
+        "/v1/apply", {"rotation": {"format": "axis_angle", "axis": [0, 0, 1], "angle": 90}, "vectors": [1, 0, 0]}
+    )
+    assert [(w["code"], w["index"]) for w in reply["warnings"]] == [("angle_looks_like_degrees", None)]
+    assert (
+        api.ok("/v1/apply", {"rotation": {"format": "quaternion", "quaternion": [1, 0, 0, 0]}, "vectors": [1, 0, 0]})[
+            "warnings"
+        ]
+        == []
+    )
