@@ -61,6 +61,15 @@ def _check_keyframe_times(times: npt.ArrayLike) -> np.ndarray:
             field="keyframes",
             index=i,
         )
+    with np.errstate(over="ignore"):
+        span = t[-1] - t[0]
+    if not np.isfinite(span):  # finite times 3e308 apart: every fraction would be NaN or 0
+        raise InterpolationError(
+            f"Expected keyframe times whose span fits a 64-bit float, got {_number(t[0])} to {_number(t[-1])}: "
+            "shift or scale the times",
+            field="keyframes",
+            index=t.shape[0] - 1,
+        )
     return t
 
 

@@ -14,10 +14,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._errors import InterpolationError
 from .._quaternion import quaternion_conjugate, quaternion_multiply
-from ._base import Interpolator, _locate, _take
+from ._base import Interpolator, _locate, _number, _take
 from ._spline_solver import _acceleration_nonlinear_term, _BlockTridiagonal, _rate_to_rotvec_dot, _rotvec_dot_to_rate
 from .geodesic import _arc, _quarter_turn, _wrapped_steps, quaternion_exp, quaternion_log
+
+#: The keyframe time steps a spline takes: its coefficients divide by h^3, which leaves the float range beyond them.
+SPLINE_MIN_STEP = 1e-100
+SPLINE_MAX_STEP = 1e100
 
 # scipy's RotationSpline stopping rule for the fixed-point iteration of the
 # angular rates, kept so that both stop after the same iterations.
@@ -30,6 +35,17 @@ class _Spline(Interpolator):
 
     def _prepare(self) -> None:
         h = np.diff(self.times)
+        # Its cubic terms divide by h^3: beyond these steps that underflows or overflows, and the curve was NaN,
+        # or missed the keyframes by a radian, without a word.
+        outside = (h < SPLINE_MIN_STEP) | (h > SPLINE_MAX_STEP)
+        if outside.any():
+            i = int(np.argmax(outside))
+            raise InterpolationError(
+                f"Expected keyframe time steps between {SPLINE_MIN_STEP:g} and {SPLINE_MAX_STEP:g} for spline, got "
+                f"{_number(h[i])} from keyframe {i} to {i + 1}: scale the times",
+                field="keyframes",
+                index=i + 1,
+            )
         if self.dimension == 2:
             steps = _wrapped_steps(self.keys)[:, None]  # (K - 1, 1): scalar rotation "vectors"
             rates, ends = self._rates(steps, h, None)

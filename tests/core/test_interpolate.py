@@ -661,3 +661,23 @@ def test_a_lerp_that_overflows_names_the_first_keyframe_of_its_segment() -> None
         with pytest.raises(InterpolationError, match="overflow between keyframes 1 and 2 at t = 1.5") as error:
             lerp_values("rotation_vector", values, np.array([0.0, 1.0, 2.0]), np.array([0.5, 1.5]))
     assert (error.value.field, error.value.index) == ("keyframes", 1)
+
+
+@pytest.mark.parametrize("step", [1e-103, 1e-200, 1e104, 1e200])
+def test_a_spline_refuses_time_steps_whose_cube_leaves_the_float_range(step: float) -> None:
+    # Its coefficients divide by h^3: at 1e-103 every sample was NaN, at 1e104 the curve missed its last keyframe
+    # by a radian; both without a word. scipy's RotationSpline raises there too.
+    keys = np.array([[1.0, 0, 0, 0], [np.cos(0.5), 0, 0, np.sin(0.5)], [np.cos(0.5), 0, np.sin(0.5), 0]])
+    with pytest.raises(InterpolationError, match=r"^Expected keyframe time steps between 1e-100 and 1e\+100 "):
+        make_interpolator("spline", [0.0, step, 2 * step], keys, dimension=3)
+    wide = make_interpolator("spline", [0.0, 1e99, 2e99], keys, dimension=3)([0.0, 1e99, 2e99])
+    assert np.abs(np.abs(np.einsum("ij,ij->i", wide, keys)) - 1).max() < 1e-12  # through its keyframes
+
+
+@pytest.mark.parametrize("method", ["slerp", "nlerp", "squad", "spline", "bezier"])
+def test_keyframe_times_whose_span_overflows_are_refused(method: str) -> None:
+    # -1e308 to 1e308: finite times whose span is not; every fraction was NaN or 0.
+    keys = np.array([[1.0, 0, 0, 0], [np.cos(0.5), 0, 0, np.sin(0.5)]])
+    with pytest.raises(InterpolationError, match="span fits a 64-bit float") as caught:
+        make_interpolator(method, [-1e308, 1e308], keys, dimension=3)
+    assert caught.value.field == "keyframes" and caught.value.index == 1
