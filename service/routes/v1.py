@@ -541,8 +541,11 @@ def interpolate(body: InterpolateRequest, settings: Settings) -> dict[str, Any]:
     evenly spaced times over [first, last] time, endpoints included, or at the given `times`.
 
     `path: shortest` flips each quaternion or spinor into the hemisphere of the one before it; `direct` keeps
-    the signs as given. `lerp` needs every keyframe in one format and convention. `to` defaults to the first
-    keyframe's format and conventions. See the README's interpolation section for each method.
+    the signs as given. In 2D only spinors carry a sign: with `direct` and spinor keyframes the interpolation runs
+    on the spinors, as on quaternions about z (2D nlerp is then the spinors' nlerp), and consecutive opposite
+    spinors (a full turn either way) are refused. `lerp` needs every keyframe in one format and convention. `to`
+    defaults to the first keyframe's format and conventions. See the README's interpolation section for each
+    method.
     """
     rotations, times, where = _keyframes(body)
     if body.method == "bezier":
@@ -555,6 +558,12 @@ def interpolate(body: InterpolateRequest, settings: Settings) -> dict[str, Any]:
     keys = glue.decode_keyframes(rotations, where, settings, axes)
     if body.method == "lerp":
         hub = _lerp(body, rotations, where, times, samples, axes)
+    elif (
+        keys.dimension == 2
+        and body.path == "direct"
+        and any(core.FORMATS[r.format].lerp.double_cover for r in rotations)
+    ):
+        hub = _direct_spinors(body.method, rotations, keys.hub, times, samples, where)
     else:
         hub = core.make_interpolator(body.method, times, keys.hub, dimension=keys.dimension, path=body.path)(samples)
     encoded = glue.encode(
@@ -597,6 +606,40 @@ def _lerp(
             )
     hub = core.lerp_keyframes(first, [r.values() for r in rotations], None, times, samples, path=body.path)
     return core.change_frame(hub, first.format.dimension, first.get("axes"), axes)
+
+
+def _direct_spinors(
+    method: str,
+    rotations: list[Rotation],
+    hub: np.ndarray,
+    times: np.ndarray,
+    samples: np.ndarray,
+    where: Callable[[int], list[str | int]],
+) -> np.ndarray:
+    """2D keyframes with `path: direct`, some of them in a double cover (spinors): the interpolation runs on the
+    spinors, with their signs as given (the other keyframes take the canonical spinor), as it runs on quaternions
+    about z, the same numbers. A unit complex number (the 2D hub) has no double cover, so on it both paths are
+    one."""
+    spinors = core.spinor_from_complex(hub)
+    for i, rotation in enumerate(rotations):
+        row = core.FORMATS[rotation.format]
+        if row.lerp.double_cover:  # its one value field holds the spinor
+            given = np.asarray(rotation.values()[row.fields[0].name], dtype=np.float64).reshape(2)
+            if np.dot(given, spinors[i]) < 0:  # the same rotation: its sign is what direct keeps
+                spinors[i] = -spinors[i]
+    opposite = np.flatnonzero(np.hypot(*(spinors[1:] + spinors[:-1]).T) <= core.interpolate.DEGENERATE_TOLERANCE)
+    if opposite.size:
+        i = int(opposite[0])
+        raise invalid_problem(
+            where(i + 1),
+            f"Expected consecutive spinor keyframes that are not opposite with path='direct', got s and -s at "
+            f"keyframes {i} and {i + 1} (a full turn, which could go either way)",
+            interpolation=True,
+        )
+    about_z = np.zeros((spinors.shape[0], 4))
+    about_z[:, 0], about_z[:, 3] = spinors[:, 0], spinors[:, 1]
+    turned = core.make_interpolator(method, times, about_z, dimension=3, path="direct")(samples)
+    return core.complex_from_spinor(np.ascontiguousarray(turned[:, [0, 3]]))
 
 
 def _keyframes(body: InterpolateRequest) -> tuple[list[Rotation], np.ndarray, Callable[[int], list[str | int]]]:

@@ -114,6 +114,65 @@ def test_path_direct_keeps_signs_and_shortest_flips(client: PortalClient, method
     assert angle_between(shortest, direct).max() > 1.0  # the long way round is elsewhere
 
 
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("path", ["shortest", "direct"])
+def test_spinor_keyframes_follow_their_signs_as_quaternions_about_z_do(
+    client: PortalClient, method: str, path: str
+) -> None:
+    # A spinor (cos h, sin h) and the quaternion (cos h, 0, 0, sin h) are the same numbers: each method and path
+    # gives the same rotations from either. `direct` had been dropped for spinors (but by lerp): their signs were
+    # lost in the unit complex numbers they decode to. The second segment's spinors have a negative dot product:
+    # half-angles 80 to 190 degrees (direct) or to 10 (shortest, flipped).
+    halves = np.radians([0.0, 80.0, 10.0, 20.0])
+    signs = np.array([1.0, 1.0, -1.0, -1.0])
+    spinors = (np.stack([np.cos(halves), np.sin(halves)], axis=1) * signs[:, None]).tolist()
+    times = [0.0, 1.0, 2.0, 3.0]
+    samples = np.linspace(0.0, 3.0, 13).tolist()
+
+    def keyframes(rotation: Any) -> list[dict[str, Any]]:
+        return [{"time": t, "rotation": rotation(k)} for t, k in zip(times, spinors, strict=True)]
+
+    planar = interpolate(
+        client,
+        {
+            "keyframes": keyframes(lambda k: {"format": "spinor_2d", "spinor": k}),
+            "times": samples,
+            "method": method,
+            "path": path,
+            "to": {"format": "complex_2d"},
+        },
+    )["rotations"]["complex"]
+    spatial = interpolate(
+        client,
+        {
+            "keyframes": keyframes(lambda k: quaternion([k[0], 0.0, 0.0, k[1]])),
+            "times": samples,
+            "method": "slerp" if method == "lerp" else method,  # lerp of quaternions is not that of spinors
+            "path": path,
+            "to": {"format": "quaternion"},
+        },
+    )["rotations"]["quaternion"]
+    angles = np.angle(np.array(planar) @ [1, 1j])
+    w, z = np.array(spatial)[:, 0], np.array(spatial)[:, 3]
+    expected = 2 * np.arctan2(z, w)
+    # The spinors' own lerp, and 2D nlerp on the shortest path (on full-angle complex numbers, as the talk does),
+    # are other curves: they meet slerp's at the keyframes.
+    other = method == "lerp" or (path == "shortest" and method.startswith("nlerp"))
+    at = slice(None, None, 4) if other else slice(None)
+    assert np.abs(np.angle(np.exp(1j * (angles[at] - expected[at])))).max() < 1e-12, (method, path)
+    if path == "direct" and method == "slerp":  # the long way in the second segment: 160 + 220 degrees
+        assert abs(np.degrees(angles[6]) + 90.0) < 1e-9  # at t = 1.5, 160 + 110; the short way is at 160 - 70
+
+
+def test_opposite_spinor_keyframes_are_refused_with_path_direct(client: PortalClient) -> None:
+    body = {"start": {"format": "spinor_2d", "spinor": [1, 0]}, "end": {"format": "spinor_2d", "spinor": [-1, 0]}}
+    problem = interpolate(client, {**body, "samples": 3, "path": "direct"}, status=422)
+    assert problem["errors"][0]["loc"] == ["body", "end"]
+    assert "not opposite with path='direct'" in problem["detail"]
+    shortest = interpolate(client, {**body, "samples": 3, "to": {"format": "angle_2d", "unit": "deg"}})
+    assert shortest["rotations"]["angle"] == [0.0, 0.0, 0.0]  # s and -s: the same rotation, no turn at all
+
+
 def test_talk_euler_lerp_midpoint(client: PortalClient) -> None:
     body = interpolate(client, {"start": euler([0, 90, 0]), "end": euler([90, 45, 90]), "method": "lerp", "samples": 3})
     assert body["rotations"]["angles"][1] == pytest.approx([45, 67.5, 45])
