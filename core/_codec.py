@@ -490,7 +490,7 @@ FORMATS: dict[str, Format] = {
             (_UNIT, _AXES, _PRESET),
             {
                 "rotation_vector": f"norm <= 180 deg / pi rad; {_HALF_TURN}, norm exactly 180 deg / pi rad and the "
-                f"direction's {_FIRST_POSITIVE}"
+                f"direction's {_FIRST_POSITIVE} (the norm of the rounded components can pass it by a few ulps)"
             },
             None,
             LerpRule(raw={"unit": "rad"}),
@@ -505,7 +505,10 @@ FORMATS: dict[str, Format] = {
             "Modified Rodrigues parameters: the unit axis times tan(angle/4).",
             (ValueField("mrp", (3,), "(3,) or (N, 3): axis times tan(angle/4)"),),
             (_AXES, _PRESET),
-            {"mrp": f"norm <= 1; {_HALF_TURN}, norm 1 and the {_FIRST_POSITIVE}"},
+            {
+                "mrp": f"norm <= 1; {_HALF_TURN}, norm 1 and the {_FIRST_POSITIVE} (the rounded components' norm can "
+                "pass 1 by an ulp)"
+            },
             None,
             LerpRule(),
             {"mrp": [0, 0, 0.41421356237309503]},
