@@ -150,7 +150,10 @@ REQUESTS: dict[str, Requests] = {
         lambda row: {"rotation": example_rotation(row)},
     ),
     "/v1/apply": Requests(
-        {"validation_error": (("vectors",), [[1, 0, 0], [0, 1]]), "invalid_rotation": (("vectors",), [[1, 0], [0, 1]])},
+        {
+            "validation_error": (("vectors",), [[1, 0, 0], [0, 1]]),
+            "invalid_rotation": (("rotation",), {"format": "quaternion", "quaternion": _NOT_UNIT}),
+        },
         lambda n: {"rotation": _angles(n), "vectors": [1, 0]},
         lambda row: {"rotation": example_rotation(row), "vectors": _basis(row.dimension)},
     ),
@@ -163,7 +166,10 @@ REQUESTS: dict[str, Requests] = {
         lambda n: {"source": [[1, 0]] * n, "target": [0, 1]},
     ),
     "/v1/mean": Requests(
-        {"validation_error": (("rotation", "sequence"), "YPR"), "invalid_rotation": (("weights",), [1, 1])},
+        {
+            "validation_error": (("rotation", "sequence"), "YPR"),
+            "invalid_rotation": (("rotation",), {"format": "matrix", "matrix": [[1, 0, 0], [0, 1, 0], [0, 0, -1]]}),
+        },
         lambda n: {"rotation": _angles(n)},
         lambda row: {"rotation": example_rotation(row)},
     ),
@@ -215,7 +221,14 @@ REQUESTS: dict[str, Requests] = {
             "apply": Requests(
                 {
                     "validation_error": (("points",), [[1, 0, 0], [0, 1]]),
-                    "invalid_rotation": (("points",), [[1, 0], [0, 1]]),
+                    "invalid_rotation": (
+                        ("transform",),
+                        {
+                            "format": "pose_2d",
+                            "rotation": {"format": "complex_2d", "complex": [0, 0]},
+                            "translation": [0, 0],
+                        },
+                    ),
                 },
                 lambda n: {"transform": _poses_2d(n), "points": [0, 0]},
             ),

@@ -24,9 +24,11 @@ Each type has one status and one title, ``PROBLEM_TYPES``; raise
                                                                     one over ``MAX_BINARY_BODY_BYTES``)
 ``urn:rotation-service:problem:unsupported-media-type``     415     body (or a part) sent with a Content-Type
                                                                     other than JSON (or multipart, or .npy)
-``urn:rotation-service:problem:validation-error``           422     body, path or query fails the schema
-``urn:rotation-service:problem:invalid-rotation``           422     values are no valid rotation (the core's
-                                                                    ``RotationError`` family)
+``urn:rotation-service:problem:validation-error``           422     body, path or query fails the schema, or
+                                                                    its batches' lengths do not pair up (the
+                                                                    core's ``ShapeError``)
+``urn:rotation-service:problem:invalid-rotation``           422     values are no valid rotation (the rest of
+                                                                    the core's ``RotationError`` family)
 ``urn:rotation-service:problem:invalid-interpolation``      422     keyframes or times admit no interpolation
                                                                     (the core's ``InterpolationError``)
 ``urn:rotation-service:problem:batch-too-large``            413     a batch dimension over ``MAX_BATCH``,
@@ -55,7 +57,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.responses import Response
 
-from core import InterpolationError, RotationError
+from core import InterpolationError, RotationError, ShapeError
 from service.models import public_loc
 
 PROBLEM_MEDIA_TYPE = "application/problem+json"
@@ -211,10 +213,13 @@ def rotation_problem(error: RotationError, loc: Sequence[str | int] | None = Non
     """The 422 problem of a core error found at ``loc`` (by default ``body``, its field and its index).
 
     This is the one mapping from the core's errors to problems: an ``InterpolationError`` is an
-    invalid interpolation, any other ``RotationError`` an invalid rotation.
+    invalid interpolation, a ``ShapeError`` (a wrong shape, or batches of lengths that do not pair up) a
+    validation error, any other ``RotationError`` an invalid rotation.
     """
     if loc is None:
         loc = ["body"] + ([error.field] if error.field else []) + ([error.index] if error.index is not None else [])
+    if isinstance(error, ShapeError):  # the request's lengths, not its rotations
+        return ProblemError.of(VALIDATION_ERROR, error.message, errors=[{"loc": [*loc], "message": error.message}])
     return invalid_problem([*loc], error.message, interpolation=isinstance(error, InterpolationError))
 
 

@@ -20,7 +20,7 @@ from core import rigid
 from service import transforms as glue
 from service.models import vector_count
 from service.pipeline import OPERATIONS, Sizes, operation
-from service.problems import invalid_problem
+from service.problems import VALIDATION_ERROR, ProblemError, invalid_problem
 from service.rotations import check_keyframe_times, locate, vectors_in_frame
 from service.rotations import vectors as checked_vectors
 from service.routes.v1 import document
@@ -408,6 +408,12 @@ def blend(body: BlendRequest, settings: Settings) -> dict[str, Any]:
     points = None
     if body.points is not None:
         points, _ = checked_vectors(body.points, bones.dimension, ["body", "points"])
+        if points.shape[0] not in (1, weights.shape[0]) and weights.shape[0] != 1:  # one point per row of weights
+            message = (
+                f"Expected `weights` and `points` to hold the same number of rows or one of them a single row, "
+                f"got {weights.shape[0]} and {points.shape[0]}"
+            )
+            raise ProblemError.of(VALIDATION_ERROR, message, errors=[{"loc": ["body", "points"], "message": message}])
     reply: dict[str, Any] = {"method": body.method, "transforms": None, "matrices": None, "determinants": None}
     warnings = glue.input_warnings(bones, body.bones, settings, "bones")
     if body.method == "linear":

@@ -289,7 +289,7 @@ def test_a_problem_error_takes_status_and_title_from_its_type() -> None:
 
 
 def test_core_error_that_escapes_a_route_is_422(client: PortalClient) -> None:
-    body = assert_problem(client.post("/test/core-error"), 422, "invalid-rotation")
+    body = assert_problem(client.post("/test/core-error"), 422, "validation-error")  # a ShapeError: the shape
     assert body["detail"] == "Expected shape (4,), got (3,)"
     assert body["errors"] == [{"loc": ["body", "quaternion", 2], "message": "Expected shape (4,), got (3,)"}]
 

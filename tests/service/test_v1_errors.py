@@ -131,6 +131,24 @@ CORE_ERRORS = [
         ["axis"],
         "Expected a unit axis (|axis| = 1 ± 1e-06), got |axis| = 2",
     ),
+]
+
+
+@pytest.mark.parametrize(("rotation", "loc", "detail"), [c[1:] for c in CORE_ERRORS], ids=[c[0] for c in CORE_ERRORS])
+def test_invalid_rotation_is_422(api: Api, rotation: dict[str, Any], loc: list[Any], detail: str) -> None:
+    body = assert_problem(
+        api.post("/v1/convert", {"rotation": rotation, "to": TO_QUATERNION}),
+        422,
+        ["body", "rotation", *loc],
+        problem_type=INVALID_ROTATION,
+    )
+    assert body["detail"].startswith(detail), body["detail"]
+    assert body["errors"][0]["message"] == body["detail"]
+    assert body["instance"] == "/v1/convert"
+
+
+#: Batches whose lengths do not pair up: the request's shape is wrong, not its rotations.
+LENGTH_ERRORS = [
     (
         "two-axes-one-angle",
         {"format": "axis_angle", "axis": [[0, 0, 1], [1, 0, 0]], "angle": 1},
@@ -152,17 +170,19 @@ CORE_ERRORS = [
 ]
 
 
-@pytest.mark.parametrize(("rotation", "loc", "detail"), [c[1:] for c in CORE_ERRORS], ids=[c[0] for c in CORE_ERRORS])
-def test_invalid_rotation_is_422(api: Api, rotation: dict[str, Any], loc: list[Any], detail: str) -> None:
+@pytest.mark.parametrize(
+    ("rotation", "loc", "detail"), [c[1:] for c in LENGTH_ERRORS], ids=[c[0] for c in LENGTH_ERRORS]
+)
+def test_lengths_that_do_not_pair_up_are_a_validation_error(
+    api: Api, rotation: dict[str, Any], loc: list[Any], detail: str
+) -> None:
     body = assert_problem(
         api.post("/v1/convert", {"rotation": rotation, "to": TO_QUATERNION}),
         422,
         ["body", "rotation", *loc],
-        problem_type=INVALID_ROTATION,
+        problem_type=VALIDATION_ERROR,
     )
-    assert body["detail"].startswith(detail), body["detail"]
-    assert body["errors"][0]["message"] == body["detail"]
-    assert body["instance"] == "/v1/convert"
+    assert body["detail"] == detail
 
 
 @pytest.mark.parametrize(

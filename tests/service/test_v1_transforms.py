@@ -230,7 +230,7 @@ def test_linear_blending_returns_the_matrices_as_they_are_with_a_warning(api: Ap
                 "to": {"format": "exp_coords"},
             },
             ["body", "transform", "translation"],
-            INVALID_ROTATION,
+            VALIDATION_ERROR,
         ),
         (
             "/v1/transforms/convert",
@@ -264,7 +264,7 @@ def test_linear_blending_returns_the_matrices_as_they_are_with_a_warning(api: Ap
             "/v1/transforms/blend",
             {"bones": {"format": "exp_coords", "exp_coords": [[0] * 6] * 2}, "weights": [[1, 0, 0]]},
             ["body", "weights"],
-            INVALID_ROTATION,
+            VALIDATION_ERROR,
         ),
         (
             "/v1/transforms/blend",
@@ -353,3 +353,20 @@ def test_a_distance_beyond_the_float_range_is_refused_not_null(api: Api) -> None
         api.post("/v1/transforms/distance", {"a": matrix(1.5e308), "b": matrix(-1.5e308)}), 422, ["body", "b"]
     )
     assert problem["detail"] == "Expected values whose result fits a 64-bit float, got an overflow"
+
+
+@pytest.mark.parametrize("method", ["dlb", "linear"])
+def test_blend_names_weights_and_points_when_their_rows_do_not_pair_up(api: Api, method: str) -> None:
+    # dlb had said "Expected `transform` and `points` ...", a field the request does not have.
+    body = {
+        "bones": {"format": "exp_coords", "exp_coords": [[0] * 6] * 2},
+        "weights": [[1, 1], [1, 0]],
+        "points": [[1, 0, 0], [0, 1, 0], [0, 0, 1]],
+        "method": method,
+    }
+    problem = assert_problem(
+        api.post("/v1/transforms/blend", body), 422, ["body", "points"], problem_type=VALIDATION_ERROR
+    )
+    assert problem["detail"] == (
+        "Expected `weights` and `points` to hold the same number of rows or one of them a single row, got 2 and 3"
+    )
