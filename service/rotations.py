@@ -104,11 +104,18 @@ def encode(
     loc: Loc,
     settings: Settings,
     continuous: bool = False,
+    row: str | None = None,
 ) -> core.Encoded:
+    """``hub`` in ``spec``; a row that has no form there is a problem at ``loc`` and the row's index, or, with
+    ``row`` (the rows are results, such as samples, which no place in the request holds), at ``loc`` alone, its
+    message naming the row: "at sample 3"."""
     try:
         return core.encode(hub, dimension, spec, single=single, tolerance=settings.tolerance, continuous=continuous)
     except core.RotationError as error:
-        raise rotation_problem(error, locate(loc, error, single=single)) from None
+        if row is None or error.index is None or single:
+            raise rotation_problem(error, locate(loc, error, single=single)) from None
+        named = type(error)(f"{error.message} at {row} {error.index}", field=error.field)
+        raise rotation_problem(named, locate(loc, named, single=True)) from None
 
 
 def finite(values: np.ndarray, loc: Loc) -> np.ndarray:

@@ -77,12 +77,24 @@ def stated_axes(model: TransformTarget, loc: Loc) -> str:
 
 
 def encode(
-    hub: np.ndarray, dimension: int, spec: rigid.TransformSpec, *, single: bool, loc: Loc, settings: Settings
+    hub: np.ndarray,
+    dimension: int,
+    spec: rigid.TransformSpec,
+    *,
+    single: bool,
+    loc: Loc,
+    settings: Settings,
+    row: str | None = None,
 ) -> rigid.EncodedTransforms:
+    """``hub`` in ``spec``; a row's problem is at ``loc`` and its index, or with ``row`` at ``loc`` alone, named
+    in the message (as ``service.rotations.encode``)."""
     try:
         return rigid.encode_transforms(hub, dimension, spec, single=single, tolerance=settings.tolerance)
     except core.RotationError as error:
-        raise rotation_problem(error, locate(loc, error, single=single)) from None
+        if row is None or error.index is None or single:
+            raise rotation_problem(error, locate(loc, error, single=single)) from None
+        named = type(error)(f"{error.message} at {row} {error.index}", field=error.field)
+        raise rotation_problem(named, locate(loc, named, single=True)) from None
 
 
 def transform_json(encoded: rigid.EncodedTransforms, loc: Loc = ("body",)) -> dict[str, Any]:

@@ -101,7 +101,9 @@ def compose(body: TransformComposeRequest, settings: Settings) -> dict[str, Any]
     hub = rigid.compose_transforms([d.hub for d in decoded], dimension)
     single = all(d.single for d in decoded)
     spec = glue.spec_of(body.to or body.transforms[0], axes)
-    encoded = glue.encode(hub, dimension, spec, single=single, loc=["body", "to"], settings=settings)
+    encoded = glue.encode(
+        hub, dimension, spec, single=single, loc=["body", "to"], settings=settings, row="composed transform"
+    )
     warnings = [
         w
         for i, (d, t) in enumerate(zip(decoded, body.transforms, strict=True))
@@ -359,7 +361,7 @@ def interpolate(body: TransformInterpolateRequest, settings: Settings) -> dict[s
     samples = np.linspace(times[0], times[-1], body.samples) if body.samples is not None else np.array(body.times)
     hub = rigid.TransformInterpolator(body.method, times, keys, dimension=dimension, path=body.path)(samples)
     spec = glue.spec_of(body.to or transforms[0], axes)
-    encoded = glue.encode(hub, dimension, spec, single=False, loc=["body", "to"], settings=settings)
+    encoded = glue.encode(hub, dimension, spec, single=False, loc=["body", "to"], settings=settings, row="sample")
     reply = glue.transform_response(encoded, False, warnings)
     return {
         "times": samples,
@@ -429,7 +431,9 @@ def blend(body: BlendRequest, settings: Settings) -> dict[str, Any]:
         assert moved is not None
         return {**reply, "points": glue.finite(moved, ["body", "points"]), "warnings": glue.cap_warnings(warnings)}
     spec = glue.spec_of(body.to or body.bones, axes)
-    encoded = glue.encode(blended, bones.dimension, spec, single=False, loc=["body", "to"], settings=settings)
+    encoded = glue.encode(
+        blended, bones.dimension, spec, single=False, loc=["body", "to"], settings=settings, row="blended transform"
+    )
     response = glue.transform_response(encoded, False, warnings)
     return {**reply, "transforms": response["transform"], "points": None, "warnings": response["warnings"]}
 

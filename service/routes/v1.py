@@ -117,14 +117,14 @@ def convert_many(body: ConvertManyRequest, settings: Settings) -> dict[str, Any]
 
     The input's own warnings (`normalized`, `angle_looks_like_degrees`) come once, beside the results. Each
     result has its target's rotation and warnings (`gimbal_lock`), or the problem that a convert to that target
-    alone would send (a 3D rotation not about z has no 2D form), located at the target (`body.to[i]`), while the
-    other targets still convert. An invalid input fails the whole request, as in convert.
+    alone would send, located as it locates it (a 3D rotation not about z has no 2D form: `body.rotation[k]`), the
+    result's place naming the target, while the other targets still convert. An invalid input fails the whole
+    request, as in convert.
     """
     decoded = glue.decode(body.rotation, ["body", "rotation"], settings)  # in the rotation's own frame, if any
     source = body.rotation.spec().get("axes")
     results = [
-        _convert_to(decoded, source, target, ["body", "to", i], body.rotation, settings)
-        for i, target in enumerate(body.to)
+        _convert_to(decoded, source, target, ["body", "rotation"], body.rotation, settings) for target in body.to
     ]
     return {"results": results, "warnings": glue.input_warnings(decoded, body.rotation.format, settings)}
 
@@ -190,7 +190,14 @@ def compose(body: ComposeRequest, settings: Settings) -> dict[str, Any]:
     target = body.to or body.rotations[0]
     spec = glue.spec_of(target, axes)
     encoded = glue.encode(
-        hub, dimension, spec, single=single, loc=["body", "to"], settings=settings, continuous=target.unwraps()
+        hub,
+        dimension,
+        spec,
+        single=single,
+        loc=["body", "to"],
+        settings=settings,
+        continuous=target.unwraps(),
+        row="composed rotation",
     )
     warnings = [
         w
@@ -312,7 +319,7 @@ def from_vectors(body: FromVectorsRequest, settings: Settings) -> dict[str, Any]
     spec = glue.spec_of(body.to) if body.to else _hub_spec(dimension)
     continuous = body.to is not None and body.to.unwraps()
     encoded = glue.encode(
-        hub, dimension, spec, single=single, loc=["body", "to"], settings=settings, continuous=continuous
+        hub, dimension, spec, single=single, loc=["body", "to"], settings=settings, continuous=continuous, row="pair"
     )
     return glue.rotation_response(encoded, single, [])
 
@@ -364,6 +371,7 @@ def random(body: RandomRequest, settings: Settings) -> dict[str, Any]:
         loc=["body", "to"],
         settings=settings,
         continuous=body.to is not None and body.to.unwraps(),
+        row="rotation",
     )
     return {**glue.rotation_response(encoded, single, []), "seed": seed}
 
@@ -574,6 +582,7 @@ def interpolate(body: InterpolateRequest, settings: Settings) -> dict[str, Any]:
         loc=["body", "to"],
         settings=settings,
         continuous=target.unwraps(),
+        row="sample",
     )
     response = glue.rotation_response(encoded, False, keys.warnings)
     return {

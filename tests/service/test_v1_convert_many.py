@@ -30,16 +30,15 @@ INPUT_WARNINGS = {"normalized", "angle_looks_like_degrees"}
 ABOUT_Z = ScipyRotation.from_euler("z", [[10], [170]], degrees=True)
 
 
-def alone(api: Api, rotation: dict[str, Any], target: dict[str, str], place: int) -> dict[str, Any]:
+def alone(api: Api, rotation: dict[str, Any], target: dict[str, str]) -> dict[str, Any]:
     """What POST /v1/convert answers for ``rotation`` to ``target``: its body, or its problem's fields, located
-    at the target's ``place`` in `to` rather than at the rotation."""
+    as it locates them (at the rotation: the result's place in the list names the target)."""
     response = api.post("/v1/convert", {"rotation": rotation, "to": target})
     body = response.json()
     if response.status_code != 200:
-        problem = {key: body[key] for key in ("type", "title", "status", "detail")}
-        errors = [{**e, "loc": ["body", "to", place, *e["loc"][2:]]} for e in body["errors"]]
+        problem = {key: body[key] for key in ("type", "title", "status", "detail", "errors")}
         assert all(e["loc"][:2] == ["body", "rotation"] for e in body["errors"]), body
-        return {"rotation": None, "warnings": [], "problem": {**problem, "errors": errors}}
+        return {"rotation": None, "warnings": [], "problem": problem}
     own = [w for w in body["warnings"] if w["code"] not in INPUT_WARNINGS]
     return {"rotation": body["rotation"], "warnings": own, "problem": None}
 
@@ -57,7 +56,7 @@ def alone(api: Api, rotation: dict[str, Any], target: dict[str, str], place: int
 )
 def test_each_result_is_what_convert_to_that_target_alone_sends(api: Api, rotation: dict[str, Any]) -> None:
     body = api.ok("/v1/convert-many", {"rotation": rotation, "to": EVERY_TARGET})
-    assert body["results"] == [alone(api, rotation, target, i) for i, target in enumerate(EVERY_TARGET)]
+    assert body["results"] == [alone(api, rotation, target) for target in EVERY_TARGET]
     assert body["warnings"] == []
 
 
@@ -70,7 +69,7 @@ def test_a_3d_rotation_not_about_z_has_a_problem_for_each_2d_target_only(api: Ap
     assert failed == [spec["format"] for spec in SPECS_2D]
     problem = body["results"][len(SPECS_3D)]["problem"]
     assert problem["type"] == INVALID_ROTATION and problem["status"] == 422
-    assert problem["errors"] == [{"loc": ["body", "to", len(SPECS_3D)], "message": problem["detail"]}]
+    assert problem["errors"] == [{"loc": ["body", "rotation"], "message": problem["detail"]}]  # as convert says
     assert problem["detail"].startswith("Expected a rotation about the z axis to convert to 2D")
 
 

@@ -292,3 +292,19 @@ def test_refusals(client: PortalClient, body: dict[str, Any], status: int, fragm
     problem = interpolate(client, body, status=status)
     assert fragment in problem["detail"] or any(fragment in e["message"] for e in problem.get("errors", []))
     assert problem["status"] == status and problem["errors"]
+
+
+def test_a_sample_with_no_2d_form_is_named_in_the_message_at_the_target(client: PortalClient) -> None:
+    # The samples are results: no place in the request holds sample 1, so the problem is at `to`, which cannot
+    # hold it, and the message says which sample (it had been located at `to[1]`, a key `to` does not have).
+    body = {
+        "start": quaternion([1, 0, 0, 0]),
+        "end": {"format": "axis_angle", "axis": [1, 0, 0], "angle": 1},
+        "samples": 3,
+        "to": {"format": "angle_2d"},
+    }
+    problem = interpolate(client, body, status=422)
+    assert problem["errors"] == [{"loc": ["body", "to"], "message": problem["detail"]}]
+    assert problem["detail"] == (
+        "Expected a rotation about the z axis to convert to 2D (tilt <= 1e-06 rad), got tilt = 0.5 rad at sample 1"
+    )
