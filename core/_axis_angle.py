@@ -108,6 +108,7 @@ def axis_angle_from_quaternion_reference(q: np.ndarray) -> tuple[np.ndarray, np.
         direction, length = unit_rows(v)
         axis = direction * sign[:, None]
         axis[length == 0] = (1.0, 0.0, 0.0)
+    axis += 0.0  # no negative zeros: equal rotations print alike, as the rotation vector and MRP do
     return axis, angle
 
 

@@ -1005,7 +1005,7 @@ void rs_axis_angle_from_quaternion(const double *restrict q, double *restrict ax
             angle[start + i] *= 2.0;
             if (norm >= 1e-150) {
                 double scale = sign[i] / norm;
-                for (int k = 0; k < 3; k++) o[k] = u[k] * scale;
+                for (int k = 0; k < 3; k++) o[k] = u[k] * scale + 0.0; /* no negative zeros */
             } else {
                 double largest = fmax(fabs(u[0]), fmax(fabs(u[1]), fabs(u[2])));
                 if (largest == 0.0) {
@@ -1016,7 +1016,7 @@ void rs_axis_angle_from_quaternion(const double *restrict q, double *restrict ax
                     double s[3], length;
                     for (int k = 0; k < 3; k++) s[k] = u[k] / largest;
                     length = sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
-                    for (int k = 0; k < 3; k++) o[k] = s[k] / length * sign[i];
+                    for (int k = 0; k < 3; k++) o[k] = s[k] / length * sign[i] + 0.0;
                 }
             }
         }

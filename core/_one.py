@@ -292,7 +292,8 @@ def encode_axis_angle(q: np.ndarray, unit: str) -> Encoding | None:
     if norm < 1e-150 and (x or y or z):  # |v|^2 underflows: the array path's rescaled norm
         return None
     angle = 2 * math.atan2(norm, w)
-    axis = [1.0, 0.0, 0.0] if norm == 0 else [x * (sign / norm), y * (sign / norm), z * (sign / norm)]
+    scale = sign / norm if norm else 0.0
+    axis = [1.0, 0.0, 0.0] if norm == 0 else [x * scale + 0.0, y * scale + 0.0, z * scale + 0.0]  # no -0.0
     return {"axis": np.array([axis]), "angle": np.array([angle * _RAD if unit == "deg" else angle])}, None
 
 

@@ -228,3 +228,18 @@ def test_round_trips_near_a_half_turn(axis, offset, side):
         # a rotation short of a half turn keeps its axis: about side * axis
         assert angle[0] == pytest.approx(np.pi - offset, abs=1e-15)
         np.testing.assert_allclose(axis_out[0], side * axis, atol=1e-15)
+
+
+@pytest.mark.parametrize("kernels", ["c", "numpy"])
+def test_equal_rotations_give_the_same_axis_bits(kernels: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    # q and -q, and zeros of either sign, are one rotation: the axis prints alike (no -0.0), as a rotation
+    # vector's does, in a batch and alone (the scalar path).
+    from core import _native
+
+    monkeypatch.setattr(_native, "KERNELS", kernels)
+    q = np.array([[-0.8, 0.0, 0.6, 0.0], [0.8, -0.0, -0.6, -0.0], [0.8, 0.0, -0.6, 0.0], [0.0, -0.0, 1.0, -0.0]])
+    batch = core.encode(q, 3, "axis_angle").values["axis"]
+    alone = np.array([core.encode(row[None], 3, "axis_angle").values["axis"][0] for row in q])
+    for axes in (batch, alone):
+        assert not np.signbit(axes[axes == 0]).any(), axes
+        np.testing.assert_array_equal(axes[:3], [[0.0, -1.0, 0.0]] * 3)
