@@ -1121,7 +1121,7 @@ RS_WIDE void rs_spinor_from_complex(const double *restrict z, double *restrict o
         double r = sqrt(right ? (1.0 + c) / 2.0 : (1.0 - c) / 2.0);
         double q = (right ? s : fabs(s)) / (2.0 * r);
         out[2 * i] = right ? r : q;
-        out[2 * i + 1] = right ? q : (s < 0 ? -r : r);
+        out[2 * i + 1] = right ? q : (s < 0 && q > 0 ? -r : r); /* re = 0 (a subnormal s) takes im > 0 */
     }
 }
 

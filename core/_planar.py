@@ -101,9 +101,10 @@ def spinor_from_complex_reference(z: np.ndarray) -> np.ndarray:
     far = ~near_zero
     im_b = np.sqrt((1 - c[far]) / 2)
     s_far = s[far]
-    # theta/2 lies in (-pi/2, pi/2], so re >= 0 and the sign of im is that of s (+ at s == 0)
-    im[far] = np.where(s_far < 0, -im_b, im_b)
-    re[far] = np.abs(s_far) / (2 * im_b)
+    # theta/2 lies in (-pi/2, pi/2], so re >= 0 and the sign of im is that of s (+ at s == 0, and where re
+    # underflows to 0, for a subnormal s: re = 0 takes im > 0)
+    re[far] = re_b = np.abs(s_far) / (2 * im_b)
+    im[far] = np.where((s_far < 0) & (re_b > 0), -im_b, im_b)
     return np.stack([re, im], axis=1)
 
 

@@ -154,3 +154,18 @@ def test_2d_operations_use_complex_products():
         core.complex_multiply(a, core.complex_conjugate(a)), [[1.0, 0.0], [1.0, 0.0]], atol=1e-16
     )
     np.testing.assert_allclose(core.angle_from_complex(core.complex_multiply(a, a)), [1.0, -2.0], atol=1e-15)
+
+
+@pytest.mark.parametrize("kernels", ["c", "numpy"])
+def test_a_spinor_whose_real_part_underflows_is_still_canonical(kernels: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    # (-1, -5e-324) is a turn of -pi plus a subnormal: its spinor's real part, |s| / 2, rounds to 0, and then the
+    # canonical one has im > 0, (0, 1) (the angle is +pi); the sign of s had given (0, -1).
+    from core import _native
+
+    monkeypatch.setattr(_native, "KERNELS", kernels)
+    z = np.array([[-1.0, -5e-324], [-1.0, -1e-300], [-1.0, -0.0], [-1.0, 5e-324]])
+    spinors = core.spinor_from_complex(z)
+    np.testing.assert_array_equal(spinors[[0, 2, 3]], [[0.0, 1.0]] * 3)
+    assert spinors[1, 0] > 0 and spinors[1, 1] == -1.0  # a real part that does not underflow keeps the sign of s
+    one = core.convert("complex_2d", {"complex": [-1.0, -5e-324]}, "spinor_2d").values["spinor"]
+    np.testing.assert_array_equal(one, [0.0, 1.0])
