@@ -7,7 +7,7 @@ batches; a batch of length 1 broadcasts against a batch of length N.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -68,11 +68,44 @@ def compose(rotations: list[np.ndarray], dimension: int) -> np.ndarray:
     """
     _check_dimension(dimension)
     check_members(rotations, "rotation", "rotations")
-    product = rotations[0]
     multiply = quaternion_multiply if dimension == 3 else complex_multiply
-    for r in rotations[1:]:  # a loop over the members of the list, each a whole batch
+    members = _fold_runs_of_one(rotations, multiply)
+    product = members[0]
+    for r in members[1:]:  # a loop over the members of the list, each a whole batch
         product = multiply(r, product)
     return product
+
+
+#: Runs of at least this many one-rotation members are multiplied as a tree (``_fold_runs_of_one``).
+FOLD_RUN = 16
+
+
+def _fold_runs_of_one(
+    rotations: list[np.ndarray], multiply: Callable[[np.ndarray, np.ndarray], np.ndarray]
+) -> list[np.ndarray]:
+    """``rotations`` with each run of ``FOLD_RUN`` or more one-rotation members replaced by its product, found by
+    multiplying neighbours in pairs, all pairs of a level in one batch: log2(K) calls for a run of K, where one
+    product after another took K (400,000 one-rotation members: 400,000 calls). The product is the same up to
+    rounding, taken in another association, whose error grows with log2(K) rather than K."""
+    if len(rotations) < FOLD_RUN:
+        return rotations
+    members: list[np.ndarray] = []
+    start = 0
+    for end in range(len(rotations) + 1):
+        if end < len(rotations) and rotations[end].shape[0] == 1:
+            continue
+        if end - start >= FOLD_RUN:
+            run = np.concatenate(rotations[start:end])  # row k applied k-th
+            while run.shape[0] > 1:
+                paired = multiply(run[1 : run.shape[0] - run.shape[0] % 2 : 2], run[0 : run.shape[0] - 1 : 2])
+                run = np.concatenate([paired, run[-1:]]) if run.shape[0] % 2 else paired
+            members.append(run)
+        else:
+            members.extend(rotations[start:end])
+        if end < len(rotations):
+            members.append(rotations[end])
+        start = end + 1
+    return members
 
 
 def inverse(rotation: np.ndarray, dimension: int) -> np.ndarray:

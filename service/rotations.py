@@ -64,6 +64,46 @@ def decode(rotation: Rotation, loc: Loc, settings: Settings, axes: str | None = 
     return decoded if hub is decoded.hub else replace(decoded, hub=hub)
 
 
+#: A list of at least this many rotation objects decodes its one-rotation members a group at a time.
+GROUP_DECODE_MIN = 16
+
+
+def decode_members(
+    rotations: Sequence[Rotation], where: Callable[[int], list[str | int]], settings: Settings, axes: str | None
+) -> list[core.Decoded]:
+    """``decode`` of each rotation object of a list (``where(i)`` locates member ``i``). In a long list the
+    one-rotation members that share a format, conventions and ``normalize`` are decoded as one batch, and each
+    gets its row: 400,000 members had taken 400,000 decodes. Errors and warnings name the member as before."""
+    if len(rotations) < GROUP_DECODE_MIN:
+        return [decode(r, where(i), settings, axes) for i, r in enumerate(rotations)]
+    decoded: list[core.Decoded | None] = [None] * len(rotations)
+    groups: dict[tuple[core.Spec, bool], list[int]] = {}
+    for i, rotation in enumerate(rotations):
+        if rotation.is_batch():
+            decoded[i] = decode(rotation, where(i), settings, axes)
+        else:
+            groups.setdefault((rotation.spec(), rotation.normalize), []).append(i)
+    for (spec, normalize), members in groups.items():
+        values = {f.name: [getattr(rotations[i], f.name) for i in members] for f in spec.format.fields}
+        try:
+            group = core.decode(spec, values, tolerance=settings.tolerance, normalize=normalize)
+        except core.RotationError as error:
+            i = members[error.index] if error.index is not None else members[0]
+            raise rotation_problem(error, locate(where(i), error, single=True)) from None
+        hub = core.change_frame(group.hub, group.dimension, spec.get("axes"), axes)
+        for k, i in enumerate(members):
+            decoded[i] = replace(
+                group,
+                hub=hub[k : k + 1],
+                single=True,
+                defect=None if group.defect is None else group.defect[k : k + 1],
+                radians_look_like_degrees=None
+                if group.radians_look_like_degrees is None
+                else group.radians_look_like_degrees[k : k + 1],
+            )
+    return [d for d in decoded if d is not None]
+
+
 def vectors(value: Vectors, dimension: int, loc: Loc) -> tuple[np.ndarray, bool]:
     try:
         return core.check_vectors(value, dimension, name=str(loc[-1]))
@@ -335,6 +375,7 @@ __all__ = [
     "check_keyframe_times",
     "decode",
     "decode_keyframes",
+    "decode_members",
     "encode",
     "input_warnings",
     "locate",

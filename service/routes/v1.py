@@ -175,7 +175,7 @@ def compose(body: ComposeRequest, settings: Settings) -> dict[str, Any]:
     dimension. `to` defaults to the first rotation's format and conventions.
     """
     axes = glue.working_axes(body.to, *body.rotations)
-    decoded = [glue.decode(r, ["body", "rotations", i], settings, axes) for i, r in enumerate(body.rotations)]
+    decoded = glue.decode_members(body.rotations, lambda i: ["body", "rotations", i], settings, axes)
     dimensions = {d.dimension for d in decoded}
     if len(dimensions) > 1:
         first_other = next(i for i, d in enumerate(decoded) if d.dimension != decoded[0].dimension)

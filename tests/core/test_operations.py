@@ -577,3 +577,21 @@ def test_batches_spanning_several_blocks_broadcast_like_single_blocks(rng):
     np.testing.assert_allclose(
         core.components_from_quaternion(q, order="xyzw"), r.as_quat(canonical=True), atol=4.5e-16
     )
+
+
+def test_a_long_run_of_one_rotation_members_composes_as_the_product_in_order() -> None:
+    # Runs of 16 or more one-rotation members are multiplied in pairs, level by level: the product in list order
+    # (rotations[0] first), within rounding of the one-by-one product, batches among them broadcasting.
+    rng = np.random.default_rng(8)
+    members = [core.random(1, 3, int(seed)) for seed in rng.integers(0, 2**31, 1000)]
+    members[400] = core.random(4, 3, 5)
+    members[401] = core.random(1, 3, 6)
+    expected = members[0]
+    for member in members[1:]:
+        expected = core.compose([expected, member], 3)  # two members: no folding
+    got = core.compose(members, 3)
+    assert got.shape == (4, 4)
+    assert core.distance(got, expected, 3).max() < 1e-13
+    angles = rng.uniform(-np.pi, np.pi, 40)
+    planar = core.compose([core.complex_from_angle(a[None]) for a in angles], 2)
+    assert abs(np.angle(planar[0] @ [1, 1j]) - np.angle(np.exp(1j * angles.sum()))) < 1e-13

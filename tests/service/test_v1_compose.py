@@ -287,3 +287,25 @@ def test_inverse_keeps_the_normalized_warning(api: Api) -> None:
     body = inverse(api, {"format": "quaternion", "quaternion": [0, 0, 0, 3], "normalize": True})
     assert_close(body["rotation"], {"format": "quaternion", "quaternion": [0, 0, 0, 1], "order": "wxyz"})
     assert [(w["code"], w["index"]) for w in body["warnings"]] == [("normalized", None)]
+
+
+def test_a_long_list_of_members_composes_as_scipy_does_and_names_its_members(api: Api) -> None:
+    # 200 members, one-rotation ones decoded a group at a time and multiplied as a tree, with a batch among them:
+    # the product is scipy's, and a member's warning or error still names it.
+    rng = np.random.default_rng(7)
+    singles = ScipyRotation.random(200, rng=rng)
+    batch = ScipyRotation.random(3, rng=rng)
+    members: list[dict[str, Any]] = [rotation_object(singles[i], "quaternion", single=True) for i in range(200)]
+    members[7] = rotation_object(singles[7], "matrix", single=True)  # another format, another group
+    members[100] = rotation_object(batch, "quaternion")
+    members[150] = {**members[150], "quaternion": [2 * x for x in members[150]["quaternion"]], "normalize": True}
+    reply = compose(api, *members, to={"format": "quaternion"})
+    product = ScipyRotation.identity(3)
+    for i in range(200):
+        product = (batch if i == 100 else singles[i]) * product
+    got = ScipyRotation.from_quat(np.array(reply["rotation"]["quaternion"]), scalar_first=True)
+    assert (got * product.inv()).magnitude().max() < 1e-13
+    assert [(w["code"], w["index"]) for w in reply["warnings"]] == [("normalized", None)]
+    assert reply["warnings"][0]["message"].startswith("The rotations[150] was normalized")
+    members[151] = {"format": "quaternion", "quaternion": [0, 0, 0, 0]}
+    assert_problem(api.post("/v1/compose", {"rotations": members}), 422, ["body", "rotations", 151, "quaternion"])
