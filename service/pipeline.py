@@ -129,6 +129,8 @@ class Operation:
     tags: tuple[str, ...]
     blame: Callable[[Any, core.RotationError], list[str | int]]
     description: str = field(default="", repr=False)
+    #: Work beyond the sizes, in work items (bezier's slerps), for where it runs and what the pool admits.
+    work: Callable[[Any], int] | None = field(default=None, repr=False)
 
 
 OPERATIONS: dict[str, Operation] = {}
@@ -147,12 +149,24 @@ def operation(
     summary: str,
     tags: tuple[str, ...],
     blame: Callable[[Any, core.RotationError], list[str | int]] = _blame_body,
+    work: Callable[[Any], int] | None = None,
 ) -> Callable[[Work], Work]:
-    """Register ``run`` as the operation at ``path`` (``/v1/convert``); its docstring documents it."""
+    """Register ``run`` as the operation at ``path`` (``/v1/convert``); its docstring documents it. ``work``:
+    its work beyond the sizes (``Operation.work``)."""
 
     def register(run: Work) -> Work:
         OPERATIONS[path] = Operation(
-            run.__name__, path, request, response, sizes, run, summary, tags, blame, inspect.cleandoc(run.__doc__ or "")
+            run.__name__,
+            path,
+            request,
+            response,
+            sizes,
+            run,
+            summary,
+            tags,
+            blame,
+            inspect.cleandoc(run.__doc__ or ""),
+            work,
         )
         return run
 
@@ -275,7 +289,7 @@ def check_sizes(op: Operation, model: Any, settings: Settings) -> int:
             message = f"Expected at most {settings.max_batch} items (MAX_BATCH), got {size}"
             raise ProblemError.of(BATCH_TOO_LARGE, message, errors=[{"loc": ["body", *loc], "message": message}])
         work += size
-    return work
+    return work + (op.work(model) if op.work is not None else 0)
 
 
 def run(

@@ -12,7 +12,8 @@ pipe itself, which costs more than the work for a million rotations.
 
 Admission is by a budget of bytes, reserved before a body is read. A
 request costs its Content-Length, or, for a small body with a lot of work
-(``samples: 1000000``), ``ITEM_BYTES`` per work item if that is more. The
+(``samples: 1000000``, or bezier's slerps: ``Operation.work``), ``ITEM_BYTES``
+per work item if that is more. The
 requests running or waiting in the pool may cost ``POOL_BUDGET_MIB`` in all;
 one alone is always admitted (``MAX_BODY_BYTES`` and ``MAX_BATCH`` bound
 it). A request beyond the budget gets 503 with ``Retry-After`` before its

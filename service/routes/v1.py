@@ -527,6 +527,19 @@ def _interpolation_sizes(body: InterpolateRequest) -> Sizes:
     return [*sizes, (("samples",) if body.samples is not None else ("times",), _sample_count(body))]
 
 
+#: Slerps of bezier's construction that cost about one work item (a rotation converted): 20M slerps took 2.65 s,
+#: a million quaternions converted 1.4 s.
+SLERPS_PER_ITEM = 10
+
+
+def _bezier_slerps(body: InterpolateRequest) -> int:
+    """De Casteljau's slerps of a bezier request, K (K - 1) / 2 a sample; 0 for the other methods."""
+    if body.method != "bezier":
+        return 0
+    keyframes = len(body.keyframes) if body.keyframes is not None else 2
+    return _sample_count(body) * keyframes * (keyframes - 1) // 2
+
+
 def _sample_count(body: InterpolateRequest) -> int:
     """`samples`, or how many `times` (the validator requires exactly one of them)."""
     if body.samples is not None:
@@ -543,6 +556,7 @@ def _sample_count(body: InterpolateRequest) -> int:
     summary="Interpolate between keyframes, sampled at the times asked for",
     sizes=_interpolation_sizes,
     blame=lambda b, e: glue.locate(["body"], e, rename={"times": "samples"} if b.samples is not None else {}),
+    work=lambda b: _bezier_slerps(b) // SLERPS_PER_ITEM,
 )
 def interpolate(body: InterpolateRequest, settings: Settings) -> dict[str, Any]:
     """Sample an interpolation through `keyframes` (or from `start` at time 0 to `end` at time 1) at `samples`

@@ -308,3 +308,28 @@ def test_a_sample_with_no_2d_form_is_named_in_the_message_at_the_target(client: 
     assert problem["detail"] == (
         "Expected a rotation about the z axis to convert to 2D (tilt <= 1e-06 rad), got tilt = 0.5 rad at sample 1"
     )
+
+
+def test_bezier_counts_its_slerps_as_work() -> None:
+    # 64 keyframes and 9,920 samples: a 10 KB body, 20M slerps, 2.65 s of work. Counted as its samples (9,984
+    # items) it had been admitted beside seven more like it, which waited 21 s in the pool; at ten slerps an item
+    # (about what a converted rotation costs) it takes the pool's whole budget, and the others get 503 at once.
+    import orjson
+
+    from service.pipeline import INLINE_ITEMS, OPERATIONS, parse
+    from service.routes.v1 import SLERPS_PER_ITEM
+
+    keyframes = [
+        {"time": i, "rotation": {"format": "axis_angle", "axis": [0, 0, 1], "angle": i / 10}} for i in range(64)
+    ]
+    op = OPERATIONS["/v1/interpolate"]
+
+    def work(method: str, samples: int) -> int:
+        parsed = parse(op, orjson.dumps({"keyframes": keyframes, "samples": samples, "method": method}), Settings())
+        assert not hasattr(parsed, "status"), parsed
+        return parsed.work  # type: ignore[union-attr]
+
+    assert work("slerp", 9920) == 64 + 9920
+    assert work("bezier", 9920) == 64 + 9920 + 9920 * 64 * 63 // 2 // SLERPS_PER_ITEM
+    assert work("bezier", 9920) * 32 >= Settings().pool_budget_mib * 2**20 * 0.95
+    assert work("bezier", 30) > INLINE_ITEMS  # 60,000 slerps: not on the event loop
