@@ -439,7 +439,8 @@ _CONTINUOUS = Annotated[
         strict=True,
         description="On a batch output: unwrap the outer angles along the batch, so that consecutive rows never "
         "differ by more than 180 deg (animation curves). The same rotations, outside the output ranges; echoed "
-        "when true. No effect on an input.",
+        "when true. On an input it changes no value, but its angles beyond 2 pi draw no `angle_looks_like_degrees` "
+        "warning: they are unwrapped on purpose.",
     ),
 ]
 

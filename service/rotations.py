@@ -60,6 +60,9 @@ def decode(rotation: Rotation, loc: Loc, settings: Settings, axes: str | None = 
         decoded = core.decode(spec, rotation.values(), tolerance=settings.tolerance, normalize=rotation.normalize)
     except core.RotationError as error:
         raise rotation_problem(error, locate(loc, error, single=not rotation.is_batch())) from None
+    if rotation.unwraps() and decoded.radians_look_like_degrees is not None:
+        # a reply's continuous angles, sent back: beyond 2 pi by design, not degrees in `unit: rad`
+        decoded = replace(decoded, radians_look_like_degrees=None)
     hub = core.change_frame(decoded.hub, decoded.dimension, spec.get("axes"), axes)
     return decoded if hub is decoded.hub else replace(decoded, hub=hub)
 

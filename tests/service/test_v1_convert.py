@@ -544,3 +544,15 @@ def test_random_planar_angle_round_trips(api: Api, angle: float, target: dict[st
     assert -180 < back <= 180
     assert abs(math.remainder(back - angle, 360)) < 1e-7, (angle, there, back)
     assert planar_angles({"format": "angle_2d", "angle": back, "unit": "deg"}).shape == (1,)
+
+
+def test_a_continuous_reply_sent_back_draws_no_degrees_warning(api: Api) -> None:
+    # Its unwrapped angles pass 2 pi on purpose (here 15.7 rad); without `continuous` the same angles do warn.
+    euler = {"format": "euler", "sequence": "ZYX", "frame": "intrinsic"}
+    rotation = {**euler, "angles": [[a, 0, 0] for a in range(0, 1000, 100)], "unit": "deg"}
+    reply = api.ok("/v1/convert", {"rotation": rotation, "to": {**euler, "continuous": True}})["rotation"]
+    assert reply["continuous"] is True and max(row[0] for row in reply["angles"]) > 15
+    assert api.ok("/v1/convert", {"rotation": reply, "to": {"format": "quaternion"}})["warnings"] == []
+    plain = {key: value for key, value in reply.items() if key != "continuous"}
+    warned = api.ok("/v1/convert", {"rotation": plain, "to": {"format": "quaternion"}})["warnings"]
+    assert {w["code"] for w in warned} == {"angle_looks_like_degrees"}
