@@ -5,7 +5,7 @@ Routes call these so they stay thin. Nothing here does rotation math.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
@@ -80,24 +80,17 @@ def decode_members(
     if len(rotations) < GROUP_DECODE_MIN:
         return [decode(r, where(i), settings, axes) for i, r in enumerate(rotations)]
     decoded: list[core.Decoded | None] = [None] * len(rotations)
-    groups: dict[tuple[core.Spec, bool], list[int]] = {}
+    singles = []
     for i, rotation in enumerate(rotations):
         if rotation.is_batch():
             decoded[i] = decode(rotation, where(i), settings, axes)
         else:
-            groups.setdefault((rotation.spec(), rotation.normalize), []).append(i)
-    for (spec, normalize), members in groups.items():
-        values = {f.name: [getattr(rotations[i], f.name) for i in members] for f in spec.format.fields}
-        try:
-            group = core.decode(spec, values, tolerance=settings.tolerance, normalize=normalize)
-        except core.RotationError as error:
-            i = members[error.index] if error.index is not None else members[0]
-            raise rotation_problem(error, locate(where(i), error, single=True)) from None
-        hub = core.change_frame(group.hub, group.dimension, spec.get("axes"), axes)
+            singles.append(i)
+    for members, group in _decode_groups(rotations, singles, where, settings, axes):
         for k, i in enumerate(members):
             decoded[i] = replace(
                 group,
-                hub=hub[k : k + 1],
+                hub=group.hub[k : k + 1],
                 single=True,
                 defect=None if group.defect is None else group.defect[k : k + 1],
                 radians_look_like_degrees=None
@@ -305,6 +298,31 @@ class Keyframes:
     warnings: list[dict[str, Any]]
 
 
+def _decode_groups(
+    rotations: Sequence[Rotation],
+    indices: Iterable[int],
+    where: Callable[[int], list[str | int]],
+    settings: Settings,
+    axes: str | None,
+) -> list[tuple[list[int], core.Decoded]]:
+    """The one-rotation objects at ``indices``, decoded as one batch per format, conventions and ``normalize``
+    (in the frame ``axes``): each group's indices and its rows. An error names its object (``where(i)``)."""
+    groups: dict[tuple[core.Spec, bool], list[int]] = {}
+    for i in indices:
+        groups.setdefault((rotations[i].spec(), rotations[i].normalize), []).append(i)
+    parts: list[tuple[list[int], core.Decoded]] = []
+    for (spec, normalize), members in groups.items():
+        values = {f.name: [getattr(rotations[i], f.name) for i in members] for f in spec.format.fields}
+        try:
+            decoded = core.decode(spec, values, tolerance=settings.tolerance, normalize=normalize)
+        except core.RotationError as error:
+            i = members[error.index] if error.index is not None else members[0]
+            raise rotation_problem(error, locate(where(i), error, single=True)) from None
+        hub = core.change_frame(decoded.hub, decoded.dimension, spec.get("axes"), axes)
+        parts.append((members, replace(decoded, hub=hub)))
+    return parts
+
+
 def check_keyframe_times(times: np.ndarray, keyframes: bool) -> None:
     """Refuse keyframe times whose span overflows a double (such as -1.7e308 to 1.7e308): no sample fits between."""
     with np.errstate(over="ignore", invalid="ignore"):
@@ -329,24 +347,13 @@ def decode_keyframes(
 
     ``where(i)`` locates keyframe ``i`` in the request. Errors and warnings name the keyframe.
     """
-    groups: dict[tuple[core.Spec, bool], list[int]] = {}
     for i, rotation in enumerate(rotations):
         if rotation.is_batch():
             raise invalid_problem(
                 where(i), f"Expected one rotation per keyframe, got a batch of {rotation.count()}", interpolation=True
             )
-        groups.setdefault((rotation.spec(), rotation.normalize), []).append(i)
     count = len(rotations)
-    parts: list[tuple[list[int], core.Decoded]] = []
-    for (spec, normalize), members in groups.items():
-        values = {f.name: [getattr(rotations[i], f.name) for i in members] for f in spec.format.fields}
-        try:
-            decoded = core.decode(spec, values, tolerance=settings.tolerance, normalize=normalize)
-        except core.RotationError as error:
-            i = members[error.index] if error.index is not None else members[0]
-            raise rotation_problem(error, locate(where(i), error, single=True)) from None
-        hub = core.change_frame(decoded.hub, decoded.dimension, spec.get("axes"), axes)
-        parts.append((members, replace(decoded, hub=hub)))
+    parts = _decode_groups(rotations, range(count), where, settings, axes)
     dimension = core.FORMATS[rotations[0].format].dimension
     other = [i for members, d in parts if d.dimension != dimension for i in members]
     if other:
