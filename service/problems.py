@@ -356,6 +356,8 @@ def _quotable(value: Any, nodes: int = _MAX_INPUT_CHARS) -> bool:
             if len(item) > nodes:
                 return False
             pending.extend(item.values() if isinstance(item, Mapping) else item)
+        elif isinstance(getattr(item, "shape", None), tuple) and item.size > nodes:  # an .npy part's array
+            return False
         elif nodes < 0:
             return False
     return nodes >= 0

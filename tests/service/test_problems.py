@@ -6,6 +6,7 @@ from collections.abc import AsyncIterator, Iterator
 from typing import Any, Literal
 
 import anyio
+import numpy as np
 import pytest
 from fastapi import APIRouter, FastAPI
 from pydantic import BaseModel, ConfigDict
@@ -311,9 +312,11 @@ def test_a_huge_input_is_described_without_being_written_out() -> None:
     from service.problems import _got
 
     values: list[Any] = [{}] * 1_000_000
+    array = np.zeros(1_000_000)
     tracemalloc.start()
     try:
         described = [_got(values), _got([values]), _got({"a": values}), _got([[1, 2], [3, 4]]), _got([0] * 19)]
+        described.append(_got({"a": array}))  # an array from a binary part, inside an object
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
@@ -323,5 +326,6 @@ def test_a_huge_input_is_described_without_being_written_out() -> None:
         "an object with 1 field",
         "[[1,2],[3,4]]",
         "[" + ",".join(["0"] * 19) + "]",
+        "an object with 1 field",
     ]
     assert peak < 1_000_000
