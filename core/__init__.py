@@ -119,7 +119,7 @@ from ._quaternion import (
 )
 from ._table import Convention, Decoded, Encoded, Format, LerpRule, Spec, ValueField
 from .interpolate import METHODS as INTERPOLATION_METHODS
-from .interpolate import PATHS, Interpolator, make_interpolator
+from .interpolate import PATHS, Interpolator, interpolate_spinors, make_interpolator
 
 # Listed, not computed, so that linters and type checkers see the re-exports; `interpolate` is the subpackage.
 __all__ = [
@@ -191,6 +191,7 @@ __all__ = [
     "interpolate",
     "inverse",
     "lerp_keyframes",
+    "interpolate_spinors",
     "make_interpolator",
     "matrix_2d_from_complex",
     "matrix_from_quaternion",

@@ -57,9 +57,11 @@ and its normalised direction would carry an error above 1e-7 rad.
 
 from __future__ import annotations
 
+import numpy as np
 import numpy.typing as npt
 
 from .._errors import InterpolationError
+from .._planar import complex_from_spinor
 from ._base import DEGENERATE_TOLERANCE, PATHS, Interpolator
 from .bezier import BEZIER_MAX_KEYFRAMES, _Bezier
 from .geodesic import _Slerp, quaternion_exp, quaternion_log, slerp_rows
@@ -123,6 +125,26 @@ def make_interpolator(
     return cls(times, keys, dimension=dimension, path=path)
 
 
+def interpolate_spinors(method: str, times: npt.ArrayLike, spinors: np.ndarray, samples: np.ndarray) -> np.ndarray:
+    """2D ``method`` with ``path='direct'`` on unit spinors (K, 2), their signs kept: unit complex numbers (M, 2)
+    at ``samples``. A unit complex number (the 2D hub) has no double cover, so ``make_interpolator`` has one path in
+    2D; a spinor (re, im) is the quaternion about z (re, 0, 0, im), so this is the 3D method on those (2D nlerp is
+    then the spinors' nlerp). Consecutive opposite spinors, a full turn either way, are refused."""
+    opposite = np.flatnonzero(np.hypot(*(spinors[1:] + spinors[:-1]).T) <= DEGENERATE_TOLERANCE)
+    if opposite.size:
+        i = int(opposite[0])
+        raise InterpolationError(
+            f"Expected consecutive spinor keyframes that are not opposite with path='direct', got s and -s at "
+            f"keyframes {i} and {i + 1} (a full turn, which could go either way)",
+            field="spinors",
+            index=i + 1,
+        )
+    about_z = np.zeros((spinors.shape[0], 4))
+    about_z[:, 0], about_z[:, 3] = spinors[:, 0], spinors[:, 1]
+    turned = make_interpolator(method, times, about_z, dimension=3, path="direct")(samples)
+    return complex_from_spinor(np.ascontiguousarray(turned[:, [0, 3]]))
+
+
 __all__ = [
     "BEZIER_MAX_KEYFRAMES",
     "BLOW_B1",
@@ -134,6 +156,7 @@ __all__ = [
     "METHODS",
     "PATHS",
     "blow_coefficient",
+    "interpolate_spinors",
     "lerp_rows",
     "make_interpolator",
     "quaternion_exp",

@@ -45,7 +45,7 @@ from service.models import (
     vector_dimension,
 )
 from service.pipeline import OPERATIONS, Operation, Sizes, check_sizes, operation
-from service.problems import BATCH_TOO_LARGE, ProblemError, invalid_problem, validation_problem
+from service.problems import BATCH_TOO_LARGE, ProblemError, invalid_problem, rotation_problem, validation_problem
 from service.settings import Settings
 
 if TYPE_CHECKING:
@@ -639,30 +639,20 @@ def _direct_spinors(
     samples: np.ndarray,
     where: Callable[[int], list[str | int]],
 ) -> np.ndarray:
-    """2D keyframes with `path: direct`, some of them in a double cover (spinors): the interpolation runs on the
-    spinors, with their signs as given (the other keyframes take the canonical spinor), as it runs on quaternions
-    about z, the same numbers. A unit complex number (the 2D hub) has no double cover, so on it both paths are
-    one."""
+    """2D keyframes with `path: direct`, some of them in a double cover (spinors): ``core.interpolate_spinors`` on
+    the spinors with their signs as given, the other keyframes taking the canonical spinor."""
     spinors = core.spinor_from_complex(hub)
-    for i, rotation in enumerate(rotations):
+    for i, rotation in enumerate(rotations):  # the keyframes' own values: the hub has lost their signs
         row = core.FORMATS[rotation.format]
         if row.lerp.double_cover:  # its one value field holds the spinor
             given = np.asarray(rotation.values()[row.fields[0].name], dtype=np.float64).reshape(2)
-            if np.dot(given, spinors[i]) < 0:  # the same rotation: its sign is what direct keeps
-                spinors[i] = -spinors[i]
-    opposite = np.flatnonzero(np.hypot(*(spinors[1:] + spinors[:-1]).T) <= core.interpolate.DEGENERATE_TOLERANCE)
-    if opposite.size:
-        i = int(opposite[0])
-        raise invalid_problem(
-            where(i + 1),
-            f"Expected consecutive spinor keyframes that are not opposite with path='direct', got s and -s at "
-            f"keyframes {i} and {i + 1} (a full turn, which could go either way)",
-            interpolation=True,
-        )
-    about_z = np.zeros((spinors.shape[0], 4))
-    about_z[:, 0], about_z[:, 3] = spinors[:, 0], spinors[:, 1]
-    turned = core.make_interpolator(method, times, about_z, dimension=3, path="direct")(samples)
-    return core.complex_from_spinor(np.ascontiguousarray(turned[:, [0, 3]]))
+            spinors[i] *= -1.0 if np.dot(given, spinors[i]) < 0 else 1.0
+    try:
+        return core.interpolate_spinors(method, times, spinors, samples)
+    except core.InterpolationError as error:
+        if error.field != "spinors" or error.index is None:  # the others are the interpolator's, located as ever
+            raise
+        raise rotation_problem(error, where(error.index)) from None
 
 
 def _keyframes(body: InterpolateRequest) -> tuple[list[Rotation], np.ndarray, Callable[[int], list[str | int]]]:

@@ -681,3 +681,20 @@ def test_keyframe_times_whose_span_overflows_are_refused(method: str) -> None:
     with pytest.raises(InterpolationError, match="span fits a 64-bit float") as caught:
         make_interpolator(method, [-1e308, 1e308], keys, dimension=3)
     assert caught.value.field == "keyframes" and caught.value.index == 1
+
+
+def test_spinors_keep_their_signs_as_quaternions_about_z_do() -> None:
+    # (cos h, sin h) with its sign is the quaternion (cos h, 0, 0, sin h): the long way where the signs say so.
+    halves = np.radians([0.0, 80.0, 190.0])  # the second pair's dot product is negative
+    spinors = np.stack([np.cos(halves), np.sin(halves)], axis=1)
+    samples = np.linspace(0.0, 2.0, 9)
+    from core.interpolate import interpolate_spinors
+
+    got = interpolate_spinors("slerp", [0.0, 1.0, 2.0], spinors, samples)
+    about_z = np.stack([spinors[:, 0], 0 * halves, 0 * halves, spinors[:, 1]], axis=1)
+    q = make_interpolator("slerp", [0.0, 1.0, 2.0], about_z, dimension=3, path="direct")(samples)
+    np.testing.assert_allclose(np.angle(got @ [1, 1j]), np.angle(np.exp(2j * np.arctan2(q[:, 3], q[:, 0]))), atol=1e-12)
+    assert abs(np.degrees(np.angle(got[6] @ [1, 1j])) + 90) < 1e-9  # 160 + 110 degrees at t = 1.5, the long way
+    with pytest.raises(InterpolationError, match="not opposite with path='direct'") as caught:
+        interpolate_spinors("slerp", [0.0, 1.0], np.array([[1.0, 0.0], [-1.0, 0.0]]), samples[:1])
+    assert (caught.value.field, caught.value.index) == ("spinors", 1)
