@@ -72,16 +72,21 @@ def parsed_weight(body: bytes) -> int:
     return weight + sum(cost * body.count(byte) for byte, cost in _WEIGHTS)
 
 
+def statm_bytes(field: int) -> int | None:
+    """Field ``field`` of /proc/self/statm in bytes (0: the address space mapped, 1: resident), or None where it
+    is missing (not Linux)."""
+    try:
+        with open("/proc/self/statm", "rb") as statm:
+            return int(statm.read().split()[field]) * _PAGE_BYTES
+    except OSError:
+        return None
+
+
 def free_address_space() -> int | None:
     """Bytes this process may still map under its address-space ceiling (RLIMIT_AS: a pool process), or None."""
     soft, _ = resource.getrlimit(resource.RLIMIT_AS)
-    if soft == resource.RLIM_INFINITY:
-        return None
-    try:
-        with open("/proc/self/statm", "rb") as statm:
-            return soft - int(statm.read().split()[0]) * _PAGE_BYTES
-    except OSError:
-        return None
+    mapped = statm_bytes(0)
+    return None if soft == resource.RLIM_INFINITY or mapped is None else soft - mapped
 
 
 def _too_heavy(body: bytes, settings: Settings) -> ProblemError | None:

@@ -51,7 +51,7 @@ from multiprocessing.connection import Connection
 
 from service import binary
 from service.fastjson import dumps_chunks
-from service.pipeline import Reply, execute_document, problem_reply
+from service.pipeline import Reply, execute_document, problem_reply, statm_bytes
 from service.problems import BATCH_TOO_LARGE, BUSY, ProblemError
 from service.settings import Settings
 
@@ -69,7 +69,6 @@ RETRY_AFTER_SECONDS = 1
 #: Seconds a new pool process may take to import the service and say it is ready.
 START_TIMEOUT_SECONDS = 60
 
-_PAGE = os.sysconf("SC_PAGE_SIZE") if hasattr(os, "sysconf") else 4096
 #: The exit status of a pool process that ran out of memory: the Rust in pydantic-core aborts when an allocation
 #: fails (orjson's segmentation fault is answered alike, in its own words). Any other end (a SIGKILL from outside,
 #: say) is the server's trouble, not the request's: 503.
@@ -78,11 +77,7 @@ _OUT_OF_MEMORY = frozenset({-signal.SIGABRT})
 
 def resident_bytes() -> int | None:
     """This process's resident memory now (Linux), or None where /proc is missing."""
-    try:
-        with open("/proc/self/statm", "rb") as statm:
-            return int(statm.read().split()[1]) * _PAGE
-    except OSError:
-        return None
+    return statm_bytes(1)
 
 
 def trim_heap(collect: bool = True) -> None:

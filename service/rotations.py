@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 import core
-from service.problems import invalid_problem, rotation_problem
+from service.problems import ProblemError, invalid_problem, rotation_problem
 from service.settings import Settings
 
 if TYPE_CHECKING:
@@ -148,10 +148,16 @@ def encode(
     try:
         return core.encode(hub, dimension, spec, single=single, tolerance=settings.tolerance, continuous=continuous)
     except core.RotationError as error:
-        if row is None or error.index is None or single:
-            raise rotation_problem(error, locate(loc, error, single=single)) from None
-        named = type(error)(f"{error.message} at {row} {error.index}", field=error.field)
-        raise rotation_problem(named, locate(loc, named, single=True)) from None
+        raise encoding_problem(error, loc, single=single, row=row) from None
+
+
+def encoding_problem(error: core.RotationError, loc: Loc, *, single: bool, row: str | None) -> ProblemError:
+    """The problem of a row that has no form in the target (``encode``): at ``loc`` and the row's index, or with
+    ``row`` at ``loc`` alone, the message naming the row."""
+    if row is None or error.index is None or single:
+        return rotation_problem(error, locate(loc, error, single=single))
+    named = type(error)(f"{error.message} at {row} {error.index}", field=error.field)
+    return rotation_problem(named, locate(loc, named, single=True))
 
 
 def finite(values: np.ndarray, loc: Loc) -> np.ndarray:

@@ -14,7 +14,7 @@ import numpy as np
 import core
 from core import rigid
 from service.problems import invalid_problem, rotation_problem
-from service.rotations import _listed, cap_warnings, finite, locate, output_warnings, rotation_json
+from service.rotations import _listed, cap_warnings, encoding_problem, finite, locate, output_warnings, rotation_json
 from service.settings import Settings
 
 if TYPE_CHECKING:
@@ -91,10 +91,7 @@ def encode(
     try:
         return rigid.encode_transforms(hub, dimension, spec, single=single, tolerance=settings.tolerance)
     except core.RotationError as error:
-        if row is None or error.index is None or single:
-            raise rotation_problem(error, locate(loc, error, single=single)) from None
-        named = type(error)(f"{error.message} at {row} {error.index}", field=error.field)
-        raise rotation_problem(named, locate(loc, named, single=True)) from None
+        raise encoding_problem(error, loc, single=single, row=row) from None
 
 
 def transform_json(encoded: rigid.EncodedTransforms, loc: Loc = ("body",)) -> dict[str, Any]:
